@@ -1,0 +1,10 @@
+//! Characters built from mocap skeletons and the controllers that drive them: tracking, balance,
+//! assists, reactions, state machines, actions, scenarios and metrics.
+//!
+//! This crate joins [`mocap`] and [`sim_core`]; neither of those depends on the other.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub use mocap;
+pub use sim_core;
