@@ -6,5 +6,8 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod anatomy;
+pub mod body_plan;
+
 pub use mocap;
 pub use sim_core;
