@@ -8,6 +8,7 @@
 
 pub mod anatomy;
 pub mod body_plan;
+pub mod joint_map;
 
 pub use mocap;
 pub use sim_core;
