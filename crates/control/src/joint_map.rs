@@ -106,7 +106,7 @@ impl JointMap {
         for b in 1..self.chains.len() {
             let mut r = DQuat::IDENTITY;
             for &j in &self.chains[b] {
-                r = r * rotations[j];
+                r *= rotations[j];
             }
             let r = r.normalize();
             out.rotations[b] = match self.kinds[b] {
