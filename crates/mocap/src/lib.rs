@@ -13,6 +13,26 @@ mod clip;
 mod error;
 mod skeleton;
 
+mod acclaim;
+mod animation;
+mod bvh;
+pub mod euler;
+mod number;
+mod text;
+pub mod units;
+
 pub use clip::Clip;
 pub use error::{LoadError, ParseError, ParseErrorKind};
 pub use skeleton::{Channel, Joint, Skeleton, SkeletonError};
+
+pub use acclaim::{
+    AcclaimOptions, Amc, AngleUnit, Asf, AsfBone, AsfRoot, AsfUnits, Dof, load_asf, load_asf_amc,
+    parse_amc, parse_asf,
+};
+pub use animation::{Animation, Format, Loaded, SaveError, load_any, write_atomically};
+pub use bvh::{
+    BvhOptions, BvhWriteOptions, WriteError, load_bvh, parse_bvh, parse_bvh_bytes, save_bvh,
+    write_bvh,
+};
+pub use euler::{Axis, EulerOrder, rotation_angle_between};
+pub use number::MAX_MAGNITUDE;

@@ -1,0 +1,481 @@
+//! BVH reader: HIERARCHY (ROOT / JOINT / End Site, any channels per joint, several roots) and
+//! MOTION, in one pass over the bytes.
+//!
+//! The MOTION section is the bulk of every file, so it is read by a tight loop: a byte offset, a
+//! hand-written float parser ([`crate::number`]), one pre-sized buffer per output array, and the
+//! line and column computed only when an error is reported. Each frame is one line; values on it
+//! are separated by spaces or tabs, blank lines between frames are skipped.
+
+use glam::{DQuat, DVec3};
+
+use super::BvhOptions;
+use crate::euler::Axis;
+use crate::number::{MAX_MAGNITUDE, number_error, parse_f64};
+use crate::text::{Cursor, is_blank, is_space, parse_usize, quote};
+use crate::units::{detect_unit_m, rest_extent};
+use crate::{Animation, Channel, Clip, Joint, ParseError, ParseErrorKind, Skeleton};
+
+/// Where the per-frame values of one joint go: up to three rotation channels (in multiplication
+/// order) and up to three position channels, as column indices into a frame line.
+#[derive(Clone, Copy, Debug)]
+struct JointPlan {
+    rot: [(Axis, u32); 3],
+    num_rot: u8,
+    pos: [(u8, u32); 3],
+    num_pos: u8,
+    offset_m: DVec3,
+}
+
+/// Parses a BVH file. See [`BvhOptions`] for unit handling and lenient reading.
+pub fn parse_bvh(text: &str, options: &BvhOptions) -> Result<Animation, ParseError> {
+    parse_bvh_bytes(text.as_bytes(), options)
+}
+
+/// Parses a BVH file given as bytes (names that are not UTF-8 are decoded lossily).
+pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, ParseError> {
+    let mut c = Cursor::new(bytes);
+    if bytes.starts_with(b"\xef\xbb\xbf") {
+        c.pos = 3;
+    }
+    let mut joints = parse_hierarchy(&mut c)?;
+
+    let extent = {
+        let rest = rest_points(&joints);
+        rest_extent(&rest)
+    };
+    let unit_m = options.unit_m.unwrap_or_else(|| detect_unit_m(extent));
+    for j in &mut joints {
+        j.offset *= unit_m;
+        if let Some(e) = &mut j.end_site {
+            *e *= unit_m;
+        }
+    }
+    let skeleton = Skeleton {
+        joints,
+        source_unit_m: unit_m,
+    };
+
+    // MOTION header.
+    let (at, t) = c.token();
+    let frames_text: &[u8] = match t.strip_prefix(b"Frames:") {
+        Some(rest) if !rest.is_empty() => rest,
+        Some(_) => c.token().1,
+        None => return Err(c.unexpected(at, "'Frames:'", t)),
+    };
+    let frames_at = c.pos - frames_text.len();
+    let declared = parse_usize(frames_text)
+        .ok_or_else(|| c.unexpected(frames_at, "a frame count", frames_text))?;
+    let (at, t) = c.token();
+    if t != b"Frame" {
+        return Err(c.unexpected(at, "'Frame Time:'", t));
+    }
+    let (at, t) = c.token();
+    let time_text: &[u8] = match t.strip_prefix(b"Time:") {
+        Some(rest) if !rest.is_empty() => rest,
+        Some(_) => c.token().1,
+        None => return Err(c.unexpected(at, "'Time:'", t)),
+    };
+    let time_at = c.pos - time_text.len();
+    let frame_time_s =
+        crate::number::parse_number_token(time_text).map_err(|kind| c.error_at(time_at, kind))?;
+    if frame_time_s <= 0.0 {
+        return Err(c.error_at(
+            time_at,
+            ParseErrorKind::Invalid(format!(
+                "frame time must be positive, found {}",
+                quote(time_text)
+            )),
+        ));
+    }
+
+    let mut warnings = Vec::new();
+    let clip = parse_frames(
+        &mut c,
+        &skeleton,
+        declared,
+        frame_time_s,
+        options,
+        &mut warnings,
+    )?;
+    Ok(Animation {
+        skeleton,
+        clip,
+        warnings,
+    })
+}
+
+/// Rest positions of the joints below the roots and of every end site, in file units.
+fn rest_points(joints: &[Joint]) -> Vec<DVec3> {
+    let mut world: Vec<DVec3> = Vec::with_capacity(joints.len());
+    let mut points = Vec::with_capacity(joints.len() * 2);
+    for j in joints {
+        let p = j
+            .parent
+            .and_then(|p| world.get(p).copied())
+            .unwrap_or(DVec3::ZERO)
+            + j.offset;
+        world.push(p);
+        if j.parent.is_some() {
+            points.push(p);
+        }
+        if let Some(e) = j.end_site {
+            points.push(p + e);
+        }
+    }
+    if points.is_empty() {
+        points = world;
+    }
+    points
+}
+
+/// Reads `HIERARCHY` up to and including `MOTION`; offsets stay in file units.
+fn parse_hierarchy(c: &mut Cursor<'_>) -> Result<Vec<Joint>, ParseError> {
+    c.keyword("HIERARCHY")?;
+    let mut joints: Vec<Joint> = Vec::new();
+    // Open joints, innermost last; an explicit stack so that deep nesting cannot overflow.
+    let mut open: Vec<usize> = Vec::new();
+    let mut has_offset: Vec<bool> = Vec::new();
+    loop {
+        let (at, t) = c.token();
+        let Some(&top) = open.last() else {
+            match t {
+                b"ROOT" => {
+                    open_joint(c, &mut joints, None)?;
+                    has_offset.push(false);
+                    open.push(joints.len() - 1);
+                }
+                b"MOTION" if !joints.is_empty() => return Ok(joints),
+                _ if joints.is_empty() => return Err(c.unexpected(at, "'ROOT'", t)),
+                _ => return Err(c.unexpected(at, "'ROOT' or 'MOTION'", t)),
+            }
+            continue;
+        };
+        match t {
+            b"OFFSET" => {
+                if has_offset[top] {
+                    return Err(invalid(c, at, "a second OFFSET for this joint"));
+                }
+                joints[top].offset = vec3(c)?;
+                has_offset[top] = true;
+            }
+            b"CHANNELS" => {
+                if !joints[top].channels.is_empty() {
+                    return Err(invalid(c, at, "a second CHANNELS line for this joint"));
+                }
+                joints[top].channels = channels(c)?;
+            }
+            b"JOINT" => {
+                open_joint(c, &mut joints, Some(top))?;
+                has_offset.push(false);
+                open.push(joints.len() - 1);
+            }
+            b"End" => {
+                let (sat, s) = c.token();
+                if s != b"Site" {
+                    return Err(c.unexpected(sat, "'Site'", s));
+                }
+                // Some exporters name the end site; the name is not kept.
+                let (_, _) = c.rest_of_line();
+                c.keyword("{")?;
+                c.keyword("OFFSET")?;
+                let e = vec3(c)?;
+                c.keyword("}")?;
+                if joints[top].end_site.is_some() {
+                    return Err(invalid(c, at, "a second End Site for this joint"));
+                }
+                joints[top].end_site = Some(e);
+            }
+            b"}" => {
+                open.pop();
+            }
+            _ => {
+                return Err(c.unexpected(
+                    at,
+                    "'OFFSET', 'CHANNELS', 'JOINT', 'End Site' or '}'",
+                    t,
+                ));
+            }
+        }
+    }
+}
+
+fn invalid(c: &Cursor<'_>, at: usize, what: &str) -> ParseError {
+    c.error_at(at, ParseErrorKind::Invalid(format!("unexpected {what}")))
+}
+
+/// After `ROOT` or `JOINT`: the name (the rest of the line, so it may hold spaces) and `{`.
+fn open_joint(
+    c: &mut Cursor<'_>,
+    joints: &mut Vec<Joint>,
+    parent: Option<usize>,
+) -> Result<(), ParseError> {
+    let (at, mut name) = c.rest_of_line();
+    let mut brace_on_name_line = false;
+    if let Some(n) = name.strip_suffix(b"{") {
+        name = n.trim_ascii_end();
+        brace_on_name_line = true;
+    }
+    if name.is_empty() {
+        let (at2, t) = if brace_on_name_line {
+            (at, &b"{"[..])
+        } else {
+            c.peek_token()
+        };
+        return Err(c.unexpected(at2, "a joint name", t));
+    }
+    if !brace_on_name_line {
+        c.keyword("{")?;
+    }
+    joints.push(Joint {
+        name: String::from_utf8_lossy(name).into_owned(),
+        parent,
+        offset: DVec3::ZERO,
+        channels: Vec::new(),
+        end_site: None,
+    });
+    Ok(())
+}
+
+fn vec3(c: &mut Cursor<'_>) -> Result<DVec3, ParseError> {
+    Ok(DVec3::new(c.number()?, c.number()?, c.number()?))
+}
+
+/// After `CHANNELS`: the count and the channel names.
+fn channels(c: &mut Cursor<'_>) -> Result<Vec<Channel>, ParseError> {
+    let (at, t) = c.token();
+    let n = parse_usize(t)
+        .filter(|&n| n <= 6)
+        .ok_or_else(|| c.unexpected(at, "a channel count from 0 to 6", t))?;
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        let (at, t) = c.token();
+        let ch = std::str::from_utf8(t)
+            .ok()
+            .and_then(Channel::from_name)
+            .ok_or_else(|| c.unexpected(at, &format!("{} channel names", n), t))?;
+        if out.contains(&ch) {
+            return Err(c.error_at(
+                at,
+                ParseErrorKind::Invalid(format!("channel {} listed twice", ch.name())),
+            ));
+        }
+        out.push(ch);
+    }
+    Ok(out)
+}
+
+fn plans(skeleton: &Skeleton) -> Vec<JointPlan> {
+    let mut col = 0u32;
+    skeleton
+        .joints
+        .iter()
+        .map(|j| {
+            let mut p = JointPlan {
+                rot: [(Axis::X, 0); 3],
+                num_rot: 0,
+                pos: [(0, 0); 3],
+                num_pos: 0,
+                offset_m: j.offset,
+            };
+            for &ch in &j.channels {
+                let axis = match ch {
+                    Channel::Xposition | Channel::Xrotation => Axis::X,
+                    Channel::Yposition | Channel::Yrotation => Axis::Y,
+                    Channel::Zposition | Channel::Zrotation => Axis::Z,
+                };
+                // At most three of each: `channels` rejects duplicates.
+                if ch.is_position() && p.num_pos < 3 {
+                    p.pos[p.num_pos as usize] = (axis.index() as u8, col);
+                    p.num_pos += 1;
+                } else if !ch.is_position() && p.num_rot < 3 {
+                    p.rot[p.num_rot as usize] = (axis, col);
+                    p.num_rot += 1;
+                }
+                col += 1;
+            }
+            p
+        })
+        .collect()
+}
+
+/// The frame lines: `declared` lines of `skeleton.channel_count()` numbers each.
+fn parse_frames(
+    c: &mut Cursor<'_>,
+    skeleton: &Skeleton,
+    declared: usize,
+    frame_time_s: f64,
+    options: &BvhOptions,
+    warnings: &mut Vec<ParseError>,
+) -> Result<Clip, ParseError> {
+    let b = c.bytes;
+    let n = b.len();
+    let width = skeleton.channel_count();
+    let num_joints = skeleton.len();
+    let plans = plans(skeleton);
+    let unit = skeleton.source_unit_m;
+    let mut p = c.pos;
+    // Each value takes at least two bytes, so a lying `Frames:` cannot make us over-allocate.
+    let room = if width == 0 {
+        declared
+    } else {
+        (n - p.min(n)) / (2 * width) + 1
+    };
+    let capacity = declared.min(room).saturating_mul(num_joints);
+    let mut rotations: Vec<DQuat> = Vec::with_capacity(capacity);
+    let mut translations: Vec<DVec3> = Vec::with_capacity(capacity);
+    let mut vals = vec![0.0f64; width];
+
+    let mut frames = 0;
+    while frames < declared {
+        while p < n && is_space(b[p]) {
+            p += 1;
+        }
+        if width > 0 && p >= n {
+            let err = c.error_at(
+                n,
+                ParseErrorKind::FrameCount {
+                    declared,
+                    found: frames,
+                },
+            );
+            if options.lenient {
+                warnings.push(err);
+                break;
+            }
+            return Err(err);
+        }
+        for (k, slot) in vals.iter_mut().enumerate() {
+            if k > 0 {
+                while p < n && is_blank(b[p]) {
+                    p += 1;
+                }
+                if p >= n || b[p] == b'\n' || b[p] == b'\r' {
+                    return Err(c.error_at(
+                        p,
+                        ParseErrorKind::Unexpected {
+                            expected: format!("{width} values on frame {}", frames + 1),
+                            found: format!("the end of the line after {k}"),
+                        },
+                    ));
+                }
+            }
+            match parse_f64(b, p) {
+                Ok((v, end)) if (end >= n || is_space(b[end])) && v.abs() <= MAX_MAGNITUDE => {
+                    *slot = v;
+                    p = end;
+                }
+                _ => {
+                    let mut end = p;
+                    while end < n && !is_space(b[end]) {
+                        end += 1;
+                    }
+                    return Err(c.error_at(p, number_error(&b[p..end])));
+                }
+            }
+        }
+        while p < n && is_blank(b[p]) {
+            p += 1;
+        }
+        if p < n && b[p] != b'\n' && b[p] != b'\r' {
+            let mut end = p;
+            while end < n && !is_space(b[end]) {
+                end += 1;
+            }
+            return Err(c.unexpected(
+                p,
+                &format!("the end of frame {} after {width} values", frames + 1),
+                &b[p..end],
+            ));
+        }
+        for plan in &plans {
+            let mut t = plan.offset_m;
+            for &(axis, col) in &plan.pos[..plan.num_pos as usize] {
+                t[axis as usize] = vals[col as usize] * unit;
+            }
+            let mut q = DQuat::IDENTITY;
+            for &(axis, col) in &plan.rot[..plan.num_rot as usize] {
+                q *= axis.rotation_deg(vals[col as usize]);
+            }
+            rotations.push(q);
+            translations.push(t);
+        }
+        frames += 1;
+    }
+
+    while p < n && is_space(b[p]) {
+        p += 1;
+    }
+    if p < n {
+        let mut end = p;
+        while end < n && b[end] != b'\n' && b[end] != b'\r' {
+            end += 1;
+        }
+        let err = c.error_at(
+            p,
+            ParseErrorKind::TrailingData {
+                found: format!("{} after the {declared} frames declared", quote(&b[p..end])),
+            },
+        );
+        if !options.lenient {
+            return Err(err);
+        }
+        warnings.push(err);
+    }
+    c.pos = n;
+    Ok(Clip {
+        frame_time_s,
+        num_joints,
+        rotations,
+        translations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SMALL: &str = "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 90 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n  JOINT Chest\n  {\n    OFFSET 0 -85 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site\n    {\n      OFFSET 0 170 0\n    }\n  }\n}\nMOTION\nFrames: 2\nFrame Time: 0.0333333\n1 2 3 90 0 0 0 0 0\n-1 -2 -3 0 0 0 0 0 45\n";
+
+    #[test]
+    fn small_file_parses_with_units_detected_as_centimetres() -> Result<(), ParseError> {
+        let a = parse_bvh(SMALL, &BvhOptions::default())?;
+        assert_eq!(a.skeleton.len(), 2);
+        assert_eq!(a.skeleton.source_unit_m, 0.01);
+        assert_eq!(a.clip.num_frames(), 2);
+        assert!((a.clip.translation(0, 0) - DVec3::new(0.01, 0.02, 0.03)).length() < 1e-15);
+        assert!((a.clip.translation(0, 1) - DVec3::new(0.0, -0.85, 0.0)).length() < 1e-15);
+        let q = a.clip.rotation(0, 0);
+        assert!(
+            crate::euler::rotation_angle_between(
+                q,
+                DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2)
+            ) < 1e-15
+        );
+        let q = a.clip.rotation(1, 1);
+        assert!(
+            crate::euler::rotation_angle_between(
+                q,
+                DQuat::from_rotation_y(std::f64::consts::FRAC_PI_4)
+            ) < 1e-15
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn trailing_lines_are_an_error_or_a_warning_when_lenient() -> Result<(), ParseError> {
+        let text = format!("{SMALL}0 0 0 0 0 0 0 0 0\n");
+        let Err(err) = parse_bvh(&text, &BvhOptions::default()) else {
+            panic!("accepted")
+        };
+        assert_eq!((err.line, err.column), (21, 1));
+        assert!(matches!(err.kind, ParseErrorKind::TrailingData { .. }));
+        let lenient = BvhOptions {
+            lenient: true,
+            ..BvhOptions::default()
+        };
+        let a = parse_bvh(&text, &lenient)?;
+        assert_eq!(a.clip.num_frames(), 2);
+        assert_eq!(a.warnings.len(), 1);
+        Ok(())
+    }
+}

@@ -1,0 +1,272 @@
+//! Decimal numbers: a hand-written parser for the motion data, bit-identical to
+//! `str::parse::<f64>`.
+//!
+//! Clinger (1990), "How to read floating point numbers accurately": when the decimal mantissa `m`
+//! is below 2^53 and the power of ten `|e| ≤ 22`, both `m` and `10^|e|` are exact doubles, so one
+//! IEEE multiplication or division gives the correctly rounded result. Every number in mocap files
+//! (at most 17 significant digits, small exponents) takes that path; anything else is handed to
+//! the standard library.
+
+use crate::ParseErrorKind;
+
+/// Largest magnitude accepted for a coordinate or an angle; beyond it a value is taken as
+/// corrupt data (`BadNumber`).
+pub const MAX_MAGNITUDE: f64 = 1e7;
+
+/// Exact powers of ten representable as `f64`.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Why a number did not parse.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum NumError {
+    /// No number starts here.
+    NotANumber,
+}
+
+/// Parses the decimal number starting at `start`: `[+-]digits[.digits][(e|E)[+-]digits]`, at least
+/// one mantissa digit. Returns the value and the offset just past the number; the caller checks
+/// what follows. The value equals `str::parse::<f64>` of the same text, bit for bit.
+#[inline(always)]
+pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError> {
+    let n = b.len();
+    let mut i = start;
+    let neg = match b.get(i) {
+        Some(b'-') => {
+            i += 1;
+            true
+        }
+        Some(b'+') => {
+            i += 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mant: u64 = 0;
+    let int_start = i;
+    while i < n {
+        let d = b[i].wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    let mut digits = i - int_start;
+    let mut frac = 0usize;
+    if i < n && b[i] == b'.' {
+        i += 1;
+        let frac_start = i;
+        while i < n {
+            let d = b[i].wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
+        }
+        frac = i - frac_start;
+        digits += frac;
+    }
+    if digits == 0 {
+        return Err(NumError::NotANumber);
+    }
+    let mut exp: i64 = 0;
+    if i < n && (b[i] | 0x20) == b'e' {
+        let mut j = i + 1;
+        let eneg = match b.get(j) {
+            Some(b'-') => {
+                j += 1;
+                true
+            }
+            Some(b'+') => {
+                j += 1;
+                false
+            }
+            _ => false,
+        };
+        let exp_start = j;
+        while j < n && b[j].is_ascii_digit() {
+            // Saturate: anything this large goes to the slow path anyway.
+            exp = (exp * 10 + i64::from(b[j] - b'0')).min(1 << 40);
+            j += 1;
+        }
+        if j == exp_start {
+            return Err(NumError::NotANumber);
+        }
+        if eneg {
+            exp = -exp;
+        }
+        i = j;
+    }
+    let e10 = exp - frac as i64;
+    // 19 digits always fit a u64 without wrapping.
+    if digits <= 19 && mant < (1u64 << 53) && (-22..=22).contains(&e10) {
+        let m = mant as f64;
+        let v = if e10 >= 0 {
+            m * POW10[e10 as usize]
+        } else {
+            m / POW10[(-e10) as usize]
+        };
+        return Ok((if neg { -v } else { v }, i));
+    }
+    slow(b, start, i)
+}
+
+#[cold]
+#[inline(never)]
+fn slow(b: &[u8], start: usize, end: usize) -> Result<(f64, usize), NumError> {
+    let text = std::str::from_utf8(&b[start..end]).map_err(|_| NumError::NotANumber)?;
+    text.parse::<f64>()
+        .map(|v| (v, end))
+        .map_err(|_| NumError::NotANumber)
+}
+
+/// Classifies a token that failed to parse or parsed to an unacceptable value: `BadNumber` for
+/// NaN, infinities and huge magnitudes, `Unexpected` otherwise.
+#[cold]
+pub(crate) fn number_error(token: &[u8]) -> ParseErrorKind {
+    let t = token
+        .strip_prefix(b"-")
+        .or_else(|| token.strip_prefix(b"+"))
+        .unwrap_or(token);
+    let lower = t.to_ascii_lowercase();
+    let special = lower.starts_with(b"nan") || lower.starts_with(b"inf");
+    let numeric = match parse_f64(token, 0) {
+        Ok((_, end)) => end == token.len(),
+        Err(_) => false,
+    };
+    if special || numeric {
+        ParseErrorKind::BadNumber {
+            found: crate::text::quote(token),
+        }
+    } else {
+        ParseErrorKind::Unexpected {
+            expected: "a number".into(),
+            found: crate::text::quote(token),
+        }
+    }
+}
+
+/// Parses a whole token as a finite number of magnitude at most [`MAX_MAGNITUDE`].
+pub(crate) fn parse_number_token(token: &[u8]) -> Result<f64, ParseErrorKind> {
+    match parse_f64(token, 0) {
+        Ok((v, end)) if end == token.len() && v.abs() <= MAX_MAGNITUDE => Ok(v),
+        _ => Err(number_error(token)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check(s: &str) {
+        let Ok(expected) = s.parse::<f64>() else {
+            panic!("std rejects {s}")
+        };
+        let Ok((v, end)) = parse_f64(s.as_bytes(), 0) else {
+            panic!("rejects {s}")
+        };
+        assert_eq!(end, s.len(), "{s}");
+        assert_eq!(v.to_bits(), expected.to_bits(), "{s}: {v} vs {expected}");
+    }
+
+    #[test]
+    fn matches_std_bit_for_bit_on_hand_picked_numbers() {
+        for s in [
+            "0",
+            "-0",
+            "+0",
+            "0.0",
+            "-0.0",
+            ".0083333",
+            "-.5",
+            "5.",
+            "1e5",
+            "1E-5",
+            "2.5e+3",
+            "123456789012345678",
+            "1234567890123456789",
+            "12345678901234567890123",
+            "9007199254740993",
+            "0.1",
+            "0.30000000000000004",
+            "-1.71443",
+            "5.1072e-06",
+            "-5.51764e-07",
+            "7.62852e-016",
+            "1e22",
+            "1e23",
+            "1e-22",
+            "1e-23",
+            "4.9e-324",
+            "1.7976931348623157e308",
+            "1e400",
+            "0.000000000000000762852",
+            "-2.4699e-014",
+            "179.999999",
+            "-90.000001",
+        ] {
+            check(s);
+        }
+    }
+
+    #[test]
+    fn matches_std_bit_for_bit_on_random_numbers() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for _ in 0..200_000 {
+            let r = next();
+            let int = next() % 10u64.pow((r % 9) as u32 + 1);
+            let frac_digits = (r >> 8) % 18;
+            let frac = next() % 10u64.pow(frac_digits.min(18) as u32).max(1);
+            let sign = if r & (1 << 20) != 0 { "-" } else { "" };
+            let mut s = if frac_digits == 0 {
+                format!("{sign}{int}")
+            } else {
+                format!("{sign}{int}.{frac:0width$}", width = frac_digits as usize)
+            };
+            if r & (1 << 21) != 0 {
+                s.push_str(&format!("e{}", (next() % 60) as i64 - 30));
+            }
+            check(&s);
+            // Shortest round-trip output (what the BVH writer prints) parses back exactly.
+            let f = f64::from_bits(next() >> 2) % 1e6;
+            if f.is_finite() {
+                check(&format!("{f}"));
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_what_is_not_a_number() {
+        for s in ["", "-", ".", "e5", "1e", "1e+", "abc", "+-1"] {
+            let ok = matches!(parse_f64(s.as_bytes(), 0), Ok((_, end)) if end == s.len());
+            assert!(!ok, "{s}");
+        }
+        assert!(matches!(
+            parse_number_token(b"nan"),
+            Err(ParseErrorKind::BadNumber { .. })
+        ));
+        assert!(matches!(
+            parse_number_token(b"-inf"),
+            Err(ParseErrorKind::BadNumber { .. })
+        ));
+        assert!(matches!(
+            parse_number_token(b"1e8"),
+            Err(ParseErrorKind::BadNumber { .. })
+        ));
+        assert!(matches!(
+            parse_number_token(b"1.2.3"),
+            Err(ParseErrorKind::Unexpected { .. })
+        ));
+        assert_eq!(parse_number_token(b"-1e7"), Ok(-1e7));
+    }
+}
