@@ -10,9 +10,12 @@
 #![warn(missing_docs)]
 
 mod clip;
+mod curve;
 mod error;
 mod skeleton;
+mod spline;
 
 pub use clip::Clip;
+pub use curve::{CurveError, CurveOptions, MotionCurve, Pose};
 pub use error::{LoadError, ParseError, ParseErrorKind};
 pub use skeleton::{Channel, Joint, Skeleton, SkeletonError};
