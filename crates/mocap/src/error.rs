@@ -86,10 +86,7 @@ impl ParseError {
         ParseError {
             line,
             column,
-            kind: ParseErrorKind::Unexpected {
-                expected: expected.into(),
-                found: found.into(),
-            },
+            kind: ParseErrorKind::Unexpected { expected: expected.into(), found: found.into() },
         }
     }
 }
