@@ -436,7 +436,7 @@ mod tests {
     }
 
     #[test]
-    fn sign_alternating_samples_are_made_consistent() {
+    fn sign_alternating_samples_are_made_consistent() -> Result<(), CurveError> {
         // Regression: q and −q in adjacent frames put |p| ≈ 0 mid-segment and the normalised
         // rotation spins wildly; the hemisphere pass must negate every other sample.
         let n = 20;
@@ -447,22 +447,23 @@ mod tests {
             })
             .collect();
         let c = clip_of(rot, vec![DVec3::ZERO; n], 0.1);
-        let curve = MotionCurve::fit(&c, &CurveOptions::default()).unwrap();
+        let curve = MotionCurve::fit(&c, &CurveOptions::default())?;
         for i in 0..(n - 1) * 4 {
             let t = i as f64 * 0.025;
             let q = curve.evaluate(t).rotations[0];
             let expected = DQuat::from_rotation_y(0.05 * t / 0.1);
             assert!(q.angle_between(expected) < 1e-3, "t = {t}");
         }
+        Ok(())
     }
 
     #[test]
-    fn outside_the_range_the_end_pose_is_held_at_rest() {
+    fn outside_the_range_the_end_pose_is_held_at_rest() -> Result<(), CurveError> {
         let rot: Vec<DQuat> = (0..5)
             .map(|k| DQuat::from_rotation_x(0.2 * k as f64))
             .collect();
         let tr: Vec<DVec3> = (0..5).map(|k| DVec3::X * k as f64).collect();
-        let curve = MotionCurve::fit(&clip_of(rot, tr, 0.5), &CurveOptions::default()).unwrap();
+        let curve = MotionCurve::fit(&clip_of(rot, tr, 0.5), &CurveOptions::default())?;
         let after = curve.evaluate(10.0);
         assert!(after.rotations[0].angle_between(DQuat::from_rotation_x(0.8)) < 1e-12);
         assert!((after.translations[0] - DVec3::X * 4.0).length() < 1e-12);
@@ -471,32 +472,33 @@ mod tests {
         let before = curve.evaluate(-1.0);
         assert!(before.rotations[0].angle_between(DQuat::IDENTITY) < 1e-12);
         assert_eq!(curve.evaluate(f64::NAN).translations[0], DVec3::ZERO);
+        Ok(())
     }
 
     #[test]
-    fn single_frame_and_bad_input() {
+    fn single_frame_and_bad_input() -> Result<(), CurveError> {
         let c = clip_of(
             vec![DQuat::from_rotation_z(1.0)],
             vec![DVec3::Y],
             1.0 / 30.0,
         );
-        let curve = MotionCurve::fit(&c, &CurveOptions::default()).unwrap();
+        let curve = MotionCurve::fit(&c, &CurveOptions::default())?;
         let p = curve.evaluate(0.3);
         assert!(p.rotations[0].angle_between(DQuat::from_rotation_z(1.0)) < 1e-12);
-        assert_eq!(curve.resample(60.0).unwrap().num_frames(), 1);
+        assert_eq!(curve.resample(60.0)?.num_frames(), 1);
         let bad = clip_of(
             vec![DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0)],
             vec![DVec3::Y],
             0.1,
         );
         assert_eq!(
-            MotionCurve::fit(&bad, &CurveOptions::default()).unwrap_err(),
-            CurveError::BadSample { frame: 0, joint: 0 }
+            MotionCurve::fit(&bad, &CurveOptions::default()).err(),
+            Some(CurveError::BadSample { frame: 0, joint: 0 })
         );
         let empty = clip_of(vec![], vec![], 0.1);
         assert_eq!(
-            MotionCurve::fit(&empty, &CurveOptions::default()).unwrap_err(),
-            CurveError::Empty
+            MotionCurve::fit(&empty, &CurveOptions::default()).err(),
+            Some(CurveError::Empty)
         );
         let opts = CurveOptions {
             rotation_smoothing: -1.0,
@@ -504,5 +506,6 @@ mod tests {
         };
         assert!(MotionCurve::fit(&c, &opts).is_err());
         assert!(curve.resample(0.0).is_err());
+        Ok(())
     }
 }

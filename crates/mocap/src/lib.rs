@@ -12,6 +12,7 @@
 mod clip;
 mod curve;
 mod error;
+pub mod gltf;
 mod skeleton;
 mod spline;
 

@@ -1,0 +1,17 @@
+//! glTF 2.0 animation in and out.
+//!
+//! - [`read`] / [`load`]: a skin's joints become a [`Skeleton`](crate::Skeleton) and one
+//!   animation's translation and rotation channels a [`Clip`](crate::Clip) resampled at a fixed
+//!   rate, with the glTF rest rotations folded into the clip (see [`read`]).
+//! - [`to_gltf`] / [`to_glb`] / [`save`]: a skeleton and clip become a glTF 2.0 file with a node
+//!   per joint, a skin (with inverse bind matrices and a line mesh of the bones, so importers
+//!   build an armature) and one animation (LINEAR rotation channels for every joint, translation
+//!   channels for the roots and every joint whose translation moves).
+//!
+//! glTF is metres, Y up and right-handed, as Puppetry, so nothing is converted.
+
+mod read;
+mod write;
+
+pub use read::{DEFAULT_FRAME_RATE_HZ, GltfAnimation, ReadOptions, load, load_with, read};
+pub use write::{WriteError, save, to_glb, to_gltf};
