@@ -10,8 +10,11 @@
 #![warn(missing_docs)]
 
 mod clip;
+mod curve;
 mod error;
+pub mod gltf;
 mod skeleton;
+mod spline;
 
 mod acclaim;
 mod animation;
@@ -22,6 +25,7 @@ mod text;
 pub mod units;
 
 pub use clip::Clip;
+pub use curve::{CurveError, CurveOptions, MotionCurve, Pose};
 pub use error::{LoadError, ParseError, ParseErrorKind};
 pub use skeleton::{Channel, Joint, Skeleton, SkeletonError};
 

@@ -1,1 +1,4 @@
 //! mocap integration tests.
+
+mod curve;
+mod gltf;
