@@ -13,13 +13,21 @@ use mocap::{Clip, CurveOptions, MotionCurve, Pose};
 const MAX_SAMPLE_ERROR_DEG: f64 = 0.1;
 /// Largest allowed translation error at the samples with zero smoothing, metres.
 const MAX_SAMPLE_ERROR_M: f64 = 1e-9;
-/// Central-difference step, seconds.
-const FD_STEP: f64 = 1e-5;
+/// Central-difference step, seconds. Truncation is (h²/6)·|x'''|, and real clips have segments
+/// with |q'''| ~ 3e6 /s³ (the interpolating spline rings for a few frames around a joint that
+/// flips in the file, CMU 131_02): 1e-5 and 2e-6 gave 1.2e-6 and 1.8e-6 there; 5e-7 keeps
+/// truncation near 1e-7 and rounding, 1e-16·|x|/h, near 1e-9.
+const FD_STEP: f64 = 5e-7;
 /// Allowed |finite difference − analytic velocity| / max(1, |analytic|).
 const FD_TOL: f64 = 1e-6;
-/// Largest allowed rotation between adjacent evaluated frames, degrees (a sign flip shows as
-/// a jump near 180°).
+/// Largest allowed rotation of the evaluated curve across one frame (from a frame to the
+/// half-frame after it to the next frame), degrees: a sign flip shows as a jump near 180°.
+/// Where the samples themselves turn by more than this in one frame (real clips can: CMU 131_01
+/// as converted by cgspeed turns a hand joint 179° between two frames), the curve must follow
+/// them and may turn by at most the samples' own turn plus [`JUMP_SLACK_DEG`].
 const MAX_FRAME_JUMP_DEG: f64 = 90.0;
+/// Overshoot allowed beyond a sample-to-sample turn larger than [`MAX_FRAME_JUMP_DEG`], degrees.
+const JUMP_SLACK_DEG: f64 = 1.0;
 
 /// What [`check_clip`] measured on one clip.
 #[derive(Debug)]
@@ -30,6 +38,8 @@ struct ClipReport {
     max_sample_error_m: f64,
     max_fd_error: f64,
     max_frame_jump_deg: f64,
+    /// Frames where the samples themselves turn a joint by more than [`MAX_FRAME_JUMP_DEG`].
+    sample_flips: usize,
     max_resample_error_deg: f64,
 }
 
@@ -54,6 +64,15 @@ impl Lcg {
     }
 }
 
+/// Largest rotation across one frame of a curve: from the start `a` to the half-frame `mid` to
+/// the end `b`, and from `a` to `b`, degrees.
+fn frame_jump_deg(a: DQuat, mid: DQuat, b: DQuat) -> f64 {
+    angle(a, mid)
+        .max(angle(mid, b))
+        .max(angle(a, b))
+        .to_degrees()
+}
+
 /// Every MotionCurve acceptance check on one clip; panics naming the clip on failure.
 fn check_clip(name: &str, clip: &Clip) -> ClipReport {
     let curve = MotionCurve::fit(clip, &CurveOptions::default())
@@ -61,10 +80,11 @@ fn check_clip(name: &str, clip: &Clip) -> ClipReport {
     let (nf, nj, h) = (clip.num_frames(), clip.num_joints, clip.frame_time_s);
     let mut pose = curve.new_pose();
     let mut prev = curve.new_pose();
+    let mut mid = curve.new_pose();
 
-    // Exact at the samples, and no jump between adjacent frames of the evaluated curve (also
-    // at the half-frame between them, where a bad sign would put |p| near zero).
-    let (mut err_deg, mut err_m, mut jump_deg) = (0.0f64, 0.0f64, 0.0f64);
+    // Exact at the samples, and no jump across a frame of the evaluated curve (checked at the
+    // half-frame too, where a bad sign would put |p| near zero).
+    let (mut err_deg, mut err_m, mut jump_deg, mut sample_flips) = (0.0f64, 0.0f64, 0.0f64, 0);
     for f in 0..nf {
         curve.evaluate_into(f as f64 * h, &mut pose);
         for j in 0..nj {
@@ -72,12 +92,23 @@ fn check_clip(name: &str, clip: &Clip) -> ClipReport {
             err_m = err_m.max((pose.translations[j] - clip.translation(f, j)).length());
         }
         if f > 0 {
+            curve.evaluate_into((f as f64 - 0.5) * h, &mut mid);
             for j in 0..nj {
-                jump_deg = jump_deg.max(angle(pose.rotations[j], prev.rotations[j]).to_degrees());
-            }
-            curve.evaluate_into((f as f64 - 0.5) * h, &mut prev);
-            for j in 0..nj {
-                jump_deg = jump_deg.max(angle(pose.rotations[j], prev.rotations[j]).to_degrees());
+                let jump = frame_jump_deg(prev.rotations[j], mid.rotations[j], pose.rotations[j]);
+                let turn = angle(clip.rotation(f - 1, j), clip.rotation(f, j)).to_degrees();
+                if turn > MAX_FRAME_JUMP_DEG {
+                    sample_flips += 1;
+                    assert!(
+                        jump <= turn + JUMP_SLACK_DEG,
+                        "{name}: joint {j} turns {jump}° in frame {f}, its samples {turn}°"
+                    );
+                } else {
+                    assert!(
+                        jump <= MAX_FRAME_JUMP_DEG,
+                        "{name}: joint {j} jumps {jump}° in frame {f} (samples turn {turn}°)"
+                    );
+                    jump_deg = jump_deg.max(jump);
+                }
             }
         }
         std::mem::swap(&mut pose, &mut prev);
@@ -89,10 +120,6 @@ fn check_clip(name: &str, clip: &Clip) -> ClipReport {
     assert!(
         err_m <= MAX_SAMPLE_ERROR_M,
         "{name}: translation error {err_m} m at a sample"
-    );
-    assert!(
-        jump_deg <= MAX_FRAME_JUMP_DEG,
-        "{name}: rotation jumps {jump_deg}° in one frame"
     );
 
     // Velocities against central differences, inside segments and straddling knots.
@@ -154,6 +181,7 @@ fn check_clip(name: &str, clip: &Clip) -> ClipReport {
         max_sample_error_m: err_m,
         max_fd_error: fd_err,
         max_frame_jump_deg: jump_deg,
+        sample_flips,
         max_resample_error_deg: resample_deg,
     }
 }
@@ -161,12 +189,20 @@ fn check_clip(name: &str, clip: &Clip) -> ClipReport {
 /// Prints one table row per clip.
 fn print_table(rows: &[(String, ClipReport)]) {
     println!(
-        "{:<28} {:>6} {:>4} {:>12} {:>11} {:>10} {:>9} {:>12}",
-        "clip", "frames", "jnts", "max err °", "max err m", "fd rel", "jump °", "resample °"
+        "{:<28} {:>6} {:>4} {:>12} {:>11} {:>10} {:>9} {:>6} {:>12}",
+        "clip",
+        "frames",
+        "jnts",
+        "max err °",
+        "max err m",
+        "fd rel",
+        "jump °",
+        "flips",
+        "resample °"
     );
     for (name, r) in rows {
         println!(
-            "{:<28} {:>6} {:>4} {:>12.3e} {:>11.3e} {:>10.2e} {:>9.3} {:>12.3e}",
+            "{:<28} {:>6} {:>4} {:>12.3e} {:>11.3e} {:>10.2e} {:>9.3} {:>6} {:>12.3e}",
             name,
             r.frames,
             r.joints,
@@ -174,6 +210,7 @@ fn print_table(rows: &[(String, ClipReport)]) {
             r.max_sample_error_m,
             r.max_fd_error,
             r.max_frame_jump_deg,
+            r.sample_flips,
             r.max_resample_error_deg
         );
     }
@@ -281,14 +318,12 @@ fn motion_curve_acceptance_on_synthetic_clips() {
 }
 
 #[test]
-fn check_clip_catches_a_curve_that_skips_the_hemisphere_pass() {
-    // The jump check must be able to fail: an input whose rotation really turns 170° in one
-    // frame shows as a jump above 90°.
-    let mut clip = synthetic(2, 10, 9, 0.0);
-    for f in 5..10 {
-        clip.rotations[f * 2 + 1] =
-            DQuat::from_rotation_x(170f64.to_radians()) * clip.rotations[f * 2 + 1];
-    }
-    let result = std::panic::catch_unwind(|| check_clip("jumpy", &clip));
-    assert!(result.is_err(), "a 170° jump between frames is reported");
+fn the_jump_check_sees_a_sign_flip() {
+    // What skipping the hemisphere pass does: q and −q (one rotation) averaged componentwise give
+    // p = 0, normalised to an arbitrary rotation mid-frame. The check must see that jump.
+    let q = DQuat::from_rotation_x(120f64.to_radians());
+    let p = glam::DVec4::from(q) + glam::DVec4::from(-q);
+    let naive_mid = DQuat::from_vec4(p.normalize_or(glam::DVec4::W));
+    assert!(frame_jump_deg(q, naive_mid, -q) > MAX_FRAME_JUMP_DEG);
+    assert!(frame_jump_deg(q, q, -q) < 1e-6, "q and −q are one rotation");
 }

@@ -99,7 +99,7 @@ fn interpolates_samples_exactly_at_zero_smoothing() {
 
 /// Central-difference step, s: truncation ~h²·|x'''| and rounding ~1e-16·|x|/h both stay
 /// well under the 1e-6 tolerance for mocap-like motion.
-const FD_STEP: f64 = 1e-5;
+const FD_STEP: f64 = 5e-7;
 /// Allowed |finite difference − analytic| relative to max(1, |analytic|).
 const FD_TOL: f64 = 1e-6;
 

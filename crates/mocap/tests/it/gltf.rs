@@ -652,3 +652,28 @@ fn truncated_and_corrupted_files_do_not_panic() {
     }
     assert!(rejected > 0);
 }
+
+/// Writes the synthetic clip's .gltf and .glb to `$PUPPETRY_GLTF_OUT` when set, for checking
+/// with external tools (the Khronos validator, three.js); a no-op otherwise.
+#[test]
+fn write_samples_for_external_validators() {
+    let Some(dir) = std::env::var_os("PUPPETRY_GLTF_OUT") else {
+        return;
+    };
+    let (skeleton, clip) = synthetic();
+    let dir = std::path::PathBuf::from(dir);
+    mocap::gltf::save(dir.join("synthetic.gltf"), &skeleton, &clip).unwrap();
+    mocap::gltf::save(dir.join("synthetic.glb"), &skeleton, &clip).unwrap();
+    assert!(
+        read(
+            &std::fs::read(dir.join("synthetic.glb")).unwrap(),
+            &ReadOptions::default()
+        )
+        .is_ok()
+    );
+    let p = clip.world_positions(&skeleton, 60);
+    println!(
+        "FK at t = 1 s (frame 60): {} at {:.6} {:.6} {:.6}",
+        skeleton.joints[8].name, p[8].x, p[8].y, p[8].z
+    );
+}
