@@ -340,11 +340,12 @@ impl MotionCurve {
             }
             let pd = d1[0] * a + d1[1] * b + d1[2] * ca + d1[3] * cb;
             let pdd = d2[2] * ca + d2[3] * cb;
-            let q = p / r;
+            let inv_r = 1.0 / r;
+            let q = p * inv_r;
             let s = q.dot(pd);
-            let qd = (pd - q * s) / r;
+            let qd = (pd - q * s) * inv_r;
             let sd = qd.dot(pd) + q.dot(pdd);
-            let qdd = (pdd - 2.0 * s * qd - sd * q) / r;
+            let qdd = (pdd - 2.0 * s * qd - sd * q) * inv_r;
             let q = DQuat::from_vec4(q);
             let conj = q.conjugate();
             pose.rotations[j] = q;
