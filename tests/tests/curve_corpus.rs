@@ -74,6 +74,9 @@ fn frame_jump_deg(a: DQuat, mid: DQuat, b: DQuat) -> f64 {
 }
 
 /// Every MotionCurve acceptance check on one clip; panics naming the clip on failure.
+///
+/// The corpus plugs in here: for each BVH (or ASF/AMC) file that loads,
+/// `rows.push((name.clone(), check_clip(&name, &clip)))`, then `print_table(&rows)`.
 fn check_clip(name: &str, clip: &Clip) -> ClipReport {
     let curve = MotionCurve::fit(clip, &CurveOptions::default())
         .unwrap_or_else(|e| panic!("{name}: fit failed: {e}"));

@@ -69,7 +69,8 @@ pub struct GltfAnimation {
 ///   that is also a joint of the skin. Names are node names (`node<i>` when absent). Rest offsets
 ///   are the joints' rest world positions relative to their parent joint, from the nodes' own
 ///   transforms (translation, rotation and scale, or matrix) including non-joint ancestors such as
-///   an armature node.
+///   an armature node. Each joint's `channels` list position channels for roots and joints with
+///   animated translation, then `Zrotation Xrotation Yrotation` (what a BVH writer would emit).
 /// - Rest rotations are folded into the clip: glTF rest rotations are arbitrary, whereas a
 ///   [`Skeleton`]'s rest frames are aligned with the world. Joint `j`'s frame in the clip is
 ///   `O_j(t) = W_j(t) · W_j(rest)⁻¹`, with `W` the node's world rotation, so `O_j` is the

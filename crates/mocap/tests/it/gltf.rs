@@ -653,27 +653,64 @@ fn truncated_and_corrupted_files_do_not_panic() {
     assert!(rejected > 0);
 }
 
-/// Writes the synthetic clip's .gltf and .glb to `$PUPPETRY_GLTF_OUT` when set, for checking
-/// with external tools (the Khronos validator, three.js); a no-op otherwise.
 #[test]
-fn write_samples_for_external_validators() {
-    let Some(dir) = std::env::var_os("PUPPETRY_GLTF_OUT") else {
-        return;
-    };
-    let (skeleton, clip) = synthetic();
-    let dir = std::path::PathBuf::from(dir);
-    mocap::gltf::save(dir.join("synthetic.gltf"), &skeleton, &clip).unwrap();
-    mocap::gltf::save(dir.join("synthetic.glb"), &skeleton, &clip).unwrap();
+fn normalized_short_rotations_are_read_as_unit_quaternions() {
+    // glTF allows rotation outputs as normalised SHORT: c / 32767. Key 1 is 90° about Z.
+    let mut b = Builder::new();
+    let t = b.floats(&[0.0, 1.0], "SCALAR");
+    let s = (std::f64::consts::FRAC_1_SQRT_2 * 32767.0).round() as i16;
+    let shorts: [i16; 8] = [0, 0, 0, 32767, 0, 0, s, s];
+    b.views
+        .push(json!({"buffer": 0, "byteOffset": b.data.len(), "byteLength": 16}));
+    b.data.extend(shorts.iter().flat_map(|v| v.to_le_bytes()));
+    b.accessors.push(
+        json!({"bufferView": b.views.len() - 1, "componentType": 5122,
+                            "normalized": true, "count": 2, "type": "VEC4"}),
+    );
+    let r = b.accessors.len() - 1;
+    let doc = b.finish(json!({
+        "nodes": [{"children": [1]}, {"translation": [0.0, 1.0, 0.0]}],
+        "skins": [{"joints": [0, 1]}],
+        "animations": [{"samplers": [{"input": t, "output": r}],
+                        "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}]}]
+    }));
+    let anim = read(&serde_json::to_vec(&doc).unwrap(), &ReadOptions::default()).unwrap();
+    let last = anim.clip.rotation(anim.clip.num_frames() - 1, 1);
+    let expected = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2);
+    assert!(last.angle_between(expected) < 1e-4, "{last:?}");
+}
+
+#[test]
+fn load_resolves_external_buffers_beside_the_file() {
+    // A .gltf whose buffer is a separate .bin file (with a space, percent-encoded in the URI).
+    let mut b = Builder::new();
+    let t = b.floats(&[0.0, 0.5, 1.0], "SCALAR");
+    let r = b.floats(
+        &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.6, 0.8, 0.0, 0.0, 0.0, 1.0],
+        "VEC4",
+    );
+    let bin = b.data.clone();
+    let mut doc = b.finish(json!({
+        "nodes": [{"name": "root", "children": [1]}, {"name": "tip", "translation": [0.0, 1.0, 0.0]}],
+        "skins": [{"joints": [0, 1]}],
+        "animations": [{"samplers": [{"input": t, "output": r}],
+                        "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}]}]
+    }));
+    doc["buffers"][0]["uri"] = json!("anim%20data.bin");
+    let dir = std::env::temp_dir().join(format!("puppetry-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("anim data.bin"), &bin).unwrap();
+    let path = dir.join("walk.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let (skeleton, clip) = mocap::gltf::load(&path).unwrap();
+    assert_eq!(skeleton.joints[1].name, "tip");
+    assert_eq!(clip.num_frames(), 3);
+    // Without the .bin the error names the file and the missing buffer.
+    std::fs::remove_file(dir.join("anim data.bin")).unwrap();
+    let err = mocap::gltf::load(&path).unwrap_err().to_string();
     assert!(
-        read(
-            &std::fs::read(dir.join("synthetic.glb")).unwrap(),
-            &ReadOptions::default()
-        )
-        .is_ok()
+        err.contains("walk.gltf:1:1") && err.contains("anim data.bin"),
+        "{err}"
     );
-    let p = clip.world_positions(&skeleton, 60);
-    println!(
-        "FK at t = 1 s (frame 60): {} at {:.6} {:.6} {:.6}",
-        skeleton.joints[8].name, p[8].x, p[8].y, p[8].z
-    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
