@@ -18,6 +18,10 @@ pub const DEFAULT_FRAME_RATE_HZ: f64 = 30.0;
 /// against garbage key times making the reader allocate without bound.
 const MAX_FRAMES: usize = 10_000_000;
 
+/// Joint samples (frames × joints) above which the resampled clip is rejected: 5e7 samples are
+/// about 2.8 GB of clip, or 1.8 hours of a 65-joint rig at 120 Hz.
+const MAX_SAMPLES: usize = 50_000_000;
+
 /// What to read from a glTF file.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReadOptions {
@@ -242,6 +246,12 @@ fn read_with(
         )));
     }
     let frames = span.floor() as usize + 1;
+    if frames.saturating_mul(order.len()) > MAX_SAMPLES {
+        return Err(invalid(format!(
+            "{frames} frames of {} joints is too much to sample; choose a lower frame rate",
+            order.len()
+        )));
+    }
 
     // Rest world rotations of the joint nodes (the frames the clip's rotations are relative to).
     let mut pose = NodePose::rest(root);

@@ -601,6 +601,16 @@ fn malformed_inputs_give_positioned_errors_and_never_panic() {
             ParseErrorKind::Invalid(_) | ParseErrorKind::Unexpected { .. }
         ));
     }
+    // Absurd key times or rates are refused instead of allocating without bound.
+    let huge_rate = ReadOptions {
+        frame_rate_hz: Some(1e9),
+        ..ReadOptions::default()
+    };
+    let err = read(&edit(|_| {}), &huge_rate).unwrap_err();
+    assert!(
+        err.to_string().contains("too long") || err.to_string().contains("too much"),
+        "{err}"
+    );
     let wrong_skin = ReadOptions {
         skin: 3,
         ..ReadOptions::default()
