@@ -10,8 +10,22 @@
 //!
 //! glTF is metres, Y up and right-handed, as Puppetry, so nothing is converted.
 
+mod buffer;
+mod nodes;
 mod read;
+mod sampler;
 mod write;
 
 pub use read::{DEFAULT_FRAME_RATE_HZ, GltfAnimation, ReadOptions, load, load_with, read};
 pub use write::{WriteError, save, to_glb, to_gltf};
+
+use crate::{ParseError, ParseErrorKind};
+
+/// An error at line 1, column 1 (glTF problems other than JSON syntax have no better position).
+fn invalid(msg: impl Into<String>) -> ParseError {
+    ParseError {
+        line: 1,
+        column: 1,
+        kind: ParseErrorKind::Invalid(msg.into()),
+    }
+}
