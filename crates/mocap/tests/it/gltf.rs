@@ -724,3 +724,35 @@ fn load_resolves_external_buffers_beside_the_file() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn cubic_spline_tangents_are_scaled_by_the_key_spacing() {
+    // glTF Appendix C: p(s) = (2s³−3s²+1) v0 + (s³−2s²+s) Δt b0 + (−2s³+3s²) v1 + (s³−s²) Δt a1.
+    // Keys at 0 and 2 s with v0 = v1 = 0, out-tangent b0 = (1, 0, 0) m/s, in-tangent a1 = 0:
+    // at t = 1 s (s = ½), x = (1/8)·2 = 0.25 m.
+    let mut b = Builder::new();
+    let t = b.floats(&[0.0, 2.0], "SCALAR");
+    #[rustfmt::skip]
+    let v = b.floats(&[
+        0.0, 0.0, 0.0,  0.0, 1.0, 0.0,  1.0, 0.0, 0.0, // key 0: in, value, out
+        0.0, 0.0, 0.0,  0.0, 1.0, 0.0,  0.0, 0.0, 0.0, // key 1
+    ], "VEC3");
+    let doc = b.finish(json!({
+        "nodes": [{"children": [1]}, {"translation": [0.0, 1.0, 0.0]}],
+        "skins": [{"joints": [0, 1]}],
+        "animations": [{"samplers": [{"input": t, "output": v, "interpolation": "CUBICSPLINE"}],
+                        "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]}]
+    }));
+    let options = ReadOptions {
+        frame_rate_hz: Some(4.0),
+        ..ReadOptions::default()
+    };
+    let anim = read(&serde_json::to_vec(&doc).unwrap(), &options).unwrap();
+    assert_eq!(anim.clip.num_frames(), 9);
+    let at_1s = anim.clip.translation(4, 1);
+    assert!(
+        (at_1s - DVec3::new(0.25, 1.0, 0.0)).length() < 1e-7,
+        "{at_1s}"
+    );
+    assert!((anim.clip.translation(8, 1) - DVec3::Y).length() < 1e-7);
+}
