@@ -601,6 +601,16 @@ fn malformed_inputs_give_positioned_errors_and_never_panic() {
             ParseErrorKind::Invalid(_) | ParseErrorKind::Unexpected { .. }
         ));
     }
+    // Absurd key times or rates are refused instead of allocating without bound.
+    let huge_rate = ReadOptions {
+        frame_rate_hz: Some(1e9),
+        ..ReadOptions::default()
+    };
+    let err = read(&edit(|_| {}), &huge_rate).unwrap_err();
+    assert!(
+        err.to_string().contains("too long") || err.to_string().contains("too much"),
+        "{err}"
+    );
     let wrong_skin = ReadOptions {
         skin: 3,
         ..ReadOptions::default()
@@ -651,4 +661,98 @@ fn truncated_and_corrupted_files_do_not_panic() {
         rejected += read(&b, &ReadOptions::default()).is_err() as usize;
     }
     assert!(rejected > 0);
+}
+
+#[test]
+fn normalized_short_rotations_are_read_as_unit_quaternions() {
+    // glTF allows rotation outputs as normalised SHORT: c / 32767. Key 1 is 90° about Z.
+    let mut b = Builder::new();
+    let t = b.floats(&[0.0, 1.0], "SCALAR");
+    let s = (std::f64::consts::FRAC_1_SQRT_2 * 32767.0).round() as i16;
+    let shorts: [i16; 8] = [0, 0, 0, 32767, 0, 0, s, s];
+    b.views
+        .push(json!({"buffer": 0, "byteOffset": b.data.len(), "byteLength": 16}));
+    b.data.extend(shorts.iter().flat_map(|v| v.to_le_bytes()));
+    b.accessors.push(
+        json!({"bufferView": b.views.len() - 1, "componentType": 5122,
+                            "normalized": true, "count": 2, "type": "VEC4"}),
+    );
+    let r = b.accessors.len() - 1;
+    let doc = b.finish(json!({
+        "nodes": [{"children": [1]}, {"translation": [0.0, 1.0, 0.0]}],
+        "skins": [{"joints": [0, 1]}],
+        "animations": [{"samplers": [{"input": t, "output": r}],
+                        "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}]}]
+    }));
+    let anim = read(&serde_json::to_vec(&doc).unwrap(), &ReadOptions::default()).unwrap();
+    let last = anim.clip.rotation(anim.clip.num_frames() - 1, 1);
+    let expected = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2);
+    assert!(last.angle_between(expected) < 1e-4, "{last:?}");
+}
+
+#[test]
+fn load_resolves_external_buffers_beside_the_file() {
+    // A .gltf whose buffer is a separate .bin file (with a space, percent-encoded in the URI).
+    let mut b = Builder::new();
+    let t = b.floats(&[0.0, 0.5, 1.0], "SCALAR");
+    let r = b.floats(
+        &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.6, 0.8, 0.0, 0.0, 0.0, 1.0],
+        "VEC4",
+    );
+    let bin = b.data.clone();
+    let mut doc = b.finish(json!({
+        "nodes": [{"name": "root", "children": [1]}, {"name": "tip", "translation": [0.0, 1.0, 0.0]}],
+        "skins": [{"joints": [0, 1]}],
+        "animations": [{"samplers": [{"input": t, "output": r}],
+                        "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}]}]
+    }));
+    doc["buffers"][0]["uri"] = json!("anim%20data.bin");
+    let dir = std::env::temp_dir().join(format!("puppetry-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("anim data.bin"), &bin).unwrap();
+    let path = dir.join("walk.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let (skeleton, clip) = mocap::gltf::load(&path).unwrap();
+    assert_eq!(skeleton.joints[1].name, "tip");
+    assert_eq!(clip.num_frames(), 3);
+    // Without the .bin the error names the file and the missing buffer.
+    std::fs::remove_file(dir.join("anim data.bin")).unwrap();
+    let err = mocap::gltf::load(&path).unwrap_err().to_string();
+    assert!(
+        err.contains("walk.gltf:1:1") && err.contains("anim data.bin"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn cubic_spline_tangents_are_scaled_by_the_key_spacing() {
+    // glTF Appendix C: p(s) = (2s³−3s²+1) v0 + (s³−2s²+s) Δt b0 + (−2s³+3s²) v1 + (s³−s²) Δt a1.
+    // Keys at 0 and 2 s with v0 = v1 = 0, out-tangent b0 = (1, 0, 0) m/s, in-tangent a1 = 0:
+    // at t = 1 s (s = ½), x = (1/8)·2 = 0.25 m.
+    let mut b = Builder::new();
+    let t = b.floats(&[0.0, 2.0], "SCALAR");
+    #[rustfmt::skip]
+    let v = b.floats(&[
+        0.0, 0.0, 0.0,  0.0, 1.0, 0.0,  1.0, 0.0, 0.0, // key 0: in, value, out
+        0.0, 0.0, 0.0,  0.0, 1.0, 0.0,  0.0, 0.0, 0.0, // key 1
+    ], "VEC3");
+    let doc = b.finish(json!({
+        "nodes": [{"children": [1]}, {"translation": [0.0, 1.0, 0.0]}],
+        "skins": [{"joints": [0, 1]}],
+        "animations": [{"samplers": [{"input": t, "output": v, "interpolation": "CUBICSPLINE"}],
+                        "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]}]
+    }));
+    let options = ReadOptions {
+        frame_rate_hz: Some(4.0),
+        ..ReadOptions::default()
+    };
+    let anim = read(&serde_json::to_vec(&doc).unwrap(), &options).unwrap();
+    assert_eq!(anim.clip.num_frames(), 9);
+    let at_1s = anim.clip.translation(4, 1);
+    assert!(
+        (at_1s - DVec3::new(0.25, 1.0, 0.0)).length() < 1e-7,
+        "{at_1s}"
+    );
+    assert!((anim.clip.translation(8, 1) - DVec3::Y).length() < 1e-7);
 }
