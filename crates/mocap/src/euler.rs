@@ -135,6 +135,36 @@ impl EulerOrder {
         a.rotation(angles_rad[0]) * b.rotation(angles_rad[1]) * c.rotation(angles_rad[2])
     }
 
+    /// [`EulerOrder::to_quat`] for angles in degrees, in closed form: with half-angle sines `sn`
+    /// and cosines `cn` and σ = ±1 the order's parity (`e_i e_j = σ e_k`),
+    /// `(c1 + s1 e_i)(c2 + s2 e_j)(c3 + s3 e_k)` expands to
+    /// `w = c1c2c3 − σ s1s2s3`, `q_i = s1c2c3 + σ c1s2s3`, `q_j = c1s2c3 − σ s1c2s3`,
+    /// `q_k = c1c2s3 + σ s1s2c3`.
+    #[inline(always)]
+    pub(crate) fn to_quat_deg(self, a_deg: f64, b_deg: f64, c_deg: f64) -> DQuat {
+        let (s1, c1) = sin_cos_deg(0.5 * a_deg);
+        let (s2, c2) = sin_cos_deg(0.5 * b_deg);
+        let (s3, c3) = sin_cos_deg(0.5 * c_deg);
+        let (c1c2, s1s2, c1s2, s1c2) = (c1 * c2, s1 * s2, c1 * s2, s1 * c2);
+        let w0 = c1c2 * c3;
+        let w1 = s1s2 * s3;
+        let i0 = s1c2 * c3;
+        let i1 = c1s2 * s3;
+        let j0 = c1s2 * c3;
+        let j1 = s1c2 * s3;
+        let k0 = c1c2 * s3;
+        let k1 = s1s2 * c3;
+        // Cyclic orders (σ = +1), then the others (σ = −1); components placed by axis.
+        match self {
+            EulerOrder::XYZ => DQuat::from_xyzw(i0 + i1, j0 - j1, k0 + k1, w0 - w1),
+            EulerOrder::YZX => DQuat::from_xyzw(k0 + k1, i0 + i1, j0 - j1, w0 - w1),
+            EulerOrder::ZXY => DQuat::from_xyzw(j0 - j1, k0 + k1, i0 + i1, w0 - w1),
+            EulerOrder::XZY => DQuat::from_xyzw(i0 - i1, k0 - k1, j0 + j1, w0 + w1),
+            EulerOrder::YXZ => DQuat::from_xyzw(j0 + j1, i0 - i1, k0 - k1, w0 + w1),
+            EulerOrder::ZYX => DQuat::from_xyzw(k0 - k1, j0 + j1, i0 - i1, w0 + w1),
+        }
+    }
+
     /// Angles in radians with `self.to_quat(angles) == q` (up to rounding): the first and last in
     /// (-π, π], the middle one in [-π/2, π/2]. Near gimbal lock the split between the first and
     /// last angle is arbitrary but the rotation is still reproduced.
@@ -167,8 +197,11 @@ impl EulerOrder {
 /// evaluated by Taylor polynomials on [-π/4, π/4] (truncation below 1e-16).
 #[inline(always)]
 pub(crate) fn sin_cos_deg(deg: f64) -> (f64, f64) {
-    let k = (deg * (1.0 / 90.0)).round();
-    let r = (deg - 90.0 * k) * (std::f64::consts::PI / 180.0);
+    // Round to the nearest quarter turn with a truncating conversion (one instruction; `round`
+    // is a library call on baseline x86-64). |deg| ≤ 1e7 by the reader's checks, so it fits.
+    let q = deg * (1.0 / 90.0);
+    let k = (q + 0.5f64.copysign(q)) as i64;
+    let r = (deg - 90.0 * k as f64) * (std::f64::consts::PI / 180.0);
     let x2 = r * r;
     // sin r = r (1 - x²/3! + x⁴/5! - ...), through x¹⁷; cos r through x¹⁶.
     const S: [f64; 8] = [
@@ -191,28 +224,18 @@ pub(crate) fn sin_cos_deg(deg: f64) -> (f64, f64) {
         -1.0 / 87_178_291_200.0,
         1.0 / 20_922_789_888_000.0,
     ];
-    let ps = S[7];
-    let ps = ps
-        .mul_add(x2, S[6])
-        .mul_add(x2, S[5])
-        .mul_add(x2, S[4])
-        .mul_add(x2, S[3]);
-    let ps = ps.mul_add(x2, S[2]).mul_add(x2, S[1]).mul_add(x2, S[0]);
+    // Plain Horner: `mul_add` is a software call on baseline x86-64.
+    let ps = ((S[7] * x2 + S[6]) * x2 + S[5]) * x2 + S[4];
+    let ps = (((ps * x2 + S[3]) * x2 + S[2]) * x2 + S[1]) * x2 + S[0];
     let sin = r + r * x2 * ps;
-    let pc = C[7];
-    let pc = pc
-        .mul_add(x2, C[6])
-        .mul_add(x2, C[5])
-        .mul_add(x2, C[4])
-        .mul_add(x2, C[3]);
-    let pc = pc.mul_add(x2, C[2]).mul_add(x2, C[1]).mul_add(x2, C[0]);
+    let pc = ((C[7] * x2 + C[6]) * x2 + C[5]) * x2 + C[4];
+    let pc = (((pc * x2 + C[3]) * x2 + C[2]) * x2 + C[1]) * x2 + C[0];
     let cos = 1.0 + x2 * pc;
-    match (k as i64).rem_euclid(4) {
-        0 => (sin, cos),
-        1 => (cos, -sin),
-        2 => (-sin, -cos),
-        _ => (-cos, sin),
-    }
+    // Quarter turns: (sin, cos) → (cos, -sin) → (-sin, -cos) → (-cos, sin); a table lookup
+    // rather than a branch, which random angles would mispredict.
+    let table = [sin, cos, -sin, -cos];
+    let quadrant = (k & 3) as usize;
+    (table[quadrant], table[(quadrant + 1) & 3])
 }
 
 /// Geodesic angle between two rotations, radians in [0, π] (`q` and `-q` are the same rotation).
@@ -268,6 +291,20 @@ mod tests {
                 let back = order.to_quat(order.from_quat(q));
                 let err = rotation_angle_between(q, back);
                 assert!(err < 1e-12, "{order:?} {angles:?}: {err}");
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_degrees_match_the_product_of_axis_rotations() {
+        let mut r = rng(5);
+        for order in EulerOrder::ALL {
+            for _ in 0..1000 {
+                let d = [(r() - 0.5) * 720.0, (r() - 0.5) * 720.0, (r() - 0.5) * 720.0];
+                let fast = order.to_quat_deg(d[0], d[1], d[2]);
+                let slow = order.to_quat([d[0].to_radians(), d[1].to_radians(), d[2].to_radians()]);
+                assert!(rotation_angle_between(fast, slow) < 1e-14, "{order:?} {d:?}");
+                assert!((fast.length() - 1.0).abs() < 1e-15);
             }
         }
     }

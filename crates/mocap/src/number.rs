@@ -33,40 +33,18 @@ pub(crate) enum NumError {
 pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError> {
     let n = b.len();
     let mut i = start;
-    let neg = match b.get(i) {
-        Some(b'-') => {
-            i += 1;
-            true
-        }
-        Some(b'+') => {
-            i += 1;
-            false
-        }
-        _ => false,
-    };
-    let mut mant: u64 = 0;
+    // Branch-free sign: random signs would defeat the branch predictor.
+    let first = b.get(i).copied().unwrap_or(0);
+    let neg = first == b'-';
+    i += usize::from(neg || first == b'+');
     let int_start = i;
-    while i < n {
-        let d = b[i].wrapping_sub(b'0');
-        if d > 9 {
-            break;
-        }
-        mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
-        i += 1;
-    }
+    let (mut mant, end) = digit_run(b, i, 0);
+    i = end;
     let mut digits = i - int_start;
     let mut frac = 0usize;
     if i < n && b[i] == b'.' {
-        i += 1;
-        let frac_start = i;
-        while i < n {
-            let d = b[i].wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
-            i += 1;
-        }
+        let frac_start = i + 1;
+        (mant, i) = digit_run(b, frac_start, mant);
         frac = i - frac_start;
         digits += frac;
     }
@@ -110,9 +88,51 @@ pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError
         } else {
             m / POW10[(-e10) as usize]
         };
-        return Ok((if neg { -v } else { v }, i));
+        // `v` is non-negative: setting the sign bit negates it (and gives -0.0 for "-0").
+        return Ok((f64::from_bits(v.to_bits() | (u64::from(neg) << 63)), i));
     }
     slow(b, start, i)
+}
+
+/// Powers of ten as integers, for appending up to eight digits to a mantissa.
+const POW10_U64: [u64; 9] = [1, 10, 100, 1000, 10_000, 100_000, 1_000_000, 10_000_000, 100_000_000];
+
+/// Appends the run of decimal digits starting at `i` to `mant` (wrapping past 19 digits, which
+/// the caller detects by counting). Reads eight bytes at a time (Lemire's SWAR digit parsing:
+/// find the digit bytes with carry-free byte arithmetic, then combine pairs, quads and octets
+/// with three multiplications), one byte at a time near the end of the input.
+#[inline(always)]
+fn digit_run(b: &[u8], mut i: usize, mut mant: u64) -> (u64, usize) {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    while let Some(Ok(chunk)) = b.get(i..i + 8).map(<[u8; 8]>::try_from) {
+        // Digit bytes become 0..=9; a byte x is a digit iff x < 10, i.e. x + 0x76 stays below 0x80.
+        let x = u64::from_le_bytes(chunk) ^ 0x3030_3030_3030_3030;
+        let non_digit = (((x & LOW7) + 0x7676_7676_7676_7676) | x) & HIGH;
+        let count = (non_digit.trailing_zeros() / 8) as usize;
+        if count == 0 {
+            return (mant, i);
+        }
+        // Keep the `count` leading digits, as the high (least significant in the sum) bytes.
+        let v = if count == 8 { x } else { x << (8 * (8 - count)) };
+        let v = (v & 0x0f0f_0f0f_0f0f_0f0f).wrapping_mul(2561) >> 8;
+        let v = (v & 0x00ff_00ff_00ff_00ff).wrapping_mul(6_553_601) >> 16;
+        let v = (v & 0x0000_ffff_0000_ffff).wrapping_mul(42_949_672_960_001) >> 32;
+        mant = mant.wrapping_mul(POW10_U64[count]).wrapping_add(v);
+        i += count;
+        if count < 8 {
+            return (mant, i);
+        }
+    }
+    while i < b.len() {
+        let d = b[i].wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    (mant, i)
 }
 
 #[cold]

@@ -9,7 +9,7 @@
 use glam::{DQuat, DVec3};
 
 use super::BvhOptions;
-use crate::euler::Axis;
+use crate::euler::{Axis, EulerOrder};
 use crate::number::{MAX_MAGNITUDE, number_error, parse_f64};
 use crate::text::{Cursor, is_blank, is_space, parse_usize, quote};
 use crate::units::{detect_unit_m, rest_extent};
@@ -23,6 +23,8 @@ struct JointPlan {
     num_rot: u8,
     pos: [(u8, u32); 3],
     num_pos: u8,
+    /// Set when the joint has all three rotation channels: the closed-form conversion.
+    order: Option<EulerOrder>,
     offset_m: DVec3,
 }
 
@@ -275,6 +277,7 @@ fn plans(skeleton: &Skeleton) -> Vec<JointPlan> {
                 num_rot: 0,
                 pos: [(0, 0); 3],
                 num_pos: 0,
+                order: None,
                 offset_m: j.offset,
             };
             for &ch in &j.channels {
@@ -292,6 +295,9 @@ fn plans(skeleton: &Skeleton) -> Vec<JointPlan> {
                     p.num_rot += 1;
                 }
                 col += 1;
+            }
+            if p.num_rot == 3 {
+                p.order = EulerOrder::from_axes([p.rot[0].0, p.rot[1].0, p.rot[2].0]);
             }
             p
         })
@@ -392,10 +398,15 @@ fn parse_frames(
             for &(axis, col) in &plan.pos[..plan.num_pos as usize] {
                 t[axis as usize] = vals[col as usize] * unit;
             }
-            let mut q = DQuat::IDENTITY;
-            for &(axis, col) in &plan.rot[..plan.num_rot as usize] {
-                q *= axis.rotation_deg(vals[col as usize]);
-            }
+            let q = match plan.order {
+                Some(order) => {
+                    let [(_, a), (_, b), (_, c)] = plan.rot;
+                    order.to_quat_deg(vals[a as usize], vals[b as usize], vals[c as usize])
+                }
+                None => plan.rot[..plan.num_rot as usize]
+                    .iter()
+                    .fold(DQuat::IDENTITY, |q, &(axis, col)| q * axis.rotation_deg(vals[col as usize])),
+            };
             rotations.push(q);
             translations.push(t);
         }
