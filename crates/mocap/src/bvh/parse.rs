@@ -90,6 +90,12 @@ pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, 
         ));
     }
 
+    if declared > 0 && skeleton.channel_count() == 0 {
+        return Err(c.error_at(
+            frames_at,
+            ParseErrorKind::Invalid("frames declared but the hierarchy has no channels".into()),
+        ));
+    }
     let mut warnings = Vec::new();
     let clip = parse_frames(
         &mut c,
@@ -213,7 +219,10 @@ fn open_joint(
 ) -> Result<(), ParseError> {
     let (at, mut name) = c.rest_of_line();
     let mut brace_on_name_line = false;
-    if let Some(n) = name.strip_suffix(b"{") {
+    // `JOINT Chest {` puts the brace on the name line; `Chest{` is a name (so names round-trip).
+    if let Some(n) = name.strip_suffix(b"{")
+        && n.last().is_none_or(|&b| is_blank(b))
+    {
         name = n.trim_ascii_end();
         brace_on_name_line = true;
     }
@@ -405,7 +414,9 @@ fn parse_frames(
                 }
                 None => plan.rot[..plan.num_rot as usize]
                     .iter()
-                    .fold(DQuat::IDENTITY, |q, &(axis, col)| q * axis.rotation_deg(vals[col as usize])),
+                    .fold(DQuat::IDENTITY, |q, &(axis, col)| {
+                        q * axis.rotation_deg(vals[col as usize])
+                    }),
             };
             rotations.push(q);
             translations.push(t);
