@@ -1,12 +1,82 @@
 //! `puppetry`: headless commands over the Puppetry libraries.
+//!
+//! A thin shell: argument handling here, one module per command, the work in the libraries.
+//! Every failure prints one line on stderr (`error: FILE:LINE:COLUMN: what`) and exits with 2.
 
-use clap::Parser;
+mod convert;
+mod inspect;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
 
 /// Physically simulated characters that follow motion capture.
 #[derive(Parser)]
 #[command(name = "puppetry", version, about)]
-struct Cli {}
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Summarise a motion file (BVH, ASF/AMC): format, joints, channels, frames, timing and the
+    /// standing height of the rest pose in metres.
+    Inspect {
+        /// The file: .bvh, .amc (with its skeleton) or .asf.
+        file: PathBuf,
+        /// The ASF skeleton of an AMC file (default: CMU naming, `05_02.amc` → `05.asf`).
+        #[arg(long)]
+        skeleton: Option<PathBuf>,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Convert BVH or ASF/AMC to BVH (in the source's units and rotation orders).
+    Convert {
+        /// The input: .bvh or .amc (with its skeleton).
+        input: PathBuf,
+        /// The ASF skeleton of an AMC input (default: CMU naming).
+        #[arg(long)]
+        skeleton: Option<PathBuf>,
+        /// The output file (.bvh). Written atomically; never the input itself.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Digits after the decimal point (default: shortest exact).
+        #[arg(long)]
+        decimals: Option<u8>,
+    },
+}
 
 fn main() {
-    let _cli = Cli::parse();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect {
+            file,
+            skeleton,
+            json,
+        } => inspect::run(&file, skeleton.as_deref(), json),
+        Command::Convert {
+            input,
+            skeleton,
+            output,
+            decimals,
+        } => convert::run(&input, skeleton.as_deref(), &output, decimals),
+    };
+    if let Err(e) = result {
+        // One line: the chain of causes, skipping a cause whose text its parent already shows
+        // (a load error displays its parse error after the file name), line breaks flattened.
+        let mut message = String::new();
+        for cause in e.chain() {
+            let text = cause.to_string();
+            if !message.contains(&text) {
+                if !message.is_empty() {
+                    message.push_str(": ");
+                }
+                message.push_str(&text);
+            }
+        }
+        eprintln!("error: {}", message.replace(['\n', '\r'], " "));
+        std::process::exit(2);
+    }
 }
