@@ -1,10 +1,10 @@
 //! MotionCurve acceptance over whole clips: exact at the samples, derivatives against finite
 //! differences, no sign flips, resampling at the clip's own rate reproduces it.
 //!
-//! [`check_clip`] holds every check and takes any [`Clip`]; the corpus loop (BVH, ASF/AMC) plugs
-//! in by calling it once per loaded clip. Until those readers land it runs on synthetic clips
-//! built to be hard: many joints, thousands of frames at 120 Hz, rotations near ±180°, a fast
-//! spin, and quaternion samples whose sign alternates frame to frame.
+//! [`check_clip`] holds every check and takes any [`Clip`]; it runs on every BVH and ASF/AMC clip
+//! of the corpus, and on synthetic clips built to be hard: many joints, thousands of frames at
+//! 120 Hz, rotations near ±180°, a fast spin, and quaternion samples whose sign alternates frame
+//! to frame.
 
 use glam::{DQuat, DVec3};
 use mocap::{Clip, CurveOptions, MotionCurve, Pose};
@@ -318,6 +318,38 @@ fn motion_curve_acceptance_on_synthetic_clips() {
         .collect();
     print_table(&rows);
     assert_eq!(rows.len(), 5);
+}
+
+#[test]
+fn motion_curve_acceptance_on_every_corpus_clip() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("motion_curve_acceptance_on_every_corpus_clip")
+    else {
+        return;
+    };
+    let mut files = Vec::new();
+    let mut stack = vec![dir.clone()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("corpus readable").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if matches!(p.extension().and_then(|x| x.to_str()), Some("bvh" | "amc")) {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    let rows: Vec<(String, ClipReport)> = files
+        .iter()
+        .map(|p| {
+            let name = p.strip_prefix(&dir).unwrap_or(p).display().to_string();
+            let loaded = mocap::load_any(p, None).unwrap_or_else(|e| panic!("{e}"));
+            let report = check_clip(&name, &loaded.animation.clip);
+            (name, report)
+        })
+        .collect();
+    print_table(&rows);
+    assert!(rows.len() >= 30, "the whole corpus: {} clips", rows.len());
 }
 
 #[test]
