@@ -1,0 +1,172 @@
+//! ABA — Featherstone (2008), Rigid Body Dynamics Algorithms, ch. 7 (articulated-body
+//! algorithm), with the hybrid-dynamics extension of ch. 9 (§9.2): joints marked kinematic
+//! follow a given acceleration and the others get theirs from their torques.
+//!
+//! The joint-space diagonal `armature` is added to each `D = Sᵀ U`; it is how implicit joint
+//! damping and stable PD enter (see `integrate.rs`).
+
+use crate::model::Model;
+use crate::spatial::{Force, Motion};
+use crate::workspace::Workspace;
+
+/// Forward (hybrid) dynamics. Reads from `ws` the current kinematics, `external_force`
+/// (world coordinates), `joint_force` (τ) and `armature`; writes `qacc` and, for joints
+/// with `kinematic[i]`, sets their acceleration to `kinematic_qacc` and the joint force
+/// realising it into `kinematic_force`.
+///
+/// `kinematic` has one flag per body (or is empty for plain ABA); `kinematic_qacc` has `nv`
+/// entries (or is empty).
+#[allow(non_snake_case)] // Book symbols: IA, pA, U, D, u, S.
+pub fn forward_dynamics(
+    model: &Model,
+    ws: &mut Workspace,
+    kinematic: &[bool],
+    kinematic_qacc: &[f64],
+) {
+    let bodies = model.bodies();
+    let nb = bodies.len();
+    // Pass 1: rigid-body inertias and bias forces (velocities come from kinematics).
+    for i in 1..nb {
+        let I = &model.inertias()[i];
+        let v = ws.body_velocity[i];
+        let f_ext = ws.world_from_body_x[i].inv_apply_force(ws.external_force[i]);
+        ws.articulated_inertia[i] = *I;
+        ws.bias_force[i] = v.cross_force(I.mul_motion(v)) - f_ext;
+    }
+    // Pass 2: articulated inertias, leaves to root.
+    for i in (1..nb).rev() {
+        let body = &bodies[i];
+        let (n, o, p) = (body.nv(), body.v_offset, body.parent.index());
+        let c = ws.bias_acceleration[i];
+        let mut IA = ws.articulated_inertia[i];
+        let mut pA = ws.bias_force[i];
+        if kinematic.get(i).copied().unwrap_or(false) {
+            // Prescribed motion: the body is rigidly driven, so its full inertia is passed on.
+            let mut a_j = c;
+            for k in 0..n {
+                a_j += body.joint.axis(k).scale(kinematic_qacc[o + k]);
+            }
+            pA += IA.mul_motion(a_j);
+        } else {
+            let mut D = [[0.0; 6]; 6];
+            for k in 0..n {
+                ws.u_cols[o + k] = IA.mul_motion(body.joint.axis(k));
+            }
+            for k in 0..n {
+                let S_k = body.joint.axis(k);
+                for l in 0..n {
+                    D[k][l] = S_k.dot(ws.u_cols[o + l]);
+                }
+                D[k][k] += ws.armature[o + k];
+                ws.u[o + k] = ws.joint_force[o + k] - S_k.dot(pA);
+            }
+            invert_spd(&mut D, n);
+            ws.d_inv[i] = D;
+            if p == 0 {
+                continue; // A root's articulated inertia is not needed by the world.
+            }
+            // IA − U D⁻¹ Uᵀ and pA + IA c + U D⁻¹ u (Featherstone eqs. 7.43–7.44).
+            let mut y = [0.0; 6];
+            for k in 0..n {
+                let mut w = Force::ZERO;
+                for l in 0..n {
+                    w += ws.u_cols[o + l].scale(D[k][l]);
+                    y[k] += D[k][l] * ws.u[o + l];
+                }
+                IA.sub_outer(ws.u_cols[o + k], w, 1.0);
+            }
+            pA += IA.mul_motion(c);
+            for k in 0..n {
+                pA += ws.u_cols[o + k].scale(y[k]);
+            }
+        }
+        if p != 0 {
+            let X = ws.parent_from_body[i];
+            let IA_p = X.apply_inertia(&IA);
+            ws.articulated_inertia[p] += IA_p;
+            let pA_p = X.apply_force(pA);
+            ws.bias_force[p] += pA_p;
+        }
+    }
+    // Pass 3: accelerations, root to leaves. The world accelerates at −g (gravity trick).
+    ws.body_acceleration[0] = Motion::new(glam::DVec3::ZERO, -model.gravity);
+    for i in 1..nb {
+        let body = &bodies[i];
+        let (n, o, p) = (body.nv(), body.v_offset, body.parent.index());
+        let mut a = ws.parent_from_body[i].inv_apply_motion(ws.body_acceleration[p])
+            + ws.bias_acceleration[i];
+        if kinematic.get(i).copied().unwrap_or(false) {
+            for k in 0..n {
+                ws.qacc[o + k] = kinematic_qacc[o + k];
+                a += body.joint.axis(k).scale(kinematic_qacc[o + k]);
+            }
+            let f = ws.articulated_inertia[i].mul_motion(a) + ws.bias_force[i];
+            for k in 0..n {
+                ws.kinematic_force[o + k] = body.joint.axis(k).dot(f);
+            }
+        } else {
+            let mut r = [0.0; 6];
+            for k in 0..n {
+                r[k] = ws.u[o + k]
+                    - ws.u_cols[o + k].linear.dot(a.linear)
+                    - ws.u_cols[o + k].angular.dot(a.angular);
+            }
+            let D_inv = &ws.d_inv[i];
+            for k in 0..n {
+                let qdd: f64 = (0..n).map(|l| D_inv[k][l] * r[l]).sum();
+                ws.qacc[o + k] = qdd;
+                ws.kinematic_force[o + k] = 0.0;
+            }
+            for k in 0..n {
+                a += body.joint.axis(k).scale(ws.qacc[o + k]);
+            }
+        }
+        ws.body_acceleration[i] = a;
+    }
+}
+
+/// Inverts the symmetric positive-definite top-left `n×n` block of `m` in place
+/// (Cholesky factorisation, then the inverse from the factor). `n ≤ 6`.
+pub(crate) fn invert_spd(m: &mut [[f64; 6]; 6], n: usize) {
+    if n == 1 {
+        m[0][0] = 1.0 / m[0][0];
+        return;
+    }
+    // m = L Lᵀ.
+    let mut l = [[0.0; 6]; 6];
+    for j in 0..n {
+        let mut d = m[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        debug_assert!(d > 0.0, "joint-space inertia block not positive definite");
+        let d = d.sqrt();
+        l[j][j] = d;
+        for i in j + 1..n {
+            let mut s = m[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s / d;
+        }
+    }
+    // L⁻¹ (lower triangular), then m⁻¹ = L⁻ᵀ L⁻¹.
+    let mut li = [[0.0; 6]; 6];
+    for i in 0..n {
+        li[i][i] = 1.0 / l[i][i];
+        for j in 0..i {
+            let mut s = 0.0;
+            for k in j..i {
+                s -= l[i][k] * li[k][j];
+            }
+            li[i][j] = s / l[i][i];
+        }
+    }
+    for i in 0..n {
+        for j in 0..=i {
+            let s: f64 = (i..n).map(|k| li[k][i] * li[k][j]).sum();
+            m[i][j] = s;
+            m[j][i] = s;
+        }
+    }
+}

@@ -1,0 +1,351 @@
+//! The world: a model, its state, the per-step inputs, and the step itself (semi-implicit
+//! Euler on the joint manifold).
+
+use glam::DVec3;
+
+use crate::aba;
+use crate::com;
+use crate::contact::{self, Contact};
+use crate::crba;
+use crate::kinematics;
+use crate::model::{BodyId, Model};
+use crate::pd::{self, DofStability, EXPLICIT_PD_OMEGA_DT_LIMIT, PdTargets};
+use crate::spatial::{Force, Motion, Transform};
+use crate::state::State;
+use crate::workspace::Workspace;
+
+/// Errors from setting world inputs.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum WorldError {
+    /// A body (joint) index is out of range.
+    #[error("body {0} does not exist")]
+    UnknownBody(usize),
+    /// A slice has the wrong length.
+    #[error("{what}: expected {expected} values, got {got}")]
+    BadLength {
+        /// Which input.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+    /// A value is not finite.
+    #[error("{0}: values must be finite")]
+    NotFinite(&'static str),
+}
+
+/// A simulated world: one [`Model`] (possibly several free-floating trees), its [`State`],
+/// derived data, and the inputs of the next step.
+#[derive(Clone, Debug)]
+pub struct World {
+    model: Model,
+    /// The integrated state. After changing it directly, call [`World::update_kinematics`].
+    pub state: State,
+    ws: Workspace,
+    tau: Vec<f64>,
+    applied: Vec<Force>,
+    pd: PdTargets,
+    kinematic: Vec<bool>,
+    kinematic_qacc: Vec<f64>,
+}
+
+impl World {
+    /// A world at the model's neutral state, with kinematics computed.
+    pub fn new(model: Model) -> Self {
+        let state = State::new(&model);
+        let ws = Workspace::new(&model);
+        let (nb, nv) = (model.body_count(), model.nv());
+        let mut w = Self {
+            tau: vec![0.0; nv],
+            applied: vec![Force::ZERO; nb],
+            pd: PdTargets::new(&model),
+            kinematic: vec![false; nb],
+            kinematic_qacc: vec![0.0; nv],
+            model,
+            state,
+            ws,
+        };
+        w.update_kinematics();
+        w
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Derived data of the last kinematics / step.
+    pub fn workspace(&self) -> &Workspace {
+        &self.ws
+    }
+
+    /// Advances the world by `dt` seconds (`dt > 0`). Allocates nothing.
+    ///
+    /// Order: contacts and their forces at the current state → joint forces (explicit `tau`,
+    /// stable PD, implicit damping) → hybrid ABA → `v += dt·a` → `q ⊕= dt·v` → kinematics of
+    /// the new state. One-step inputs (`tau`, applied forces, kinematic joints) are then cleared.
+    pub fn step(&mut self, dt: f64) {
+        debug_assert!(dt > 0.0 && dt.is_finite(), "step: dt must be positive");
+        let (model, ws, state) = (&self.model, &mut self.ws, &mut self.state);
+        if !ws.kinematics_valid {
+            kinematics::update(model, &state.q, &state.v, ws);
+        }
+        ws.external_force.copy_from_slice(&self.applied);
+        contact::update_contacts(model, ws, &state.anchors, dt);
+        core::mem::swap(&mut state.anchors.entries, &mut ws.next_anchors.entries);
+
+        ws.joint_force.copy_from_slice(&self.tau);
+        ws.armature.iter_mut().for_each(|a| *a = 0.0);
+        pd::add_servo_forces(
+            model,
+            &state.q,
+            &state.v,
+            &self.pd,
+            dt,
+            &mut ws.joint_force,
+            &mut ws.armature,
+        );
+        aba::forward_dynamics(model, ws, &self.kinematic, &self.kinematic_qacc);
+
+        for (v, a) in state.v.iter_mut().zip(&ws.qacc) {
+            *v += dt * a;
+        }
+        kinematics::integrate_positions(model, &mut state.q, &state.v, dt);
+        state.t += dt;
+
+        self.tau.iter_mut().for_each(|x| *x = 0.0);
+        self.applied.iter_mut().for_each(|f| *f = Force::ZERO);
+        self.kinematic.iter_mut().for_each(|k| *k = false);
+        kinematics::update(model, &state.q, &state.v, ws);
+    }
+
+    /// Recomputes poses and velocities from the state (after editing `state` directly).
+    pub fn update_kinematics(&mut self) {
+        kinematics::update(&self.model, &self.state.q, &self.state.v, &mut self.ws);
+    }
+
+    /// Sets the configuration `q` (`nq`; quaternions are normalised) and recomputes the
+    /// kinematics, without stepping. Velocities are kept.
+    pub fn set_q(&mut self, q: &[f64]) -> Result<(), WorldError> {
+        check_len("q", self.model.nq(), q)?;
+        self.state.q.copy_from_slice(q);
+        normalize_quaternions(&self.model, &mut self.state.q);
+        self.update_kinematics();
+        Ok(())
+    }
+
+    /// Sets the velocities `v` (`nv`) and recomputes the kinematics.
+    pub fn set_v(&mut self, v: &[f64]) -> Result<(), WorldError> {
+        check_len("v", self.model.nv(), v)?;
+        self.state.v.copy_from_slice(v);
+        self.update_kinematics();
+        Ok(())
+    }
+
+    /// Explicit joint forces for the next step (`nv`, N·m or N), cleared after it.
+    pub fn tau_mut(&mut self) -> &mut [f64] {
+        &mut self.tau
+    }
+
+    /// Applies `force` (N, world frame) at `point_in_world` (m) on `body` for the next step.
+    pub fn apply_force(
+        &mut self,
+        body: BodyId,
+        point_in_world: DVec3,
+        force: DVec3,
+    ) -> Result<(), WorldError> {
+        self.check_body(body)?;
+        if !(point_in_world.is_finite() && force.is_finite()) {
+            return Err(WorldError::NotFinite("apply_force"));
+        }
+        self.applied[body.index()] += Force::at_point(force, point_in_world);
+        Ok(())
+    }
+
+    /// Applies a pure torque (N·m, world frame) on `body` for the next step.
+    pub fn apply_torque(&mut self, body: BodyId, torque: DVec3) -> Result<(), WorldError> {
+        self.check_body(body)?;
+        if !torque.is_finite() {
+            return Err(WorldError::NotFinite("apply_torque"));
+        }
+        self.applied[body.index()] += Force::new(torque, DVec3::ZERO);
+        Ok(())
+    }
+
+    /// PD targets and gains (persist between steps).
+    pub fn pd(&self) -> &PdTargets {
+        &self.pd
+    }
+
+    /// Mutable PD targets and gains (persist between steps).
+    pub fn pd_mut(&mut self) -> &mut PdTargets {
+        &mut self.pd
+    }
+
+    /// Sets the PD servo of one joint: target positions (its `nq`), target velocities (its
+    /// `nv`), and the same `kp`, `kd` for each of its degrees of freedom.
+    pub fn set_pd(
+        &mut self,
+        joint: BodyId,
+        q_target: &[f64],
+        v_target: &[f64],
+        kp: f64,
+        kd: f64,
+    ) -> Result<(), WorldError> {
+        self.check_body(joint)?;
+        let b = self.model.body(joint);
+        check_len("q_target", b.nq(), q_target)?;
+        check_len("v_target", b.nv(), v_target)?;
+        if !(kp.is_finite() && kd.is_finite()) {
+            return Err(WorldError::NotFinite("set_pd gains"));
+        }
+        let (oq, ov, nv) = (b.q_offset, b.v_offset, b.nv());
+        self.pd.q_target[oq..oq + b.nq()].copy_from_slice(q_target);
+        self.pd.v_target[ov..ov + nv].copy_from_slice(v_target);
+        self.pd.kp[ov..ov + nv].iter_mut().for_each(|x| *x = kp);
+        self.pd.kd[ov..ov + nv].iter_mut().for_each(|x| *x = kd);
+        Ok(())
+    }
+
+    /// Makes `joint` kinematic for the next step: its acceleration is `qacc` (its `nv`) instead
+    /// of following from forces (hybrid dynamics). The force it took is readable afterwards in
+    /// `workspace().kinematic_force`.
+    pub fn set_kinematic(&mut self, joint: BodyId, qacc: &[f64]) -> Result<(), WorldError> {
+        self.check_body(joint)?;
+        let b = self.model.body(joint);
+        check_len("qacc", b.nv(), qacc)?;
+        if qacc.iter().any(|x| !x.is_finite()) {
+            return Err(WorldError::NotFinite("set_kinematic"));
+        }
+        self.kinematic_qacc[b.v_offset..b.v_offset + b.nv()].copy_from_slice(qacc);
+        self.kinematic[joint.index()] = true;
+        Ok(())
+    }
+
+    /// Contacts of the last step, with the forces they applied.
+    pub fn contacts(&self) -> &[Contact] {
+        &self.ws.contacts
+    }
+
+    /// Pose of body `i`.
+    pub fn world_from_body(&self, i: BodyId) -> Transform {
+        self.ws.world_from_body[i.index()]
+    }
+
+    /// Spatial velocity of body `i` in body coordinates (angular rad/s, linear m/s of the body
+    /// origin).
+    pub fn body_velocity(&self, i: BodyId) -> Motion {
+        self.ws.body_velocity[i.index()]
+    }
+
+    /// World-frame velocity (m/s) of the point `point_in_world` moving with body `i`.
+    pub fn point_velocity(&self, i: BodyId, point_in_world: DVec3) -> DVec3 {
+        let k = i.index();
+        self.ws.world_from_body_x[k]
+            .apply_motion(self.ws.body_velocity[k])
+            .point_velocity(point_in_world)
+    }
+
+    /// Joint accelerations of the last step, `nv`.
+    pub fn qacc(&self) -> &[f64] {
+        &self.ws.qacc
+    }
+
+    /// Centre of mass, world frame, m.
+    pub fn com(&self) -> DVec3 {
+        com::center_of_mass(&self.model, &self.ws)
+    }
+
+    /// Velocity of the centre of mass, world frame, m/s.
+    pub fn com_velocity(&self) -> DVec3 {
+        com::center_of_mass_velocity(&self.model, &self.ws)
+    }
+
+    /// Kinetic plus gravitational potential energy, J (potential zero at the world origin).
+    pub fn energy(&self) -> f64 {
+        com::kinetic_energy(&self.model, &self.ws) + com::potential_energy(&self.model, &self.ws)
+    }
+
+    /// Total spatial momentum, world frame about the world origin.
+    pub fn momentum(&self) -> Force {
+        com::momentum(&self.model, &self.ws)
+    }
+
+    /// FNV-1a hash of the state (see [`State::hash`]).
+    pub fn state_hash(&self) -> u64 {
+        self.state.hash()
+    }
+
+    /// Joint-space inertia matrix at the current pose, row-major `nv × nv` (allocates).
+    pub fn mass_matrix(&mut self) -> Vec<f64> {
+        let nv = self.model.nv();
+        let mut m = vec![0.0; nv * nv];
+        crba::mass_matrix(&self.model, &mut self.ws, &mut m);
+        m
+    }
+
+    /// ω·dt of every servoed degree of freedom at the current pose for step `dt`, with
+    /// `ω = sqrt(kp / M_kk)` (the joint-space inertia diagonal) and the current PD gains.
+    /// Allocates; meant for tools, not the step loop.
+    pub fn stability_report(&mut self, dt: f64) -> Vec<DofStability> {
+        let nv = self.model.nv();
+        let m = self.mass_matrix();
+        let mut out = Vec::new();
+        for (i, b) in self.model.bodies().iter().enumerate().skip(1) {
+            for dof in b.v_offset..b.v_offset + b.nv() {
+                let kp = self.pd.kp[dof];
+                if kp == 0.0 {
+                    continue;
+                }
+                let inertia = m[dof * nv + dof];
+                let omega = (kp / inertia).sqrt();
+                let omega_dt = omega * dt;
+                out.push(DofStability {
+                    joint: BodyId(i as u32),
+                    dof,
+                    inertia,
+                    omega,
+                    omega_dt,
+                    flagged: omega_dt > EXPLICIT_PD_OMEGA_DT_LIMIT,
+                });
+            }
+        }
+        out
+    }
+
+    fn check_body(&self, b: BodyId) -> Result<(), WorldError> {
+        if b.index() >= self.model.body_count() {
+            return Err(WorldError::UnknownBody(b.index()));
+        }
+        Ok(())
+    }
+}
+
+fn check_len(what: &'static str, expected: usize, x: &[f64]) -> Result<(), WorldError> {
+    if x.len() != expected {
+        return Err(WorldError::BadLength {
+            what,
+            expected,
+            got: x.len(),
+        });
+    }
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err(WorldError::NotFinite(what));
+    }
+    Ok(())
+}
+
+/// Normalises every joint quaternion in `q`.
+pub fn normalize_quaternions(model: &Model, q: &mut [f64]) {
+    use crate::model::JointKind;
+    for b in &model.bodies()[1..] {
+        let at = match b.joint {
+            JointKind::Free => b.q_offset + 3,
+            JointKind::Ball => b.q_offset,
+            _ => continue,
+        };
+        let r = kinematics::read_quat(q, at);
+        kinematics::write_quat(q, at, r);
+    }
+}

@@ -1,0 +1,26 @@
+//! Same inputs, same bits.
+
+use sim_core::scenes;
+
+/// Pinned FNV-1a state hash after 500 steps of the dropped ragdoll.
+const GOLDEN_HASH: u64 = 0x654a_e565_3346_d0b8;
+
+fn run() -> u64 {
+    let scene = scenes::ragdoll(0.3).unwrap();
+    let mut world = scene.world();
+    for _ in 0..500 {
+        world.step(1e-3);
+    }
+    world.state_hash()
+}
+
+#[test]
+fn state_hash_is_reproducible_and_pinned() {
+    let h = run();
+    assert_eq!(h, run(), "two identical runs differ");
+    assert_eq!(
+        h, GOLDEN_HASH,
+        "state hash changed: {h:#018x}. If the change in dynamics is intended, set GOLDEN_HASH in \
+         crates/sim-core/tests/it/determinism.rs to {h:#018x} and say why in the commit message."
+    );
+}
