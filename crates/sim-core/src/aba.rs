@@ -29,9 +29,12 @@ pub fn forward_dynamics(
     for i in 1..nb {
         let I = &model.inertias()[i];
         let v = ws.body_velocity[i];
-        let f_ext = ws.world_from_body_x[i].inv_apply_force(ws.external_force[i]);
         ws.articulated_inertia[i] = *I;
-        ws.bias_force[i] = v.cross_force(I.mul_motion(v)) - f_ext;
+        ws.bias_force[i] = v.cross_force(I.mul_motion(v));
+        if ws.external_force[i] != Force::ZERO {
+            let f_ext = ws.world_from_body_x[i].inv_apply_force(ws.external_force[i]);
+            ws.bias_force[i] -= f_ext;
+        }
     }
     // Pass 2: articulated inertias, leaves to root.
     for i in (1..nb).rev() {
@@ -50,7 +53,7 @@ pub fn forward_dynamics(
         } else {
             let mut D = [[0.0; 6]; 6];
             for k in 0..n {
-                ws.u_cols[o + k] = IA.mul_motion(body.joint.axis(k));
+                ws.u_cols[o + k] = IA.mul_axis(body.joint.axis(k));
             }
             for k in 0..n {
                 let S_k = body.joint.axis(k);

@@ -93,18 +93,28 @@ pub fn update_contacts(model: &Model, ws: &mut Workspace, anchors: &ContactAncho
     let shapes = model.shapes();
     let mut cursor = 0;
     let prev = &anchors.entries;
+    let mut touches = Touches {
+        items: [Touch::default(); 16],
+        len: 0,
+    };
     for (pair_index, pair) in model.pairs().iter().enumerate() {
         let (sa, sb) = (&shapes[pair.a as usize], &shapes[pair.b as usize]);
         let pose_a = ws.world_from_body[sa.body.index()] * sa.body_from_shape;
         let pose_b = ws.world_from_body[sb.body.index()] * sb.body_from_shape;
-        let reach = sa.kind.bounding_radius() + sb.kind.bounding_radius();
-        if (pose_a.translation - pose_b.translation).length_squared() > reach * reach {
-            continue;
+        // Broadphase: bounding spheres, or the bounding sphere's height above a plane.
+        let radius_a = sa.kind.bounding_radius();
+        if sb.kind == ShapeKind::Plane {
+            let n = pose_b.rotation * DVec3::Y;
+            if (pose_a.translation - pose_b.translation).dot(n) > radius_a {
+                continue;
+            }
+        } else {
+            let reach = radius_a + sb.kind.bounding_radius();
+            if (pose_a.translation - pose_b.translation).length_squared() > reach * reach {
+                continue;
+            }
         }
-        let mut touches = Touches {
-            items: [Touch::default(); 16],
-            len: 0,
-        };
+        touches.len = 0;
         collide(&sa.kind, &pose_a, &sb.kind, &pose_b, &mut touches);
         for t in &touches.items[..touches.len] {
             let key = ContactKey {
@@ -126,6 +136,9 @@ pub fn update_contacts(model: &Model, ws: &mut Workspace, anchors: &ContactAncho
                 DVec3::ZERO
             };
             let vel = |i: usize| {
+                if i == 0 {
+                    return DVec3::ZERO; // The world does not move.
+                }
                 ws.world_from_body_x[i]
                     .apply_motion(ws.body_velocity[i])
                     .point_velocity(t.point)

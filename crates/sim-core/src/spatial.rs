@@ -219,7 +219,26 @@ impl SpatialInertia {
     pub fn mul_motion(&self, m: Motion) -> Force {
         Force {
             angular: self.ang_ang * m.angular + self.ang_lin * m.linear,
-            linear: self.ang_lin.transpose() * m.angular + self.lin_lin * m.linear,
+            linear: transpose_mul(&self.ang_lin, m.angular) + self.lin_lin * m.linear,
+        }
+    }
+
+    /// `self · m` for a motion with zero linear part (a rotation axis), at half the cost.
+    #[inline]
+    pub fn mul_angular(&self, angular: DVec3) -> Force {
+        Force {
+            angular: self.ang_ang * angular,
+            linear: transpose_mul(&self.ang_lin, angular),
+        }
+    }
+
+    /// `self · s`, taking the cheaper path when `s` is a pure rotation (joint axes usually are).
+    #[inline]
+    pub fn mul_axis(&self, s: Motion) -> Force {
+        if s.linear == DVec3::ZERO {
+            self.mul_angular(s.angular)
+        } else {
+            self.mul_motion(s)
         }
     }
 
@@ -240,6 +259,12 @@ impl core::ops::AddAssign for SpatialInertia {
         self.ang_lin += o.ang_lin;
         self.lin_lin += o.lin_lin;
     }
+}
+
+/// `mᵀ v` without forming the transpose.
+#[inline]
+pub fn transpose_mul(m: &DMat3, v: DVec3) -> DVec3 {
+    DVec3::new(m.x_axis.dot(v), m.y_axis.dot(v), m.z_axis.dot(v))
 }
 
 /// Outer product `a bᵀ`.
