@@ -192,7 +192,7 @@ pub const HUMANOID_PELVIS_HEIGHT: f64 = 0.98;
 /// [3]) → hand (wrist hinge about X [1]), left then right; pelvis → thigh (hip ball [3]) →
 /// shin (knee hinge about X [1]) → foot (ankle ball [3]), left then right.
 /// 6 + 3 + 3 + 2·7 + 2·7 = 40. Capsules for limbs and trunk, a sphere head and hands, box
-/// feet. Every joint has `damping` (N·m·s/rad) of passive damping.
+/// feet. Every joint but the free root has `damping` (N·m·s/rad) of passive damping.
 pub fn add_humanoid(
     b: &mut ModelBuilder,
     prefix: &str,
@@ -347,7 +347,12 @@ pub fn add_humanoid(
             mass: p.mass,
             com: p.shape_at,
             inertia: rotated(local, p.shape_rot),
-            damping,
+            // The free root gets none: damping it would be drag against the world.
+            damping: if p.joint == JointKind::Free {
+                0.0
+            } else {
+                damping
+            },
         })?;
         b.add_shape(ShapeDef::new(body, p.shape).at(Transform::new(p.shape_rot, p.shape_at)))?;
         ids.push(body);
