@@ -27,6 +27,7 @@
 //! | [`aba`] | forward dynamics, hybrid (kinematic joints) |
 //! | [`jacobian`] | point, body and centre-of-mass Jacobians |
 //! | [`com`] | centre of mass, momentum, energy |
+//! | [`momentum`] | optional discrete momentum balance for free-floating trees |
 //! | [`pd`] | stable PD servos, implicit damping, stability report |
 //! | [`contact`] | penalty contact with anchored friction |
 //! | [`world`] | `World`: inputs, `step`, queries |
@@ -52,6 +53,7 @@ pub mod jacobian;
 pub mod kinematics;
 pub mod mjcf;
 pub mod model;
+pub mod momentum;
 pub mod pd;
 pub mod rnea;
 pub mod scenes;

@@ -58,6 +58,10 @@ pub struct Workspace {
     /// `nv`: joint force that realises the prescribed acceleration of kinematic joints (zero
     /// elsewhere), N·m or N.
     pub kinematic_force: Vec<f64>,
+    // --- momentum.rs ---
+    /// `nb`: momentum target of each free-floating tree, at its root's index (world
+    /// coordinates about the origin).
+    pub momentum_target: Vec<Force>,
     // --- rnea.rs / crba.rs (analysis passes, not used by the step) ---
     /// `nb`: body forces of RNEA, or composite inertias' products in CRBA.
     pub body_force: Vec<Force>,
@@ -92,6 +96,7 @@ impl Workspace {
             body_acceleration: vec![Motion::ZERO; nb],
             qacc: vec![0.0; nv],
             kinematic_force: vec![0.0; nv],
+            momentum_target: vec![Force::ZERO; nb],
             body_force: vec![Force::ZERO; nb],
             composite_inertia: vec![SpatialInertia::ZERO; nb],
         }

@@ -9,6 +9,7 @@ use crate::contact::{self, Contact};
 use crate::crba;
 use crate::kinematics;
 use crate::model::{BodyId, Model};
+use crate::momentum;
 use crate::pd::{self, DofStability, EXPLICIT_PD_OMEGA_DT_LIMIT, PdTargets};
 use crate::spatial::{Force, Motion, Transform};
 use crate::state::State;
@@ -48,6 +49,7 @@ pub struct World {
     pd: PdTargets,
     kinematic: Vec<bool>,
     kinematic_qacc: Vec<f64>,
+    momentum_projection: bool,
 }
 
 impl World {
@@ -62,6 +64,7 @@ impl World {
             pd: PdTargets::new(&model),
             kinematic: vec![false; nb],
             kinematic_qacc: vec![0.0; nv],
+            momentum_projection: false,
             model,
             state,
             ws,
@@ -111,13 +114,26 @@ impl World {
         for (v, a) in state.v.iter_mut().zip(&ws.qacc) {
             *v += dt * a;
         }
+        if self.momentum_projection {
+            momentum::record_targets(model, ws, &self.kinematic, dt);
+        }
         kinematics::integrate_positions(model, &mut state.q, &state.v, dt);
         state.t += dt;
 
+        kinematics::update(model, &state.q, &state.v, ws);
+        if self.momentum_projection {
+            momentum::project(model, ws, &self.kinematic, &mut state.v);
+            kinematics::update_velocities(model, &state.v, ws);
+        }
         self.tau.iter_mut().for_each(|x| *x = 0.0);
         self.applied.iter_mut().for_each(|f| *f = Force::ZERO);
         self.kinematic.iter_mut().for_each(|k| *k = false);
-        kinematics::update(model, &state.q, &state.v, ws);
+    }
+
+    /// Turns the discrete momentum balance of free-floating trees on or off (off by default;
+    /// see [`crate::momentum`]). It costs about one composite-inertia pass per step.
+    pub fn set_momentum_projection(&mut self, on: bool) {
+        self.momentum_projection = on;
     }
 
     /// Recomputes poses and velocities from the state (after editing `state` directly).

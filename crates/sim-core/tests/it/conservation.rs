@@ -116,22 +116,29 @@ fn free_tree_momentum_rate_is_zero() {
     assert!(worst < 1e-9, "{worst:e}");
 }
 
-/// Momentum of a tumbling tree over a simulated second. Semi-implicit Euler in joint
-/// coordinates is first order, so the stepped momentum is conserved to O(dt), not to round-off;
-/// the tolerance states that bound at dt = 1e-4.
+/// Momentum of a tumbling tree over a simulated second at 1 kHz: with the discrete momentum
+/// balance on, conserved to round-off; without it, semi-implicit Euler in joint coordinates is
+/// first order and the drift is O(dt) (the bound below only documents that).
 #[test]
 fn free_tree_momentum_over_a_second() {
-    let mut world = tumbling_tree();
-    let h0 = world.momentum();
-    let dt = 1e-4;
-    let mut worst: f64 = 0.0;
-    for _ in 0..10_000 {
-        world.step(dt);
-        let h = world.momentum();
-        let d = (h.angular - h0.angular).length() / h0.angular.length()
-            + (h.linear - h0.linear).length() / h0.linear.length();
-        worst = worst.max(d);
+    for (projection, bound) in [(true, MOMENTUM_DRIFT), (false, 5e-2)] {
+        let mut world = tumbling_tree();
+        world.set_momentum_projection(projection);
+        let h0 = world.momentum();
+        let mut worst: f64 = 0.0;
+        for _ in 0..1000 {
+            world.step(1e-3);
+            let h = world.momentum();
+            let d = ((h.angular - h0.angular).length() / h0.angular.length())
+                .max((h.linear - h0.linear).length() / h0.linear.length());
+            worst = worst.max(d);
+        }
+        println!(
+            "momentum projection {projection}: relative momentum drift over 1 s at 1 kHz {worst:e}"
+        );
+        assert!(worst < bound, "{worst:e}");
     }
-    println!("stepped momentum drift over 1 s at dt = 1e-4: {worst:e}");
-    assert!(worst < 1e-2, "{worst:e}");
 }
+
+/// Relative change of linear and angular momentum in free flight, with the projection on.
+const MOMENTUM_DRIFT: f64 = 1e-9;

@@ -22,13 +22,14 @@ fn max_speed(world: &World) -> f64 {
 /// Drops the ragdoll (passive damping `scenes::RAGDOLL_DAMPING` = 1 N·m·s/rad at every joint
 /// but the free root) with its pelvis at `height` and orientation `tilt`, at dt = 1 ms;
 /// returns the largest body speed over t ∈ [2.9, 3.0] s and over t ∈ [3.9, 4.0] s.
-fn drop(tilt: DQuat, height: f64) -> (f64, f64) {
+fn drop(tilt: DQuat, height: f64, momentum_projection: bool) -> (f64, f64) {
     let scene = scenes::ragdoll(1.0).unwrap();
     let mut q = scene.q0.clone();
     q[1] = height;
     q[3..7].copy_from_slice(&[tilt.w, tilt.x, tilt.y, tilt.z]);
     let mut world = scene.world();
     world.set_q(&q).unwrap();
+    world.set_momentum_projection(momentum_projection);
     let (mut at3, mut at4) = (0.0f64, 0.0f64);
     for step in 0..4000 {
         world.step(1e-3);
@@ -50,20 +51,17 @@ fn drop(tilt: DQuat, height: f64) -> (f64, f64) {
 fn dropped_ragdoll_comes_to_rest() {
     // Feet first, leaning 0.2 rad forward (a perfectly upright drop balances for a while before
     // it topples), and flat on its back. Both dropped from 1 m (lowest point 1 m above ground).
+    // The third case repeats the first with the discrete momentum balance on.
+    let lean = DQuat::from_rotation_x(0.2);
+    let back = DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2);
+    let standing = scenes::HUMANOID_PELVIS_HEIGHT + 1.0;
     let cases = [
-        (
-            "leaning",
-            DQuat::from_rotation_x(0.2),
-            scenes::HUMANOID_PELVIS_HEIGHT + 1.0,
-        ),
-        (
-            "on its back",
-            DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2),
-            1.15,
-        ),
+        ("leaning", lean, standing, false),
+        ("on its back", back, 1.15, false),
+        ("leaning, momentum projection", lean, standing, true),
     ];
-    for (name, tilt, height) in cases {
-        let (at3, at4) = drop(tilt, height);
+    for (name, tilt, height, projection) in cases {
+        let (at3, at4) = drop(tilt, height, projection);
         println!(
             "ragdoll {name}: max body speed {at3:.1e} m/s at 2.9–3 s, {at4:.1e} m/s at 3.9–4 s"
         );
