@@ -47,16 +47,16 @@ pub fn forward_dynamics(
             // Prescribed motion: the body is rigidly driven, so its full inertia is passed on.
             let mut a_j = c;
             for k in 0..n {
-                a_j += body.joint.axis(k).scale(kinematic_qacc[o + k]);
+                a_j += model.axes()[o + k].scale(kinematic_qacc[o + k]);
             }
             pA += IA.mul_motion(a_j);
         } else {
             let mut D = [[0.0; 6]; 6];
             for k in 0..n {
-                ws.u_cols[o + k] = IA.mul_axis(body.joint.axis(k));
+                ws.u_cols[o + k] = IA.mul_axis(model.axes()[o + k]);
             }
             for k in 0..n {
-                let S_k = body.joint.axis(k);
+                let S_k = model.axes()[o + k];
                 for l in 0..n {
                     D[k][l] = S_k.dot(ws.u_cols[o + l]);
                 }
@@ -101,11 +101,11 @@ pub fn forward_dynamics(
         if kinematic.get(i).copied().unwrap_or(false) {
             for k in 0..n {
                 ws.qacc[o + k] = kinematic_qacc[o + k];
-                a += body.joint.axis(k).scale(kinematic_qacc[o + k]);
+                a += model.axes()[o + k].scale(kinematic_qacc[o + k]);
             }
             let f = ws.articulated_inertia[i].mul_motion(a) + ws.bias_force[i];
             for k in 0..n {
-                ws.kinematic_force[o + k] = body.joint.axis(k).dot(f);
+                ws.kinematic_force[o + k] = model.axes()[o + k].dot(f);
             }
         } else {
             let mut r = [0.0; 6];
@@ -121,7 +121,7 @@ pub fn forward_dynamics(
                 ws.kinematic_force[o + k] = 0.0;
             }
             for k in 0..n {
-                a += body.joint.axis(k).scale(ws.qacc[o + k]);
+                a += model.axes()[o + k].scale(ws.qacc[o + k]);
             }
         }
         ws.body_acceleration[i] = a;
@@ -131,9 +131,32 @@ pub fn forward_dynamics(
 /// Inverts the symmetric positive-definite top-left `n×n` block of `m` in place
 /// (Cholesky factorisation, then the inverse from the factor). `n ≤ 6`.
 pub(crate) fn invert_spd(m: &mut [[f64; 6]; 6], n: usize) {
-    if n == 1 {
-        m[0][0] = 1.0 / m[0][0];
-        return;
+    match n {
+        0 => return,
+        1 => {
+            m[0][0] = 1.0 / m[0][0];
+            return;
+        }
+        3 => {
+            // Ball joints: the closed-form (cofactor) inverse is cheaper than Cholesky.
+            let a = glam::DMat3::from_cols_array_2d(&[
+                [m[0][0], m[1][0], m[2][0]],
+                [m[0][1], m[1][1], m[2][1]],
+                [m[0][2], m[1][2], m[2][2]],
+            ]);
+            debug_assert!(
+                a.determinant() > 0.0,
+                "joint-space inertia block not positive definite"
+            );
+            let inv = a.inverse().to_cols_array_2d();
+            for (i, col) in inv.iter().enumerate() {
+                for (j, x) in col.iter().enumerate() {
+                    m[j][i] = *x;
+                }
+            }
+            return;
+        }
+        _ => {}
     }
     // m = L Lᵀ.
     let mut l = [[0.0; 6]; 6];

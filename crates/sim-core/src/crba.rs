@@ -23,13 +23,13 @@ pub fn mass_matrix(model: &Model, ws: &mut Workspace, mass_matrix: &mut [f64]) {
         for k in 0..body.nv() {
             let row = body.v_offset + k;
             // F = Ic S_k, carried up the tree; each ancestor joint j gets S_jᵀ F.
-            let mut f = ws.composite_inertia[i].mul_motion(body.joint.axis(k));
+            let mut f = ws.composite_inertia[i].mul_motion(model.axes()[row]);
             let mut j = i;
             loop {
                 let bj = &bodies[j];
                 for l in 0..bj.nv() {
                     let col = bj.v_offset + l;
-                    let m = bj.joint.axis(l).dot(f);
+                    let m = model.axes()[col].dot(f);
                     mass_matrix[row * nv + col] = m;
                     mass_matrix[col * nv + row] = m;
                 }

@@ -22,7 +22,7 @@ fn for_each_ancestor_column(
         for k in 0..b.nv() {
             f(
                 b.v_offset + k,
-                ws.world_from_body_x[j].apply_motion(b.joint.axis(k)),
+                ws.world_from_body_x[j].apply_motion(model.axes()[b.v_offset + k]),
             );
         }
         j = b.parent.index();

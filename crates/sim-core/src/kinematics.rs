@@ -50,7 +50,8 @@ pub fn update_poses(model: &Model, q: &[f64], ws: &mut Workspace) {
 /// `c_J = 0`).
 pub fn update_velocities(model: &Model, v: &[f64], ws: &mut Workspace) {
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
-        let vj = joint_velocity(&body.joint, &v[body.v_offset..body.v_offset + body.nv()]);
+        let o = body.v_offset;
+        let vj = joint_velocity(&model.axes()[o..o + body.nv()], &v[o..o + body.nv()]);
         let vi =
             ws.parent_from_body[i].inv_apply_motion(ws.body_velocity[body.parent.index()]) + vj;
         ws.body_velocity[i] = vi;
@@ -58,12 +59,12 @@ pub fn update_velocities(model: &Model, v: &[f64], ws: &mut Workspace) {
     }
 }
 
-/// `S q̇` for one joint, body coordinates.
+/// `S q̇` for one joint (its motion-subspace columns `axes` and rates `qd`), body coordinates.
 #[inline]
-pub fn joint_velocity(kind: &JointKind, qd: &[f64]) -> Motion {
+pub fn joint_velocity(axes: &[Motion], qd: &[f64]) -> Motion {
     let mut m = Motion::ZERO;
-    for (k, x) in qd.iter().enumerate() {
-        m += kind.axis(k).scale(*x);
+    for (s, x) in axes.iter().zip(qd) {
+        m += s.scale(*x);
     }
     m
 }

@@ -293,6 +293,7 @@ pub struct ShapePair {
 pub struct Model {
     bodies: Vec<Body>,
     inertias: Vec<SpatialInertia>,
+    axes: Vec<Motion>,
     shapes: Vec<Shape>,
     pairs: Vec<ShapePair>,
     nq: usize,
@@ -330,6 +331,13 @@ impl Model {
     /// Spatial inertia of each body about its origin, body coordinates.
     pub fn inertias(&self) -> &[SpatialInertia] {
         &self.inertias
+    }
+
+    /// Motion-subspace columns of every degree of freedom (`nv`), body coordinates:
+    /// `axes()[v_offset + k]` is column `k` of body's `S`.
+    #[inline]
+    pub fn axes(&self) -> &[Motion] {
+        &self.axes
     }
 
     /// All shapes.
@@ -560,6 +568,11 @@ impl ModelBuilder {
         }
         let mut model = Model {
             inertias: self.bodies.iter().map(Body::spatial_inertia).collect(),
+            axes: self
+                .bodies
+                .iter()
+                .flat_map(|b| (0..b.nv()).map(|k| b.joint.axis(k)))
+                .collect(),
             bodies: self.bodies.clone(),
             shapes: self.shapes.clone(),
             pairs: Vec::new(),

@@ -19,7 +19,7 @@ pub fn inverse_dynamics(model: &Model, ws: &mut Workspace, qacc: &[f64], tau: &m
             .inv_apply_motion(ws.body_acceleration[body.parent.index()])
             + ws.bias_acceleration[i];
         for k in 0..body.nv() {
-            a += body.joint.axis(k).scale(qacc[o + k]);
+            a += model.axes()[o + k].scale(qacc[o + k]);
         }
         ws.body_acceleration[i] = a;
         let inertia = &model.inertias()[i];
@@ -30,7 +30,7 @@ pub fn inverse_dynamics(model: &Model, ws: &mut Workspace, qacc: &[f64], tau: &m
         let body = &bodies[i];
         let f = ws.body_force[i];
         for k in 0..body.nv() {
-            tau[body.v_offset + k] = body.joint.axis(k).dot(f);
+            tau[body.v_offset + k] = model.axes()[body.v_offset + k].dot(f);
         }
         let p = body.parent.index();
         if p != 0 {
