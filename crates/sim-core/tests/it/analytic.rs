@@ -51,20 +51,28 @@ fn ball_rests_at_spring_penetration() {
 }
 
 /// Puts the box on a slope of `deg` degrees for 2 s; returns the distance moved over the
-/// whole run and over the second second.
-fn slide(deg: f64, friction: f64) -> (f64, f64) {
+/// whole run, over the second second, and the mean acceleration along the slope over the
+/// second second (m/s², downhill positive).
+fn slide(deg: f64, friction: f64) -> (f64, f64, f64) {
     let scene = scenes::box_on_slope(deg.to_radians(), friction).unwrap();
     let mut world = scene.world();
-    let start = world.world_from_body(BodyId(1)).translation;
-    let mut middle = start;
+    let box_id = BodyId(1);
+    let start = world.world_from_body(box_id).translation;
+    let (mut middle, mut v_middle) = (start, 0.0);
     for step in 0..2000 {
         if step == 1000 {
-            middle = world.world_from_body(BodyId(1)).translation;
+            middle = world.world_from_body(box_id).translation;
+            v_middle = world.body_velocity(box_id).linear.length();
         }
         world.step(1e-3);
     }
-    let end = world.world_from_body(BodyId(1)).translation;
-    ((end - start).length(), (end - middle).length())
+    let end = world.world_from_body(box_id).translation;
+    let v_end = world.body_velocity(box_id).linear.length();
+    (
+        (end - start).length(),
+        (end - middle).length(),
+        v_end - v_middle,
+    )
 }
 
 #[test]
@@ -72,20 +80,22 @@ fn box_sticks_below_friction_angle_and_slides_above() {
     let mu: f64 = 0.5;
     let angle = mu.atan().to_degrees(); // 26.57°
     // Below: the friction springs take up the load (a fraction of a millimetre), then hold.
-    let (total, late) = slide(angle - 4.0, mu);
+    let (total, late, _) = slide(angle - 4.0, mu);
     println!(
         "{:.1}°: moved {total:e} m in 2 s, {late:e} m in the second second",
         angle - 4.0
     );
     assert!(total < 2e-3, "box slid {total} m below the friction angle");
     assert!(late < 1e-6, "box crept {late} m in the second second");
+    // Above: it slides with Coulomb's acceleration g·(sin θ − μ cos θ) once the friction
+    // springs have saturated (the first ~15 ms, before which it accelerates freely).
     let deg: f64 = angle + 4.0;
-    let (moved, _) = slide(deg, mu);
-    let a = 9.81 * (deg.to_radians().sin() - mu * deg.to_radians().cos());
-    let expected = 0.5 * a * 4.0;
-    println!("{deg:.1}°: moved {moved} m in 2 s, Coulomb predicts {expected} m");
-    assert!(
-        (moved - expected).abs() < 0.05 * expected,
-        "moved {moved}, expected {expected}"
+    let (moved, _, accel) = slide(deg, mu);
+    let expected = 9.81 * (deg.to_radians().sin() - mu * deg.to_radians().cos());
+    let err = (accel - expected).abs() / expected;
+    println!(
+        "{deg:.1}°: moved {moved} m in 2 s; acceleration {accel} m/s², Coulomb {expected} m/s² (relative error {err:e})"
     );
+    assert!(moved > 1.0, "moved only {moved} m");
+    assert!(err < 1e-3, "acceleration {accel}, expected {expected}");
 }
