@@ -1,22 +1,9 @@
-//! `puppetry convert`: BVH or ASF/AMC in, BVH out.
+//! `puppetry convert`: BVH, ASF/AMC or glTF in; BVH or glTF (`.gltf`, `.glb`) out.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, bail};
 use mocap::BvhWriteOptions;
-
-/// The absolute, symlink-free form of `path`, for files that may not exist yet (their folder
-/// must).
-fn resolved(path: &Path) -> Option<PathBuf> {
-    if let Ok(p) = path.canonicalize() {
-        return Some(p);
-    }
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.canonicalize().ok()?,
-        _ => std::env::current_dir().ok()?,
-    };
-    Some(parent.join(path.file_name()?))
-}
 
 /// The `convert` command: refuses to write over an input, writes atomically.
 pub fn run(
@@ -30,30 +17,24 @@ pub fn run(
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    match ext.as_str() {
-        "bvh" => {}
-        "gltf" | "glb" => bail!("{}: glTF output is not supported yet", output.display()),
-        _ => bail!(
-            "{}: unknown output format '{ext}': expected .bvh",
+    if !matches!(ext.as_str(), "bvh" | "gltf" | "glb") {
+        bail!(
+            "{}: unknown output format '{ext}': expected .bvh, .gltf or .glb",
             output.display()
-        ),
+        );
     }
-    let out = resolved(output)
-        .with_context(|| format!("{}: the output folder does not exist", output.display()))?;
-    for source in std::iter::once(input).chain(skeleton) {
-        if resolved(source).is_some_and(|p| p == out) {
-            bail!(
-                "{}: refusing to overwrite the input {}",
-                output.display(),
-                source.display()
-            );
-        }
-    }
+    let inputs: Vec<&Path> = std::iter::once(input).chain(skeleton).collect();
+    crate::files::check_output(output, &inputs)?;
     let loaded = mocap::load_any(input, skeleton)?;
     let a = &loaded.animation;
-    let text = mocap::write_bvh(&a.skeleton, &a.clip, &BvhWriteOptions { decimals })
-        .with_context(|| format!("{}", output.display()))?;
-    mocap::write_atomically(output, text.as_bytes())?;
+    if ext == "bvh" {
+        let text = mocap::write_bvh(&a.skeleton, &a.clip, &BvhWriteOptions { decimals })
+            .with_context(|| format!("{}", output.display()))?;
+        mocap::write_atomically(output, text.as_bytes())?;
+    } else {
+        mocap::gltf::save(output, &a.skeleton, &a.clip)
+            .with_context(|| format!("{}", output.display()))?;
+    }
     println!(
         "wrote {} ({} joints, {} frames, {})",
         output.display(),

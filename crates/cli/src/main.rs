@@ -4,7 +4,9 @@
 //! Every failure prints one line on stderr (`error: FILE:LINE:COLUMN: what`) and exits with 2.
 
 mod convert;
+mod files;
 mod inspect;
+mod track;
 
 use std::path::PathBuf;
 
@@ -32,20 +34,23 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Convert BVH or ASF/AMC to BVH (in the source's units and rotation orders).
+    /// Convert BVH, ASF/AMC or glTF to BVH (in the source's units and rotation orders) or to
+    /// glTF (`.gltf` with an embedded buffer, or `.glb`).
     Convert {
         /// The input: .bvh or .amc (with its skeleton).
         input: PathBuf,
         /// The ASF skeleton of an AMC input (default: CMU naming).
         #[arg(long)]
         skeleton: Option<PathBuf>,
-        /// The output file (.bvh). Written atomically; never the input itself.
+        /// The output file (.bvh, .gltf or .glb). Written atomically; never the input itself.
         #[arg(short, long)]
         output: PathBuf,
         /// Digits after the decimal point (default: shortest exact).
         #[arg(long)]
         decimals: Option<u8>,
     },
+    /// Build a character from the clip's skeleton and track the clip with PD servos.
+    Track(track::TrackArgs),
 }
 
 fn main() {
@@ -62,6 +67,7 @@ fn main() {
             output,
             decimals,
         } => convert::run(&input, skeleton.as_deref(), &output, decimals),
+        Command::Track(args) => track::run(&args),
     };
     if let Err(e) = result {
         // One line: the chain of causes, skipping a cause whose text its parent already shows

@@ -8,7 +8,13 @@
 
 pub mod anatomy;
 pub mod body_plan;
+pub mod character;
 pub mod joint_map;
+pub mod reference;
+pub mod track;
+pub mod tracking;
+
+pub use character::{Character, CharacterError, CharacterParams};
 
 pub use mocap;
 pub use sim_core;

@@ -24,15 +24,18 @@ pub enum Format {
     AsfAmc,
     /// An Acclaim skeleton alone (`.asf`), read as a clip of no frames.
     Asf,
+    /// glTF 2.0 skinned animation (`.gltf` or `.glb`).
+    Gltf,
 }
 
 impl Format {
-    /// A short lower-case name: `"bvh"`, `"asf/amc"`, `"asf"`.
+    /// A short lower-case name: `"bvh"`, `"asf/amc"`, `"asf"`, `"gltf"`.
     pub fn name(self) -> &'static str {
         match self {
             Format::Bvh => "bvh",
             Format::AsfAmc => "asf/amc",
             Format::Asf => "asf",
+            Format::Gltf => "gltf",
         }
     }
 }
@@ -46,8 +49,8 @@ pub struct Loaded {
     pub animation: Animation,
 }
 
-/// Loads a BVH (`.bvh`), ASF/AMC (`.amc`, with its skeleton) or ASF (`.asf`) file, telling the
-/// format from the extension, with default options.
+/// Loads a BVH (`.bvh`), ASF/AMC (`.amc`, with its skeleton), ASF (`.asf`) or glTF (`.gltf`,
+/// `.glb`) file, telling the format from the extension, with default options.
 ///
 /// An AMC file needs its ASF: `skeleton`, or failing that the CMU naming convention
 /// (`05_02.amc` → `05.asf` in the same folder).
@@ -92,11 +95,19 @@ pub fn load_any(path: &Path, skeleton: Option<&Path>) -> Result<Loaded, LoadErro
                 },
             })
         }
-        "gltf" | "glb" => Err(format_error(
-            "glTF input is not supported by this loader yet".into(),
-        )),
+        "gltf" | "glb" => {
+            let (skeleton, clip) = crate::gltf::load(path)?;
+            Ok(Loaded {
+                format: Format::Gltf,
+                animation: Animation {
+                    skeleton,
+                    clip,
+                    warnings: Vec::new(),
+                },
+            })
+        }
         _ => Err(format_error(format!(
-            "unknown extension '{ext}': expected .bvh, .amc or .asf"
+            "unknown extension '{ext}': expected .bvh, .amc, .asf, .gltf or .glb"
         ))),
     }
 }

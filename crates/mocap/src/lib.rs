@@ -21,6 +21,7 @@ mod animation;
 mod bvh;
 pub mod euler;
 mod number;
+pub mod repair;
 mod text;
 pub mod units;
 

@@ -293,6 +293,12 @@ impl World {
         self.state.hash()
     }
 
+    /// Diagonal of the joint-space inertia matrix at the current pose (`nv` entries written into
+    /// `out`): each degree of freedom's subtree inertia about its axis. Allocation-free, O(n).
+    pub fn joint_inertia_diagonal(&mut self, out: &mut [f64]) {
+        crba::mass_matrix_diagonal(&self.model, &mut self.ws, out);
+    }
+
     /// Joint-space inertia matrix at the current pose, row-major `nv × nv` (allocates).
     pub fn mass_matrix(&mut self) -> Vec<f64> {
         let nv = self.model.nv();

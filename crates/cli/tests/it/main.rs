@@ -160,7 +160,7 @@ fn convert_refuses_to_overwrite_its_input() {
 }
 
 #[test]
-fn convert_writes_bvh_that_reads_back_and_declines_gltf() {
+fn convert_writes_bvh_and_gltf_that_read_back() {
     let dir = temp_dir("convert");
     let file = write(&dir, "clip.bvh", SMALL_BVH);
     let out = dir.join("copy.bvh");
@@ -181,18 +181,92 @@ fn convert_writes_bvh_that_reads_back_and_declines_gltf() {
         "no temporary file is left behind: {leftovers:?}"
     );
 
-    let o = puppetry(&[
-        os("convert"),
-        file.as_os_str(),
-        os("-o"),
-        dir.join("clip.glb").as_os_str(),
-    ]);
+    // glTF out: both containers read back with the same forward kinematics.
+    for name in ["clip.glb", "clip.gltf"] {
+        let target = dir.join(name);
+        let o = puppetry(&[os("convert"), file.as_os_str(), os("-o"), target.as_os_str()]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let (skeleton, clip) = mocap::gltf::load(&target).unwrap_or_else(|e| panic!("{e}"));
+        for f in 0..a.clip.num_frames() {
+            let want = a.clip.world_positions(&a.skeleton, f);
+            let got = clip.world_positions(&skeleton, f);
+            for (w, g) in want.iter().zip(&got) {
+                assert!((*w - *g).length() < 1e-5, "{name} frame {f}: {w} vs {g}");
+            }
+        }
+    }
+    let o = puppetry(&[os("convert"), file.as_os_str(), os("-o"), dir.join("clip.xyz").as_os_str()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("glTF output is not supported yet"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("unknown output format 'xyz'"), "{}", stderr(&o));
     assert_eq!(stderr(&o).lines().count(), 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The project's idle clip (authored in assets/).
+fn idle_clip() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/idle.bvh")
+}
+
+#[test]
+fn track_json_has_the_documented_keys_and_out_reads_back() {
+    let dir = temp_dir("track");
+    let out = dir.join("sim.bvh");
+    let o = puppetry(&[
+        os("track"),
+        idle_clip().as_os_str(),
+        os("--seconds"),
+        os("1"),
+        os("--json"),
+        os("--out"),
+        out.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().count(), 1, "exactly one JSON object: {stdout}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let keys = [
+        "clip", "mode", "sim_seconds", "dt", "dof", "bodies", "fell", "fall_time_s",
+        "joint_rms_deg", "upper_joint_rms_deg", "com_rms_m", "root_rms_m", "steps_per_s",
+    ];
+    let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
+    for k in keys {
+        assert!(obj.contains_key(k), "key {k} in {v}");
+    }
+    assert_eq!(obj.len(), keys.len(), "no other keys: {v}");
+    assert_eq!(v["mode"], "upper-body");
+    assert_eq!(v["fell"], false);
+    assert!(v["fall_time_s"].is_null());
+    assert!((v["sim_seconds"].as_f64().unwrap_or(0.0) - 1.0).abs() < 1e-6, "{v}");
+    assert!(v["upper_joint_rms_deg"].as_f64().unwrap_or(99.0) < 3.0, "{v}");
+
+    // The simulated motion loads back in the reader and in `inspect`, on the source skeleton.
+    let sim = mocap::load_bvh(&out, &mocap::BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let src = mocap::load_bvh(idle_clip(), &mocap::BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(sim.skeleton.len(), src.skeleton.len());
+    assert_eq!(sim.clip.frame_time_s, src.clip.frame_time_s);
+    assert_eq!(sim.clip.num_frames(), 60, "one second at the clip's 60 fps");
+    let o = puppetry(&[os("inspect"), out.as_os_str(), os("--json")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn track_bad_input_is_one_line_and_exit_2() {
+    let dir = temp_dir("track-bad");
+    let bad = write(&dir, "bad.bvh", "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0\n");
+    let o = puppetry(&[os("track"), bad.as_os_str()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("bad.bvh:5:1: expected a number, found end of file"), "{err}");
+    let o = puppetry(&[os("track"), idle_clip().as_os_str(), os("--dt=-1")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--dt"), "{}", stderr(&o));
+    // Never overwrite the input.
+    let copy = write(&dir, "idle.bvh", &std::fs::read_to_string(idle_clip()).unwrap_or_default());
+    let before = std::fs::read(&copy).unwrap_or_default();
+    let o = puppetry(&[os("track"), copy.as_os_str(), os("--seconds"), os("0.1"), os("--out"), copy.as_os_str()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(std::fs::read(&copy).unwrap_or_default(), before);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -120,17 +120,12 @@ pub fn save(path: impl AsRef<Path>, skeleton: &Skeleton, clip: &Clip) -> Result<
             });
         }
     };
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let io = |source| WriteError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    std::fs::write(&tmp, &bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
+    crate::write_atomically(path, &bytes).map_err(|e| match e {
+        crate::SaveError::Io { path, source } => WriteError::Io { path, source },
+        crate::SaveError::Write { path, message } => WriteError::Io {
+            path,
+            source: std::io::Error::other(message),
+        },
     })
 }
 

@@ -1,0 +1,208 @@
+//! `puppetry track`: a character built from the clip's skeleton follows the clip.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use control::track::{Mode, TrackOptions, TrackRun};
+use control::tracking::TrackingParams;
+
+/// Arguments of `puppetry track`.
+#[derive(clap::Args, Debug)]
+pub struct TrackArgs {
+    /// The clip: BVH, or AMC (with --skeleton, or its CMU-named ASF beside it).
+    pub clip: PathBuf,
+    /// ASF skeleton for an AMC clip.
+    #[arg(long)]
+    pub skeleton: Option<PathBuf>,
+    /// Which joints the physics drives.
+    #[arg(long, value_enum, default_value = "upper-body")]
+    pub mode: ModeArg,
+    /// Simulated seconds (default: the clip's duration).
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Simulation step, s.
+    #[arg(long, default_value_t = 0.001)]
+    pub dt: f64,
+    /// Servo stiffness per unit inertia k', 1/s² (default: a 12 Hz servo, 5685).
+    #[arg(long)]
+    pub stiffness: Option<f64>,
+    /// Servo damping per unit inertia b', 1/s (default: critical damping).
+    #[arg(long)]
+    pub damping: Option<f64>,
+    /// Implicit (stable) PD servos.
+    #[arg(long)]
+    pub stable_pd: bool,
+    /// Write what the physics did as BVH on the clip's skeleton.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--mode` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum ModeArg {
+    /// Root and legs follow the mocap; the rest is simulated.
+    UpperBody,
+    /// Everything is simulated.
+    Full,
+}
+
+/// Runs `puppetry track`.
+pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+    if !(args.dt > 0.0 && args.dt.is_finite() && args.dt <= 0.1) {
+        bail!(
+            "--dt must be a positive step of at most 0.1 s, got {}",
+            args.dt
+        );
+    }
+    if let Some(s) = args.seconds
+        && !(s >= 0.0 && s.is_finite())
+    {
+        bail!("--seconds must be a non-negative number, got {s}");
+    }
+    let loaded = mocap::load_any(&args.clip, args.skeleton.as_deref())?;
+    let anim = loaded.animation;
+    if anim.clip.num_frames() == 0 {
+        bail!("{}: the clip has no frames to track", args.clip.display());
+    }
+    if let Some(out) = &args.out {
+        let inputs: Vec<&std::path::Path> = std::iter::once(args.clip.as_path())
+            .chain(args.skeleton.as_deref())
+            .collect();
+        crate::files::check_output(out, &inputs)?;
+    }
+    let mut tracking = TrackingParams::default();
+    if let Some(k) = args.stiffness {
+        tracking.stiffness = k;
+        tracking.damping = 2.0 * k.max(0.0).sqrt();
+    }
+    if let Some(b) = args.damping {
+        tracking.damping = b;
+    }
+    let gain_ok = |x: f64| x >= 0.0 && x.is_finite();
+    if !gain_ok(tracking.stiffness) || !gain_ok(tracking.damping) {
+        bail!("--stiffness and --damping must be non-negative numbers");
+    }
+    tracking.stable_pd = args.stable_pd;
+    let mode = match args.mode {
+        ModeArg::UpperBody => Mode::UpperBody,
+        ModeArg::Full => Mode::Full,
+    };
+    let options = TrackOptions {
+        mode,
+        dt: args.dt,
+        tracking,
+        ..TrackOptions::default()
+    };
+    let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options)
+        .with_context(|| format!("{}: cannot build a character", args.clip.display()))?;
+    let (omega_dt, flagged) = run.stability();
+    if flagged {
+        eprintln!(
+            "warning: servo ω·dt = {omega_dt:.2} is too stiff for explicit PD at dt = {} s; \
+             use --stable-pd or a smaller --dt",
+            args.dt
+        );
+    }
+
+    // Record the simulated motion at the clip's frame rate when asked.
+    let frame_time = anim.clip.frame_time_s;
+    let mut recorded = mocap::Clip {
+        frame_time_s: frame_time,
+        num_joints: anim.skeleton.len(),
+        rotations: Vec::new(),
+        translations: Vec::new(),
+    };
+    let (mut rot, mut tr) = (Vec::new(), Vec::new());
+    let end = args.seconds.unwrap_or_else(|| run.reference.duration_s());
+    let steps = (end / args.dt).round() as u64;
+    let tty = std::io::stderr().is_terminal() && !args.json;
+    let started = Instant::now();
+    let mut next_frame = 0.0;
+    let mut last_shown = 0;
+    for i in 0..steps {
+        if args.out.is_some() && run.time() + 1e-9 >= next_frame {
+            run.simulated_frame(&mut rot, &mut tr);
+            recorded.rotations.extend_from_slice(&rot);
+            recorded.translations.extend_from_slice(&tr);
+            next_frame += frame_time;
+        }
+        run.step();
+        if tty {
+            let pct = (100 * (i + 1) / steps.max(1)) as usize;
+            if pct != last_shown {
+                last_shown = pct;
+                eprint!("\r[{:<50}] {pct:3}%", "#".repeat(pct / 2));
+            }
+        }
+    }
+    if tty {
+        eprintln!();
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let m = run.metrics();
+    let steps_per_s = if wall > 0.0 {
+        m.steps as f64 / wall
+    } else {
+        0.0
+    };
+
+    if let Some(out) = &args.out {
+        let text = mocap::write_bvh(
+            &anim.skeleton,
+            &recorded,
+            &mocap::BvhWriteOptions::default(),
+        )
+        .with_context(|| format!("{}: cannot write the simulated motion", out.display()))?;
+        mocap::write_atomically(out, text.as_bytes())?;
+    }
+
+    let model = run.world.model();
+    let report = serde_json::json!({
+        "clip": args.clip.display().to_string(),
+        "mode": mode.name(),
+        "sim_seconds": m.sim_seconds,
+        "dt": args.dt,
+        "dof": model.nv(),
+        "bodies": run.character.body_count(),
+        "fell": m.fell,
+        "fall_time_s": m.fall_time_s,
+        "joint_rms_deg": m.joint_rms_deg,
+        "upper_joint_rms_deg": m.upper_joint_rms_deg,
+        "com_rms_m": m.com_rms_m,
+        "root_rms_m": m.root_rms_m,
+        "steps_per_s": steps_per_s,
+    });
+    if args.json {
+        println!("{report}");
+    } else {
+        println!(
+            "{} ({}): {:.2} s simulated at dt = {} s, {} bodies, {} DoF\n\
+             fell: {}{}\njoint RMS {:.2}°, upper body {:.2}°, COM {:.3} m, root {:.3} m\n\
+             {:.0} steps/s",
+            args.clip.display(),
+            mode.name(),
+            m.sim_seconds,
+            args.dt,
+            run.character.body_count(),
+            model.nv(),
+            m.fell,
+            m.fall_time_s
+                .map(|t| format!(" at {t:.2} s"))
+                .unwrap_or_default(),
+            m.joint_rms_deg,
+            m.upper_joint_rms_deg,
+            m.com_rms_m,
+            m.root_rms_m,
+            steps_per_s
+        );
+    }
+    if m.non_finite {
+        bail!("the simulation became unstable (NaN); try --stable-pd or a smaller --dt");
+    }
+    Ok(())
+}

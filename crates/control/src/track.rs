@@ -1,0 +1,529 @@
+//! A tracking run: one character following one clip, stepped at a fixed `dt`, with metrics.
+//! Shared by `puppetry track`, the viewer and the tests.
+
+use glam::{DQuat, DVec3};
+use mocap::{Clip, CurveError, CurveOptions, MotionCurve, Skeleton};
+use sim_core::World;
+
+use crate::anatomy::{Group, Part};
+use crate::character::{Character, CharacterError, CharacterParams, lowest_y};
+use crate::joint_map::BodyPose;
+use crate::reference::{BodyTargets, Reference};
+use crate::tracking::{Tracker, TrackingParams, omega_dt};
+
+/// Which joints the physics drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// The root and legs follow the mocap exactly (kinematic joints, hybrid dynamics); the rest
+    /// is simulated: the seed's "waist up".
+    UpperBody,
+    /// Every joint is simulated; without balance control the character may fall.
+    Full,
+}
+
+impl Mode {
+    /// The name used on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::UpperBody => "upper-body",
+            Mode::Full => "full",
+        }
+    }
+}
+
+/// Everything a tracking run is set up from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackOptions {
+    /// Upper-body or full.
+    pub mode: Mode,
+    /// Simulation step, s.
+    pub dt: f64,
+    /// Servo gains.
+    pub tracking: TrackingParams,
+    /// Character construction.
+    pub character: CharacterParams,
+    /// Spline smoothing of the reference.
+    pub smoothing: CurveOptions,
+    /// Rotation steps of the clip faster than this are spread out before fitting (capture
+    /// glitches; see [`mocap::repair`]), rad/s; `None` keeps the clip as it is.
+    pub max_joint_speed: Option<f64>,
+}
+
+impl Default for TrackOptions {
+    fn default() -> TrackOptions {
+        TrackOptions {
+            mode: Mode::UpperBody,
+            dt: 1e-3,
+            tracking: TrackingParams::default(),
+            character: CharacterParams {
+                joint_damping: 0.0,
+                ..CharacterParams::default()
+            },
+            smoothing: CurveOptions::default(),
+            max_joint_speed: Some(mocap::repair::MAX_JOINT_SPEED_RAD_S),
+        }
+    }
+}
+
+/// Why a run could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum TrackError {
+    /// The character could not be built.
+    #[error(transparent)]
+    Character(#[from] CharacterError),
+    /// The clip could not be fitted.
+    #[error(transparent)]
+    Curve(#[from] CurveError),
+    /// The clip does not belong to the skeleton.
+    #[error("the clip has {clip} joints but the skeleton {skeleton}")]
+    Mismatch {
+        /// Joints per frame of the clip.
+        clip: usize,
+        /// Joints of the skeleton.
+        skeleton: usize,
+    },
+    /// `dt` is not a positive finite number.
+    #[error("dt must be a positive number of seconds, got {0}")]
+    BadStep(f64),
+}
+
+/// Metrics of a run so far (see [`TrackRun::metrics`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackMetrics {
+    /// Simulated time, s.
+    pub sim_seconds: f64,
+    /// Whether the character fell: pelvis below half the reference pelvis height for 0.25 s,
+    /// or head or trunk on the ground where the reference's are not.
+    pub fell: bool,
+    /// When the fall was detected (start of the low-pelvis window or the ground touch), s.
+    pub fall_time_s: Option<f64>,
+    /// RMS over steps and tracked joints of the geodesic angle between simulated and reference
+    /// joint rotations, degrees.
+    pub joint_rms_deg: f64,
+    /// The same over the upper-body joints (spine, chest, neck, head, arms).
+    pub upper_joint_rms_deg: f64,
+    /// RMS distance between simulated and reference centre of mass, m.
+    pub com_rms_m: f64,
+    /// RMS distance between simulated and reference root (pelvis joint), m.
+    pub root_rms_m: f64,
+    /// Largest body speed seen, m/s (a run above 50 m/s is unstable).
+    pub max_body_speed: f64,
+    /// Whether any state became NaN or infinite.
+    pub non_finite: bool,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+/// A character tracking a clip in its own world (ground plane at y = 0).
+pub struct TrackRun {
+    /// The simulated world.
+    pub world: World,
+    /// The character in it.
+    pub character: Character,
+    /// The reference motion (shifted so its feet rest on the ground).
+    pub reference: Reference,
+    /// Options the run was made with; `tracking` may be edited between steps.
+    pub options: TrackOptions,
+    /// Per body: whether it is simulated (false: played kinematically from the reference).
+    pub dynamic: Vec<bool>,
+    /// Per body: gain multiplier applied on top of the groups (1 = full).
+    pub gain_scale: Vec<f64>,
+    targets: BodyTargets,
+    tracker: Tracker,
+    ghost: World,
+    qacc: Vec<f64>,
+    ref_q: Vec<f64>,
+    ref_v: Vec<f64>,
+    slices: Vec<JointSlice>,
+    sim_pose: BodyPose,
+    acc: Accumulators,
+    ground_offset: f64,
+    repairs: Vec<mocap::repair::SpeedRepair>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Accumulators {
+    steps: u64,
+    joint_sq: f64,
+    joint_n: u64,
+    upper_sq: f64,
+    upper_n: u64,
+    com_sq: f64,
+    root_sq: f64,
+    max_speed: f64,
+    non_finite: bool,
+    low_since: Option<f64>,
+    fall_time: Option<f64>,
+}
+
+fn is_upper(part: Part) -> bool {
+    matches!(part.group(), Group::Arms | Group::Head) || matches!(part, Part::Spine | Part::Chest)
+}
+
+fn is_trunk_or_head(part: Part) -> bool {
+    matches!(part, Part::Spine | Part::Chest | Part::Neck | Part::Head)
+}
+
+impl TrackRun {
+    /// Builds the character for `skeleton`, fits `clip`, and poses the character at the first
+    /// frame with the clip's lowest foot point on the ground.
+    pub fn new(
+        skeleton: &Skeleton,
+        clip: &Clip,
+        options: TrackOptions,
+    ) -> Result<TrackRun, TrackError> {
+        if clip.num_joints != skeleton.len() {
+            return Err(TrackError::Mismatch {
+                clip: clip.num_joints,
+                skeleton: skeleton.len(),
+            });
+        }
+        if !(options.dt > 0.0 && options.dt.is_finite()) {
+            return Err(TrackError::BadStep(options.dt));
+        }
+        let (model, character) = Character::standalone(skeleton, &options.character)?;
+        let mut ghost = World::new(model.clone());
+
+        // Ground the reference: the lowest foot point over the whole clip goes to y = 0 (so a
+        // clip that leaves the ground keeps its flight).
+        let mut lowest = f64::INFINITY;
+        for f in 0..clip.num_frames() {
+            character.set_frame(
+                &mut ghost,
+                clip.frame_rotations(f),
+                clip.frame_translations(f),
+            );
+            lowest = lowest.min(foot_lowest(&character, &ghost));
+        }
+        let ground_offset = if lowest.is_finite() { -lowest } else { 0.0 };
+        let mut grounded = clip.clone();
+        let repairs = match options.max_joint_speed {
+            Some(max) => mocap::repair::limit_rotation_speed(&mut grounded, max),
+            None => Vec::new(),
+        };
+        for chain_joint in root_translation_joints(skeleton) {
+            for f in 0..grounded.num_frames() {
+                grounded.translations[f * grounded.num_joints + chain_joint].y += ground_offset;
+            }
+        }
+        let curve = MotionCurve::fit(&grounded, &options.smoothing)?;
+        let mut reference = Reference::new(curve);
+
+        let mut world = World::new(model);
+        let n = character.body_count();
+        let mut targets = BodyTargets::new(n);
+        reference.sample(&character, 0.0, &mut targets);
+        let mut q = world.state.q.clone();
+        character.write_q(world.model(), &targets.pose, &mut q);
+        let mut v = vec![0.0; world.model().nv()];
+        character.write_v(world.model(), &targets, &mut v);
+        // Both have the model's sizes; the pose is finite.
+        if world.set_q(&q).is_err() || world.set_v(&v).is_err() {
+            debug_assert!(false, "initial state has the model's sizes");
+        }
+        let dynamic = (0..n)
+            .map(|b| match options.mode {
+                Mode::Full => true,
+                Mode::UpperBody => b != 0 && character.plan.bodies[b].part.group() != Group::Legs,
+            })
+            .collect();
+        let tracker = Tracker::new(&world);
+        let nv = world.model().nv();
+        let slices = (0..n)
+            .map(|b| {
+                let body = world.model().body(character.body_id(b));
+                JointSlice {
+                    q: body.q_offset,
+                    nq: body.nq(),
+                    v: body.v_offset,
+                    nv: body.nv(),
+                }
+            })
+            .collect();
+        Ok(TrackRun {
+            tracker,
+            ghost,
+            qacc: vec![0.0; nv],
+            ref_q: q,
+            ref_v: v,
+            slices,
+            sim_pose: BodyPose::identity(n),
+            acc: Accumulators::default(),
+            ground_offset,
+            repairs,
+            targets,
+            dynamic,
+            gain_scale: vec![1.0; n],
+            world,
+            character,
+            reference,
+            options,
+        })
+    }
+
+    /// Vertical shift applied to the clip to put its lowest foot point on the ground, m.
+    pub fn ground_offset(&self) -> f64 {
+        self.ground_offset
+    }
+
+    /// Capture glitches spread out in the reference (see [`TrackOptions::max_joint_speed`]).
+    pub fn repairs(&self) -> &[mocap::repair::SpeedRepair] {
+        &self.repairs
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.world.state.t
+    }
+
+    /// The reference targets of the last step.
+    pub fn targets(&self) -> &BodyTargets {
+        &self.targets
+    }
+
+    /// A world posed at the reference (the ghost), updated every step.
+    pub fn ghost(&self) -> &World {
+        &self.ghost
+    }
+
+    /// `ω·dt` of the servos and whether it is too high for explicit PD at this step.
+    pub fn stability(&self) -> (f64, bool) {
+        let w = omega_dt(&self.options.tracking, self.options.dt);
+        (
+            w,
+            !self.options.tracking.stable_pd && w > crate::tracking::EXPLICIT_OMEGA_DT_LIMIT,
+        )
+    }
+
+    /// Advances one step of `options.dt`: samples the reference, plays kinematic bodies,
+    /// applies the servos, steps the world, and accumulates the metrics of the state it started
+    /// from.
+    pub fn step(&mut self) {
+        let t = self.world.state.t;
+        let dt = self.options.dt;
+        self.reference.sample(&self.character, t, &mut self.targets);
+        self.measure(t);
+
+        // Kinematic bodies follow the reference exactly: their coordinates are set to it and
+        // their accelerations prescribed (hybrid dynamics).
+        if self.dynamic.iter().any(|d| !d) {
+            let model = self.world.model();
+            self.character
+                .write_q(model, &self.targets.pose, &mut self.ref_q);
+            self.character
+                .write_v(model, &self.targets, &mut self.ref_v);
+            self.character
+                .write_qacc(model, &self.targets, &mut self.qacc);
+            for b in 0..self.character.body_count() {
+                if self.dynamic[b] {
+                    continue;
+                }
+                let s = self.slices[b];
+                let state = &mut self.world.state;
+                state.q[s.q..s.q + s.nq].copy_from_slice(&self.ref_q[s.q..s.q + s.nq]);
+                state.v[s.v..s.v + s.nv].copy_from_slice(&self.ref_v[s.v..s.v + s.nv]);
+                // The id and the slice length come from the model itself.
+                let ok = self
+                    .world
+                    .set_kinematic(self.character.body_id(b), &self.qacc[s.v..s.v + s.nv]);
+                debug_assert!(ok.is_ok());
+            }
+            self.world.update_kinematics();
+        }
+        self.tracker.apply(
+            &mut self.world,
+            &self.character,
+            &self.targets,
+            &self.options.tracking,
+            &self.gain_scale,
+            &self.dynamic,
+        );
+        self.world.step(dt);
+    }
+
+    /// Runs until `seconds` of simulated time have passed (or the reference ends when `None`).
+    pub fn run_for(&mut self, seconds: Option<f64>, mut progress: impl FnMut(f64)) {
+        let end = seconds.unwrap_or_else(|| self.reference.duration_s());
+        let steps = (end / self.options.dt).round().max(0.0) as u64;
+        let every = (steps / 100).max(1);
+        for i in 0..steps {
+            self.step();
+            if i % every == 0 {
+                progress(i as f64 / steps.max(1) as f64);
+            }
+        }
+        progress(1.0);
+    }
+
+    /// Accumulates the metrics of the current state against the targets of time `t`.
+    fn measure(&mut self, t: f64) {
+        let a = &mut self.acc;
+        a.steps += 1;
+        let finite = self
+            .world
+            .state
+            .q
+            .iter()
+            .chain(&self.world.state.v)
+            .all(|x| x.is_finite());
+        if !finite {
+            a.non_finite = true;
+            return;
+        }
+        let model = self.world.model();
+        self.character
+            .read_q(model, &self.world.state.q, &mut self.sim_pose);
+        for b in 1..self.character.body_count() {
+            let part = self.character.plan.bodies[b].part;
+            let err = self.sim_pose.rotations[b]
+                .angle_between(self.targets.pose.rotations[b])
+                .to_degrees();
+            a.joint_sq += err * err;
+            a.joint_n += 1;
+            if is_upper(part) {
+                a.upper_sq += err * err;
+                a.upper_n += 1;
+            }
+            let speed = self
+                .world
+                .body_velocity(self.character.body_id(b))
+                .linear
+                .length();
+            a.max_speed = a.max_speed.max(speed);
+        }
+        let root_err = self.sim_pose.root_position - self.targets.pose.root_position;
+        a.root_sq += root_err.length_squared();
+
+        self.character
+            .write_q(model, &self.targets.pose, &mut self.ref_q);
+        // Same model, same length: cannot fail.
+        let _ = self.ghost.set_q(&self.ref_q);
+        a.com_sq += (self.world.com() - self.ghost.com()).length_squared();
+
+        // Falling: a low pelvis for 0.25 s, or head or trunk on the ground where the
+        // reference's are not.
+        if a.fall_time.is_none() {
+            let ref_h = self.targets.pose.root_position.y;
+            if self.sim_pose.root_position.y < 0.5 * ref_h {
+                let since = *a.low_since.get_or_insert(t);
+                if t - since >= FALL_WINDOW_S {
+                    a.fall_time = Some(since);
+                }
+            } else {
+                a.low_since = None;
+            }
+            for c in self.world.contacts() {
+                let (body, other) = (c.body_a, c.body_b);
+                if other != sim_core::BodyId::WORLD {
+                    continue;
+                }
+                let Some(b) = self.character.plan_index(body) else {
+                    continue;
+                };
+                if !is_trunk_or_head(self.character.plan.bodies[b].part) {
+                    continue;
+                }
+                if body_lowest(&self.ghost, body) > REFERENCE_CLEARANCE_M {
+                    a.fall_time = Some(t);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// The metrics so far.
+    pub fn metrics(&self) -> TrackMetrics {
+        let a = &self.acc;
+        let rms = |sq: f64, n: u64| if n == 0 { 0.0 } else { (sq / n as f64).sqrt() };
+        TrackMetrics {
+            sim_seconds: self.world.state.t,
+            fell: a.fall_time.is_some() || a.non_finite,
+            fall_time_s: a.fall_time,
+            joint_rms_deg: rms(a.joint_sq, a.joint_n),
+            upper_joint_rms_deg: rms(a.upper_sq, a.upper_n),
+            com_rms_m: rms(a.com_sq, a.steps),
+            root_rms_m: rms(a.root_sq, a.steps),
+            max_body_speed: a.max_speed,
+            non_finite: a.non_finite,
+            steps: a.steps,
+        }
+    }
+
+    /// The simulated pose as a mocap frame on the source skeleton: merged joints take the
+    /// reference's values, everything else what the physics did.
+    pub fn simulated_frame(&mut self, rotations: &mut Vec<DQuat>, translations: &mut Vec<DVec3>) {
+        let pose = self.reference.joint_pose();
+        rotations.clear();
+        rotations.extend_from_slice(&pose.rotations);
+        translations.clear();
+        translations.extend_from_slice(&pose.translations);
+        self.character
+            .read_q(self.world.model(), &self.world.state.q, &mut self.sim_pose);
+        self.character
+            .map
+            .to_mocap(&self.sim_pose, rotations, translations);
+    }
+}
+
+/// A pelvis below half the reference's height for this long counts as a fall, s.
+const FALL_WINDOW_S: f64 = 0.25;
+/// A head or trunk body of the reference this far above the ground is not touching it, m.
+const REFERENCE_CLEARANCE_M: f64 = 0.05;
+
+/// Lowest point of the shapes of one body, m.
+fn body_lowest(world: &World, body: sim_core::BodyId) -> f64 {
+    world
+        .model()
+        .shapes()
+        .iter()
+        .filter(|s| s.body == body)
+        .map(|s| {
+            lowest_y(
+                &s.kind,
+                &(world.world_from_body(s.body) * s.body_from_shape),
+            )
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Coordinate ranges of one body's joint in `q` and `v`.
+#[derive(Clone, Copy, Debug, Default)]
+struct JointSlice {
+    q: usize,
+    nq: usize,
+    v: usize,
+    nv: usize,
+}
+
+/// Joints whose translation moves the whole character: the root chain's translated joints.
+fn root_translation_joints(skeleton: &Skeleton) -> Vec<usize> {
+    skeleton
+        .joints
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.parent.is_none())
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// Lowest point of the character's feet (or of all its shapes, if it has no feet), m.
+fn foot_lowest(character: &Character, world: &World) -> f64 {
+    let feet: Vec<usize> = (0..character.body_count())
+        .filter(|&b| matches!(character.plan.bodies[b].part, Part::Foot(_)))
+        .collect();
+    if feet.is_empty() {
+        return character.lowest_point(world);
+    }
+    let model = world.model();
+    model
+        .shapes()
+        .iter()
+        .filter(|s| feet.iter().any(|&b| character.body_id(b) == s.body))
+        .map(|s| {
+            lowest_y(
+                &s.kind,
+                &(world.world_from_body(s.body) * s.body_from_shape),
+            )
+        })
+        .fold(f64::INFINITY, f64::min)
+}

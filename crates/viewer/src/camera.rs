@@ -1,0 +1,107 @@
+//! An orbit camera: yaw and pitch about a target, perspective projection onto a screen rect.
+
+use eframe::egui;
+use glam::DVec3;
+
+/// Orbit camera looking at `target` from `distance` metres, Y up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Point looked at, world, m.
+    pub target: DVec3,
+    /// Rotation about the world Y axis, rad (0 looks along −Z from +Z).
+    pub yaw: f64,
+    /// Elevation above the horizon, rad.
+    pub pitch: f64,
+    /// Distance from the target, m.
+    pub distance: f64,
+    /// Vertical field of view, rad.
+    pub fov_y: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Camera {
+        Camera {
+            target: DVec3::new(0.0, 0.9, 0.0),
+            yaw: 0.6,
+            pitch: 0.25,
+            distance: 4.0,
+            fov_y: 0.8,
+        }
+    }
+}
+
+/// Closest a point may be to the eye along the view axis and still be drawn, m.
+const NEAR_M: f64 = 0.05;
+
+impl Camera {
+    /// Eye position, world, m.
+    pub fn eye(&self) -> DVec3 {
+        let dir = DVec3::new(
+            self.yaw.sin() * self.pitch.cos(),
+            self.pitch.sin(),
+            self.yaw.cos() * self.pitch.cos(),
+        );
+        self.target + dir * self.distance
+    }
+
+    /// Camera axes (right, up, forward) in world coordinates.
+    fn axes(&self) -> (DVec3, DVec3, DVec3) {
+        let forward = (self.target - self.eye()).normalize_or(DVec3::NEG_Z);
+        let right = forward.cross(DVec3::Y).normalize_or(DVec3::X);
+        let up = right.cross(forward);
+        (right, up, forward)
+    }
+
+    /// Distance of `p` along the view axis, m.
+    pub fn depth(&self, p: DVec3) -> f64 {
+        (p - self.eye()).dot(self.axes().2)
+    }
+
+    /// Screen position of `p` and the screen size of one metre at its depth, or `None` behind
+    /// the near plane.
+    pub fn project(&self, p: DVec3, rect: egui::Rect) -> Option<(egui::Pos2, f64)> {
+        let (right, up, forward) = self.axes();
+        let d = p - self.eye();
+        let z = d.dot(forward);
+        if z < NEAR_M {
+            return None;
+        }
+        let focal = 0.5 * f64::from(rect.height()) / (0.5 * self.fov_y).tan();
+        let scale = focal / z;
+        let c = rect.center();
+        let x = f64::from(c.x) + d.dot(right) * scale;
+        let y = f64::from(c.y) - d.dot(up) * scale;
+        Some((egui::pos2(x as f32, y as f32), scale))
+    }
+
+    /// Turns the camera by `d_yaw` and `d_pitch` radians (pitch kept between ±85°).
+    pub fn orbit(&mut self, d_yaw: f64, d_pitch: f64) {
+        self.yaw -= d_yaw;
+        self.pitch = (self.pitch + d_pitch).clamp(-1.48, 1.48);
+    }
+
+    /// Multiplies the distance by `factor` (kept between 0.5 m and 50 m).
+    pub fn zoom(&mut self, factor: f64) {
+        self.distance = (self.distance * factor).clamp(0.5, 50.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_target_projects_to_the_centre_and_points_behind_are_culled() {
+        let cam = Camera::default();
+        let rect = egui::Rect::from_min_size(egui::pos2(0.0, 0.0), egui::vec2(800.0, 600.0));
+        let (p, _) = cam.project(cam.target, rect).expect("in front");
+        assert!((p.x - 400.0).abs() < 1e-3 && (p.y - 300.0).abs() < 1e-3);
+        let behind = cam.eye() + (cam.eye() - cam.target);
+        assert!(cam.project(behind, rect).is_none());
+        // Higher points are drawn higher on screen.
+        let (hi, _) = cam
+            .project(cam.target + DVec3::Y * 0.5, rect)
+            .expect("in front");
+        assert!(hi.y < p.y);
+    }
+}

@@ -1,0 +1,186 @@
+//! Every clip of the corpus builds a character and tracks in upper-body mode (issue 4).
+
+use std::path::{Path, PathBuf};
+
+use control::track::{Mode, TrackOptions, TrackRun};
+use control::tracking::TrackingParams;
+
+/// Upper-body joint RMS bound, degrees (issue 4 acceptance).
+const UPPER_RMS_DEG: f64 = 3.0;
+/// Body speed above which a run counts as exploded, m/s.
+const MAX_SPEED: f64 = 50.0;
+
+fn corpus_clips(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if matches!(p.extension().and_then(|e| e.to_str()), Some("bvh" | "amc")) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn run_corpus(name: &str, options: &TrackOptions) {
+    let Some(dir) = puppetry_tests::corpus_or_skip(name) else {
+        return;
+    };
+    let clips = corpus_clips(&dir);
+    assert!(
+        clips.len() >= 30,
+        "expected the whole corpus, found {} clips",
+        clips.len()
+    );
+    let mut failures = Vec::new();
+    eprintln!(
+        "{:<48} {:>7} {:>6} {:>9} {:>9} {:>8}",
+        "clip", "seconds", "bodies", "upper°", "all°", "max m/s"
+    );
+    for path in &clips {
+        let label = path
+            .strip_prefix(&dir)
+            .unwrap_or(path)
+            .display()
+            .to_string();
+        let loaded = mocap::load_any(path, None).unwrap_or_else(|e| panic!("{label}: {e}"));
+        let anim = loaded.animation;
+        let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options.clone())
+            .unwrap_or_else(|e| panic!("{label}: {e}"));
+        run.run_for(None, |_| {});
+        let m = run.metrics();
+        eprintln!(
+            "{label:<48} {:>7.2} {:>6} {:>9.3} {:>9.3} {:>8.2}",
+            m.sim_seconds,
+            run.character.body_count(),
+            m.upper_joint_rms_deg,
+            m.joint_rms_deg,
+            m.max_body_speed
+        );
+        if m.non_finite || m.max_body_speed > MAX_SPEED || m.upper_joint_rms_deg > UPPER_RMS_DEG {
+            failures.push(format!(
+                "{label}: upper RMS {:.3}°, max speed {:.2} m/s, NaN {}",
+                m.upper_joint_rms_deg, m.max_body_speed, m.non_finite
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} clips failed:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn every_corpus_clip_tracks_upper_body_at_1_ms() {
+    run_corpus(
+        "every_corpus_clip_tracks_upper_body_at_1_ms",
+        &TrackOptions::default(),
+    );
+}
+
+#[test]
+fn stable_pd_tracks_every_clip_at_240_hz_with_ten_times_the_stiffness() {
+    let mut tracking = TrackingParams::default();
+    tracking.stiffness *= 10.0;
+    tracking.damping *= 10f64.sqrt();
+    tracking.stable_pd = true;
+    let options = TrackOptions {
+        dt: 1.0 / 240.0,
+        tracking,
+        ..TrackOptions::default()
+    };
+    run_corpus(
+        "stable_pd_tracks_every_clip_at_240_hz_with_ten_times_the_stiffness",
+        &options,
+    );
+}
+
+#[test]
+fn explicit_pd_at_240_hz_with_ten_times_the_stiffness_is_flagged() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("explicit_pd_flagged") else {
+        return;
+    };
+    let clip = dir.join("bvh-games105/idle.bvh");
+    let anim = mocap::load_any(&clip, None).expect("idle loads").animation;
+    let mut tracking = TrackingParams::default();
+    tracking.stiffness *= 10.0;
+    let options = TrackOptions {
+        dt: 1.0 / 240.0,
+        tracking,
+        ..TrackOptions::default()
+    };
+    let run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
+    let (omega_dt, flagged) = run.stability();
+    assert!(
+        flagged,
+        "ω·dt = {omega_dt} must be flagged without stable PD"
+    );
+    let stable = TrackOptions {
+        tracking: TrackingParams {
+            stable_pd: true,
+            ..tracking
+        },
+        dt: 1.0 / 240.0,
+        ..TrackOptions::default()
+    };
+    let run = TrackRun::new(&anim.skeleton, &anim.clip, stable).expect("builds");
+    assert!(!run.stability().1, "stable PD is never flagged");
+}
+
+#[test]
+fn full_mode_without_balance_falls_and_says_so() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("full_mode_falls") else {
+        return;
+    };
+    // Jogging has flight phases: without balance control the character must fall.
+    let clip = dir.join("bvh-sfu/0005_Jogging001.bvh");
+    let anim = mocap::load_any(&clip, None)
+        .expect("jogging loads")
+        .animation;
+    let options = TrackOptions {
+        mode: Mode::Full,
+        ..TrackOptions::default()
+    };
+    let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
+    run.run_for(None, |_| {});
+    let m = run.metrics();
+    assert!(!m.non_finite, "no numerical failure");
+    assert!(m.fell, "an unbalanced jogger falls: {m:?}");
+    let end = run.reference.duration_s();
+    assert!(m.fall_time_s.is_some_and(|t| t > 0.0 && t < end), "{m:?}");
+}
+
+#[test]
+fn full_mode_runs_every_clip_without_numerical_failure() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("full_mode_every_clip") else {
+        return;
+    };
+    for path in corpus_clips(&dir) {
+        let anim = mocap::load_any(&path, None)
+            .expect("corpus loads")
+            .animation;
+        let options = TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        };
+        let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
+        run.run_for(None, |_| {});
+        let m = run.metrics();
+        eprintln!("{}: fell {} at {:?}", path.display(), m.fell, m.fall_time_s);
+        assert!(
+            !m.non_finite && m.max_body_speed < MAX_SPEED,
+            "{}: {m:?}",
+            path.display()
+        );
+    }
+}
