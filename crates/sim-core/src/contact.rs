@@ -23,7 +23,7 @@
 //! | sphere–sphere, sphere–capsule, capsule–capsule | closest points of the core segments [0] |
 //! | sphere–box | closest point of the box to the centre [0] |
 //! | capsule–box | **approximation**: spheres at both segment ends [0, 1] and at the segment point closest to the box centre [2] |
-//! | box–box | **approximation**: corners of `a` inside `b` [0–7] and of `b` inside `a` [8–15]; edge–edge contacts are missed |
+//! | box–box | **approximation**: normal from the face axis of least overlap (separating-axis test on the six face axes); points are the other box's corners below that face and inside its extent — corners of `a` [0–7] or of `b` [8–15]; edge–edge contacts are missed |
 
 use glam::DVec3;
 
@@ -250,17 +250,67 @@ fn collide(ka: &ShapeKind, pa: &Transform, kb: &ShapeKind, pb: &Transform, out: 
             out.push(1, sphere_box(p1, radius, pb, half_extents));
             out.push(2, sphere_box(mid, radius, pb, half_extents));
         }
-        (Box { half_extents: ha }, Box { half_extents: hb }) => {
-            for (k, c) in corners(pa, ha).into_iter().enumerate() {
-                out.push(k as u32, sphere_box(c, 0.0, pb, hb));
-            }
-            for (k, c) in corners(pb, hb).into_iter().enumerate() {
-                let hit = sphere_box(c, 0.0, pa, ha).map(|(p, n, d)| (p, -n, d));
-                out.push(8 + k as u32, hit);
-            }
-        }
+        (Box { half_extents: ha }, Box { half_extents: hb }) => box_box(pa, ha, pb, hb, out),
         // Pairs are canonical (rank of a ≥ rank of b) and two planes never pair.
         _ => {}
+    }
+}
+
+/// Box against box, approximated: the contact normal is the face axis (of either box) of least
+/// overlap (separating-axis test over the six face axes); the contacts are the corners of the
+/// other box that lie below that face, inside its extent. Edge–edge contacts are missed.
+/// Features: corners of `a` [0–7] when `b` owns the face, corners of `b` [8–15] otherwise.
+fn box_box(pa: &Transform, ha: DVec3, pb: &Transform, hb: DVec3, out: &mut Touches) {
+    let axes_a = [
+        pa.rotation * DVec3::X,
+        pa.rotation * DVec3::Y,
+        pa.rotation * DVec3::Z,
+    ];
+    let axes_b = [
+        pb.rotation * DVec3::X,
+        pb.rotation * DVec3::Y,
+        pb.rotation * DVec3::Z,
+    ];
+    let radius = |axes: &[DVec3; 3], h: DVec3, l: DVec3| {
+        h.x * axes[0].dot(l).abs() + h.y * axes[1].dot(l).abs() + h.z * axes[2].dot(l).abs()
+    };
+    let d = pa.translation - pb.translation; // from b to a
+    let mut best = (f64::INFINITY, DVec3::ZERO, false); // (overlap, axis, face owned by a)
+    for (owner_a, axes) in [(false, &axes_b), (true, &axes_a)] {
+        for &l in axes.iter() {
+            let overlap = radius(&axes_a, ha, l) + radius(&axes_b, hb, l) - d.dot(l).abs();
+            if overlap <= 0.0 {
+                return; // A separating axis.
+            }
+            if overlap < best.0 {
+                best = (overlap, l, owner_a);
+            }
+        }
+    }
+    let (_, axis, face_on_a) = best;
+    // Normal from b to a.
+    let n = if d.dot(axis) >= 0.0 { axis } else { -axis };
+    let (ref_pose, ref_h, inc_pose, inc_h, first, face_n) = if face_on_a {
+        (pa, ha, pb, hb, 8, -n) // a's face looks towards b
+    } else {
+        (pb, hb, pa, ha, 0, n)
+    };
+    let local_n = ref_pose.rotation.inverse() * face_n;
+    let k_axis = local_n.abs().max_position();
+    let tolerance = 1e-9 * ref_h.max_element();
+    let inv = ref_pose.inverse();
+    for (k, c) in corners(inc_pose, inc_h).into_iter().enumerate() {
+        let local = inv.transform_point(c);
+        let depth = ref_h[k_axis] - local[k_axis] * local_n[k_axis].signum();
+        let within = (0..3).all(|j| j == k_axis || local[j].abs() <= ref_h[j] + tolerance);
+        if depth > 0.0 && within {
+            // The point lies midway between the corner and the reference face.
+            let toward_face = if face_on_a { -n } else { n };
+            out.push(
+                first + k as u32,
+                Some((c + toward_face * (0.5 * depth), n, depth)),
+            );
+        }
     }
 }
 

@@ -3,6 +3,7 @@
 mod alloc;
 mod analytic;
 mod conservation;
+mod contacts;
 mod determinism;
 mod dynamics;
 mod jacobians;

@@ -1,0 +1,161 @@
+//! Contact between trees, pair filtering, external forces.
+
+use glam::{DQuat, DVec3};
+use sim_core::{
+    BodyDef, BodyId, ContactParams, ModelBuilder, ShapeDef, ShapeKind, Transform, World, scenes,
+};
+
+fn free_body(b: &mut ModelBuilder, name: &str, at: DVec3, shape: ShapeKind) -> BodyId {
+    let id = b
+        .add_body(BodyDef {
+            name: name.into(),
+            parent_from_joint: Transform::from_translation(at),
+            mass: 1.0,
+            inertia: scenes::sphere_inertia(1.0, 0.1),
+            ..Default::default()
+        })
+        .unwrap();
+    b.add_shape(ShapeDef::new(id, shape)).unwrap();
+    id
+}
+
+/// Two free bodies of `a` and `b` shapes approach head-on without gravity; returns the world
+/// after 0.3 s and the largest number of contacts seen.
+fn collide(a: ShapeKind, b: ShapeKind) -> (World, usize) {
+    let mut mb = ModelBuilder::new();
+    mb.gravity(DVec3::ZERO);
+    let ia = free_body(&mut mb, "a", DVec3::new(-0.5, 0.0, 0.0), a);
+    let ib = free_body(&mut mb, "b", DVec3::new(0.5, 0.0, 0.0), b);
+    let model = mb.build().unwrap();
+    assert_eq!(model.pairs().len(), 1, "different trees pair up");
+    let mut world = World::new(model);
+    // Without the discrete momentum balance, the rotation that an off-centre hit starts makes
+    // semi-implicit Euler drift the momentum by O(dt); with it, equal and opposite contact
+    // impulses keep the total exactly.
+    world.set_momentum_projection(true);
+    let mut v = world.state.v.clone();
+    let (oa, ob) = (world.model().v_offset(ia), world.model().v_offset(ib));
+    v[oa + 3] = 2.0;
+    v[ob + 3] = -2.0;
+    world.set_v(&v).unwrap();
+    let mut most = 0;
+    for _ in 0..300 {
+        world.step(1e-3);
+        most = most.max(world.contacts().len());
+    }
+    (world, most)
+}
+
+#[test]
+fn shapes_of_different_trees_bounce_apart_with_momentum_conserved() {
+    let sphere = ShapeKind::Sphere { radius: 0.1 };
+    let capsule = ShapeKind::Capsule {
+        radius: 0.08,
+        half_length: 0.1,
+    };
+    let cube = ShapeKind::Box {
+        half_extents: DVec3::splat(0.1),
+    };
+    for (a, b) in [
+        (sphere, sphere),
+        (sphere, capsule),
+        (capsule, capsule),
+        (sphere, cube),
+        (capsule, cube),
+        (cube, cube),
+    ] {
+        let (world, most) = collide(a, b);
+        let h = world.momentum();
+        let va = world.body_velocity(BodyId(1)).linear;
+        println!(
+            "{a:?} vs {b:?}: up to {most} contacts, body a now at {va} m/s, momentum {:e}",
+            h.linear.length()
+        );
+        assert!(most >= 1, "{a:?} vs {b:?}: no contact");
+        assert!(va.x < 0.0, "{a:?} vs {b:?}: did not bounce back");
+        // Equal and opposite contact forces: the total linear momentum stays zero.
+        assert!(
+            h.linear.length() < 1e-9,
+            "{a:?} vs {b:?}: momentum {}",
+            h.linear
+        );
+    }
+}
+
+#[test]
+fn adjacent_bodies_never_pair_and_self_collision_is_opt_in() {
+    let count = |self_collision: bool| {
+        let mut b = ModelBuilder::new();
+        b.contact(ContactParams {
+            self_collision,
+            ..Default::default()
+        });
+        scenes::add_humanoid(&mut b, "", Transform::IDENTITY, 0.0).unwrap();
+        let m = b.build().unwrap();
+        for p in m.pairs() {
+            let (sa, sb) = (&m.shapes()[p.a as usize], &m.shapes()[p.b as usize]);
+            assert!(!m.adjacent(sa.body, sb.body), "adjacent pair {p:?}");
+        }
+        m.pairs().len()
+    };
+    assert_eq!(count(false), 0);
+    let n = count(true);
+    // 15 bodies, 14 joints: C(15, 2) − 14 = 91 non-adjacent pairs.
+    assert_eq!(n, 91);
+}
+
+#[test]
+fn applied_force_at_a_point_gives_linear_and_angular_acceleration() {
+    let mut mb = ModelBuilder::new();
+    mb.gravity(DVec3::ZERO);
+    let inertia = glam::DMat3::from_diagonal(DVec3::new(0.2, 0.3, 0.4));
+    let body = mb
+        .add_body(BodyDef {
+            mass: 2.0,
+            inertia,
+            parent_from_joint: Transform::new(
+                DQuat::from_rotation_y(0.7),
+                DVec3::new(1.0, 2.0, 3.0),
+            ),
+            ..Default::default()
+        })
+        .unwrap();
+    let mut world = World::new(mb.build().unwrap());
+    let pose = world.world_from_body(body);
+    let lever = pose.rotation * DVec3::new(0.0, 0.5, 0.0);
+    let force = DVec3::new(3.0, 0.0, 0.0);
+    world
+        .apply_force(body, pose.translation + lever, force)
+        .unwrap();
+    world.apply_torque(body, DVec3::new(0.0, 0.0, 0.1)).unwrap();
+    world.step(1e-3);
+    let a = world.qacc();
+    // Body axes: linear acceleration F/m, angular I⁻¹ (r × F + τ), both rotated into the body.
+    let inv = pose.rotation.inverse();
+    let lin = inv * (force / 2.0);
+    let ang = inertia.inverse() * (inv * (lever.cross(force) + DVec3::new(0.0, 0.0, 0.1)));
+    for k in 0..3 {
+        assert!(
+            (a[k] - ang[k]).abs() < 1e-12,
+            "angular {k}: {} vs {}",
+            a[k],
+            ang[k]
+        );
+        assert!(
+            (a[3 + k] - lin[k]).abs() < 1e-12,
+            "linear {k}: {} vs {}",
+            a[3 + k],
+            lin[k]
+        );
+    }
+    // One step only: the next step has no applied force, so the body just tumbles:
+    // I ω̇ = −ω × Iω and v̇ = −ω × v in body axes.
+    let w = world.body_velocity(body);
+    world.step(1e-3);
+    let a = world.qacc();
+    let ang = inertia.inverse() * -w.angular.cross(inertia * w.angular);
+    let lin = -w.angular.cross(w.linear);
+    for k in 0..3 {
+        assert!((a[k] - ang[k]).abs() < 1e-12 && (a[3 + k] - lin[k]).abs() < 1e-12);
+    }
+}
