@@ -13,17 +13,17 @@
 //! Integrating `ξ` from the relative velocity of the material points (rather than pinning a
 //! point on each body) means rolling without slip leaves the spring relaxed.
 //!
-//! Geometry, per pair (feature numbers in brackets, generated in increasing order):
+//! Geometry, per pair (feature numbers in parentheses, generated in increasing order):
 //!
 //! | pair | points |
 //! |---|---|
-//! | sphere–plane | centre [0] |
-//! | capsule–plane | both segment ends [0, 1] |
-//! | box–plane | eight corners [0–7] |
-//! | sphere–sphere, sphere–capsule, capsule–capsule | closest points of the core segments [0] |
-//! | sphere–box | closest point of the box to the centre [0] |
-//! | capsule–box | **approximation**: spheres at both segment ends [0, 1] and at the segment point closest to the box centre [2] |
-//! | box–box | **approximation**: normal from the face axis of least overlap (separating-axis test on the six face axes); points are the other box's corners below that face and inside its extent — corners of `a` [0–7] or of `b` [8–15]; edge–edge contacts are missed |
+//! | sphere–plane | centre (0) |
+//! | capsule–plane | both segment ends (0, 1) |
+//! | box–plane | eight corners (0–7) |
+//! | sphere–sphere, sphere–capsule, capsule–capsule | closest points of the core segments (0) |
+//! | sphere–box | closest point of the box to the centre (0) |
+//! | capsule–box | **approximation**: spheres at both segment ends (0, 1) and at the segment point closest to the box centre (2) |
+//! | box–box | **approximation**: normal from the face axis of least overlap (separating-axis test on the six face axes); points are the other box's corners below that face and inside its extent — corners of `a` (0–7) or of `b` (8–15); edge–edge contacts are missed |
 
 use glam::DVec3;
 

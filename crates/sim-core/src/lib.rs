@@ -36,11 +36,50 @@
 //!
 //! # Using a world
 //!
-//! `World::new(model)`; each step fill [`World::tau_mut`], [`World::apply_force`],
-//! [`World::set_pd`] / [`World::pd_mut`], [`World::set_kinematic`], then
-//! [`World::step`]`(dt)`. Read [`World::world_from_body`], [`World::body_velocity`],
-//! [`World::contacts`], [`World::com`], [`World::energy`], [`World::momentum`],
-//! [`World::state_hash`]. [`World::set_q`] poses the model without stepping.
+//! ```
+//! use sim_core::{scenes, BodyId, World};
+//! use glam::DVec3;
+//!
+//! let scene = scenes::ragdoll(1.0).expect("built-in scene");
+//! let mut world: World = scene.world();
+//! let pelvis = BodyId(1);
+//! for _ in 0..100 {
+//!     world.tau_mut()[6] = 1.0; // explicit joint torque, cleared after the step
+//!     world.apply_force(pelvis, world.world_from_body(pelvis).translation, DVec3::X).unwrap();
+//!     world.step(1e-3);
+//! }
+//! assert!(world.state.t > 0.099);
+//! let _ = (world.com(), world.energy(), world.momentum(), world.contacts(), world.state_hash());
+//! ```
+//!
+//! API at a glance (names the control crate builds on):
+//!
+//! - Building: [`ModelBuilder::new`], [`ModelBuilder::add_body`]`(`[`BodyDef`]`)`,
+//!   [`ModelBuilder::add_shape`]`(`[`ShapeDef`]`)`, [`ModelBuilder::contact`]`(`[`ContactParams`]`)`,
+//!   [`ModelBuilder::gravity`], [`ModelBuilder::build`] → `Result<`[`Model`]`, `[`ModelError`]`>`.
+//! - Model: [`Model::body`], [`Model::bodies`], [`Model::nq`], [`Model::nv`], [`Model::q_offset`],
+//!   [`Model::v_offset`], [`Model::shapes`], [`Model::pairs`], [`Model::neutral_q`].
+//! - Inputs for the next step: [`World::tau_mut`] (cleared after the step),
+//!   [`World::apply_force`] / [`World::apply_torque`] (one step), [`World::set_pd`] /
+//!   [`World::pd_mut`] (stable-PD targets and gains, persistent), [`World::set_kinematic`]
+//!   (hybrid dynamics, one step).
+//! - Stepping: [`World::step`] (allocation-free), [`World::set_momentum_projection`].
+//! - Posing without stepping: [`World::set_q`], [`World::set_v`], [`World::update_kinematics`].
+//! - Queries: [`World::world_from_body`], [`World::body_velocity`], [`World::point_velocity`],
+//!   [`World::qacc`], [`World::contacts`], [`World::com`], [`World::com_velocity`],
+//!   [`World::energy`], [`World::momentum`], [`World::state_hash`], [`World::mass_matrix`],
+//!   [`World::stability_report`], [`World::workspace`].
+//! - Algorithms on a [`Workspace`] (for tools and controllers): [`kinematics::update`],
+//!   [`rnea::inverse_dynamics`], [`crba::mass_matrix`], [`aba::forward_dynamics`],
+//!   [`jacobian::point_jacobian`], [`jacobian::body_jacobian`], [`jacobian::com_jacobian`],
+//!   [`com::center_of_mass`], [`com::momentum`].
+//!
+//! # Step
+//!
+//! Semi-implicit Euler on the joint manifold: penalty contact forces at the current state,
+//! joint forces (explicit `tau`, stable PD and implicit damping folded into ABA as a diagonal
+//! armature, see [`pd`]), hybrid ABA, `v += dt·a`, `q ⊕= dt·v` (quaternions by the exponential
+//! map), kinematics of the new state.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

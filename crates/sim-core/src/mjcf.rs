@@ -296,3 +296,32 @@ pub fn to_mujoco(model: &Model, q: &[f64], v: &[f64], a: &[f64], tau: &[f64]) ->
     }
     [qpos, qvel, qacc, qfrc]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenes;
+
+    #[test]
+    fn export_has_every_body_and_turns_y_up_into_z_up() {
+        let scene = scenes::ragdoll(1.0).unwrap();
+        let xml = export(&scene.model, &scene.q0, &MjcfOptions::default()).unwrap();
+        assert_eq!(xml.matches("<body ").count(), 15);
+        assert_eq!(xml.matches("type=\"ball\"").count(), 10);
+        assert_eq!(xml.matches("type=\"hinge\"").count(), 4);
+        assert!(xml.contains("<flag contact=\"disable\"/>"));
+        assert!((zup_from_yup() * DVec3::Y - DVec3::Z).length() < 1e-15);
+        // The pelvis starts 1.98 m up: in MuJoCo that is its z.
+        let [qpos, ..] = to_mujoco(&scene.model, &scene.q0, &[0.0; 40], &[0.0; 40], &[0.0; 40]);
+        assert!((qpos[2] - 1.98).abs() < 1e-12 && qpos[1].abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_q_is_an_error() {
+        let scene = scenes::pendulum(1.0, 1.0).unwrap();
+        assert!(matches!(
+            export(&scene.model, &[], &MjcfOptions::default()),
+            Err(MjcfError::BadQ { .. })
+        ));
+    }
+}

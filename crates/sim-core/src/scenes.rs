@@ -187,12 +187,23 @@ pub const HUMANOID_PELVIS_HEIGHT: f64 = 0.98;
 /// Adds a 40-DoF, 70 kg humanoid ragdoll whose pelvis joint frame is `placement`, facing +Z.
 /// Returns the pelvis.
 ///
-/// Layout (15 bodies, parents-first; DoF in brackets): pelvis free [6] → torso (spine ball
-/// [3]) → head (neck ball [3]); torso → upper arm (shoulder ball [3]) → forearm (elbow ball
-/// [3]) → hand (wrist hinge about X [1]), left then right; pelvis → thigh (hip ball [3]) →
-/// shin (knee hinge about X [1]) → foot (ankle ball [3]), left then right.
-/// 6 + 3 + 3 + 2·7 + 2·7 = 40. Capsules for limbs and trunk, a sphere head and hands, box
-/// feet. Every joint but the free root has `damping` (N·m·s/rad) of passive damping.
+/// Layout (15 bodies, parents-first; degrees of freedom after each joint):
+///
+/// | body | parent | joint | DoF |
+/// |---|---|---|---|
+/// | pelvis | world | free | 6 |
+/// | torso | pelvis | spine ball | 3 |
+/// | head | torso | neck ball | 3 |
+/// | l/r upper arm | torso | shoulder ball | 3 + 3 |
+/// | l/r forearm | upper arm | elbow ball | 3 + 3 |
+/// | l/r hand | forearm | wrist hinge about X | 1 + 1 |
+/// | l/r thigh | pelvis | hip ball | 3 + 3 |
+/// | l/r shin | thigh | knee hinge about X | 1 + 1 |
+/// | l/r foot | shin | ankle ball | 3 + 3 |
+///
+/// 6 + 3 + 3 + 2·(3 + 3 + 1) + 2·(3 + 1 + 3) = 40. Capsules for limbs and trunk, a sphere head
+/// and hands, box feet; masses sum to [`HUMANOID_MASS`]. Every joint but the free root has
+/// `damping` (N·m·s/rad) of passive damping.
 pub fn add_humanoid(
     b: &mut ModelBuilder,
     prefix: &str,

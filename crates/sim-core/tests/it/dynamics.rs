@@ -61,6 +61,7 @@ fn aba_vs_crba_rnea(model: &Model, rng: &mut Rng, armature: bool) -> f64 {
 fn aba_matches_crba_plus_rnea_on_humanoid() {
     let model = scenes::ragdoll(0.0).unwrap().model;
     assert_eq!(model.nv(), 40);
+    assert!((model.total_mass() - scenes::HUMANOID_MASS).abs() < 1e-9);
     let mut rng = Rng::new(1);
     let mut worst: f64 = 0.0;
     for trial in 0..200 {
