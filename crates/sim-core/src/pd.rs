@@ -16,17 +16,14 @@ use crate::model::{BodyId, JointKind, Model};
 use crate::spatial::quat_log;
 
 /// PD targets and gains, per joint coordinate. Gains persist between steps; zero gains
-/// switch a coordinate's servo off.
+/// switch a coordinate's servo off. The arrays have fixed lengths (`nq` for positions, `nv`
+/// for the rest) and are reached as slices.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PdTargets {
-    /// Target positions, `nq` (same layout as `State::q`).
-    pub q_target: Vec<f64>,
-    /// Target velocities, `nv`.
-    pub v_target: Vec<f64>,
-    /// Stiffness per degree of freedom, `nv`, N·m/rad (N/m for free-joint translation).
-    pub kp: Vec<f64>,
-    /// Damping per degree of freedom, `nv`, N·m·s/rad (N·s/m).
-    pub kd: Vec<f64>,
+    q_target: Vec<f64>,
+    v_target: Vec<f64>,
+    kp: Vec<f64>,
+    kd: Vec<f64>,
 }
 
 impl PdTargets {
@@ -38,6 +35,46 @@ impl PdTargets {
             kp: vec![0.0; model.nv()],
             kd: vec![0.0; model.nv()],
         }
+    }
+
+    /// Target positions, `nq` (same layout as `State::q`).
+    pub fn q_target(&self) -> &[f64] {
+        &self.q_target
+    }
+
+    /// Mutable target positions, `nq`.
+    pub fn q_target_mut(&mut self) -> &mut [f64] {
+        &mut self.q_target
+    }
+
+    /// Target velocities, `nv`.
+    pub fn v_target(&self) -> &[f64] {
+        &self.v_target
+    }
+
+    /// Mutable target velocities, `nv`.
+    pub fn v_target_mut(&mut self) -> &mut [f64] {
+        &mut self.v_target
+    }
+
+    /// Stiffness per degree of freedom, `nv`, N·m/rad (N/m for free-joint translation).
+    pub fn kp(&self) -> &[f64] {
+        &self.kp
+    }
+
+    /// Mutable stiffness per degree of freedom, `nv`.
+    pub fn kp_mut(&mut self) -> &mut [f64] {
+        &mut self.kp
+    }
+
+    /// Damping per degree of freedom, `nv`, N·m·s/rad (N·s/m).
+    pub fn kd(&self) -> &[f64] {
+        &self.kd
+    }
+
+    /// Mutable damping per degree of freedom, `nv`.
+    pub fn kd_mut(&mut self) -> &mut [f64] {
+        &mut self.kd
     }
 }
 

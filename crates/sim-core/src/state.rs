@@ -26,10 +26,19 @@ pub struct Anchor {
 }
 
 /// Fixed-capacity list of contact anchors, sorted by key. Never grows past its capacity, so
-/// stepping does not allocate.
-#[derive(Clone, Debug, PartialEq)]
+/// stepping does not allocate; cloning keeps the capacity (so a saved and restored state does
+/// not allocate either).
+#[derive(Debug, PartialEq)]
 pub struct ContactAnchors {
     pub(crate) entries: Vec<Anchor>,
+}
+
+impl Clone for ContactAnchors {
+    fn clone(&self) -> Self {
+        let mut entries = Vec::with_capacity(self.entries.capacity());
+        entries.extend_from_slice(&self.entries);
+        Self { entries }
+    }
 }
 
 impl ContactAnchors {

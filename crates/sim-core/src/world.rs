@@ -94,6 +94,14 @@ impl World {
         if !ws.kinematics_valid {
             kinematics::update(model, &state.q, &state.v, ws);
         }
+        let capacity = model.contact.capacity;
+        if state.anchors.entries.capacity() < capacity {
+            // Only after a caller replaced the state with one built elsewhere.
+            state
+                .anchors
+                .entries
+                .reserve(capacity - state.anchors.entries.len());
+        }
         ws.external_force.copy_from_slice(&self.applied);
         contact::update_contacts(model, ws, &state.anchors, dt);
         core::mem::swap(&mut state.anchors.entries, &mut ws.next_anchors.entries);
@@ -217,10 +225,14 @@ impl World {
             return Err(WorldError::NotFinite("set_pd gains"));
         }
         let (oq, ov, nv) = (b.q_offset, b.v_offset, b.nv());
-        self.pd.q_target[oq..oq + b.nq()].copy_from_slice(q_target);
-        self.pd.v_target[ov..ov + nv].copy_from_slice(v_target);
-        self.pd.kp[ov..ov + nv].iter_mut().for_each(|x| *x = kp);
-        self.pd.kd[ov..ov + nv].iter_mut().for_each(|x| *x = kd);
+        self.pd.q_target_mut()[oq..oq + b.nq()].copy_from_slice(q_target);
+        self.pd.v_target_mut()[ov..ov + nv].copy_from_slice(v_target);
+        self.pd.kp_mut()[ov..ov + nv]
+            .iter_mut()
+            .for_each(|x| *x = kp);
+        self.pd.kd_mut()[ov..ov + nv]
+            .iter_mut()
+            .for_each(|x| *x = kd);
         Ok(())
     }
 
@@ -310,7 +322,7 @@ impl World {
         let mut out = Vec::new();
         for (i, b) in self.model.bodies().iter().enumerate().skip(1) {
             for dof in b.v_offset..b.v_offset + b.nv() {
-                let kp = self.pd.kp[dof];
+                let kp = self.pd.kp()[dof];
                 if kp == 0.0 {
                     continue;
                 }

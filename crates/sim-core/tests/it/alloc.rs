@@ -45,6 +45,10 @@ fn measure_step_allocations() {
     for _ in 0..5 {
         world.step(1e-3);
     }
+    // A saved and restored state must not make the step allocate either.
+    let saved = world.state.clone();
+    world.state = saved;
+    world.update_kinematics();
     // Three rounds of 100 steps; the fewest allocations of a round is reported. A step that
     // allocates does so in every round, while a stray allocation by the test harness's own
     // threads lands in one round at most.

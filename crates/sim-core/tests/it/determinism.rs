@@ -24,3 +24,28 @@ fn state_hash_is_reproducible_and_pinned() {
          crates/sim-core/tests/it/determinism.rs to {h:#018x} and say why in the commit message."
     );
 }
+
+#[test]
+fn restoring_a_saved_state_replays_bit_for_bit() {
+    // The state carries the contact anchors, so scrubbing back reproduces friction exactly.
+    let scene = scenes::ragdoll(0.3).unwrap();
+    let mut world = scene.world();
+    for _ in 0..1200 {
+        world.step(1e-3);
+    }
+    assert!(
+        !world.state.anchors.as_slice().is_empty(),
+        "should be in contact"
+    );
+    let saved = world.state.clone();
+    for _ in 0..300 {
+        world.step(1e-3);
+    }
+    let first = world.state_hash();
+    world.state = saved;
+    world.update_kinematics();
+    for _ in 0..300 {
+        world.step(1e-3);
+    }
+    assert_eq!(world.state_hash(), first);
+}
