@@ -39,29 +39,35 @@ pub fn forward_dynamics(
     // Pass 2: articulated inertias, leaves to root.
     for i in (1..nb).rev() {
         let body = &bodies[i];
-        let (n, o, p) = (body.nv(), body.v_offset, body.parent.index());
+        let (o, p) = (body.v_offset, body.parent.index());
+        // Per-joint slices (length n ≤ 6) keep the small loops free of bounds checks.
+        let S = &model.axes()[o..o + body.nv()];
+        let n = S.len();
+        assert!(n <= 6);
         let c = ws.bias_acceleration[i];
         let mut IA = ws.articulated_inertia[i];
         let mut pA = ws.bias_force[i];
         if kinematic.get(i).copied().unwrap_or(false) {
             // Prescribed motion: the body is rigidly driven, so its full inertia is passed on.
             let mut a_j = c;
-            for k in 0..n {
-                a_j += model.axes()[o + k].scale(kinematic_qacc[o + k]);
+            for (s, qdd) in S.iter().zip(&kinematic_qacc[o..o + n]) {
+                a_j += s.scale(*qdd);
             }
             pA += IA.mul_motion(a_j);
         } else {
+            let U = &mut ws.u_cols[o..o + n];
+            let u = &mut ws.u[o..o + n];
+            let (tau, armature) = (&ws.joint_force[o..o + n], &ws.armature[o..o + n]);
+            for k in 0..n {
+                U[k] = IA.mul_axis(S[k]);
+            }
             let mut D = [[0.0; 6]; 6];
             for k in 0..n {
-                ws.u_cols[o + k] = IA.mul_axis(model.axes()[o + k]);
-            }
-            for k in 0..n {
-                let S_k = model.axes()[o + k];
                 for l in 0..n {
-                    D[k][l] = S_k.dot(ws.u_cols[o + l]);
+                    D[k][l] = S[k].dot(U[l]);
                 }
-                D[k][k] += ws.armature[o + k];
-                ws.u[o + k] = ws.joint_force[o + k] - S_k.dot(pA);
+                D[k][k] += armature[k];
+                u[k] = tau[k] - S[k].dot(pA);
             }
             invert_spd(&mut D, n);
             ws.d_inv[i] = D;
@@ -73,14 +79,14 @@ pub fn forward_dynamics(
             for k in 0..n {
                 let mut w = Force::ZERO;
                 for l in 0..n {
-                    w += ws.u_cols[o + l].scale(D[k][l]);
-                    y[k] += D[k][l] * ws.u[o + l];
+                    w += U[l].scale(D[k][l]);
+                    y[k] += D[k][l] * u[l];
                 }
-                IA.sub_outer(ws.u_cols[o + k], w, 1.0);
+                IA.sub_outer(U[k], w, 1.0);
             }
             pA += IA.mul_motion(c);
             for k in 0..n {
-                pA += ws.u_cols[o + k].scale(y[k]);
+                pA += U[k].scale(y[k]);
             }
         }
         if p != 0 {
@@ -95,33 +101,37 @@ pub fn forward_dynamics(
     ws.body_acceleration[0] = Motion::new(glam::DVec3::ZERO, -model.gravity);
     for i in 1..nb {
         let body = &bodies[i];
-        let (n, o, p) = (body.nv(), body.v_offset, body.parent.index());
+        let (o, p) = (body.v_offset, body.parent.index());
+        let S = &model.axes()[o..o + body.nv()];
+        let n = S.len();
+        assert!(n <= 6);
         let mut a = ws.parent_from_body[i].inv_apply_motion(ws.body_acceleration[p])
             + ws.bias_acceleration[i];
+        let qacc = &mut ws.qacc[o..o + n];
+        let kinematic_force = &mut ws.kinematic_force[o..o + n];
         if kinematic.get(i).copied().unwrap_or(false) {
+            qacc.copy_from_slice(&kinematic_qacc[o..o + n]);
             for k in 0..n {
-                ws.qacc[o + k] = kinematic_qacc[o + k];
-                a += model.axes()[o + k].scale(kinematic_qacc[o + k]);
+                a += S[k].scale(qacc[k]);
             }
             let f = ws.articulated_inertia[i].mul_motion(a) + ws.bias_force[i];
             for k in 0..n {
-                ws.kinematic_force[o + k] = model.axes()[o + k].dot(f);
+                kinematic_force[k] = S[k].dot(f);
             }
         } else {
+            let (U, u) = (&ws.u_cols[o..o + n], &ws.u[o..o + n]);
             let mut r = [0.0; 6];
             for k in 0..n {
-                r[k] = ws.u[o + k]
-                    - ws.u_cols[o + k].linear.dot(a.linear)
-                    - ws.u_cols[o + k].angular.dot(a.angular);
+                r[k] = u[k] - U[k].linear.dot(a.linear) - U[k].angular.dot(a.angular);
             }
             let D_inv = &ws.d_inv[i];
             for k in 0..n {
                 let qdd: f64 = (0..n).map(|l| D_inv[k][l] * r[l]).sum();
-                ws.qacc[o + k] = qdd;
-                ws.kinematic_force[o + k] = 0.0;
+                qacc[k] = qdd;
+                kinematic_force[k] = 0.0;
             }
             for k in 0..n {
-                a += model.axes()[o + k].scale(ws.qacc[o + k]);
+                a += S[k].scale(qacc[k]);
             }
         }
         ws.body_acceleration[i] = a;
