@@ -48,7 +48,7 @@
 //!     world.apply_force(pelvis, world.world_from_body(pelvis).translation, DVec3::X).unwrap();
 //!     world.step(1e-3);
 //! }
-//! assert!(world.state.t > 0.099);
+//! assert!(world.state().t > 0.099);
 //! let _ = (world.com(), world.energy(), world.momentum(), world.contacts(), world.state_hash());
 //! ```
 //!
@@ -64,7 +64,8 @@
 //!   [`World::pd_mut`] (stable-PD targets and gains, persistent), [`World::set_kinematic`]
 //!   (hybrid dynamics, one step).
 //! - Stepping: [`World::step`] (allocation-free), [`World::set_momentum_projection`].
-//! - Posing without stepping: [`World::set_q`], [`World::set_v`], [`World::update_kinematics`].
+//! - State: [`World::state`], [`World::state_mut`], [`World::set_state`] (save, load, scrub);
+//!   posing without stepping: [`World::set_q`], [`World::set_v`], [`World::update_kinematics`].
 //! - Queries: [`World::world_from_body`], [`World::body_velocity`], [`World::point_velocity`],
 //!   [`World::qacc`], [`World::contacts`], [`World::com`], [`World::com_velocity`],
 //!   [`World::energy`], [`World::momentum`], [`World::state_hash`], [`World::mass_matrix`],

@@ -22,7 +22,7 @@ impl Scene {
     /// A world at `q0`, at rest.
     pub fn world(&self) -> World {
         let mut w = World::new(self.model.clone());
-        w.state.q.copy_from_slice(&self.q0);
+        w.state_mut().q.copy_from_slice(&self.q0);
         w.update_kinematics();
         w
     }

@@ -41,8 +41,7 @@ pub enum WorldError {
 #[derive(Clone, Debug)]
 pub struct World {
     model: Model,
-    /// The integrated state. After changing it directly, call [`World::update_kinematics`].
-    pub state: State,
+    state: State,
     ws: Workspace,
     tau: Vec<f64>,
     applied: Vec<Force>,
@@ -76,6 +75,40 @@ impl World {
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// The integrated state (q, v, t, contact anchors).
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Mutable state. The derived data is marked stale: the next [`World::step`] recomputes
+    /// it, and queries (poses, velocities, energy, …) see the change after
+    /// [`World::update_kinematics`]. Keep the vectors' lengths (`nq`, `nv`).
+    pub fn state_mut(&mut self) -> &mut State {
+        self.ws.kinematics_valid = false;
+        &mut self.state
+    }
+
+    /// Replaces the state (scrubbing, loading a save) and recomputes the kinematics.
+    pub fn set_state(&mut self, state: State) -> Result<(), WorldError> {
+        if state.q.len() != self.model.nq() {
+            return Err(WorldError::BadLength {
+                what: "state.q",
+                expected: self.model.nq(),
+                got: state.q.len(),
+            });
+        }
+        if state.v.len() != self.model.nv() {
+            return Err(WorldError::BadLength {
+                what: "state.v",
+                expected: self.model.nv(),
+                got: state.v.len(),
+            });
+        }
+        self.state = state;
+        self.update_kinematics();
+        Ok(())
     }
 
     /// Derived data of the last kinematics / step.

@@ -46,8 +46,8 @@ fn measure_step_allocations() {
         world.step(1e-3);
     }
     // A saved and restored state must not make the step allocate either.
-    let saved = world.state.clone();
-    world.state = saved;
+    let saved = world.state().clone();
+    world.set_state(saved).unwrap();
     world.update_kinematics();
     // Three rounds of 100 steps; the fewest allocations of a round is reported. A step that
     // allocates does so in every round, while a stray allocation by the test harness's own

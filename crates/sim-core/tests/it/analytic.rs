@@ -16,12 +16,12 @@ fn pendulum_small_oscillation_period() {
     world.set_q(&[0.01]).unwrap();
     let dt = 1e-3;
     let mut crossings = Vec::new();
-    let mut prev = world.state.q[0];
+    let mut prev = world.state().q[0];
     while crossings.len() < 6 {
         world.step(dt);
-        let th = world.state.q[0];
+        let th = world.state().q[0];
         if prev > 0.0 && th <= 0.0 {
-            crossings.push(world.state.t - dt * th / (th - prev));
+            crossings.push(world.state().t - dt * th / (th - prev));
         }
         prev = th;
     }
@@ -41,7 +41,7 @@ fn ball_rests_at_spring_penetration() {
     }
     let k = world.model().contact.stiffness;
     let expected = mass * 9.81 / k;
-    let depth = radius - world.state.q[1];
+    let depth = radius - world.state().q[1];
     let contacts = world.contacts();
     assert_eq!(contacts.len(), 1);
     let err = (depth - expected).abs() / expected;

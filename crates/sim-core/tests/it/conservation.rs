@@ -32,13 +32,13 @@ fn chain_energy_deviation(links: usize, amplitude_deg: f64) -> (f64, f64) {
     let (mut raw, mut sync) = (0.0f64, 0.0f64);
     let mut e_sync0 = None;
     for _ in 0..10_000 {
-        let q_n = world.state.q.clone();
-        let v_before = world.state.v.clone();
+        let q_n = world.state().q.clone();
+        let v_before = world.state().v.clone();
         raw = raw.max((world.energy() - e0).abs() / swing);
         world.step(dt);
         let v_mid: Vec<f64> = v_before
             .iter()
-            .zip(&world.state.v)
+            .zip(&world.state().v)
             .map(|(a, b)| 0.5 * (a + b))
             .collect();
         kinematics::update(&model, &q_n, &v_mid, &mut ws);
@@ -97,7 +97,7 @@ fn free_tree_momentum_rate_is_zero() {
     let mut worst: f64 = 0.0;
     for _ in 0..50 {
         world.step(1e-3);
-        kinematics::update(&model, &world.state.q, &world.state.v, &mut ws);
+        kinematics::update(&model, &world.state().q, &world.state().v, &mut ws);
         sim_core::aba::forward_dynamics(&model, &mut ws, &[], &[]);
         // Σ X_world_from_body (I a + v ×* I v) with a the ABA body accelerations (g = 0).
         let mut rate = sim_core::Force::ZERO;

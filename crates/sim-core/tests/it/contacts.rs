@@ -33,7 +33,7 @@ fn collide(a: ShapeKind, b: ShapeKind) -> (World, usize) {
     // semi-implicit Euler drift the momentum by O(dt); with it, equal and opposite contact
     // impulses keep the total exactly.
     world.set_momentum_projection(true);
-    let mut v = world.state.v.clone();
+    let mut v = world.state().v.clone();
     let (oa, ob) = (world.model().v_offset(ia), world.model().v_offset(ib));
     v[oa + 3] = 2.0;
     v[ob + 3] = -2.0;

@@ -34,15 +34,15 @@ fn restoring_a_saved_state_replays_bit_for_bit() {
         world.step(1e-3);
     }
     assert!(
-        !world.state.anchors.as_slice().is_empty(),
+        !world.state().anchors.as_slice().is_empty(),
         "should be in contact"
     );
-    let saved = world.state.clone();
+    let saved = world.state().clone();
     for _ in 0..300 {
         world.step(1e-3);
     }
     let first = world.state_hash();
-    world.state = saved;
+    world.set_state(saved).unwrap();
     world.update_kinematics();
     for _ in 0..300 {
         world.step(1e-3);

@@ -39,21 +39,21 @@ fn stable_pd_survives_high_gains_at_240_hz() {
     println!("worst ω·dt = {worst:.2} at dt = 1/240 s");
     let mut rng = crate::Rng::new(5);
     let q = crate::random_q(&model, &mut rng);
-    let mut q_start = world.state.q.clone();
+    let mut q_start = world.state().q.clone();
     q_start[7..].copy_from_slice(&q[7..]);
     world.set_q(&q_start).unwrap();
     for _ in 0..480 {
         world.set_kinematic(BodyId(1), &[0.0; 6]).unwrap();
         world.step(dt);
     }
-    assert!(world.state.v.iter().all(|x| x.is_finite()));
+    assert!(world.state().v.iter().all(|x| x.is_finite()));
     // The servos pull every joint back to the neutral pose.
     let mut e = [0.0; 6];
     let mut worst_err: f64 = 0.0;
     for b in &model.bodies()[2..] {
         sim_core::pd::position_error(
             &b.joint,
-            &world.state.q[b.q_offset..b.q_offset + b.nq()],
+            &world.state().q[b.q_offset..b.q_offset + b.nq()],
             &model.neutral_q()[b.q_offset..b.q_offset + b.nq()],
             &mut e,
         );
@@ -70,10 +70,10 @@ fn kinematic_root_follows_prescribed_motion_exactly() {
     let pelvis = BodyId(1);
     // The root moves at a constant body-frame twist; the limbs swing under gravity.
     let twist = [0.0, 0.5, 0.0, 0.3, 0.0, 0.2];
-    let mut v = world.state.v.clone();
+    let mut v = world.state().v.clone();
     v[..6].copy_from_slice(&twist);
     world.set_v(&v).unwrap();
-    let mut expected = world.state.q.clone();
+    let mut expected = world.state().q.clone();
     let mut root_v = vec![0.0; world.model().nv()];
     root_v[..6].copy_from_slice(&twist);
     for _ in 0..500 {
@@ -82,17 +82,17 @@ fn kinematic_root_follows_prescribed_motion_exactly() {
         sim_core::kinematics::integrate_positions(world.model(), &mut expected, &root_v, 1e-3);
     }
     assert_eq!(
-        &world.state.q[..7],
+        &world.state().q[..7],
         &expected[..7],
         "root pose must follow the prescribed twist"
     );
     assert_eq!(
-        &world.state.v[..6],
+        &world.state().v[..6],
         &twist,
         "root velocity must be exactly as prescribed"
     );
     // Limbs moved.
-    assert!(world.state.v[6..].iter().any(|x| x.abs() > 1e-3));
+    assert!(world.state().v[6..].iter().any(|x| x.abs() > 1e-3));
     // The force that held the root is reported.
     assert!(
         world.workspace().kinematic_force[..6]
