@@ -317,6 +317,23 @@ mod tests {
     }
 
     #[test]
+    fn options_add_contact_exclusions_damping_and_motors() {
+        let scene = scenes::ragdoll(1.0).unwrap();
+        let options = MjcfOptions {
+            contact: true,
+            damping: true,
+            actuators: true,
+            timestep: 1e-3,
+        };
+        let xml = export(&scene.model, &scene.q0, &options).unwrap();
+        assert!(!xml.contains("contact=\"disable\""));
+        // 15 bodies, 14 joints: 91 non-adjacent pairs within the one tree are excluded.
+        assert_eq!(xml.matches("<exclude ").count(), 91);
+        assert_eq!(xml.matches("<motor ").count(), 4);
+        assert!(xml.contains("damping=\"1\""));
+    }
+
+    #[test]
     fn bad_q_is_an_error() {
         let scene = scenes::pendulum(1.0, 1.0).unwrap();
         assert!(matches!(
