@@ -17,7 +17,8 @@
 //! | module | what |
 //! |---|---|
 //! | [`spatial`] | `Motion`, `Force`, `SpatialInertia`, `Transform`, `SpatialTransform` |
-//! | [`model`] | `ModelBuilder` → immutable `Model`: bodies, joints, inertias, contact parameters |
+//! | [`model`] | immutable `Model`: bodies, joints, inertias, contact parameters |
+//! | [`builder`] | `ModelBuilder`: validation, collision pairs |
 //! | [`shape`] | collision shapes and filters |
 //! | [`state`] | `State` (q, v, t, contact anchors) and its hash |
 //! | [`workspace`] | `Workspace`: derived data grouped by pass |
@@ -86,6 +87,7 @@
 #![warn(missing_docs)]
 
 pub mod aba;
+pub mod builder;
 pub mod com;
 pub mod contact;
 pub mod crba;
@@ -103,10 +105,9 @@ pub mod state;
 pub mod workspace;
 pub mod world;
 
+pub use builder::ModelBuilder;
 pub use contact::Contact;
-pub use model::{
-    Body, BodyDef, BodyId, ContactParams, JointKind, Model, ModelBuilder, ModelError, ShapePair,
-};
+pub use model::{Body, BodyDef, BodyId, ContactParams, JointKind, Model, ModelError, ShapePair};
 pub use pd::{DofStability, PdTargets};
 pub use shape::{CollisionFilter, Shape, ShapeDef, ShapeKind};
 pub use spatial::{Force, Motion, SpatialInertia, SpatialTransform, Transform};

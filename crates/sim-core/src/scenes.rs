@@ -4,7 +4,8 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use crate::model::{BodyDef, BodyId, ContactParams, JointKind, Model, ModelBuilder, ModelError};
+use crate::builder::ModelBuilder;
+use crate::model::{BodyDef, BodyId, ContactParams, JointKind, Model, ModelError};
 use crate::shape::{ShapeDef, ShapeKind};
 use crate::spatial::Transform;
 use crate::world::World;
