@@ -159,3 +159,33 @@ pub struct DofStability {
     /// stable PD is not limited by it).
     pub flagged: bool,
 }
+
+/// Servo gains from a natural frequency and a damping ratio for an effective inertia:
+/// `kp = I·ω²`, `kd = 2·ζ·I·ω` with `ω = 2π·frequency_hz`. Returns `(kp, kd)` in N·m/rad and
+/// N·m·s/rad (N/m and N·s/m for a mass in kg).
+///
+/// Limits: exact for one degree of freedom with constant inertia `I` (use the joint-space
+/// inertia diagonal, as [`DofStability::inertia`] reports, or a subtree moment of inertia);
+/// coupling between joints shifts the realised frequencies. With explicit PD keep
+/// `ω·dt` below [`EXPLICIT_PD_OMEGA_DT_LIMIT`]; stable PD has no such bound, but as
+/// `ω·dt` grows the servo behaves more like a heavily damped one than the ratio says.
+pub fn gains_from_frequency(inertia: f64, frequency_hz: f64, damping_ratio: f64) -> (f64, f64) {
+    let omega = 2.0 * std::f64::consts::PI * frequency_hz;
+    (
+        inertia * omega * omega,
+        2.0 * damping_ratio * inertia * omega,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gains_from_frequency_give_that_frequency() {
+        let (kp, kd) = gains_from_frequency(2.0, 3.0, 0.5);
+        let omega = (kp / 2.0f64).sqrt();
+        assert!((omega - 6.0 * std::f64::consts::PI).abs() < 1e-12);
+        assert!((kd / (2.0 * 2.0 * omega) - 0.5).abs() < 1e-12);
+    }
+}

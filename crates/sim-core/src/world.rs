@@ -350,17 +350,23 @@ impl World {
     /// `ω = sqrt(kp / M_kk)` (the joint-space inertia diagonal) and the current PD gains.
     /// Allocates; meant for tools, not the step loop.
     pub fn stability_report(&mut self, dt: f64) -> Vec<DofStability> {
+        let kp = self.pd.kp().to_vec();
+        self.stability_report_for(&kp, dt)
+    }
+
+    /// As [`World::stability_report`], for the stiffnesses `kp` (`nv`, N·m/rad or N/m) instead
+    /// of the current gains. Degrees of freedom with `kp == 0` are left out.
+    pub fn stability_report_for(&mut self, kp: &[f64], dt: f64) -> Vec<DofStability> {
         let nv = self.model.nv();
         let m = self.mass_matrix();
         let mut out = Vec::new();
         for (i, b) in self.model.bodies().iter().enumerate().skip(1) {
-            for dof in b.v_offset..b.v_offset + b.nv() {
-                let kp = self.pd.kp()[dof];
-                if kp == 0.0 {
+            for dof in b.v_offset..(b.v_offset + b.nv()).min(kp.len()) {
+                if kp[dof] == 0.0 {
                     continue;
                 }
                 let inertia = m[dof * nv + dof];
-                let omega = (kp / inertia).sqrt();
+                let omega = (kp[dof] / inertia).sqrt();
                 let omega_dt = omega * dt;
                 out.push(DofStability {
                     joint: BodyId(i as u32),

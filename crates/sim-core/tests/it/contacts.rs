@@ -159,3 +159,31 @@ fn applied_force_at_a_point_gives_linear_and_angular_acceleration() {
         assert!((a[k] - ang[k]).abs() < 1e-12 && (a[3 + k] - lin[k]).abs() < 1e-12);
     }
 }
+
+#[test]
+fn contacts_beyond_capacity_are_dropped_and_counted() {
+    let mut b = ModelBuilder::new();
+    b.contact(ContactParams {
+        capacity: 2,
+        ..Default::default()
+    });
+    b.add_shape(ShapeDef::new(BodyId::WORLD, ShapeKind::Plane))
+        .unwrap();
+    let h = DVec3::new(0.1, 0.1, 0.1);
+    let id = b
+        .add_body(BodyDef {
+            inertia: scenes::box_inertia(1.0, h),
+            ..Default::default()
+        })
+        .unwrap();
+    b.add_shape(ShapeDef::new(id, ShapeKind::Box { half_extents: h }))
+        .unwrap();
+    let mut world = World::new(b.build().unwrap());
+    let mut q = world.state().q.clone();
+    q[1] = 0.099; // four bottom corners 1 mm deep
+    world.set_q(&q).unwrap();
+    world.step(1e-3);
+    assert_eq!(world.contacts().len(), 2);
+    assert_eq!(world.workspace().contacts_dropped, 2);
+    assert_eq!(world.state().anchors.as_slice().len(), 2);
+}

@@ -35,6 +35,14 @@ fn stable_pd_survives_high_gains_at_240_hz() {
         report.iter().any(|d| d.flagged),
         "high gains should be flagged for explicit PD"
     );
+    // Gentle gains are not flagged.
+    let gentle = vec![1.0; model.nv()];
+    assert!(
+        world
+            .stability_report_for(&gentle, dt)
+            .iter()
+            .all(|d| !d.flagged)
+    );
     let worst = report.iter().map(|d| d.omega_dt).fold(0.0, f64::max);
     println!("worst ω·dt = {worst:.2} at dt = 1/240 s");
     let mut rng = crate::Rng::new(5);
