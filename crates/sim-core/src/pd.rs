@@ -16,17 +16,14 @@ use crate::model::{BodyId, JointKind, Model};
 use crate::spatial::quat_log;
 
 /// PD targets and gains, per joint coordinate. Gains persist between steps; zero gains
-/// switch a coordinate's servo off.
+/// switch a coordinate's servo off. The arrays have fixed lengths (`nq` for positions, `nv`
+/// for the rest) and are reached as slices.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PdTargets {
-    /// Target positions, `nq` (same layout as `State::q`).
-    pub q_target: Vec<f64>,
-    /// Target velocities, `nv`.
-    pub v_target: Vec<f64>,
-    /// Stiffness per degree of freedom, `nv`, N·m/rad (N/m for free-joint translation).
-    pub kp: Vec<f64>,
-    /// Damping per degree of freedom, `nv`, N·m·s/rad (N·s/m).
-    pub kd: Vec<f64>,
+    q_target: Vec<f64>,
+    v_target: Vec<f64>,
+    kp: Vec<f64>,
+    kd: Vec<f64>,
 }
 
 impl PdTargets {
@@ -38,6 +35,46 @@ impl PdTargets {
             kp: vec![0.0; model.nv()],
             kd: vec![0.0; model.nv()],
         }
+    }
+
+    /// Target positions, `nq` (same layout as `State::q`).
+    pub fn q_target(&self) -> &[f64] {
+        &self.q_target
+    }
+
+    /// Mutable target positions, `nq`.
+    pub fn q_target_mut(&mut self) -> &mut [f64] {
+        &mut self.q_target
+    }
+
+    /// Target velocities, `nv`.
+    pub fn v_target(&self) -> &[f64] {
+        &self.v_target
+    }
+
+    /// Mutable target velocities, `nv`.
+    pub fn v_target_mut(&mut self) -> &mut [f64] {
+        &mut self.v_target
+    }
+
+    /// Stiffness per degree of freedom, `nv`, N·m/rad (N/m for free-joint translation).
+    pub fn kp(&self) -> &[f64] {
+        &self.kp
+    }
+
+    /// Mutable stiffness per degree of freedom, `nv`.
+    pub fn kp_mut(&mut self) -> &mut [f64] {
+        &mut self.kp
+    }
+
+    /// Damping per degree of freedom, `nv`, N·m·s/rad (N·s/m).
+    pub fn kd(&self) -> &[f64] {
+        &self.kd
+    }
+
+    /// Mutable damping per degree of freedom, `nv`.
+    pub fn kd_mut(&mut self) -> &mut [f64] {
+        &mut self.kd
     }
 }
 
@@ -121,4 +158,34 @@ pub struct DofStability {
     /// Whether `omega_dt` exceeds [`EXPLICIT_PD_OMEGA_DT_LIMIT`] (explicit PD would be at risk;
     /// stable PD is not limited by it).
     pub flagged: bool,
+}
+
+/// Servo gains from a natural frequency and a damping ratio for an effective inertia:
+/// `kp = I·ω²`, `kd = 2·ζ·I·ω` with `ω = 2π·frequency_hz`. Returns `(kp, kd)` in N·m/rad and
+/// N·m·s/rad (N/m and N·s/m for a mass in kg).
+///
+/// Limits: exact for one degree of freedom with constant inertia `I` (use the joint-space
+/// inertia diagonal, as [`DofStability::inertia`] reports, or a subtree moment of inertia);
+/// coupling between joints shifts the realised frequencies. With explicit PD keep
+/// `ω·dt` below [`EXPLICIT_PD_OMEGA_DT_LIMIT`]; stable PD has no such bound, but as
+/// `ω·dt` grows the servo behaves more like a heavily damped one than the ratio says.
+pub fn gains_from_frequency(inertia: f64, frequency_hz: f64, damping_ratio: f64) -> (f64, f64) {
+    let omega = 2.0 * std::f64::consts::PI * frequency_hz;
+    (
+        inertia * omega * omega,
+        2.0 * damping_ratio * inertia * omega,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gains_from_frequency_give_that_frequency() {
+        let (kp, kd) = gains_from_frequency(2.0, 3.0, 0.5);
+        let omega = (kp / 2.0f64).sqrt();
+        assert!((omega - 6.0 * std::f64::consts::PI).abs() < 1e-12);
+        assert!((kd / (2.0 * 2.0 * omega) - 0.5).abs() < 1e-12);
+    }
 }

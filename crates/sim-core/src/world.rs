@@ -41,8 +41,7 @@ pub enum WorldError {
 #[derive(Clone, Debug)]
 pub struct World {
     model: Model,
-    /// The integrated state. After changing it directly, call [`World::update_kinematics`].
-    pub state: State,
+    state: State,
     ws: Workspace,
     tau: Vec<f64>,
     applied: Vec<Force>,
@@ -78,6 +77,40 @@ impl World {
         &self.model
     }
 
+    /// The integrated state (q, v, t, contact anchors).
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Mutable state. The derived data is marked stale: the next [`World::step`] recomputes
+    /// it, and queries (poses, velocities, energy, …) see the change after
+    /// [`World::update_kinematics`]. Keep the vectors' lengths (`nq`, `nv`).
+    pub fn state_mut(&mut self) -> &mut State {
+        self.ws.kinematics_valid = false;
+        &mut self.state
+    }
+
+    /// Replaces the state (scrubbing, loading a save) and recomputes the kinematics.
+    pub fn set_state(&mut self, state: State) -> Result<(), WorldError> {
+        if state.q.len() != self.model.nq() {
+            return Err(WorldError::BadLength {
+                what: "state.q",
+                expected: self.model.nq(),
+                got: state.q.len(),
+            });
+        }
+        if state.v.len() != self.model.nv() {
+            return Err(WorldError::BadLength {
+                what: "state.v",
+                expected: self.model.nv(),
+                got: state.v.len(),
+            });
+        }
+        self.state = state;
+        self.update_kinematics();
+        Ok(())
+    }
+
     /// Derived data of the last kinematics / step.
     pub fn workspace(&self) -> &Workspace {
         &self.ws
@@ -93,6 +126,14 @@ impl World {
         let (model, ws, state) = (&self.model, &mut self.ws, &mut self.state);
         if !ws.kinematics_valid {
             kinematics::update(model, &state.q, &state.v, ws);
+        }
+        let capacity = model.contact.capacity;
+        if state.anchors.entries.capacity() < capacity {
+            // Only after a caller replaced the state with one built elsewhere.
+            state
+                .anchors
+                .entries
+                .reserve(capacity - state.anchors.entries.len());
         }
         ws.external_force.copy_from_slice(&self.applied);
         contact::update_contacts(model, ws, &state.anchors, dt);
@@ -217,10 +258,14 @@ impl World {
             return Err(WorldError::NotFinite("set_pd gains"));
         }
         let (oq, ov, nv) = (b.q_offset, b.v_offset, b.nv());
-        self.pd.q_target[oq..oq + b.nq()].copy_from_slice(q_target);
-        self.pd.v_target[ov..ov + nv].copy_from_slice(v_target);
-        self.pd.kp[ov..ov + nv].iter_mut().for_each(|x| *x = kp);
-        self.pd.kd[ov..ov + nv].iter_mut().for_each(|x| *x = kd);
+        self.pd.q_target_mut()[oq..oq + b.nq()].copy_from_slice(q_target);
+        self.pd.v_target_mut()[ov..ov + nv].copy_from_slice(v_target);
+        self.pd.kp_mut()[ov..ov + nv]
+            .iter_mut()
+            .for_each(|x| *x = kp);
+        self.pd.kd_mut()[ov..ov + nv]
+            .iter_mut()
+            .for_each(|x| *x = kd);
         Ok(())
     }
 
@@ -311,17 +356,23 @@ impl World {
     /// `ω = sqrt(kp / M_kk)` (the joint-space inertia diagonal) and the current PD gains.
     /// Allocates; meant for tools, not the step loop.
     pub fn stability_report(&mut self, dt: f64) -> Vec<DofStability> {
+        let kp = self.pd.kp().to_vec();
+        self.stability_report_for(&kp, dt)
+    }
+
+    /// As [`World::stability_report`], for the stiffnesses `kp` (`nv`, N·m/rad or N/m) instead
+    /// of the current gains. Degrees of freedom with `kp == 0` are left out.
+    pub fn stability_report_for(&mut self, kp: &[f64], dt: f64) -> Vec<DofStability> {
         let nv = self.model.nv();
         let m = self.mass_matrix();
         let mut out = Vec::new();
         for (i, b) in self.model.bodies().iter().enumerate().skip(1) {
-            for dof in b.v_offset..b.v_offset + b.nv() {
-                let kp = self.pd.kp[dof];
-                if kp == 0.0 {
+            for dof in b.v_offset..(b.v_offset + b.nv()).min(kp.len()) {
+                if kp[dof] == 0.0 {
                     continue;
                 }
                 let inertia = m[dof * nv + dof];
-                let omega = (kp / inertia).sqrt();
+                let omega = (kp[dof] / inertia).sqrt();
                 let omega_dt = omega * dt;
                 out.push(DofStability {
                     joint: BodyId(i as u32),
