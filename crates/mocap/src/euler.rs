@@ -194,7 +194,7 @@ impl EulerOrder {
 
 /// Sine and cosine of an angle in degrees, within a few ulp of `f64::sin_cos` of the angle in
 /// radians, several times faster: the angle is reduced exactly by multiples of 90° and the rest
-/// evaluated by Taylor polynomials on [-π/4, π/4] (truncation below 1e-16).
+/// evaluated by minimax polynomials on [-π/4, π/4].
 #[inline(always)]
 pub(crate) fn sin_cos_deg(deg: f64) -> (f64, f64) {
     // Round to the nearest quarter turn with a truncating conversion (one instruction; `round`
@@ -203,34 +203,32 @@ pub(crate) fn sin_cos_deg(deg: f64) -> (f64, f64) {
     let k = (q + 0.5f64.copysign(q)) as i64;
     let r = (deg - 90.0 * k as f64) * (std::f64::consts::PI / 180.0);
     let x2 = r * r;
-    // sin r = r (1 - x²/3! + x⁴/5! - ...), through x¹⁷; cos r through x¹⁶.
-    const S: [f64; 8] = [
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5040.0,
-        1.0 / 362_880.0,
-        -1.0 / 39_916_800.0,
-        1.0 / 6_227_020_800.0,
-        -1.0 / 1_307_674_368_000.0,
-        1.0 / 355_687_428_096_000.0,
+    // Minimax polynomials on [-π/4, π/4] from fdlibm's __kernel_sin and __kernel_cos (Sun
+    // Microsystems, 1993): errors below one ulp for sine and about one for cosine.
+    const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-1,
+        8.333_333_333_322_489_461_24e-3,
+        -1.984_126_982_985_794_931_34e-4,
+        2.755_731_370_707_006_767_89e-6,
+        -2.505_076_025_340_686_341_95e-8,
+        1.589_690_995_211_550_102_21e-10,
     ];
-    const C: [f64; 8] = [
-        -0.5,
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40_320.0,
-        -1.0 / 3_628_800.0,
-        1.0 / 479_001_600.0,
-        -1.0 / 87_178_291_200.0,
-        1.0 / 20_922_789_888_000.0,
+    const C: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-2,
+        -1.388_888_888_887_410_957_49e-3,
+        2.480_158_728_947_672_941_78e-5,
+        -2.755_731_435_139_066_330_35e-7,
+        2.087_572_321_298_174_827_90e-9,
+        -1.135_964_755_778_819_482_65e-11,
     ];
     // Plain Horner: `mul_add` is a software call on baseline x86-64.
-    let ps = ((S[7] * x2 + S[6]) * x2 + S[5]) * x2 + S[4];
-    let ps = (((ps * x2 + S[3]) * x2 + S[2]) * x2 + S[1]) * x2 + S[0];
+    let ps = (((((S[5] * x2 + S[4]) * x2 + S[3]) * x2 + S[2]) * x2 + S[1]) * x2) + S[0];
     let sin = r + r * x2 * ps;
-    let pc = ((C[7] * x2 + C[6]) * x2 + C[5]) * x2 + C[4];
-    let pc = (((pc * x2 + C[3]) * x2 + C[2]) * x2 + C[1]) * x2 + C[0];
-    let cos = 1.0 + x2 * pc;
+    let pc = (((((C[5] * x2 + C[4]) * x2 + C[3]) * x2 + C[2]) * x2 + C[1]) * x2) + C[0];
+    // 1 - x²/2 rounded once, with the rounding error carried into the small terms.
+    let half = 0.5 * x2;
+    let w = 1.0 - half;
+    let cos = w + (((1.0 - w) - half) + x2 * x2 * pc);
     // Quarter turns: (sin, cos) → (cos, -sin) → (-sin, -cos) → (-cos, sin); a table lookup
     // rather than a branch, which random angles would mispredict.
     let table = [sin, cos, -sin, -cos];
@@ -300,10 +298,17 @@ mod tests {
         let mut r = rng(5);
         for order in EulerOrder::ALL {
             for _ in 0..1000 {
-                let d = [(r() - 0.5) * 720.0, (r() - 0.5) * 720.0, (r() - 0.5) * 720.0];
+                let d = [
+                    (r() - 0.5) * 720.0,
+                    (r() - 0.5) * 720.0,
+                    (r() - 0.5) * 720.0,
+                ];
                 let fast = order.to_quat_deg(d[0], d[1], d[2]);
                 let slow = order.to_quat([d[0].to_radians(), d[1].to_radians(), d[2].to_radians()]);
-                assert!(rotation_angle_between(fast, slow) < 1e-14, "{order:?} {d:?}");
+                assert!(
+                    rotation_angle_between(fast, slow) < 1e-14,
+                    "{order:?} {d:?}"
+                );
                 assert!((fast.length() - 1.0).abs() < 1e-15);
             }
         }
