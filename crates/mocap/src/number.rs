@@ -31,6 +31,90 @@ pub(crate) enum NumError {
 /// what follows. The value equals `str::parse::<f64>` of the same text, bit for bit.
 #[inline(always)]
 pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError> {
+    let window = b
+        .get(start..start + SHORT_WINDOW)
+        .and_then(|w| w.as_array());
+    if let Some(&window) = window
+        && let Some((v, len)) = parse_short(window)
+    {
+        return Ok((v, start + len));
+    }
+    parse_general(b, start)
+}
+
+/// Bytes [`parse_short`] looks at: a sign, 7 digits, a point, 7 digits, and the byte after.
+const SHORT_WINDOW: usize = 18;
+
+/// Eight bytes from `w[at..]` as a little-endian word, digits mapped to 0..=9.
+#[inline(always)]
+fn word(w: &[u8; SHORT_WINDOW], at: usize) -> u64 {
+    let mut bytes = [0u8; 8];
+    // `at` ≤ 9 by construction; the mask lets the compiler drop the bounds check.
+    let at = at.min(SHORT_WINDOW - 8);
+    bytes.copy_from_slice(&w[at..at + 8]);
+    u64::from_le_bytes(bytes) ^ 0x3030_3030_3030_3030
+}
+
+/// Number of leading digit bytes (0..=8) of a [`word`]: a byte x is a digit iff x < 10, i.e.
+/// x + 0x76 stays below 0x80 (carry-free: the high bit is masked first and ORed back).
+#[inline(always)]
+fn leading_digits(x: u64) -> usize {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    let non_digit = (((x & LOW7) + 0x7676_7676_7676_7676) | x) & HIGH;
+    (non_digit.trailing_zeros() / 8) as usize
+}
+
+/// The value of the first `count` (0..=7) digits of a [`word`] (Lemire's SWAR: move them to the
+/// high bytes, then combine pairs, quads and octets with three multiplications).
+#[inline(always)]
+fn digits_value(x: u64, count: usize) -> u64 {
+    // Two shifts so that count = 0 shifts everything out (a single shift by 64 would not).
+    let v = (x << (8 * (7 - count))) << 8;
+    let v = (v & 0x0f0f_0f0f_0f0f_0f0f).wrapping_mul(2561) >> 8;
+    let v = (v & 0x00ff_00ff_00ff_00ff).wrapping_mul(6_553_601) >> 16;
+    (v & 0x0000_ffff_0000_ffff).wrapping_mul(42_949_672_960_001) >> 32
+}
+
+/// The common case, without loops: `[+-]d{0,7}[.d{0,7}]` with at least one digit and no
+/// exponent, where the mantissa has at most 14 digits so the Clinger fast path applies. Returns
+/// the value and the length, or `None` to take the general path.
+#[inline(always)]
+fn parse_short(w: [u8; SHORT_WINDOW]) -> Option<(f64, usize)> {
+    let neg = w[0] == b'-';
+    let s = usize::from(neg || w[0] == b'+');
+    let x = word(&w, s);
+    let int_digits = leading_digits(x);
+    if int_digits == 8 {
+        return None;
+    }
+    let int = digits_value(x, int_digits);
+    let mut end = s + int_digits;
+    let mut value = int as f64;
+    let mut digits = int_digits;
+    if w[end.min(SHORT_WINDOW - 1)] == b'.' {
+        let y = word(&w, end + 1);
+        let frac_digits = leading_digits(y);
+        if frac_digits == 8 {
+            return None;
+        }
+        let mant = int * POW10_U64[frac_digits] + digits_value(y, frac_digits);
+        value = mant as f64 / POW10[frac_digits];
+        end += 1 + frac_digits;
+        digits += frac_digits;
+    }
+    if digits == 0 || (w[end.min(SHORT_WINDOW - 1)] | 0x20) == b'e' {
+        return None;
+    }
+    // `value` is non-negative: setting the sign bit negates it (and gives -0.0 for "-0").
+    Some((
+        f64::from_bits(value.to_bits() | (u64::from(neg) << 63)),
+        end,
+    ))
+}
+
+/// Any number the grammar allows (see [`parse_f64`]).
+fn parse_general(b: &[u8], start: usize) -> Result<(f64, usize), NumError> {
     let n = b.len();
     let mut i = start;
     // Branch-free sign: random signs would defeat the branch predictor.
@@ -95,7 +179,17 @@ pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError
 }
 
 /// Powers of ten as integers, for appending up to eight digits to a mantissa.
-const POW10_U64: [u64; 9] = [1, 10, 100, 1000, 10_000, 100_000, 1_000_000, 10_000_000, 100_000_000];
+const POW10_U64: [u64; 9] = [
+    1,
+    10,
+    100,
+    1000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
 
 /// Appends the run of decimal digits starting at `i` to `mant` (wrapping past 19 digits, which
 /// the caller detects by counting). Reads eight bytes at a time (Lemire's SWAR digit parsing:
@@ -114,7 +208,11 @@ fn digit_run(b: &[u8], mut i: usize, mut mant: u64) -> (u64, usize) {
             return (mant, i);
         }
         // Keep the `count` leading digits, as the high (least significant in the sum) bytes.
-        let v = if count == 8 { x } else { x << (8 * (8 - count)) };
+        let v = if count == 8 {
+            x
+        } else {
+            x << (8 * (8 - count))
+        };
         let v = (v & 0x0f0f_0f0f_0f0f_0f0f).wrapping_mul(2561) >> 8;
         let v = (v & 0x00ff_00ff_00ff_00ff).wrapping_mul(6_553_601) >> 16;
         let v = (v & 0x0000_ffff_0000_ffff).wrapping_mul(42_949_672_960_001) >> 32;
@@ -186,11 +284,15 @@ mod tests {
         let Ok(expected) = s.parse::<f64>() else {
             panic!("std rejects {s}")
         };
-        let Ok((v, end)) = parse_f64(s.as_bytes(), 0) else {
-            panic!("rejects {s}")
-        };
-        assert_eq!(end, s.len(), "{s}");
-        assert_eq!(v.to_bits(), expected.to_bits(), "{s}: {v} vs {expected}");
+        // Alone (the general path near the end of input) and followed by more text (the
+        // short path, which needs a window of bytes).
+        for (text, tail) in [(s.to_string(), 0), (format!("{s} 1234567890123456789"), 20)] {
+            let Ok((v, end)) = parse_f64(text.as_bytes(), 0) else {
+                panic!("rejects {s}")
+            };
+            assert_eq!(end, text.len() - tail, "{s}");
+            assert_eq!(v.to_bits(), expected.to_bits(), "{s}: {v} vs {expected}");
+        }
     }
 
     #[test]
@@ -270,6 +372,9 @@ mod tests {
         for s in ["", "-", ".", "e5", "1e", "1e+", "abc", "+-1"] {
             let ok = matches!(parse_f64(s.as_bytes(), 0), Ok((_, end)) if end == s.len());
             assert!(!ok, "{s}");
+            let padded = format!("{s} 1234567890123456789");
+            let ok = matches!(parse_f64(padded.as_bytes(), 0), Ok((_, end)) if end == s.len());
+            assert!(!ok, "{s} (padded)");
         }
         assert!(matches!(
             parse_number_token(b"nan"),
