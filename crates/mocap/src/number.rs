@@ -42,6 +42,25 @@ pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError
     parse_general(b, start)
 }
 
+/// A number that fills a whitespace-delimited field: [`parse_f64`] followed by whitespace or
+/// the end of the input. `None` when the field is not exactly a number.
+#[inline(always)]
+pub(crate) fn parse_field(b: &[u8], start: usize) -> Option<(f64, usize)> {
+    let window = b
+        .get(start..start + SHORT_WINDOW)
+        .and_then(|w| w.as_array());
+    if let Some(&window) = window
+        && let Some((v, len)) = parse_short(window)
+        && crate::text::is_space(window[len.min(SHORT_WINDOW - 1)])
+    {
+        return Some((v, start + len));
+    }
+    match parse_general(b, start) {
+        Ok((v, end)) if b.get(end).is_none_or(|&t| crate::text::is_space(t)) => Some((v, end)),
+        _ => None,
+    }
+}
+
 /// Bytes [`parse_short`] looks at: a sign, 7 digits, a point, 7 digits, and the byte after.
 const SHORT_WINDOW: usize = 18;
 
@@ -364,6 +383,18 @@ mod tests {
             if f.is_finite() {
                 check(&format!("{f}"));
             }
+        }
+    }
+
+    #[test]
+    fn a_field_is_a_number_followed_by_whitespace_or_the_end() {
+        let pad = " 1234567890123456789";
+        assert_eq!(parse_field(b"1.5", 0), Some((1.5, 3)));
+        assert_eq!(parse_field(format!("-1.5{pad}").as_bytes(), 0), Some((-1.5, 4)));
+        assert_eq!(parse_field(format!("-1e5\t{pad}").as_bytes(), 0), Some((-1e5, 4)));
+        for bad in ["1.5x", "1.2.3", "1e", "nan", "--1"] {
+            assert_eq!(parse_field(bad.as_bytes(), 0), None, "{bad}");
+            assert_eq!(parse_field(format!("{bad}{pad}").as_bytes(), 0), None, "{bad} (padded)");
         }
     }
 

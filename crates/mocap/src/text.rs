@@ -4,16 +4,30 @@
 
 use crate::{ParseError, ParseErrorKind};
 
+/// Byte classes for the scanners: 1 for blanks (space, tab, vertical tab, form feed), 2 for line
+/// ends (CR, LF), 0 for everything else. A table is one load where a `match` is several compares
+/// in the innermost loop of the BVH reader.
+const CLASS: [u8; 256] = {
+    let mut t = [0u8; 256];
+    t[b' ' as usize] = 1;
+    t[b'\t' as usize] = 1;
+    t[0x0b] = 1;
+    t[0x0c] = 1;
+    t[b'\n' as usize] = 2;
+    t[b'\r' as usize] = 2;
+    t
+};
+
 /// Space, tab, vertical tab and form feed: whitespace that does not end a line.
 #[inline(always)]
 pub(crate) fn is_blank(b: u8) -> bool {
-    matches!(b, b' ' | b'\t' | 0x0b | 0x0c)
+    CLASS[b as usize] == 1
 }
 
 /// Any whitespace, line ends included.
 #[inline(always)]
 pub(crate) fn is_space(b: u8) -> bool {
-    is_blank(b) || b == b'\n' || b == b'\r'
+    CLASS[b as usize] != 0
 }
 
 /// 1-based line and column (in characters) of byte `offset` in `bytes`. CR, LF and CRLF each end

@@ -10,7 +10,7 @@ use glam::{DQuat, DVec3};
 
 use super::BvhOptions;
 use crate::euler::{Axis, EulerOrder};
-use crate::number::{MAX_MAGNITUDE, number_error, parse_f64};
+use crate::number::{MAX_MAGNITUDE, number_error, parse_field};
 use crate::text::{Cursor, is_blank, is_space, parse_usize, quote};
 use crate::units::{detect_unit_m, rest_extent};
 use crate::{Animation, Channel, Clip, Joint, ParseError, ParseErrorKind, Skeleton};
@@ -374,8 +374,8 @@ fn parse_frames(
                     ));
                 }
             }
-            match parse_f64(b, p) {
-                Ok((v, end)) if (end >= n || is_space(b[end])) && v.abs() <= MAX_MAGNITUDE => {
+            match parse_field(b, p) {
+                Some((v, end)) if v.abs() <= MAX_MAGNITUDE => {
                     *slot = v;
                     p = end;
                 }
