@@ -39,23 +39,21 @@ pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, 
     if bytes.starts_with(b"\xef\xbb\xbf") {
         c.pos = 3;
     }
-    let mut joints = parse_hierarchy(&mut c)?;
-
-    let extent = {
-        let rest = rest_points(&joints);
-        rest_extent(&rest)
+    let joints = parse_hierarchy(&mut c)?;
+    let mut skeleton = Skeleton {
+        joints,
+        source_unit_m: 1.0,
     };
-    let unit_m = options.unit_m.unwrap_or_else(|| detect_unit_m(extent));
-    for j in &mut joints {
+    let unit_m = options
+        .unit_m
+        .unwrap_or_else(|| detect_unit_m(rest_extent(&rest_points(&skeleton))));
+    for j in &mut skeleton.joints {
         j.offset *= unit_m;
         if let Some(e) = &mut j.end_site {
             *e *= unit_m;
         }
     }
-    let skeleton = Skeleton {
-        joints,
-        source_unit_m: unit_m,
-    };
+    skeleton.source_unit_m = unit_m;
 
     // MOTION header.
     let (at, t) = c.token();
@@ -112,28 +110,18 @@ pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, 
     })
 }
 
-/// Rest positions of the joints below the roots and of every end site, in file units.
-fn rest_points(joints: &[Joint]) -> Vec<DVec3> {
-    let mut world: Vec<DVec3> = Vec::with_capacity(joints.len());
-    let mut points = Vec::with_capacity(joints.len() * 2);
-    for j in joints {
-        let p = j
-            .parent
-            .and_then(|p| world.get(p).copied())
-            .unwrap_or(DVec3::ZERO)
-            + j.offset;
-        world.push(p);
+/// Rest positions of the joints below the roots and of every end site (all joints when there
+/// is only a root), in file units.
+fn rest_points(skeleton: &Skeleton) -> Vec<DVec3> {
+    let world = skeleton.rest_positions();
+    let mut points = Vec::with_capacity(world.len() * 2);
+    for (j, &p) in skeleton.joints.iter().zip(&world) {
         if j.parent.is_some() {
             points.push(p);
         }
-        if let Some(e) = j.end_site {
-            points.push(p + e);
-        }
+        points.extend(j.end_site.map(|e| p + e));
     }
-    if points.is_empty() {
-        points = world;
-    }
-    points
+    if points.is_empty() { world } else { points }
 }
 
 /// Reads `HIERARCHY` up to and including `MOTION`; offsets stay in file units.
