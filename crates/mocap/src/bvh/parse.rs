@@ -56,26 +56,14 @@ pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, 
     skeleton.source_unit_m = unit_m;
 
     // MOTION header.
-    let (at, t) = c.token();
-    let frames_text: &[u8] = match t.strip_prefix(b"Frames:") {
-        Some(rest) if !rest.is_empty() => rest,
-        Some(_) => c.token().1,
-        None => return Err(c.unexpected(at, "'Frames:'", t)),
-    };
-    let frames_at = c.pos - frames_text.len();
+    let (frames_at, frames_text) = labelled(&mut c, b"Frames:", "'Frames:'")?;
     let declared = parse_usize(frames_text)
         .ok_or_else(|| c.unexpected(frames_at, "a frame count", frames_text))?;
     let (at, t) = c.token();
     if t != b"Frame" {
         return Err(c.unexpected(at, "'Frame Time:'", t));
     }
-    let (at, t) = c.token();
-    let time_text: &[u8] = match t.strip_prefix(b"Time:") {
-        Some(rest) if !rest.is_empty() => rest,
-        Some(_) => c.token().1,
-        None => return Err(c.unexpected(at, "'Time:'", t)),
-    };
-    let time_at = c.pos - time_text.len();
+    let (time_at, time_text) = labelled(&mut c, b"Time:", "'Time:'")?;
     let frame_time_s =
         crate::number::parse_number_token(time_text).map_err(|kind| c.error_at(time_at, kind))?;
     if frame_time_s <= 0.0 {
@@ -108,6 +96,21 @@ pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, 
         clip,
         warnings,
     })
+}
+
+/// The token after `label` (`Frames:`, `Time:`), written with or without space after the colon,
+/// and its offset.
+fn labelled<'a>(
+    c: &mut Cursor<'a>,
+    label: &[u8],
+    expected: &str,
+) -> Result<(usize, &'a [u8]), ParseError> {
+    let (at, t) = c.token();
+    match t.strip_prefix(label) {
+        Some(rest) if !rest.is_empty() => Ok((at + label.len(), rest)),
+        Some(_) => Ok(c.token()),
+        None => Err(c.unexpected(at, expected, t)),
+    }
 }
 
 /// Rest positions of the joints below the roots and of every end site (all joints when there

@@ -134,3 +134,37 @@ fn asf_amc_converted_to_bvh_has_the_same_kinematics() {
         }
     }
 }
+
+/// A bone axis in ZYX order and a root with rotations first in `order` and axis ZXY: the dof and
+/// axis orders must be applied as written (first listed applied first, fixed axes).
+#[test]
+fn axis_and_dof_orders_other_than_xyz_are_applied_as_written() {
+    let asf_text = SMALL_ASF
+        .replace("order TX TY TZ RX RY RZ", "order RZ RX RY TX TY TZ")
+        .replace("axis XYZ", "axis ZXY")
+        .replace(
+            "axis 0 0 20 XYZ\n    dof rx ry rz",
+            "axis 10 -30 20 ZYX\n    dof rz rx ry",
+        );
+    let asf = parse_asf(asf_text.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    let amc_text = b"1\nroot 6 4 5 1 2 3\nlfemur 3 1 2\nltibia 0\n";
+    let amc = parse_amc(amc_text, &asf).unwrap_or_else(|e| panic!("{e}"));
+    let a = asf.to_animation(&amc, &AcclaimOptions::default());
+    // Root: values rz=6, rx=4, ry=5 applied Z, then X, then Y in fixed axes: Ry · Rx · Rz.
+    let root = DQuat::from_mat3(&(ry(5.0) * rx(4.0) * rz(6.0)));
+    assert!(rotation_angle_between(a.clip.rotation(0, 0), root) < 1e-14);
+    assert!((a.clip.translation(0, 0) - DVec3::new(1.0, 2.0, 3.0) * CMU_UNIT_M).length() < 1e-15);
+    // Femur: C from axis 10 -30 20 applied Z, Y, X: Rx(10) · Ry(-30) · Rz(20); M from dofs
+    // rz=3, rx=1, ry=2 applied in that order: Ry(2) · Rx(1) · Rz(3).
+    let c = rx(10.0) * ry(-30.0) * rz(20.0);
+    let m = ry(2.0) * rx(1.0) * rz(3.0);
+    let femur = DQuat::from_mat3(&(c * m * c.transpose()));
+    assert!(rotation_angle_between(a.clip.rotation(0, 1), femur) < 1e-14);
+    // The root's BVH channels follow its axis order: ZXY applied first-to-last is Ry · Rx · Rz.
+    let names: Vec<&str> = a.skeleton.joints[0]
+        .channels
+        .iter()
+        .map(|c| c.name())
+        .collect();
+    assert_eq!(names[3..], ["Yrotation", "Xrotation", "Zrotation"]);
+}

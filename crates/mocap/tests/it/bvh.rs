@@ -291,3 +291,12 @@ fn load_names_the_file_and_load_any_dispatches_on_the_extension() {
     assert_eq!((asf.format, asf.animation.skeleton.len()), (Format::Asf, 3));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn header_values_may_follow_the_colon_without_space() {
+    let glued = SMALL_BVH
+        .replace("Frames: 2", "Frames:2")
+        .replace("Frame Time: ", "Frame Time:");
+    let a = parse_bvh(&glued, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((a.clip.num_frames(), a.clip.frame_time_s), (2, 0.0333333));
+}
