@@ -18,6 +18,22 @@ fn resolved(path: &Path) -> Option<PathBuf> {
     Some(parent.join(path.file_name()?))
 }
 
+/// True when both paths exist and are the same file (hard links included).
+#[cfg(unix)]
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => (x.dev(), x.ino()) == (y.dev(), y.ino()),
+        _ => false,
+    }
+}
+
+/// Without inode numbers, [`resolved`] paths are the only test.
+#[cfg(not(unix))]
+fn same_file(_: &Path, _: &Path) -> bool {
+    false
+}
+
 /// The `convert` command: refuses to write over an input, writes atomically.
 pub fn run(
     input: &Path,
@@ -41,7 +57,7 @@ pub fn run(
     let out = resolved(output)
         .with_context(|| format!("{}: the output folder does not exist", output.display()))?;
     for source in std::iter::once(input).chain(skeleton) {
-        if resolved(source).is_some_and(|p| p == out) {
+        if resolved(source).is_some_and(|p| p == out) || same_file(source, output) {
             bail!(
                 "{}: refusing to overwrite the input {}",
                 output.display(),
