@@ -152,6 +152,17 @@ fn convert_refuses_to_overwrite_its_input() {
             stderr(&o)
         );
     }
+    #[cfg(unix)]
+    {
+        let link = dir.join("link.bvh");
+        std::fs::hard_link(&file, &link).unwrap_or_else(|e| panic!("{e}"));
+        let o = puppetry(&[os("convert"), file.as_os_str(), os("-o"), link.as_os_str()]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "a hard link to the input is the input"
+        );
+    }
     assert_eq!(
         std::fs::read_to_string(&file).unwrap_or_default(),
         SMALL_BVH
