@@ -269,7 +269,7 @@ pub(crate) fn number_error(token: &[u8]) -> ParseErrorKind {
         .strip_prefix(b"-")
         .or_else(|| token.strip_prefix(b"+"))
         .unwrap_or(token);
-    let lower = t.to_ascii_lowercase();
+    let lower = t[..t.len().min(8)].to_ascii_lowercase();
     let special = lower.starts_with(b"nan") || lower.starts_with(b"inf");
     let numeric = match parse_f64(token, 0) {
         Ok((_, end)) => end == token.len(),
