@@ -203,8 +203,8 @@ pub(crate) fn sin_cos_deg(deg: f64) -> (f64, f64) {
     let k = (q + 0.5f64.copysign(q)) as i64;
     let r = (deg - 90.0 * k as f64) * (std::f64::consts::PI / 180.0);
     let x2 = r * r;
-    // Minimax polynomials on [-π/4, π/4] from fdlibm's __kernel_sin and __kernel_cos (Sun
-    // Microsystems, 1993): errors below one ulp for sine and about one for cosine.
+    // Minimax polynomial on [-π/4, π/4] from fdlibm's __kernel_sin (Sun Microsystems, 1993),
+    // error below one ulp.
     const S: [f64; 6] = [
         -0.16666666666666632,
         0.00833333333332249,
@@ -213,22 +213,12 @@ pub(crate) fn sin_cos_deg(deg: f64) -> (f64, f64) {
         -2.5050760253406863e-08,
         1.58969099521155e-10,
     ];
-    const C: [f64; 6] = [
-        0.0416666666666666,
-        -0.001388888888887411,
-        2.480158728947673e-05,
-        -2.7557314351390663e-07,
-        2.087572321298175e-09,
-        -1.1359647557788195e-11,
-    ];
     // Plain Horner: `mul_add` is a software call on baseline x86-64.
     let ps = (((((S[5] * x2 + S[4]) * x2 + S[3]) * x2 + S[2]) * x2 + S[1]) * x2) + S[0];
     let sin = r + r * x2 * ps;
-    let pc = (((((C[5] * x2 + C[4]) * x2 + C[3]) * x2 + C[2]) * x2 + C[1]) * x2) + C[0];
-    // 1 - x²/2 rounded once, with the rounding error carried into the small terms.
-    let half = 0.5 * x2;
-    let w = 1.0 - half;
-    let cos = w + (((1.0 - w) - half) + x2 * x2 * pc);
+    // |r| ≤ π/4, so the cosine is positive and 1 - sin² ≥ 1/2 loses nothing to cancellation:
+    // one square root replaces a second polynomial, within two ulp.
+    let cos = (1.0 - sin * sin).sqrt();
     // Quarter turns: (sin, cos) → (cos, -sin) → (-sin, -cos) → (-cos, sin); a table lookup
     // rather than a branch, which random angles would mispredict.
     let table = [sin, cos, -sin, -cos];
