@@ -18,7 +18,8 @@ const ROUND_TRIP_TRANSLATION_UNITS: f64 = 1e-6;
 const FK_AGREEMENT_M: f64 = 1e-6;
 
 /// (file, joints incl. root, frames, frame time s, metres per unit), from
-/// ../shared/mocap/README.md; the unit is what detection must find.
+/// ../shared/mocap/README.md; the unit is what detection must find. The README gives no unit
+/// for the SFU files: inches make their hip height 0.84 m and their shins 0.40 m.
 const BVH: &[(&str, usize, usize, f64, f64)] = &[
     ("bvh-cmu-cgspeed/131_01.bvh", 31, 994, 0.0083333, CMU_UNIT_M),
     (
