@@ -426,7 +426,7 @@ fn parse_frames(
         let err = c.error_at(
             p,
             ParseErrorKind::TrailingData {
-                found: format!("{} after the {declared} frames declared", quote(&b[p..end])),
+                found: format!("{} (Frames: {declared})", quote(&b[p..end])),
             },
         );
         if !options.lenient {

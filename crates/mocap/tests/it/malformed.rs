@@ -133,7 +133,7 @@ fn every_malformed_input_reports_its_exact_position_and_kind() {
         ("fewer frames than declared", Bvh(bvh_line(17, "Frames: 3")), 21, 1,
             ParseErrorKind::FrameCount { declared: 3, found: 2 }),
         ("lines after the last frame", Bvh(bvh_line(17, "Frames: 1")), 20, 1,
-            ParseErrorKind::TrailingData { found: "'1 2 3 4 5 6 7 8 9' after the 1 frames declared".into() }),
+            ParseErrorKind::TrailingData { found: "'1 2 3 4 5 6 7 8 9' (Frames: 1)".into() }),
         ("NaN value", Bvh(bvh_line(19, "1 2 nan 4 5 6 7 8 9")), 19, 5, bad_number("'nan'")),
         ("infinite value", Bvh(bvh_line(19, "1 2 3 -inf 5 6 7 8 9")), 19, 7, bad_number("'-inf'")),
         ("huge value", Bvh(bvh_line(20, "1 2 3 4 5 6 7 8 1e9")), 20, 17, bad_number("'1e9'")),
