@@ -3,9 +3,13 @@
 //!
 //! Clinger (1990), "How to read floating point numbers accurately": when the decimal mantissa `m`
 //! is below 2^53 and the power of ten `|e| ≤ 22`, both `m` and `10^|e|` are exact doubles, so one
-//! IEEE multiplication or division gives the correctly rounded result. Every number in mocap files
-//! (at most 17 significant digits, small exponents) takes that path; anything else is handed to
-//! the standard library.
+//! IEEE multiplication or division gives the correctly rounded result. Mocap numbers (a few
+//! integer digits, up to a dozen decimals, small exponents) take that path; anything else (more
+//! than 2^53 in the mantissa, large exponents) is handed to the standard library.
+//!
+//! The usual shape, `[+-]d{0,7}[.d{0,7}]`, is read without loops from an 18-byte window: each
+//! run of digits is found and valued eight bytes at a time (SWAR), so the only branches left are
+//! ones the predictor gets right.
 
 use crate::ParseErrorKind;
 
