@@ -3,9 +3,13 @@
 //!
 //! Clinger (1990), "How to read floating point numbers accurately": when the decimal mantissa `m`
 //! is below 2^53 and the power of ten `|e| ≤ 22`, both `m` and `10^|e|` are exact doubles, so one
-//! IEEE multiplication or division gives the correctly rounded result. Every number in mocap files
-//! (at most 17 significant digits, small exponents) takes that path; anything else is handed to
-//! the standard library.
+//! IEEE multiplication or division gives the correctly rounded result. Mocap numbers (a few
+//! integer digits, up to a dozen decimals, small exponents) take that path; anything else (more
+//! than 2^53 in the mantissa, large exponents) is handed to the standard library.
+//!
+//! The usual shape, `[+-]d{0,7}[.d{0,7}]`, is read without loops from an 18-byte window: each
+//! run of digits is found and valued eight bytes at a time (SWAR), so the only branches left are
+//! ones the predictor gets right.
 
 use crate::ParseErrorKind;
 
@@ -31,6 +35,109 @@ pub(crate) enum NumError {
 /// what follows. The value equals `str::parse::<f64>` of the same text, bit for bit.
 #[inline(always)]
 pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError> {
+    let window = b
+        .get(start..start + SHORT_WINDOW)
+        .and_then(|w| w.as_array());
+    if let Some(&window) = window
+        && let Some((v, len)) = parse_short(window)
+    {
+        return Ok((v, start + len));
+    }
+    parse_general(b, start)
+}
+
+/// A number that fills a whitespace-delimited field: [`parse_f64`] followed by whitespace or
+/// the end of the input. `None` when the field is not exactly a number.
+#[inline(always)]
+pub(crate) fn parse_field(b: &[u8], start: usize) -> Option<(f64, usize)> {
+    let window = b
+        .get(start..start + SHORT_WINDOW)
+        .and_then(|w| w.as_array());
+    if let Some(&window) = window
+        && let Some((v, len)) = parse_short(window)
+        && crate::text::is_space(window[len.min(SHORT_WINDOW - 1)])
+    {
+        return Some((v, start + len));
+    }
+    match parse_general(b, start) {
+        Ok((v, end)) if b.get(end).is_none_or(|&t| crate::text::is_space(t)) => Some((v, end)),
+        _ => None,
+    }
+}
+
+/// Bytes [`parse_short`] looks at: a sign, 7 digits, a point, 7 digits, and the byte after.
+const SHORT_WINDOW: usize = 18;
+
+/// Eight bytes from `w[at..]` as a little-endian word, digits mapped to 0..=9.
+#[inline(always)]
+fn word(w: &[u8; SHORT_WINDOW], at: usize) -> u64 {
+    let mut bytes = [0u8; 8];
+    // `at` ≤ 9 by construction; the mask lets the compiler drop the bounds check.
+    let at = at.min(SHORT_WINDOW - 8);
+    bytes.copy_from_slice(&w[at..at + 8]);
+    u64::from_le_bytes(bytes) ^ 0x3030_3030_3030_3030
+}
+
+/// Number of leading digit bytes (0..=8) of a [`word`]: a byte x is a digit iff x < 10, i.e.
+/// x + 0x76 stays below 0x80 (carry-free: the high bit is masked first and ORed back).
+#[inline(always)]
+fn leading_digits(x: u64) -> usize {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    let non_digit = (((x & LOW7) + 0x7676_7676_7676_7676) | x) & HIGH;
+    (non_digit.trailing_zeros() / 8) as usize
+}
+
+/// The value of the first `count` (0..=7) digits of a [`word`] (Lemire's SWAR: move them to the
+/// high bytes, then combine pairs, quads and octets with three multiplications).
+#[inline(always)]
+fn digits_value(x: u64, count: usize) -> u64 {
+    // Two shifts so that count = 0 shifts everything out (a single shift by 64 would not).
+    let v = (x << (8 * (7 - count))) << 8;
+    let v = (v & 0x0f0f_0f0f_0f0f_0f0f).wrapping_mul(2561) >> 8;
+    let v = (v & 0x00ff_00ff_00ff_00ff).wrapping_mul(6_553_601) >> 16;
+    (v & 0x0000_ffff_0000_ffff).wrapping_mul(42_949_672_960_001) >> 32
+}
+
+/// The common case, without loops: `[+-]d{0,7}[.d{0,7}]` with at least one digit and no
+/// exponent, where the mantissa has at most 14 digits so the Clinger fast path applies. Returns
+/// the value and the length, or `None` to take the general path.
+#[inline(always)]
+fn parse_short(w: [u8; SHORT_WINDOW]) -> Option<(f64, usize)> {
+    let neg = w[0] == b'-';
+    let s = usize::from(neg || w[0] == b'+');
+    let x = word(&w, s);
+    let int_digits = leading_digits(x);
+    if int_digits == 8 {
+        return None;
+    }
+    let int = digits_value(x, int_digits);
+    let mut end = s + int_digits;
+    let mut value = int as f64;
+    let mut digits = int_digits;
+    if w[end.min(SHORT_WINDOW - 1)] == b'.' {
+        let y = word(&w, end + 1);
+        let frac_digits = leading_digits(y);
+        if frac_digits == 8 {
+            return None;
+        }
+        let mant = int * POW10_U64[frac_digits] + digits_value(y, frac_digits);
+        value = mant as f64 / POW10[frac_digits];
+        end += 1 + frac_digits;
+        digits += frac_digits;
+    }
+    if digits == 0 || (w[end.min(SHORT_WINDOW - 1)] | 0x20) == b'e' {
+        return None;
+    }
+    // `value` is non-negative: setting the sign bit negates it (and gives -0.0 for "-0").
+    Some((
+        f64::from_bits(value.to_bits() | (u64::from(neg) << 63)),
+        end,
+    ))
+}
+
+/// Any number the grammar allows (see [`parse_f64`]).
+fn parse_general(b: &[u8], start: usize) -> Result<(f64, usize), NumError> {
     let n = b.len();
     let mut i = start;
     // Branch-free sign: random signs would defeat the branch predictor.
@@ -95,7 +202,17 @@ pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError
 }
 
 /// Powers of ten as integers, for appending up to eight digits to a mantissa.
-const POW10_U64: [u64; 9] = [1, 10, 100, 1000, 10_000, 100_000, 1_000_000, 10_000_000, 100_000_000];
+const POW10_U64: [u64; 9] = [
+    1,
+    10,
+    100,
+    1000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
 
 /// Appends the run of decimal digits starting at `i` to `mant` (wrapping past 19 digits, which
 /// the caller detects by counting). Reads eight bytes at a time (Lemire's SWAR digit parsing:
@@ -114,7 +231,11 @@ fn digit_run(b: &[u8], mut i: usize, mut mant: u64) -> (u64, usize) {
             return (mant, i);
         }
         // Keep the `count` leading digits, as the high (least significant in the sum) bytes.
-        let v = if count == 8 { x } else { x << (8 * (8 - count)) };
+        let v = if count == 8 {
+            x
+        } else {
+            x << (8 * (8 - count))
+        };
         let v = (v & 0x0f0f_0f0f_0f0f_0f0f).wrapping_mul(2561) >> 8;
         let v = (v & 0x00ff_00ff_00ff_00ff).wrapping_mul(6_553_601) >> 16;
         let v = (v & 0x0000_ffff_0000_ffff).wrapping_mul(42_949_672_960_001) >> 32;
@@ -152,7 +273,7 @@ pub(crate) fn number_error(token: &[u8]) -> ParseErrorKind {
         .strip_prefix(b"-")
         .or_else(|| token.strip_prefix(b"+"))
         .unwrap_or(token);
-    let lower = t.to_ascii_lowercase();
+    let lower = t[..t.len().min(8)].to_ascii_lowercase();
     let special = lower.starts_with(b"nan") || lower.starts_with(b"inf");
     let numeric = match parse_f64(token, 0) {
         Ok((_, end)) => end == token.len(),
@@ -186,11 +307,15 @@ mod tests {
         let Ok(expected) = s.parse::<f64>() else {
             panic!("std rejects {s}")
         };
-        let Ok((v, end)) = parse_f64(s.as_bytes(), 0) else {
-            panic!("rejects {s}")
-        };
-        assert_eq!(end, s.len(), "{s}");
-        assert_eq!(v.to_bits(), expected.to_bits(), "{s}: {v} vs {expected}");
+        // Alone (the general path near the end of input) and followed by more text (the
+        // short path, which needs a window of bytes).
+        for (text, tail) in [(s.to_string(), 0), (format!("{s} 1234567890123456789"), 20)] {
+            let Ok((v, end)) = parse_f64(text.as_bytes(), 0) else {
+                panic!("rejects {s}")
+            };
+            assert_eq!(end, text.len() - tail, "{s}");
+            assert_eq!(v.to_bits(), expected.to_bits(), "{s}: {v} vs {expected}");
+        }
     }
 
     #[test]
@@ -266,10 +391,25 @@ mod tests {
     }
 
     #[test]
+    fn a_field_is_a_number_followed_by_whitespace_or_the_end() {
+        let pad = " 1234567890123456789";
+        assert_eq!(parse_field(b"1.5", 0), Some((1.5, 3)));
+        assert_eq!(parse_field(format!("-1.5{pad}").as_bytes(), 0), Some((-1.5, 4)));
+        assert_eq!(parse_field(format!("-1e5\t{pad}").as_bytes(), 0), Some((-1e5, 4)));
+        for bad in ["1.5x", "1.2.3", "1e", "nan", "--1"] {
+            assert_eq!(parse_field(bad.as_bytes(), 0), None, "{bad}");
+            assert_eq!(parse_field(format!("{bad}{pad}").as_bytes(), 0), None, "{bad} (padded)");
+        }
+    }
+
+    #[test]
     fn rejects_what_is_not_a_number() {
         for s in ["", "-", ".", "e5", "1e", "1e+", "abc", "+-1"] {
             let ok = matches!(parse_f64(s.as_bytes(), 0), Ok((_, end)) if end == s.len());
             assert!(!ok, "{s}");
+            let padded = format!("{s} 1234567890123456789");
+            let ok = matches!(parse_f64(padded.as_bytes(), 0), Ok((_, end)) if end == s.len());
+            assert!(!ok, "{s} (padded)");
         }
         assert!(matches!(
             parse_number_token(b"nan"),

@@ -10,7 +10,7 @@ use glam::{DQuat, DVec3};
 
 use super::BvhOptions;
 use crate::euler::{Axis, EulerOrder};
-use crate::number::{MAX_MAGNITUDE, number_error, parse_f64};
+use crate::number::{MAX_MAGNITUDE, number_error, parse_field};
 use crate::text::{Cursor, is_blank, is_space, parse_usize, quote};
 use crate::units::{detect_unit_m, rest_extent};
 use crate::{Animation, Channel, Clip, Joint, ParseError, ParseErrorKind, Skeleton};
@@ -39,45 +39,31 @@ pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, 
     if bytes.starts_with(b"\xef\xbb\xbf") {
         c.pos = 3;
     }
-    let mut joints = parse_hierarchy(&mut c)?;
-
-    let extent = {
-        let rest = rest_points(&joints);
-        rest_extent(&rest)
+    let joints = parse_hierarchy(&mut c)?;
+    let mut skeleton = Skeleton {
+        joints,
+        source_unit_m: 1.0,
     };
-    let unit_m = options.unit_m.unwrap_or_else(|| detect_unit_m(extent));
-    for j in &mut joints {
+    let unit_m = options
+        .unit_m
+        .unwrap_or_else(|| detect_unit_m(rest_extent(&rest_points(&skeleton))));
+    for j in &mut skeleton.joints {
         j.offset *= unit_m;
         if let Some(e) = &mut j.end_site {
             *e *= unit_m;
         }
     }
-    let skeleton = Skeleton {
-        joints,
-        source_unit_m: unit_m,
-    };
+    skeleton.source_unit_m = unit_m;
 
     // MOTION header.
-    let (at, t) = c.token();
-    let frames_text: &[u8] = match t.strip_prefix(b"Frames:") {
-        Some(rest) if !rest.is_empty() => rest,
-        Some(_) => c.token().1,
-        None => return Err(c.unexpected(at, "'Frames:'", t)),
-    };
-    let frames_at = c.pos - frames_text.len();
+    let (frames_at, frames_text) = labelled(&mut c, b"Frames:", "'Frames:'")?;
     let declared = parse_usize(frames_text)
         .ok_or_else(|| c.unexpected(frames_at, "a frame count", frames_text))?;
     let (at, t) = c.token();
     if t != b"Frame" {
         return Err(c.unexpected(at, "'Frame Time:'", t));
     }
-    let (at, t) = c.token();
-    let time_text: &[u8] = match t.strip_prefix(b"Time:") {
-        Some(rest) if !rest.is_empty() => rest,
-        Some(_) => c.token().1,
-        None => return Err(c.unexpected(at, "'Time:'", t)),
-    };
-    let time_at = c.pos - time_text.len();
+    let (time_at, time_text) = labelled(&mut c, b"Time:", "'Time:'")?;
     let frame_time_s =
         crate::number::parse_number_token(time_text).map_err(|kind| c.error_at(time_at, kind))?;
     if frame_time_s <= 0.0 {
@@ -112,28 +98,33 @@ pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, 
     })
 }
 
-/// Rest positions of the joints below the roots and of every end site, in file units.
-fn rest_points(joints: &[Joint]) -> Vec<DVec3> {
-    let mut world: Vec<DVec3> = Vec::with_capacity(joints.len());
-    let mut points = Vec::with_capacity(joints.len() * 2);
-    for j in joints {
-        let p = j
-            .parent
-            .and_then(|p| world.get(p).copied())
-            .unwrap_or(DVec3::ZERO)
-            + j.offset;
-        world.push(p);
+/// The token after `label` (`Frames:`, `Time:`), written with or without space after the colon,
+/// and its offset.
+fn labelled<'a>(
+    c: &mut Cursor<'a>,
+    label: &[u8],
+    expected: &str,
+) -> Result<(usize, &'a [u8]), ParseError> {
+    let (at, t) = c.token();
+    match t.strip_prefix(label) {
+        Some(rest) if !rest.is_empty() => Ok((at + label.len(), rest)),
+        Some(_) => Ok(c.token()),
+        None => Err(c.unexpected(at, expected, t)),
+    }
+}
+
+/// Rest positions of the joints below the roots and of every end site (all joints when there
+/// is only a root), in file units.
+fn rest_points(skeleton: &Skeleton) -> Vec<DVec3> {
+    let world = skeleton.rest_positions();
+    let mut points = Vec::with_capacity(world.len() * 2);
+    for (j, &p) in skeleton.joints.iter().zip(&world) {
         if j.parent.is_some() {
             points.push(p);
         }
-        if let Some(e) = j.end_site {
-            points.push(p + e);
-        }
+        points.extend(j.end_site.map(|e| p + e));
     }
-    if points.is_empty() {
-        points = world;
-    }
-    points
+    if points.is_empty() { world } else { points }
 }
 
 /// Reads `HIERARCHY` up to and including `MOTION`; offsets stay in file units.
@@ -374,8 +365,8 @@ fn parse_frames(
                     ));
                 }
             }
-            match parse_f64(b, p) {
-                Ok((v, end)) if (end >= n || is_space(b[end])) && v.abs() <= MAX_MAGNITUDE => {
+            match parse_field(b, p) {
+                Some((v, end)) if v.abs() <= MAX_MAGNITUDE => {
                     *slot = v;
                     p = end;
                 }
@@ -435,7 +426,7 @@ fn parse_frames(
         let err = c.error_at(
             p,
             ParseErrorKind::TrailingData {
-                found: format!("{} after the {declared} frames declared", quote(&b[p..end])),
+                found: format!("{} (Frames: {declared})", quote(&b[p..end])),
             },
         );
         if !options.lenient {
