@@ -223,7 +223,7 @@ impl Character {
     pub fn set_frame(&self, world: &mut World, rotations: &[DQuat], translations: &[DVec3]) {
         let mut pose = BodyPose::identity(self.body_count());
         self.map.to_bodies(rotations, translations, &mut pose);
-        let mut q = world.state.q.clone();
+        let mut q = world.state().q.clone();
         self.write_q(world.model(), &pose, &mut q);
         // `q` has the model's length and unit quaternions, so this cannot fail.
         if world.set_q(&q).is_err() {
@@ -273,7 +273,7 @@ pub fn lowest_y(kind: &ShapeKind, world_from_shape: &Transform) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use mocap::{Channel, Clip, Joint};
 
@@ -350,7 +350,7 @@ mod tests {
         }
         // Reading q back gives the same pose.
         let mut pose = BodyPose::identity(ch.body_count());
-        ch.read_q(world.model(), &world.state.q, &mut pose);
+        ch.read_q(world.model(), &world.state().q, &mut pose);
         let mut back = Clip::rest(&s, 1, 0.1);
         ch.map
             .to_mocap(&pose, &mut back.rotations, &mut back.translations);

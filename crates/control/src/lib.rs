@@ -2,6 +2,50 @@
 //! assists, reactions, state machines, actions, scenarios and metrics.
 //!
 //! This crate joins [`mocap`] and [`sim_core`]; neither of those depends on the other.
+//!
+//! # Tracking a clip
+//!
+//! A character is built from any skeleton ([`anatomy`] labels the joints, [`body_plan`] sizes
+//! the bodies, [`character`] adds them to a sim-core model), and a [`track::TrackRun`] follows
+//! the clip with inertia-scaled PD servos ([`tracking`]) toward a spline-fitted reference
+//! ([`reference`]):
+//!
+//! ```
+//! use control::track::{TrackOptions, TrackRun};
+//!
+//! let bvh = "HIERARCHY
+//! ROOT Hips
+//! {
+//!   OFFSET 0 95 0
+//!   CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+//!   JOINT Chest
+//!   {
+//!     OFFSET 0 40 0
+//!     CHANNELS 3 Zrotation Xrotation Yrotation
+//!     End Site
+//!     {
+//!       OFFSET 0 30 0
+//!     }
+//!   }
+//! }
+//! MOTION
+//! Frames: 3
+//! Frame Time: 0.1
+//! 0 95 0 0 0 0 0 0 0
+//! 0 95 0 0 0 0 10 0 0
+//! 0 95 0 0 0 0 20 0 0
+//! ";
+//! let clip = mocap::parse_bvh(bvh, &mocap::BvhOptions::default()).expect("valid BVH");
+//! let mut run = TrackRun::new(&clip.skeleton, &clip.clip, TrackOptions::default())
+//!     .expect("a character");
+//! for _ in 0..200 {
+//!     run.step(); // 1 ms each
+//! }
+//! // Each body's world transform, for rendering.
+//! let chest = run.world.world_from_body(run.character.body_id(1));
+//! assert!(chest.translation.y > 0.5);
+//! assert!(!run.metrics().non_finite);
+//! ```
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

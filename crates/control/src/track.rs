@@ -213,7 +213,7 @@ impl TrackRun {
         let n = character.body_count();
         let mut targets = BodyTargets::new(n);
         reference.sample(&character, 0.0, &mut targets);
-        let mut q = world.state.q.clone();
+        let mut q = world.state().q.clone();
         character.write_q(world.model(), &targets.pose, &mut q);
         let mut v = vec![0.0; world.model().nv()];
         character.write_v(world.model(), &targets, &mut v);
@@ -273,7 +273,7 @@ impl TrackRun {
 
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
-        self.world.state.t
+        self.world.state().t
     }
 
     /// The reference targets of the last step.
@@ -299,7 +299,7 @@ impl TrackRun {
     /// applies the servos, steps the world, and accumulates the metrics of the state it started
     /// from.
     pub fn step(&mut self) {
-        let t = self.world.state.t;
+        let t = self.world.state().t;
         let dt = self.options.dt;
         self.reference.sample(&self.character, t, &mut self.targets);
         self.measure(t);
@@ -319,7 +319,7 @@ impl TrackRun {
                     continue;
                 }
                 let s = self.slices[b];
-                let state = &mut self.world.state;
+                let state = self.world.state_mut();
                 state.q[s.q..s.q + s.nq].copy_from_slice(&self.ref_q[s.q..s.q + s.nq]);
                 state.v[s.v..s.v + s.nv].copy_from_slice(&self.ref_v[s.v..s.v + s.nv]);
                 // The id and the slice length come from the model itself.
@@ -361,10 +361,10 @@ impl TrackRun {
         a.steps += 1;
         let finite = self
             .world
-            .state
+            .state()
             .q
             .iter()
-            .chain(&self.world.state.v)
+            .chain(&self.world.state().v)
             .all(|x| x.is_finite());
         if !finite {
             a.non_finite = true;
@@ -372,7 +372,7 @@ impl TrackRun {
         }
         let model = self.world.model();
         self.character
-            .read_q(model, &self.world.state.q, &mut self.sim_pose);
+            .read_q(model, &self.world.state().q, &mut self.sim_pose);
         for b in 1..self.character.body_count() {
             let part = self.character.plan.bodies[b].part;
             let err = self.sim_pose.rotations[b]
@@ -436,7 +436,7 @@ impl TrackRun {
         let a = &self.acc;
         let rms = |sq: f64, n: u64| if n == 0 { 0.0 } else { (sq / n as f64).sqrt() };
         TrackMetrics {
-            sim_seconds: self.world.state.t,
+            sim_seconds: self.world.state().t,
             fell: a.fall_time.is_some() || a.non_finite,
             fall_time_s: a.fall_time,
             joint_rms_deg: rms(a.joint_sq, a.joint_n),
@@ -458,7 +458,7 @@ impl TrackRun {
         translations.clear();
         translations.extend_from_slice(&pose.translations);
         self.character
-            .read_q(self.world.model(), &self.world.state.q, &mut self.sim_pose);
+            .read_q(self.world.model(), &self.world.state().q, &mut self.sim_pose);
         self.character
             .map
             .to_mocap(&self.sim_pose, rotations, translations);
@@ -526,4 +526,44 @@ fn foot_lowest(character: &Character, world: &World) -> f64 {
             )
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::character::tests::test_skeleton;
+
+    #[test]
+    fn the_clips_lowest_foot_point_is_put_on_the_ground() {
+        let s = test_skeleton();
+        let mut clip = Clip::rest(&s, 3, 0.1);
+        for f in 0..3 {
+            clip.translations[f * s.len()].y = 2.0 + 0.1 * f as f64;
+        }
+        let run = TrackRun::new(&s, &clip, TrackOptions::default()).expect("builds");
+        // Frame 0 is the lowest: the character starts with its soles at y = 0.
+        let lowest = foot_lowest(&run.character, &run.world);
+        assert!(lowest.abs() < 1e-9, "{lowest}");
+        assert!(run.ground_offset() < -1.0, "{}", run.ground_offset());
+    }
+
+    #[test]
+    fn upper_body_mode_plays_root_and_legs_exactly_and_simulates_the_rest() {
+        let s = test_skeleton();
+        let mut clip = Clip::rest(&s, 120, 1.0 / 60.0);
+        let knee = s.find("LeftLeg").expect("knee");
+        for f in 0..120 {
+            clip.rotations[f * s.len() + knee] = glam::DQuat::from_rotation_x(0.5 * (f as f64 / 20.0).sin());
+        }
+        let mut run = TrackRun::new(&s, &clip, TrackOptions::default()).expect("builds");
+        for _ in 0..1000 {
+            run.step();
+        }
+        let m = run.metrics();
+        assert!(!m.fell && !m.non_finite, "{m:?}");
+        assert!(m.root_rms_m < 1e-6, "the root follows the mocap: {m:?}");
+        assert!(m.upper_joint_rms_deg < 3.0, "{m:?}");
+        let shin = run.character.plan.body_of_joint[knee];
+        assert!(!run.dynamic[shin] && run.dynamic[run.character.body_with_part(Part::Head).expect("head")]);
+    }
 }

@@ -148,13 +148,13 @@ impl Tracker {
             let on = dynamic.get(b).copied().unwrap_or(true) && !matches!(joint, JointKind::Fixed);
             if params.stable_pd {
                 let pd = world.pd_mut();
-                pd.q_target[oq..oq + joint.nq()]
+                pd.q_target_mut()[oq..oq + joint.nq()]
                     .copy_from_slice(&self.q_target[oq..oq + joint.nq()]);
-                pd.v_target[ov..ov + nv].copy_from_slice(&self.v_target[ov..ov + nv]);
+                pd.v_target_mut()[ov..ov + nv].copy_from_slice(&self.v_target[ov..ov + nv]);
                 for k in ov..ov + nv {
                     let i = if on { self.inertia[k] * scale } else { 0.0 };
-                    pd.kp[k] = params.stiffness * i;
-                    pd.kd[k] = params.damping * i;
+                    pd.kp_mut()[k] = params.stiffness * i;
+                    pd.kd_mut()[k] = params.damping * i;
                 }
                 continue;
             }
@@ -163,16 +163,16 @@ impl Tracker {
             // counter-rotation mode whose inertia is far below M_kk, and explicit damping of
             // b'·M_kk on it is unstable at any useful gain. Implicit damping is stable for all.
             let pd = world.pd_mut();
-            pd.v_target[ov..ov + nv].copy_from_slice(&self.v_target[ov..ov + nv]);
+            pd.v_target_mut()[ov..ov + nv].copy_from_slice(&self.v_target[ov..ov + nv]);
             for k in ov..ov + nv {
                 let i = if on { self.inertia[k] * scale } else { 0.0 };
-                pd.kp[k] = 0.0;
-                pd.kd[k] = params.damping * i;
+                pd.kp_mut()[k] = 0.0;
+                pd.kd_mut()[k] = params.damping * i;
             }
             if !on {
                 continue;
             }
-            let q = &world.state.q[oq..oq + joint.nq()];
+            let q = &world.state().q[oq..oq + joint.nq()];
             position_error(
                 &joint,
                 q,

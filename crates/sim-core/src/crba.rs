@@ -72,7 +72,7 @@ mod tests {
     fn mass_matrix_diagonal_is_the_diagonal_of_the_mass_matrix() {
         let mut world = scenes::ragdoll(1.0).expect("ragdoll builds").world();
         // A bent pose, so the diagonal depends on the configuration.
-        let mut q = world.state.q.clone();
+        let mut q = world.state().q.clone();
         for (i, x) in q.iter_mut().enumerate().skip(7) {
             *x += 0.3 * ((i as f64) * 1.7).sin();
         }
