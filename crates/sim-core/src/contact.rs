@@ -29,7 +29,7 @@ use glam::DVec3;
 
 use crate::model::{BodyId, Model};
 use crate::shape::ShapeKind;
-use crate::spatial::{Force, Transform};
+use crate::spatial::{Force, Motion, Transform};
 use crate::state::{Anchor, ContactAnchors, ContactKey};
 use crate::workspace::Workspace;
 
@@ -116,6 +116,17 @@ pub fn update_contacts(model: &Model, ws: &mut Workspace, anchors: &ContactAncho
         }
         touches.len = 0;
         collide(&sa.kind, &pose_a, &sb.kind, &pose_b, &mut touches);
+        let (ia, ib) = (sa.body.index(), sb.body.index());
+        // World-frame spatial velocities of both bodies, once per pair (the world is at rest).
+        let world_velocity = |i: usize| {
+            if i == 0 {
+                Motion::ZERO
+            } else {
+                ws.world_from_body_x[i].apply_motion(ws.body_velocity[i])
+            }
+        };
+        let (vel_a, vel_b) = (world_velocity(ia), world_velocity(ib));
+        let rot_b = ws.world_from_body[ib].rotation;
         for t in &touches.items[..touches.len] {
             let key = ContactKey {
                 pair: pair_index as u32,
@@ -128,22 +139,12 @@ pub fn update_contacts(model: &Model, ws: &mut Workspace, anchors: &ContactAncho
             while cursor < prev.len() && prev[cursor].key < key {
                 cursor += 1;
             }
-            let (ia, ib) = (sa.body.index(), sb.body.index());
-            let rot_b = ws.world_from_body[ib].rotation;
             let mut stretch = if cursor < prev.len() && prev[cursor].key == key {
                 rot_b * prev[cursor].stretch_in_b
             } else {
                 DVec3::ZERO
             };
-            let vel = |i: usize| {
-                if i == 0 {
-                    return DVec3::ZERO; // The world does not move.
-                }
-                ws.world_from_body_x[i]
-                    .apply_motion(ws.body_velocity[i])
-                    .point_velocity(t.point)
-            };
-            let v_rel = vel(ia) - vel(ib);
+            let v_rel = vel_a.point_velocity(t.point) - vel_b.point_velocity(t.point);
             let n = t.normal;
             let v_n = v_rel.dot(n);
             let v_t = v_rel - n * v_n;
@@ -321,14 +322,18 @@ fn segment(pose: &Transform, half_length: f64) -> (DVec3, DVec3) {
 }
 
 fn corners(pose: &Transform, h: DVec3) -> [DVec3; 8] {
+    // The three half-edge vectors in world axes, then the eight sign combinations.
+    let (x, y, z) = (
+        pose.rotation * DVec3::new(h.x, 0.0, 0.0),
+        pose.rotation * DVec3::new(0.0, h.y, 0.0),
+        pose.rotation * DVec3::new(0.0, 0.0, h.z),
+    );
     let mut out = [DVec3::ZERO; 8];
     for (k, c) in out.iter_mut().enumerate() {
-        let s = DVec3::new(
-            if k & 1 == 0 { -h.x } else { h.x },
-            if k & 2 == 0 { -h.y } else { h.y },
-            if k & 4 == 0 { -h.z } else { h.z },
-        );
-        *c = pose.transform_point(s);
+        let sx = if k & 1 == 0 { -x } else { x };
+        let sy = if k & 2 == 0 { -y } else { y };
+        let sz = if k & 4 == 0 { -z } else { z };
+        *c = pose.translation + sx + sy + sz;
     }
     out
 }

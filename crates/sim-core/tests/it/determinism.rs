@@ -3,7 +3,7 @@
 use sim_core::scenes;
 
 /// Pinned FNV-1a state hash after 500 steps of the dropped ragdoll.
-const GOLDEN_HASH: u64 = 0xe584_fe4a_03c8_855e;
+const GOLDEN_HASH: u64 = 0x8900_ada3_0fd8_5bf1;
 
 fn run() -> u64 {
     let scene = scenes::ragdoll(0.3).unwrap();
