@@ -127,13 +127,16 @@ impl World {
         if !ws.kinematics_valid {
             kinematics::update(model, &state.q, &state.v, ws);
         }
+        // Cloning a `Vec` keeps its length, not its capacity: a cloned world or a state built
+        // elsewhere gets its contact buffers back to full size here, once.
         let capacity = model.contact.capacity;
-        if state.anchors.entries.capacity() < capacity {
-            // Only after a caller replaced the state with one built elsewhere.
-            state
-                .anchors
-                .entries
-                .reserve(capacity - state.anchors.entries.len());
+        for entries in [&mut state.anchors.entries, &mut ws.next_anchors.entries] {
+            if entries.capacity() < capacity {
+                entries.reserve(capacity - entries.len());
+            }
+        }
+        if ws.contacts.capacity() < capacity {
+            ws.contacts.reserve(capacity - ws.contacts.len());
         }
         ws.external_force.copy_from_slice(&self.applied);
         contact::update_contacts(model, ws, &state.anchors, dt);

@@ -45,10 +45,12 @@ fn measure_step_allocations() {
     for _ in 0..5 {
         world.step(1e-3);
     }
-    // A saved and restored state must not make the step allocate either.
+    // A saved and restored state, or a cloned world, must not make the step allocate either
+    // (after the clone's first step has restored its buffers' capacity).
     let saved = world.state().clone();
     world.set_state(saved).unwrap();
-    world.update_kinematics();
+    let mut world = world.clone();
+    world.step(1e-3);
     // Three rounds of 100 steps; the fewest allocations of a round is reported. A step that
     // allocates does so in every round, while a stray allocation by the test harness's own
     // threads lands in one round at most.
