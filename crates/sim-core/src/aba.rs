@@ -58,16 +58,29 @@ pub fn forward_dynamics(
             let U = &mut ws.u_cols[o..o + n];
             let u = &mut ws.u[o..o + n];
             let (tau, armature) = (&ws.joint_force[o..o + n], &ws.armature[o..o + n]);
+            // Unit axes (ball and free joints) pick columns and components instead of
+            // multiplying by zeros and ones; the results are identical.
+            let unit = &model.unit_axes()[o..o + n];
             for k in 0..n {
-                U[k] = IA.mul_axis(S[k]);
+                U[k] = match unit[k] {
+                    Some(j) => IA.column(j as usize),
+                    None => IA.mul_axis(S[k]),
+                };
             }
             let mut D = [[0.0; 6]; 6];
             for k in 0..n {
                 for l in 0..n {
-                    D[k][l] = S[k].dot(U[l]);
+                    D[k][l] = match unit[k] {
+                        Some(j) => U[l].get(j as usize),
+                        None => S[k].dot(U[l]),
+                    };
                 }
                 D[k][k] += armature[k];
-                u[k] = tau[k] - S[k].dot(pA);
+                u[k] = tau[k]
+                    - match unit[k] {
+                        Some(j) => pA.get(j as usize),
+                        None => S[k].dot(pA),
+                    };
             }
             invert_spd(&mut D, n);
             ws.d_inv[i] = D;

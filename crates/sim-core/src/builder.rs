@@ -185,6 +185,7 @@ impl ModelBuilder {
                 .iter()
                 .flat_map(|b| (0..b.nv()).map(|k| b.joint.axis(k)))
                 .collect(),
+            unit_axes: Vec::new(),
             bodies: self.bodies.clone(),
             shapes: self.shapes.clone(),
             pairs: Vec::new(),
@@ -194,6 +195,7 @@ impl ModelBuilder {
             contact: self.contact,
         };
         model.pairs = collision_pairs(&model);
+        model.unit_axes = model.axes.iter().map(|a| unit_axis(*a)).collect();
         Ok(model)
     }
 }
@@ -229,6 +231,14 @@ fn collision_pairs(model: &Model) -> Vec<ShapePair> {
         }
     }
     pairs
+}
+
+/// `Some(j)` when `a` is exactly the unit motion `e_j`.
+fn unit_axis(a: crate::spatial::Motion) -> Option<u8> {
+    let c: [f64; 6] = std::array::from_fn(|k| a.get(k));
+    let ones = c.iter().filter(|x| **x == 1.0).count();
+    let zeros = c.iter().filter(|x| **x == 0.0).count();
+    (ones == 1 && zeros == 5).then(|| c.iter().position(|x| *x == 1.0).unwrap_or(0) as u8)
 }
 
 fn valid_transform(t: &Transform) -> bool {

@@ -295,6 +295,9 @@ pub struct Model {
     pub(crate) bodies: Vec<Body>,
     pub(crate) inertias: Vec<SpatialInertia>,
     pub(crate) axes: Vec<Motion>,
+    /// `nv`: `Some(j)` where the axis is the unit motion `e_j` (ball and free joints, hinges
+    /// about a coordinate axis), so algorithms can pick components instead of multiplying.
+    pub(crate) unit_axes: Vec<Option<u8>>,
     pub(crate) shapes: Vec<Shape>,
     pub(crate) pairs: Vec<ShapePair>,
     pub(crate) nq: usize,
@@ -339,6 +342,13 @@ impl Model {
     #[inline]
     pub fn axes(&self) -> &[Motion] {
         &self.axes
+    }
+
+    /// For each degree of freedom (`nv`), `Some(j)` when its axis is the unit spatial motion
+    /// `e_j` (`j` in 0..6: angular x, y, z, then linear x, y, z).
+    #[inline]
+    pub fn unit_axes(&self) -> &[Option<u8>] {
+        &self.unit_axes
     }
 
     /// All shapes.

@@ -121,6 +121,16 @@ impl Force {
         }
     }
 
+    /// Component `i` (0..3 moment, 3..6 force).
+    #[inline]
+    pub fn get(self, i: usize) -> f64 {
+        if i < 3 {
+            self.angular[i]
+        } else {
+            self.linear[i - 3]
+        }
+    }
+
     /// Scales both parts by `s`.
     #[inline]
     pub fn scale(self, s: f64) -> Force {
@@ -229,6 +239,23 @@ impl SpatialInertia {
         Force {
             angular: self.ang_ang * angular,
             linear: transpose_mul(&self.ang_lin, angular),
+        }
+    }
+
+    /// Column `j` of the 6×6 matrix, `self · e_j` (0..3 angular, 3..6 linear unit motions).
+    #[inline]
+    pub fn column(&self, j: usize) -> Force {
+        if j < 3 {
+            let b = &self.ang_lin;
+            Force {
+                angular: self.ang_ang.col(j),
+                linear: DVec3::new(b.x_axis[j], b.y_axis[j], b.z_axis[j]),
+            }
+        } else {
+            Force {
+                angular: self.ang_lin.col(j - 3),
+                linear: self.lin_lin.col(j - 3),
+            }
         }
     }
 
