@@ -330,7 +330,7 @@ mod tests {
         // 15 bodies, 14 joints: 91 non-adjacent pairs within the one tree are excluded.
         assert_eq!(xml.matches("<exclude ").count(), 91);
         assert_eq!(xml.matches("<motor ").count(), 4);
-        assert!(xml.contains("damping=\"1\""));
+        assert!(xml.contains("damping=\"0.5\""));
     }
 
     #[test]

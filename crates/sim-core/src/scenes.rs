@@ -373,7 +373,7 @@ pub fn add_humanoid(
 }
 
 /// Passive joint damping of the ragdoll scene, N·m·s/rad (small, to let it come to rest).
-pub const RAGDOLL_DAMPING: f64 = 1.0;
+pub const RAGDOLL_DAMPING: f64 = 0.5;
 
 /// The 40-DoF humanoid ragdoll above a ground plane, pelvis at `HUMANOID_PELVIS_HEIGHT +
 /// drop` (m), standing pose, with [`RAGDOLL_DAMPING`].

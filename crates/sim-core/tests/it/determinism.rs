@@ -3,7 +3,7 @@
 use sim_core::scenes;
 
 /// Pinned FNV-1a state hash after 500 steps of the dropped ragdoll.
-const GOLDEN_HASH: u64 = 0x8900_ada3_0fd8_5bf1;
+const GOLDEN_HASH: u64 = 0x63f8_2cd7_e6cd_ffee;
 
 fn run() -> u64 {
     let scene = scenes::ragdoll(0.3).unwrap();

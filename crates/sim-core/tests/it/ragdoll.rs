@@ -19,7 +19,7 @@ fn max_speed(world: &World) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Drops the ragdoll (passive damping `scenes::RAGDOLL_DAMPING` = 1 N·m·s/rad at every joint
+/// Drops the ragdoll (passive damping `scenes::RAGDOLL_DAMPING` = 0.5 N·m·s/rad at every joint
 /// but the free root) with its pelvis at `height` and orientation `tilt`, at dt = 1 ms;
 /// returns the largest body speed over t ∈ [2.9, 3.0] s and over t ∈ [3.9, 4.0] s.
 fn drop(tilt: DQuat, height: f64, momentum_projection: bool) -> (f64, f64) {
@@ -49,13 +49,14 @@ fn drop(tilt: DQuat, height: f64, momentum_projection: bool) -> (f64, f64) {
 
 #[test]
 fn dropped_ragdoll_comes_to_rest() {
-    // Feet first, leaning 0.2 rad forward (a perfectly upright drop balances for a while before
-    // it topples), and flat on its back. Both dropped from 1 m (lowest point 1 m above ground).
+    // Feet first upright, feet first leaning 0.2 rad forward, and flat on its back, each with
+    // its lowest point 1 m above the ground.
     // The third case repeats the first with the discrete momentum balance on.
     let lean = DQuat::from_rotation_x(0.2);
     let back = DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2);
     let standing = scenes::HUMANOID_PELVIS_HEIGHT + 1.0;
     let cases = [
+        ("upright", DQuat::IDENTITY, standing, false),
         ("leaning", lean, standing, false),
         ("on its back", back, 1.15, false),
         ("leaning, momentum projection", lean, standing, true),
