@@ -52,7 +52,11 @@ fn generate() -> String {
         let (name, parent, o) = JOINTS[j];
         let ind = "\t".repeat(depth);
         let kw = if parent.is_none() { "ROOT" } else { "JOINT" };
-        let _ = writeln!(s, "{ind}{kw} {name}\n{ind}{{\n{ind}\tOFFSET {} {} {}", o[0], o[1], o[2]);
+        let _ = writeln!(
+            s,
+            "{ind}{kw} {name}\n{ind}{{\n{ind}\tOFFSET {} {} {}",
+            o[0], o[1], o[2]
+        );
         if parent.is_none() {
             let _ = writeln!(
                 s,
@@ -61,9 +65,14 @@ fn generate() -> String {
         } else {
             let _ = writeln!(s, "{ind}\tCHANNELS 3 Zrotation Xrotation Yrotation");
         }
-        let children: Vec<usize> = (0..JOINTS.len()).filter(|&c| JOINTS[c].1 == Some(j)).collect();
+        let children: Vec<usize> = (0..JOINTS.len())
+            .filter(|&c| JOINTS[c].1 == Some(j))
+            .collect();
         if children.is_empty() {
-            let _ = writeln!(s, "{ind}\tEnd Site\n{ind}\t{{\n{ind}\t\tOFFSET 0 5 0\n{ind}\t}}");
+            let _ = writeln!(
+                s,
+                "{ind}\tEnd Site\n{ind}\t{{\n{ind}\t\tOFFSET 0 5 0\n{ind}\t}}"
+            );
         }
         for c in children {
             write_joint(s, c, depth + 1);
@@ -81,7 +90,11 @@ fn generate() -> String {
             x ^= x >> 7;
             x ^= x << 17;
             let u = (x >> 11) as f64 / (1u64 << 53) as f64;
-            let v = if c < 3 { (u - 0.5) * 200.0 } else { (u - 0.5) * 360.0 };
+            let v = if c < 3 {
+                (u - 0.5) * 200.0
+            } else {
+                (u - 0.5) * 360.0
+            };
             if c > 0 {
                 motion.push(' ');
             }
@@ -97,16 +110,31 @@ fn generate() -> String {
 
 fn bench(c: &mut Criterion) {
     let text = generate();
-    let frames = text.lines().count() - text.lines().position(|l| l.starts_with("Frame Time")).unwrap_or(0) - 1;
-    eprintln!("generated BVH: {:.1} MB, {frames} frames, {} joints", text.len() as f64 / 1e6, JOINTS.len());
+    let frames = text.lines().count()
+        - text
+            .lines()
+            .position(|l| l.starts_with("Frame Time"))
+            .unwrap_or(0)
+        - 1;
+    eprintln!(
+        "generated BVH: {:.1} MB, {frames} frames, {} joints",
+        text.len() as f64 / 1e6,
+        JOINTS.len()
+    );
     // Both readers must accept the file before they are timed.
     let ours = mocap::parse_bvh(&text, &mocap::BvhOptions::default()).map(|a| a.clip.num_frames());
     assert_eq!(ours.ok(), Some(frames), "mocap reads the generated file");
     let theirs = bvh_anim::from_bytes(text.as_bytes()).map(|b| b.frames().len());
-    assert_eq!(theirs.ok(), Some(frames), "bvh_anim reads the generated file");
+    assert_eq!(
+        theirs.ok(),
+        Some(frames),
+        "bvh_anim reads the generated file"
+    );
 
     let mut g = c.benchmark_group("bvh_parse_50MB");
-    g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Bytes(text.len() as u64));
     g.bench_function("mocap", |b| {
         b.iter(|| mocap::parse_bvh(std::hint::black_box(&text), &mocap::BvhOptions::default()))

@@ -394,11 +394,21 @@ mod tests {
     fn a_field_is_a_number_followed_by_whitespace_or_the_end() {
         let pad = " 1234567890123456789";
         assert_eq!(parse_field(b"1.5", 0), Some((1.5, 3)));
-        assert_eq!(parse_field(format!("-1.5{pad}").as_bytes(), 0), Some((-1.5, 4)));
-        assert_eq!(parse_field(format!("-1e5\t{pad}").as_bytes(), 0), Some((-1e5, 4)));
+        assert_eq!(
+            parse_field(format!("-1.5{pad}").as_bytes(), 0),
+            Some((-1.5, 4))
+        );
+        assert_eq!(
+            parse_field(format!("-1e5\t{pad}").as_bytes(), 0),
+            Some((-1e5, 4))
+        );
         for bad in ["1.5x", "1.2.3", "1e", "nan", "--1"] {
             assert_eq!(parse_field(bad.as_bytes(), 0), None, "{bad}");
-            assert_eq!(parse_field(format!("{bad}{pad}").as_bytes(), 0), None, "{bad} (padded)");
+            assert_eq!(
+                parse_field(format!("{bad}{pad}").as_bytes(), 0),
+                None,
+                "{bad} (padded)"
+            );
         }
     }
 
