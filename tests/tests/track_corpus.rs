@@ -184,3 +184,34 @@ fn full_mode_runs_every_clip_without_numerical_failure() {
         );
     }
 }
+
+#[test]
+fn every_corpus_skeleton_is_labelled_as_a_humanoid() {
+    use control::anatomy::{Part, Side};
+    let Some(dir) = puppetry_tests::corpus_or_skip("every_corpus_skeleton_is_labelled") else { return };
+    for path in corpus_clips(&dir) {
+        let anim = mocap::load_any(&path, None).expect("corpus loads").animation;
+        let (_, ch) = control::Character::standalone(&anim.skeleton, &control::CharacterParams::default())
+            .expect("builds");
+        let mut wanted = vec![Part::Pelvis, Part::Chest, Part::Head];
+        for side in [Side::Left, Side::Right] {
+            wanted.extend([
+                Part::UpperArm(side),
+                Part::Forearm(side),
+                Part::Hand(side),
+                Part::Thigh(side),
+                Part::Shin(side),
+                Part::Foot(side),
+            ]);
+        }
+        for part in wanted {
+            let b = ch.body_with_part(part);
+            assert!(b.is_some(), "{}: no body for {part:?}", path.display());
+        }
+        // Left is on the character's left: +X when the rest pose faces +Z, or wherever the
+        // names put it; the two thighs are never the same joint.
+        let l = ch.body_with_part(Part::Thigh(Side::Left));
+        let r = ch.body_with_part(Part::Thigh(Side::Right));
+        assert_ne!(l, r);
+    }
+}

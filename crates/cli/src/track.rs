@@ -34,6 +34,10 @@ pub struct TrackArgs {
     /// Implicit (stable) PD servos.
     #[arg(long)]
     pub stable_pd: bool,
+    /// Body-part labels forced by joint name, one `joint name = label` per line (`pelvis`,
+    /// `thigh.l`, `hand.r`, …), for skeletons whose names and structure mislead the labeller.
+    #[arg(long)]
+    pub parts: Option<PathBuf>,
     /// Write what the physics did as BVH on the clip's skeleton.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -92,12 +96,18 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         ModeArg::UpperBody => Mode::UpperBody,
         ModeArg::Full => Mode::Full,
     };
-    let options = TrackOptions {
+    let mut options = TrackOptions {
         mode,
         dt: args.dt,
         tracking,
         ..TrackOptions::default()
     };
+    if let Some(parts) = &args.parts {
+        let text = std::fs::read_to_string(parts)
+            .with_context(|| format!("{}: cannot read the part labels", parts.display()))?;
+        options.character.overrides = control::anatomy::Overrides::parse(&text)
+            .map_err(|e| anyhow::anyhow!("{}:{e}", parts.display()))?;
+    }
     let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options)
         .with_context(|| format!("{}: cannot build a character", args.clip.display()))?;
     let (omega_dt, flagged) = run.stability();

@@ -273,6 +273,11 @@ fn track_bad_input_is_one_line_and_exit_2() {
     let o = puppetry(&[os("track"), idle_clip().as_os_str(), os("--dt=-1")]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--dt"), "{}", stderr(&o));
+    // A part-label file with a bad label names its file, line and column.
+    let parts = write(&dir, "parts.txt", "Hips = pelvis\nHead = wing\n");
+    let o = puppetry(&[os("track"), idle_clip().as_os_str(), os("--parts"), parts.as_os_str()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("parts.txt:2:8: expected a body-part label"), "{}", stderr(&o));
     // Never overwrite the input.
     let copy = write(&dir, "idle.bvh", &std::fs::read_to_string(idle_clip()).unwrap_or_default());
     let before = std::fs::read(&copy).unwrap_or_default();
