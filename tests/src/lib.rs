@@ -35,3 +35,28 @@ pub fn workspace_root() -> PathBuf {
 pub fn assets_dir() -> PathBuf {
     workspace_root().join("assets")
 }
+
+/// Every file under `dir` (recursively) whose extension is one of `extensions`, sorted.
+pub fn corpus_files(dir: &Path, extensions: &[&str]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p
+                .extension()
+                .and_then(|x| x.to_str())
+                .is_some_and(|x| extensions.contains(&x))
+            {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}

@@ -326,19 +326,7 @@ fn motion_curve_acceptance_on_every_corpus_clip() {
     else {
         return;
     };
-    let mut files = Vec::new();
-    let mut stack = vec![dir.clone()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).expect("corpus readable").flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if matches!(p.extension().and_then(|x| x.to_str()), Some("bvh" | "amc")) {
-                files.push(p);
-            }
-        }
-    }
-    files.sort();
+    let files = puppetry_tests::corpus_files(&dir, &["bvh", "amc"]);
     let rows: Vec<(String, ClipReport)> = files
         .iter()
         .map(|p| {

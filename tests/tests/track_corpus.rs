@@ -11,23 +11,7 @@ const UPPER_RMS_DEG: f64 = 3.0;
 const MAX_SPEED: f64 = 50.0;
 
 fn corpus_clips(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if matches!(p.extension().and_then(|e| e.to_str()), Some("bvh" | "amc")) {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
+    puppetry_tests::corpus_files(dir, &["bvh", "amc"])
 }
 
 fn run_corpus(name: &str, options: &TrackOptions) {

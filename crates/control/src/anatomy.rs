@@ -484,26 +484,9 @@ fn label_limb(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::DVec3;
-    use mocap::Joint;
 
-    /// Builds a skeleton from (name, parent name, offset) rows, in order.
     fn skeleton(rows: &[(&str, &str, [f64; 3])]) -> Skeleton {
-        let mut joints: Vec<Joint> = Vec::new();
-        for &(name, parent, o) in rows {
-            let parent = joints.iter().position(|j| j.name == parent);
-            joints.push(Joint {
-                name: name.into(),
-                parent,
-                offset: DVec3::from_array(o),
-                channels: vec![],
-                end_site: None,
-            });
-        }
-        Skeleton {
-            joints,
-            source_unit_m: 1.0,
-        }
+        crate::test_skeletons::from_rows(rows, 1)
     }
 
     fn cgspeed() -> Skeleton {

@@ -689,24 +689,8 @@ mod tests {
             ("RightElbow", "RightShoulder", [-0.28, 0.0, 0.0]),
             ("RightWrist", "RightElbow", [-0.25, 0.0, 0.0]),
         ];
-        let mut joints: Vec<Joint> = Vec::new();
-        for &(name, parent, o) in rows {
-            let parent = joints.iter().position(|j| j.name == parent);
-            joints.push(Joint {
-                name: name.into(),
-                parent,
-                offset: DVec3::from_array(o),
-                channels: vec![],
-                end_site: None,
-            });
-        }
-        if let Some(h) = joints.iter_mut().find(|j| j.name == "Head") {
-            h.end_site = Some(DVec3::new(0.0, 0.18, 0.0));
-        }
-        Skeleton {
-            joints,
-            source_unit_m: 1.0,
-        }
+        let s = crate::test_skeletons::from_rows(rows, 1);
+        crate::test_skeletons::with_end_site(s, "Head", [0.0, 0.18, 0.0])
     }
 
     fn plan(params: &PlanParams) -> (Skeleton, BodyPlan) {

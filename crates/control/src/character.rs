@@ -275,7 +275,7 @@ pub fn lowest_y(kind: &ShapeKind, world_from_shape: &Transform) -> f64 {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use mocap::{Channel, Clip, Joint};
+    use mocap::Clip;
 
     pub(crate) fn test_skeleton() -> Skeleton {
         let rows: &[(&str, &str, [f64; 3])] = &[
@@ -299,31 +299,8 @@ pub(crate) mod tests {
             ("RightForeArm", "RightArm", [-0.28, 0.0, 0.0]),
             ("RightHand", "RightForeArm", [-0.25, 0.0, 0.0]),
         ];
-        let mut joints: Vec<Joint> = Vec::new();
-        for (i, &(name, parent, o)) in rows.iter().enumerate() {
-            let parent = joints.iter().position(|j| j.name == parent);
-            let mut channels = vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
-            if i == 0 {
-                channels.splice(
-                    0..0,
-                    [Channel::Xposition, Channel::Yposition, Channel::Zposition],
-                );
-            }
-            joints.push(Joint {
-                name: name.into(),
-                parent,
-                offset: DVec3::from_array(o),
-                channels,
-                end_site: None,
-            });
-        }
-        if let Some(h) = joints.iter_mut().find(|j| j.name == "Head") {
-            h.end_site = Some(DVec3::new(0.0, 0.2, 0.0));
-        }
-        Skeleton {
-            joints,
-            source_unit_m: 1.0,
-        }
+        let s = crate::test_skeletons::from_rows(rows, 1);
+        crate::test_skeletons::with_end_site(s, "Head", [0.0, 0.2, 0.0])
     }
 
     #[test]

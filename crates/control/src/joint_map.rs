@@ -159,7 +159,7 @@ mod tests {
     use super::*;
     use crate::anatomy::{Overrides, label_joints};
     use crate::body_plan::{PlanParams, plan_bodies};
-    use mocap::{Channel, Clip, Joint};
+    use mocap::Clip;
 
     fn skeleton() -> Skeleton {
         // A placeholder root with position channels, a pelvis with position channels, two legs
@@ -189,28 +189,7 @@ mod tests {
             ("RightForeArm", "RightArm", [-0.28, 0.0, 0.0]),
             ("RightHand", "RightForeArm", [-0.25, 0.0, 0.0]),
         ];
-        let mut joints: Vec<Joint> = Vec::new();
-        for (i, &(name, parent, o)) in rows.iter().enumerate() {
-            let parent = joints.iter().position(|j| j.name == parent);
-            let mut channels = vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
-            if i < 2 {
-                channels.splice(
-                    0..0,
-                    [Channel::Xposition, Channel::Yposition, Channel::Zposition],
-                );
-            }
-            joints.push(Joint {
-                name: name.into(),
-                parent,
-                offset: DVec3::from_array(o),
-                channels,
-                end_site: None,
-            });
-        }
-        Skeleton {
-            joints,
-            source_unit_m: 1.0,
-        }
+        crate::test_skeletons::from_rows(rows, 2)
     }
 
     /// A frame with random rotations on every joint and a moved root.

@@ -58,6 +58,9 @@ pub mod reference;
 pub mod track;
 pub mod tracking;
 
+#[cfg(test)]
+mod test_skeletons;
+
 pub use character::{Character, CharacterError, CharacterParams};
 
 pub use mocap;

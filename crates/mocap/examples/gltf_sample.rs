@@ -3,7 +3,7 @@
 //! such as the Khronos glTF-Validator, three.js or Blender, and prints the FK position of the last
 //! joint at t = 1 s to compare with what those tools show.
 //!
-//! `cargo run --release -p mocap --example gltf_sample -- /tmp/out`
+//! `cargo run --release -p mocap --example gltf_sample -- target/gltf-sample`
 
 use glam::{DQuat, DVec3};
 use mocap::{Channel, Clip, Joint, Skeleton};

@@ -1,0 +1,33 @@
+//! Skeletons for the unit tests of this crate, written as (name, parent name, offset) rows.
+
+use glam::DVec3;
+use mocap::{Channel, Joint, Skeleton};
+
+/// A skeleton from rows in parents-first order (`""` names no parent), offsets in metres. Every
+/// joint rotates (`Z X Y`); the first `translated` joints also have position channels.
+pub fn from_rows(rows: &[(&str, &str, [f64; 3])], translated: usize) -> Skeleton {
+    let mut joints: Vec<Joint> = Vec::new();
+    for (i, &(name, parent, o)) in rows.iter().enumerate() {
+        let parent = joints.iter().position(|j| j.name == parent);
+        let mut channels = vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
+        if i < translated {
+            channels.splice(0..0, [Channel::Xposition, Channel::Yposition, Channel::Zposition]);
+        }
+        joints.push(Joint {
+            name: name.into(),
+            parent,
+            offset: DVec3::from_array(o),
+            channels,
+            end_site: None,
+        });
+    }
+    Skeleton { joints, source_unit_m: 1.0 }
+}
+
+/// Sets the end site of the joint called `name`.
+pub fn with_end_site(mut s: Skeleton, name: &str, end: [f64; 3]) -> Skeleton {
+    if let Some(j) = s.joints.iter_mut().find(|j| j.name == name) {
+        j.end_site = Some(DVec3::from_array(end));
+    }
+    s
+}
