@@ -1,114 +1,64 @@
 //! BVH parse throughput: a generated ≥ 50 MB file (a 31-joint CMU-like skeleton, random angles
-//! printed with 6 decimals), read by our reader and by the `bvh_anim` crate in the same run.
+//! printed with 6 decimals), read by our reader (to channel values, and to a `Clip`) and by the
+//! `bvh_anim` crate (to channel values) in the same run.
 //!
 //! `cargo bench -p mocap --bench parse`
 
-use std::fmt::Write as _;
+#[path = "support/bvh_gen.rs"]
+mod bvh_gen;
+
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
-/// Joints of the generated skeleton: (name, parent index, offset in cm).
-const JOINTS: &[(&str, Option<usize>, [f64; 3])] = &[
-    ("Hips", None, [0.0, 95.0, 0.0]),
-    ("LHipJoint", Some(0), [0.0, 0.0, 0.0]),
-    ("LeftUpLeg", Some(1), [8.0, -6.0, 2.0]),
-    ("LeftLeg", Some(2), [0.0, -42.0, 0.0]),
-    ("LeftFoot", Some(3), [0.0, -41.0, 0.0]),
-    ("LeftToeBase", Some(4), [0.0, -5.0, 12.0]),
-    ("RHipJoint", Some(0), [0.0, 0.0, 0.0]),
-    ("RightUpLeg", Some(6), [-8.0, -6.0, 2.0]),
-    ("RightLeg", Some(7), [0.0, -42.0, 0.0]),
-    ("RightFoot", Some(8), [0.0, -41.0, 0.0]),
-    ("RightToeBase", Some(9), [0.0, -5.0, 12.0]),
-    ("LowerBack", Some(0), [0.0, 0.0, 0.0]),
-    ("Spine", Some(11), [0.0, 12.0, 0.0]),
-    ("Spine1", Some(12), [0.0, 12.0, 0.0]),
-    ("Neck", Some(13), [0.0, 14.0, 0.0]),
-    ("Neck1", Some(14), [0.0, 5.0, 0.0]),
-    ("Head", Some(15), [0.0, 6.0, 0.0]),
-    ("LeftShoulder", Some(13), [3.0, 10.0, 0.0]),
-    ("LeftArm", Some(17), [14.0, 0.0, 0.0]),
-    ("LeftForeArm", Some(18), [28.0, 0.0, 0.0]),
-    ("LeftHand", Some(19), [25.0, 0.0, 0.0]),
-    ("LeftFingerBase", Some(20), [4.0, 0.0, 0.0]),
-    ("LeftHandIndex1", Some(21), [3.0, 0.0, 0.0]),
-    ("LThumb", Some(20), [2.0, 0.0, 2.0]),
-    ("RightShoulder", Some(13), [-3.0, 10.0, 0.0]),
-    ("RightArm", Some(24), [-14.0, 0.0, 0.0]),
-    ("RightForeArm", Some(25), [-28.0, 0.0, 0.0]),
-    ("RightHand", Some(26), [-25.0, 0.0, 0.0]),
-    ("RightFingerBase", Some(27), [-4.0, 0.0, 0.0]),
-    ("RightHandIndex1", Some(28), [-3.0, 0.0, 0.0]),
-    ("RThumb", Some(27), [-2.0, 0.0, 2.0]),
-];
-
 /// Size of the generated file.
 const TARGET_BYTES: usize = 50 * 1024 * 1024;
 
-fn generate() -> String {
-    let mut s = String::from("HIERARCHY\n");
-    fn write_joint(s: &mut String, j: usize, depth: usize) {
-        let (name, parent, o) = JOINTS[j];
-        let ind = "\t".repeat(depth);
-        let kw = if parent.is_none() { "ROOT" } else { "JOINT" };
-        let _ = writeln!(s, "{ind}{kw} {name}\n{ind}{{\n{ind}\tOFFSET {} {} {}", o[0], o[1], o[2]);
-        if parent.is_none() {
-            let _ = writeln!(
-                s,
-                "{ind}\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation"
-            );
-        } else {
-            let _ = writeln!(s, "{ind}\tCHANNELS 3 Zrotation Xrotation Yrotation");
-        }
-        let children: Vec<usize> = (0..JOINTS.len()).filter(|&c| JOINTS[c].1 == Some(j)).collect();
-        if children.is_empty() {
-            let _ = writeln!(s, "{ind}\tEnd Site\n{ind}\t{{\n{ind}\t\tOFFSET 0 5 0\n{ind}\t}}");
-        }
-        for c in children {
-            write_joint(s, c, depth + 1);
-        }
-        let _ = writeln!(s, "{ind}}}");
-    }
-    write_joint(&mut s, 0, 0);
-    let channels = 3 + 3 * JOINTS.len();
-    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-    let mut motion = String::with_capacity(TARGET_BYTES + 4096);
-    let mut frames = 0;
-    while motion.len() < TARGET_BYTES {
-        for c in 0..channels {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let u = (x >> 11) as f64 / (1u64 << 53) as f64;
-            let v = if c < 3 { (u - 0.5) * 200.0 } else { (u - 0.5) * 360.0 };
-            if c > 0 {
-                motion.push(' ');
-            }
-            let _ = write!(motion, "{v:.6}");
-        }
-        motion.push('\n');
-        frames += 1;
-    }
-    let _ = write!(s, "MOTION\nFrames: {frames}\nFrame Time: 0.0083333\n");
-    s.push_str(&motion);
-    s
-}
-
 fn bench(c: &mut Criterion) {
-    let text = generate();
-    let frames = text.lines().count() - text.lines().position(|l| l.starts_with("Frame Time")).unwrap_or(0) - 1;
-    eprintln!("generated BVH: {:.1} MB, {frames} frames, {} joints", text.len() as f64 / 1e6, JOINTS.len());
+    let text = bvh_gen::generate(TARGET_BYTES);
+    let frames = text.lines().count()
+        - text
+            .lines()
+            .position(|l| l.starts_with("Frame Time"))
+            .unwrap_or(0)
+        - 1;
+    eprintln!(
+        "generated BVH: {:.1} MB, {frames} frames, {} joints",
+        text.len() as f64 / 1e6,
+        bvh_gen::JOINTS.len()
+    );
     // Both readers must accept the file before they are timed.
     let ours = mocap::parse_bvh(&text, &mocap::BvhOptions::default()).map(|a| a.clip.num_frames());
     assert_eq!(ours.ok(), Some(frames), "mocap reads the generated file");
+    let channels = mocap::parse_bvh_channels(text.as_bytes(), &mocap::BvhOptions::default());
+    assert_eq!(
+        channels.map(|c| c.num_frames()).ok(),
+        Some(frames),
+        "mocap reads its channels"
+    );
     let theirs = bvh_anim::from_bytes(text.as_bytes()).map(|b| b.frames().len());
-    assert_eq!(theirs.ok(), Some(frames), "bvh_anim reads the generated file");
+    assert_eq!(
+        theirs.ok(),
+        Some(frames),
+        "bvh_anim reads the generated file"
+    );
 
     let mut g = c.benchmark_group("bvh_parse_50MB");
-    g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Bytes(text.len() as u64));
-    g.bench_function("mocap", |b| {
+    // Text to channel values, as bvh_anim produces them: the like-for-like comparison.
+    g.bench_function("mocap channels", |b| {
+        b.iter(|| {
+            mocap::parse_bvh_channels(
+                std::hint::black_box(text.as_bytes()),
+                &mocap::BvhOptions::default(),
+            )
+        })
+    });
+    // Text to `Clip` (quaternions, metres): what the rest of Puppetry loads.
+    g.bench_function("mocap clip", |b| {
         b.iter(|| mocap::parse_bvh(std::hint::black_box(&text), &mocap::BvhOptions::default()))
     });
     g.bench_function("bvh_anim 0.4", |b| {

@@ -44,15 +44,9 @@ impl Axis {
         self.quat_from_half_sin_cos(s, c)
     }
 
-    /// The rotation by `angle_deg` degrees about this axis, with a fast, accurate sine.
+    /// The rotation whose half-angle has sine `s` and cosine `c`.
     #[inline(always)]
-    pub(crate) fn rotation_deg(self, angle_deg: f64) -> DQuat {
-        let (s, c) = sin_cos_deg(0.5 * angle_deg);
-        self.quat_from_half_sin_cos(s, c)
-    }
-
-    #[inline(always)]
-    fn quat_from_half_sin_cos(self, s: f64, c: f64) -> DQuat {
+    pub(crate) fn quat_from_half_sin_cos(self, s: f64, c: f64) -> DQuat {
         match self {
             Axis::X => DQuat::from_xyzw(s, 0.0, 0.0, c),
             Axis::Y => DQuat::from_xyzw(0.0, s, 0.0, c),
@@ -135,16 +129,23 @@ impl EulerOrder {
         a.rotation(angles_rad[0]) * b.rotation(angles_rad[1]) * c.rotation(angles_rad[2])
     }
 
-    /// [`EulerOrder::to_quat`] for angles in degrees, in closed form: with half-angle sines `sn`
-    /// and cosines `cn` and σ = ±1 the order's parity (`e_i e_j = σ e_k`),
-    /// `(c1 + s1 e_i)(c2 + s2 e_j)(c3 + s3 e_k)` expands to
-    /// `w = c1c2c3 − σ s1s2s3`, `q_i = s1c2c3 + σ c1s2s3`, `q_j = c1s2c3 − σ s1c2s3`,
-    /// `q_k = c1c2s3 + σ s1s2c3`.
-    #[inline(always)]
+    /// [`EulerOrder::to_quat`] for angles in degrees (see [`EulerOrder::quat_from_half_sin_cos`]).
+    #[cfg(test)]
     pub(crate) fn to_quat_deg(self, a_deg: f64, b_deg: f64, c_deg: f64) -> DQuat {
         let (s1, c1) = sin_cos_deg(0.5 * a_deg);
         let (s2, c2) = sin_cos_deg(0.5 * b_deg);
         let (s3, c3) = sin_cos_deg(0.5 * c_deg);
+        self.quat_from_half_sin_cos([s1, s2, s3], [c1, c2, c3])
+    }
+
+    /// The rotation from the sines `s` and cosines `c` of the three half-angles, in closed form:
+    /// with σ = ±1 the order's parity (`e_i e_j = σ e_k`), `(c1 + s1 e_i)(c2 + s2 e_j)(c3 + s3 e_k)`
+    /// expands to `w = c1c2c3 − σ s1s2s3`, `q_i = s1c2c3 + σ c1s2s3`, `q_j = c1s2c3 − σ s1c2s3`,
+    /// `q_k = c1c2s3 + σ s1s2c3`.
+    #[inline(always)]
+    pub(crate) fn quat_from_half_sin_cos(self, s: [f64; 3], c: [f64; 3]) -> DQuat {
+        let [s1, s2, s3] = s;
+        let [c1, c2, c3] = c;
         let (c1c2, s1s2, c1s2, s1c2) = (c1 * c2, s1 * s2, c1 * s2, s1 * c2);
         let w0 = c1c2 * c3;
         let w1 = s1s2 * s3;
@@ -194,14 +195,18 @@ impl EulerOrder {
 
 /// Sine and cosine of an angle in degrees, within a few ulp of `f64::sin_cos` of the angle in
 /// radians, several times faster: the angle is reduced exactly by multiples of 90° and the rest
-/// evaluated by minimax polynomials on [-π/4, π/4].
+/// evaluated by a minimax polynomial on [-π/4, π/4]. Branch-free and table-free, so that
+/// [`sin_cos_half_deg_batch`] vectorizes.
 #[inline(always)]
 pub(crate) fn sin_cos_deg(deg: f64) -> (f64, f64) {
-    // Round to the nearest quarter turn with a truncating conversion (one instruction; `round`
-    // is a library call on baseline x86-64). |deg| ≤ 1e7 by the reader's checks, so it fits.
-    let q = deg * (1.0 / 90.0);
-    let k = (q + 0.5f64.copysign(q)) as i64;
-    let r = (deg - 90.0 * k as f64) * (std::f64::consts::PI / 180.0);
+    // Round to the nearest quarter turn by adding and subtracting 1.5 · 2^52 (the sum's last
+    // mantissa bits are then the integer k, in two's complement): one addition where `round`
+    // is a library call on baseline x86-64 and `as i64` does not vectorize. |deg| ≤ 1e7 by the
+    // reader's checks, far inside the 2^51 this needs.
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let shifted = deg * (1.0 / 90.0) + ROUND;
+    let k = shifted.to_bits();
+    let r = (deg - 90.0 * (shifted - ROUND)) * (std::f64::consts::PI / 180.0);
     let x2 = r * r;
     // Minimax polynomial on [-π/4, π/4] from fdlibm's __kernel_sin (Sun Microsystems, 1993),
     // error below one ulp.
@@ -219,11 +224,24 @@ pub(crate) fn sin_cos_deg(deg: f64) -> (f64, f64) {
     // |r| ≤ π/4, so the cosine is positive and 1 - sin² ≥ 1/2 loses nothing to cancellation:
     // one square root replaces a second polynomial, within two ulp.
     let cos = (1.0 - sin * sin).sqrt();
-    // Quarter turns: (sin, cos) → (cos, -sin) → (-sin, -cos) → (-cos, sin); a table lookup
-    // rather than a branch, which random angles would mispredict.
-    let table = [sin, cos, -sin, -cos];
-    let quadrant = (k & 3) as usize;
-    (table[quadrant], table[(quadrant + 1) & 3])
+    // Quarter turns k = 0, 1, 2, 3 (mod 4): (sin, cos) → (cos, -sin) → (-sin, -cos) → (-cos, sin),
+    // by bit masks rather than branches, which random angles would mispredict.
+    let (sb, cb) = (sin.to_bits(), cos.to_bits());
+    let swap = (k & 1).wrapping_neg();
+    let s = (sb & !swap) | (cb & swap);
+    let c = (cb & !swap) | (sb & swap);
+    (
+        f64::from_bits(s ^ ((k & 2) << 62)),
+        f64::from_bits(c ^ ((k.wrapping_add(1) & 2) << 62)),
+    )
+}
+
+/// [`sin_cos_deg`] of half of each angle in `deg` (degrees), into `sin` and `cos` (the shortest
+/// of the three lengths is used). One loop over contiguous arrays, which LLVM vectorizes.
+pub(crate) fn sin_cos_half_deg_batch(deg: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    for ((&d, s), c) in deg.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+        (*s, *c) = sin_cos_deg(0.5 * d);
+    }
 }
 
 /// Geodesic angle between two rotations, radians in [0, π] (`q` and `-q` are the same rotation).

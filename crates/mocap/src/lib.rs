@@ -36,8 +36,8 @@ pub use acclaim::{
 };
 pub use animation::{Animation, Format, Loaded, SaveError, load_any, write_atomically};
 pub use bvh::{
-    BvhOptions, BvhWriteOptions, WriteError, load_bvh, parse_bvh, parse_bvh_bytes, save_bvh,
-    write_bvh,
+    BvhChannels, BvhOptions, BvhWriteOptions, WriteError, load_bvh, parse_bvh, parse_bvh_bytes,
+    parse_bvh_channels, save_bvh, write_bvh,
 };
 pub use euler::{Axis, EulerOrder, rotation_angle_between};
 pub use number::MAX_MAGNITUDE;

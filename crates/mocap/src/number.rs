@@ -7,9 +7,9 @@
 //! integer digits, up to a dozen decimals, small exponents) take that path; anything else (more
 //! than 2^53 in the mantissa, large exponents) is handed to the standard library.
 //!
-//! The usual shape, `[+-]d{0,7}[.d{0,7}]`, is read without loops from an 18-byte window: each
-//! run of digits is found and valued eight bytes at a time (SWAR), so the only branches left are
-//! ones the predictor gets right.
+//! The motion-data shape, `[+-]d{1,7}.d{1,7}` followed by whitespace, is read without loops from
+//! a 24-byte window ([`parse_short_field`]): each run of digits is found and valued eight bytes
+//! at a time (SWAR), so the only branches left are ones the predictor gets right.
 
 use crate::ParseErrorKind;
 
@@ -33,47 +33,50 @@ pub(crate) enum NumError {
 /// Parses the decimal number starting at `start`: `[+-]digits[.digits][(e|E)[+-]digits]`, at least
 /// one mantissa digit. Returns the value and the offset just past the number; the caller checks
 /// what follows. The value equals `str::parse::<f64>` of the same text, bit for bit.
-#[inline(always)]
+#[inline]
 pub(crate) fn parse_f64(b: &[u8], start: usize) -> Result<(f64, usize), NumError> {
-    let window = b
-        .get(start..start + SHORT_WINDOW)
-        .and_then(|w| w.as_array());
-    if let Some(&window) = window
-        && let Some((v, len)) = parse_short(window)
-    {
-        return Ok((v, start + len));
-    }
     parse_general(b, start)
 }
 
 /// A number that fills a whitespace-delimited field: [`parse_f64`] followed by whitespace or
-/// the end of the input. `None` when the field is not exactly a number.
-#[inline(always)]
+/// the end of the input. `None` when the field is not exactly a number. (The BVH reader inlines
+/// the same two steps to reuse the window for the separator.)
+#[cfg(test)]
 pub(crate) fn parse_field(b: &[u8], start: usize) -> Option<(f64, usize)> {
-    let window = b
-        .get(start..start + SHORT_WINDOW)
-        .and_then(|w| w.as_array());
-    if let Some(&window) = window
-        && let Some((v, len)) = parse_short(window)
-        && crate::text::is_space(window[len.min(SHORT_WINDOW - 1)])
+    if let Some(w) = window(b, start)
+        && let Some((v, len)) = parse_short_field(w)
     {
         return Some((v, start + len));
     }
+    parse_general_field(b, start)
+}
+
+/// [`parse_field`] past the short path: the general grammar, then whitespace or the end.
+#[inline(never)]
+pub(crate) fn parse_general_field(b: &[u8], start: usize) -> Option<(f64, usize)> {
     match parse_general(b, start) {
         Ok((v, end)) if b.get(end).is_none_or(|&t| crate::text::is_space(t)) => Some((v, end)),
         _ => None,
     }
 }
 
-/// Bytes [`parse_short`] looks at: a sign, 7 digits, a point, 7 digits, and the byte after.
-const SHORT_WINDOW: usize = 18;
+/// Bytes [`parse_short_field`] may look at: a sign, 7 digits, a point, 7 digits, the whitespace
+/// after them and the byte after that (which the BVH reader checks for the next value), rounded
+/// up so that every eight-byte load is in bounds by construction.
+pub(crate) const SHORT_WINDOW: usize = 24;
+
+/// The [`SHORT_WINDOW`] bytes from `start`, if the input has that many.
+#[inline(always)]
+pub(crate) fn window(b: &[u8], start: usize) -> Option<&[u8; SHORT_WINDOW]> {
+    b.get(start..)?.first_chunk::<SHORT_WINDOW>()
+}
 
 /// Eight bytes from `w[at..]` as a little-endian word, digits mapped to 0..=9.
 #[inline(always)]
 fn word(w: &[u8; SHORT_WINDOW], at: usize) -> u64 {
-    let mut bytes = [0u8; 8];
-    // `at` ≤ 9 by construction; the mask lets the compiler drop the bounds check.
+    // `at` ≤ 9 by construction; the clamp lets the compiler drop the bounds check.
     let at = at.min(SHORT_WINDOW - 8);
+    let mut bytes = [0u8; 8];
     bytes.copy_from_slice(&w[at..at + 8]);
     u64::from_le_bytes(bytes) ^ 0x3030_3030_3030_3030
 }
@@ -85,51 +88,46 @@ fn leading_digits(x: u64) -> usize {
     const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
     const HIGH: u64 = 0x8080_8080_8080_8080;
     let non_digit = (((x & LOW7) + 0x7676_7676_7676_7676) | x) & HIGH;
-    (non_digit.trailing_zeros() / 8) as usize
+    // The extra top bit makes the word non-zero (a plain `bsf`) and changes no count below 8.
+    ((non_digit | 1 << 63).trailing_zeros() / 8) as usize
 }
 
-/// The value of the first `count` (0..=7) digits of a [`word`] (Lemire's SWAR: move them to the
+/// The value of the first `count` (1..=7) digits of a [`word`] (Lemire's SWAR: move them to the
 /// high bytes, then combine pairs, quads and octets with three multiplications).
 #[inline(always)]
 fn digits_value(x: u64, count: usize) -> u64 {
-    // Two shifts so that count = 0 shifts everything out (a single shift by 64 would not).
-    let v = (x << (8 * (7 - count))) << 8;
+    let v = x << ((8 * (8 - count)) & 63);
     let v = (v & 0x0f0f_0f0f_0f0f_0f0f).wrapping_mul(2561) >> 8;
     let v = (v & 0x00ff_00ff_00ff_00ff).wrapping_mul(6_553_601) >> 16;
     (v & 0x0000_ffff_0000_ffff).wrapping_mul(42_949_672_960_001) >> 32
 }
 
-/// The common case, without loops: `[+-]d{0,7}[.d{0,7}]` with at least one digit and no
-/// exponent, where the mantissa has at most 14 digits so the Clinger fast path applies. Returns
-/// the value and the length, or `None` to take the general path.
+/// The motion-data case, without loops: `-?d{1,7}.d{1,7}` followed by whitespace (so no
+/// exponent), where the mantissa has at most 14 digits and the Clinger fast path applies, and
+/// the magnitude is below 10^7 = [`MAX_MAGNITUDE`]. Returns the value and the length (the
+/// offset of the whitespace), or `None` to take the general path.
 #[inline(always)]
-fn parse_short(w: [u8; SHORT_WINDOW]) -> Option<(f64, usize)> {
+pub(crate) fn parse_short_field(w: &[u8; SHORT_WINDOW]) -> Option<(f64, usize)> {
+    // An explicit `+` is rare enough for the general path.
     let neg = w[0] == b'-';
-    let s = usize::from(neg || w[0] == b'+');
-    let x = word(&w, s);
+    let s = usize::from(neg);
+    let x = word(w, s);
     let int_digits = leading_digits(x);
-    if int_digits == 8 {
+    let dot = s + int_digits;
+    // 1..=7 integer digits then a point (the point maps to 0x1e).
+    if int_digits.wrapping_sub(1) >= 7 || w[dot.min(SHORT_WINDOW - 1)] != b'.' {
         return None;
     }
-    let int = digits_value(x, int_digits);
-    let mut end = s + int_digits;
-    let mut value = int as f64;
-    let mut digits = int_digits;
-    if w[end.min(SHORT_WINDOW - 1)] == b'.' {
-        let y = word(&w, end + 1);
-        let frac_digits = leading_digits(y);
-        if frac_digits == 8 {
-            return None;
-        }
-        let mant = int * POW10_U64[frac_digits] + digits_value(y, frac_digits);
-        value = mant as f64 / POW10[frac_digits];
-        end += 1 + frac_digits;
-        digits += frac_digits;
-    }
-    if digits == 0 || (w[end.min(SHORT_WINDOW - 1)] | 0x20) == b'e' {
+    let y = word(w, dot + 1);
+    let frac_digits = leading_digits(y);
+    let end = dot + 1 + frac_digits;
+    if frac_digits.wrapping_sub(1) >= 7 || !crate::text::is_space(w[end.min(SHORT_WINDOW - 1)]) {
         return None;
     }
-    // `value` is non-negative: setting the sign bit negates it (and gives -0.0 for "-0").
+    let mant = digits_value(x, int_digits) * POW10_U64[frac_digits] + digits_value(y, frac_digits);
+    // Through i64: the unsigned conversion is a multi-instruction sequence on x86-64.
+    let value = mant as i64 as f64 / POW10[frac_digits];
+    // `value` is non-negative: setting the sign bit negates it (and gives -0.0 for "-0.0").
     Some((
         f64::from_bits(value.to_bits() | (u64::from(neg) << 63)),
         end,
@@ -316,6 +314,18 @@ mod tests {
             assert_eq!(end, text.len() - tail, "{s}");
             assert_eq!(v.to_bits(), expected.to_bits(), "{s}: {v} vs {expected}");
         }
+        // As a motion field (the short path when it applies), followed by each kind of
+        // whitespace and enough bytes for the window.
+        if expected.abs() <= MAX_MAGNITUDE {
+            for sep in [" ", "\t", "\n", "\r\n"] {
+                let text = format!("{s}{sep}1234567890123456789012345");
+                let Some((v, end)) = parse_field(text.as_bytes(), 0) else {
+                    panic!("field rejects {s:?}")
+                };
+                assert_eq!(end, s.len(), "{s}");
+                assert_eq!(v.to_bits(), expected.to_bits(), "{s}: {v} vs {expected}");
+            }
+        }
     }
 
     #[test]
@@ -382,6 +392,14 @@ mod tests {
                 s.push_str(&format!("e{}", (next() % 60) as i64 - 30));
             }
             check(&s);
+            // The shape the motion data has: up to seven digits each side of the point.
+            let int = next() % 10u64.pow((r % 8) as u32);
+            let frac_digits = (r >> 24) % 8 + 1;
+            let frac = next() % 10u64.pow(frac_digits as u32);
+            check(&format!(
+                "{sign}{int}.{frac:0width$}",
+                width = frac_digits as usize
+            ));
             // Shortest round-trip output (what the BVH writer prints) parses back exactly.
             let f = f64::from_bits(next() >> 2) % 1e6;
             if f.is_finite() {
@@ -394,11 +412,21 @@ mod tests {
     fn a_field_is_a_number_followed_by_whitespace_or_the_end() {
         let pad = " 1234567890123456789";
         assert_eq!(parse_field(b"1.5", 0), Some((1.5, 3)));
-        assert_eq!(parse_field(format!("-1.5{pad}").as_bytes(), 0), Some((-1.5, 4)));
-        assert_eq!(parse_field(format!("-1e5\t{pad}").as_bytes(), 0), Some((-1e5, 4)));
+        assert_eq!(
+            parse_field(format!("-1.5{pad}").as_bytes(), 0),
+            Some((-1.5, 4))
+        );
+        assert_eq!(
+            parse_field(format!("-1e5\t{pad}").as_bytes(), 0),
+            Some((-1e5, 4))
+        );
         for bad in ["1.5x", "1.2.3", "1e", "nan", "--1"] {
             assert_eq!(parse_field(bad.as_bytes(), 0), None, "{bad}");
-            assert_eq!(parse_field(format!("{bad}{pad}").as_bytes(), 0), None, "{bad} (padded)");
+            assert_eq!(
+                parse_field(format!("{bad}{pad}").as_bytes(), 0),
+                None,
+                "{bad} (padded)"
+            );
         }
     }
 

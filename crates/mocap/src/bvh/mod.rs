@@ -5,7 +5,7 @@ mod write;
 
 use std::path::Path;
 
-pub use parse::{parse_bvh, parse_bvh_bytes};
+pub use parse::{BvhChannels, parse_bvh, parse_bvh_bytes, parse_bvh_channels};
 pub use write::{BvhWriteOptions, WriteError, write_bvh};
 
 use crate::{Animation, LoadError};

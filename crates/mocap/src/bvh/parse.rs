@@ -10,7 +10,7 @@ use glam::{DQuat, DVec3};
 
 use super::BvhOptions;
 use crate::euler::{Axis, EulerOrder};
-use crate::number::{MAX_MAGNITUDE, number_error, parse_field};
+use crate::number::{self, MAX_MAGNITUDE, number_error};
 use crate::text::{Cursor, is_blank, is_space, parse_usize, quote};
 use crate::units::{detect_unit_m, rest_extent};
 use crate::{Animation, Channel, Clip, Joint, ParseError, ParseErrorKind, Skeleton};
@@ -35,6 +35,112 @@ pub fn parse_bvh(text: &str, options: &BvhOptions) -> Result<Animation, ParseErr
 
 /// Parses a BVH file given as bytes (names that are not UTF-8 are decoded lossily).
 pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, ParseError> {
+    let (mut c, header) = parse_header(bytes, options)?;
+    let mut warnings = Vec::new();
+    let clip = parse_frames(&mut c, &header, options, &mut warnings)?;
+    Ok(Animation {
+        skeleton: header.skeleton,
+        clip,
+        warnings,
+    })
+}
+
+/// The MOTION values of a BVH file as written, before any conversion: what
+/// [`parse_bvh_channels`] returns. [`BvhChannels::to_clip`] gives the [`Clip`] that
+/// [`parse_bvh`] would.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BvhChannels {
+    /// The hierarchy, offsets in metres (as in [`Animation::skeleton`]);
+    /// `skeleton.source_unit_m` converts the position values below to metres.
+    pub skeleton: Skeleton,
+    /// Seconds between frames.
+    pub frame_time_s: f64,
+    /// Frame-major: frame `f` is `values[f * n..(f + 1) * n]` with `n =
+    /// skeleton.channel_count()`, in the order of the joints' channel lists; positions in file
+    /// units, rotations in degrees.
+    pub values: Vec<f64>,
+    /// Problems tolerated by [`BvhOptions::lenient`] reading.
+    pub warnings: Vec<ParseError>,
+}
+
+impl BvhChannels {
+    /// Values per frame.
+    pub fn num_channels(&self) -> usize {
+        self.skeleton.channel_count()
+    }
+
+    /// Number of frames.
+    pub fn num_frames(&self) -> usize {
+        self.values
+            .len()
+            .checked_div(self.num_channels())
+            .unwrap_or(0)
+    }
+
+    /// The values of `frame`.
+    pub fn frame(&self, frame: usize) -> &[f64] {
+        let n = self.num_channels();
+        &self.values[frame * n..(frame + 1) * n]
+    }
+
+    /// Local rotations and translations in metres: the clip [`parse_bvh`] returns for the same
+    /// file.
+    pub fn to_clip(&self) -> Clip {
+        let plans = plans(&self.skeleton);
+        let capacity = self.num_frames() * self.skeleton.len();
+        let mut rotations = Vec::with_capacity(capacity);
+        let mut translations = Vec::with_capacity(capacity);
+        FrameConverter::new(&plans, &self.skeleton).convert(
+            &self.values,
+            &mut rotations,
+            &mut translations,
+        );
+        Clip {
+            frame_time_s: self.frame_time_s,
+            num_joints: self.skeleton.len(),
+            rotations,
+            translations,
+        }
+    }
+}
+
+/// Parses a BVH file into its hierarchy and its raw channel values, without converting the
+/// angles to rotations (the errors, positions and options are those of [`parse_bvh_bytes`]).
+pub fn parse_bvh_channels(bytes: &[u8], options: &BvhOptions) -> Result<BvhChannels, ParseError> {
+    let (mut c, header) = parse_header(bytes, options)?;
+    let width = header.skeleton.channel_count();
+    let mut values = Vec::with_capacity(frames_capacity(&c, width, header.declared) * width);
+    let mut warnings = Vec::new();
+    read_frames(
+        &mut c,
+        width,
+        header.declared,
+        options,
+        &mut warnings,
+        |block| values.extend_from_slice(block),
+    )?;
+    Ok(BvhChannels {
+        skeleton: header.skeleton,
+        frame_time_s: header.frame_time_s,
+        values,
+        warnings,
+    })
+}
+
+/// Everything before the frame lines.
+struct Header {
+    /// Offsets in metres.
+    skeleton: Skeleton,
+    /// The `Frames:` count.
+    declared: usize,
+    frame_time_s: f64,
+}
+
+/// HIERARCHY and the MOTION header; the cursor is left before the first frame line.
+fn parse_header<'a>(
+    bytes: &'a [u8],
+    options: &BvhOptions,
+) -> Result<(Cursor<'a>, Header), ParseError> {
     let mut c = Cursor::new(bytes);
     if bytes.starts_with(b"\xef\xbb\xbf") {
         c.pos = 3;
@@ -82,20 +188,14 @@ pub fn parse_bvh_bytes(bytes: &[u8], options: &BvhOptions) -> Result<Animation, 
             ParseErrorKind::Invalid("frames declared but the hierarchy has no channels".into()),
         ));
     }
-    let mut warnings = Vec::new();
-    let clip = parse_frames(
-        &mut c,
-        &skeleton,
-        declared,
-        frame_time_s,
-        options,
-        &mut warnings,
-    )?;
-    Ok(Animation {
-        skeleton,
-        clip,
-        warnings,
-    })
+    Ok((
+        c,
+        Header {
+            skeleton,
+            declared,
+            frame_time_s,
+        },
+    ))
 }
 
 /// The token after `label` (`Frames:`, `Time:`), written with or without space after the colon,
@@ -304,39 +404,41 @@ fn plans(skeleton: &Skeleton) -> Vec<JointPlan> {
         .collect()
 }
 
-/// The frame lines: `declared` lines of `skeleton.channel_count()` numbers each.
-fn parse_frames(
+/// Values per block of frames handed from the line reader to the conversion: small enough that
+/// a block, its sines and its cosines stay in the L2 cache, large enough that a block's
+/// vectorized sine loop amortizes its set-up.
+const BLOCK_VALUES: usize = 4096;
+
+/// Room for the frames: each value takes at least two bytes, so a lying `Frames:` cannot make us
+/// over-allocate.
+fn frames_capacity(c: &Cursor<'_>, width: usize, declared: usize) -> usize {
+    let left = c.bytes.len() - c.pos.min(c.bytes.len());
+    declared.min(left / (2 * width.max(1)) + 1)
+}
+
+/// The frame lines: `declared` lines of `width` numbers each, handed to `sink` a block of whole
+/// frames at a time (frame-major, `width` values a frame). Returns the number of frames read.
+fn read_frames(
     c: &mut Cursor<'_>,
-    skeleton: &Skeleton,
+    width: usize,
     declared: usize,
-    frame_time_s: f64,
     options: &BvhOptions,
     warnings: &mut Vec<ParseError>,
-) -> Result<Clip, ParseError> {
+    mut sink: impl FnMut(&[f64]),
+) -> Result<usize, ParseError> {
     let b = c.bytes;
     let n = b.len();
-    let width = skeleton.channel_count();
-    let num_joints = skeleton.len();
-    let plans = plans(skeleton);
-    let unit = skeleton.source_unit_m;
     let mut p = c.pos;
-    // Each value takes at least two bytes, so a lying `Frames:` cannot make us over-allocate.
-    let room = if width == 0 {
-        declared
-    } else {
-        (n - p.min(n)) / (2 * width) + 1
-    };
-    let capacity = declared.min(room).saturating_mul(num_joints);
-    let mut rotations: Vec<DQuat> = Vec::with_capacity(capacity);
-    let mut translations: Vec<DVec3> = Vec::with_capacity(capacity);
-    let mut vals = vec![0.0f64; width];
-
+    let per_block = (BLOCK_VALUES / width.max(1)).clamp(1, declared.max(1));
+    let mut block = vec![0.0f64; per_block * width];
+    let mut filled = 0;
     let mut frames = 0;
-    while frames < declared {
+    // `declared > 0` implies `width > 0` (checked with the header).
+    while frames < declared && width > 0 {
         while p < n && is_space(b[p]) {
             p += 1;
         }
-        if width > 0 && p >= n {
+        if p >= n {
             let err = c.error_at(
                 n,
                 ParseErrorKind::FrameCount {
@@ -350,70 +452,16 @@ fn parse_frames(
             }
             return Err(err);
         }
-        for (k, slot) in vals.iter_mut().enumerate() {
-            if k > 0 {
-                while p < n && is_blank(b[p]) {
-                    p += 1;
-                }
-                if p >= n || b[p] == b'\n' || b[p] == b'\r' {
-                    return Err(c.error_at(
-                        p,
-                        ParseErrorKind::Unexpected {
-                            expected: format!("{width} values on frame {}", frames + 1),
-                            found: format!("the end of the line after {k}"),
-                        },
-                    ));
-                }
-            }
-            match parse_field(b, p) {
-                Some((v, end)) if v.abs() <= MAX_MAGNITUDE => {
-                    *slot = v;
-                    p = end;
-                }
-                _ => {
-                    let mut end = p;
-                    while end < n && !is_space(b[end]) {
-                        end += 1;
-                    }
-                    return Err(c.error_at(p, number_error(&b[p..end])));
-                }
-            }
-        }
-        while p < n && is_blank(b[p]) {
-            p += 1;
-        }
-        if p < n && b[p] != b'\n' && b[p] != b'\r' {
-            let mut end = p;
-            while end < n && !is_space(b[end]) {
-                end += 1;
-            }
-            return Err(c.unexpected(
-                p,
-                &format!("the end of frame {} after {width} values", frames + 1),
-                &b[p..end],
-            ));
-        }
-        for plan in &plans {
-            let mut t = plan.offset_m;
-            for &(axis, col) in &plan.pos[..plan.num_pos as usize] {
-                t[axis as usize] = vals[col as usize] * unit;
-            }
-            let q = match plan.order {
-                Some(order) => {
-                    let [(_, a), (_, b), (_, c)] = plan.rot;
-                    order.to_quat_deg(vals[a as usize], vals[b as usize], vals[c as usize])
-                }
-                None => plan.rot[..plan.num_rot as usize]
-                    .iter()
-                    .fold(DQuat::IDENTITY, |q, &(axis, col)| {
-                        q * axis.rotation_deg(vals[col as usize])
-                    }),
-            };
-            rotations.push(q);
-            translations.push(t);
-        }
+        let row = &mut block[filled * width..(filled + 1) * width];
+        p = read_frame(c, p, frames, row)?;
+        filled += 1;
         frames += 1;
+        if filled == per_block {
+            sink(&block);
+            filled = 0;
+        }
     }
+    sink(&block[..filled * width]);
 
     while p < n && is_space(b[p]) {
         p += 1;
@@ -435,8 +483,181 @@ fn parse_frames(
         warnings.push(err);
     }
     c.pos = n;
+    Ok(frames)
+}
+
+/// One frame line from `p` (on its first value) into `row` (at least one value); returns the
+/// offset of the line end (or of the end of the input).
+#[inline(always)]
+fn read_frame(
+    c: &Cursor<'_>,
+    mut p: usize,
+    frame: usize,
+    row: &mut [f64],
+) -> Result<usize, ParseError> {
+    let b = c.bytes;
+    let n = b.len();
+    let last = row.len() - 1;
+    for (k, slot) in row.iter_mut().enumerate() {
+        // The common case: a short number followed by one space and the next value, all read
+        // from one window of bytes.
+        if let Some(w) = number::window(b, p)
+            && let Some((v, len)) = number::parse_short_field(w)
+        {
+            *slot = v;
+            let next = w[(len + 1).min(number::SHORT_WINDOW - 1)];
+            if k < last && w[len] == b' ' && !is_space(next) {
+                p += len + 1;
+                continue;
+            }
+            p += len;
+        } else {
+            match number::parse_general_field(b, p) {
+                Some((v, end)) if v.abs() <= MAX_MAGNITUDE => {
+                    *slot = v;
+                    p = end;
+                }
+                _ => return Err(bad_value(c, p)),
+            }
+        }
+        while p < n && is_blank(b[p]) {
+            p += 1;
+        }
+        let line_end = p >= n || b[p] == b'\n' || b[p] == b'\r';
+        if k < last && line_end {
+            return Err(short_line(c, p, row.len(), frame, k + 1));
+        }
+        if k == last && !line_end {
+            return Err(long_line(c, p, row.len(), frame));
+        }
+    }
+    Ok(p)
+}
+
+#[cold]
+fn bad_value(c: &Cursor<'_>, p: usize) -> ParseError {
+    let b = c.bytes;
+    let mut end = p;
+    while end < b.len() && !is_space(b[end]) {
+        end += 1;
+    }
+    c.error_at(p, number_error(&b[p..end]))
+}
+
+#[cold]
+fn short_line(c: &Cursor<'_>, p: usize, width: usize, frame: usize, k: usize) -> ParseError {
+    c.error_at(
+        p,
+        ParseErrorKind::Unexpected {
+            expected: format!("{width} values on frame {}", frame + 1),
+            found: format!("the end of the line after {k}"),
+        },
+    )
+}
+
+#[cold]
+fn long_line(c: &Cursor<'_>, p: usize, width: usize, frame: usize) -> ParseError {
+    let b = c.bytes;
+    let mut end = p;
+    while end < b.len() && !is_space(b[end]) {
+        end += 1;
+    }
+    c.unexpected(
+        p,
+        &format!("the end of frame {} after {width} values", frame + 1),
+        &b[p..end],
+    )
+}
+
+/// Converts whole frames of channel values (`plans`' columns, file units and degrees) to local
+/// rotations and translations in metres, appended to the two arrays. The half-angle sines and
+/// cosines of every value are computed first, in one vectorized loop over the block (position
+/// columns included: three in a hundred values, cheaper than gathering the angles).
+struct FrameConverter<'a> {
+    plans: &'a [JointPlan],
+    width: usize,
+    unit: f64,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+}
+
+impl<'a> FrameConverter<'a> {
+    fn new(plans: &'a [JointPlan], skeleton: &Skeleton) -> Self {
+        FrameConverter {
+            plans,
+            width: skeleton.channel_count(),
+            unit: skeleton.source_unit_m,
+            sin: Vec::new(),
+            cos: Vec::new(),
+        }
+    }
+
+    fn convert(
+        &mut self,
+        values: &[f64],
+        rotations: &mut Vec<DQuat>,
+        translations: &mut Vec<DVec3>,
+    ) {
+        let width = self.width;
+        if width == 0 {
+            return;
+        }
+        for block in values.chunks(BLOCK_VALUES.max(width) / width * width) {
+            self.sin.resize(block.len(), 0.0);
+            self.cos.resize(block.len(), 0.0);
+            crate::euler::sin_cos_half_deg_batch(block, &mut self.sin, &mut self.cos);
+            let frames = block.chunks_exact(width).zip(
+                self.sin
+                    .chunks_exact(width)
+                    .zip(self.cos.chunks_exact(width)),
+            );
+            for (vals, (s, c)) in frames {
+                rotations.extend(self.plans.iter().map(|plan| match plan.order {
+                    Some(order) => {
+                        let [(_, a), (_, b), (_, d)] = plan.rot;
+                        let (a, b, d) = (a as usize, b as usize, d as usize);
+                        order.quat_from_half_sin_cos([s[a], s[b], s[d]], [c[a], c[b], c[d]])
+                    }
+                    None => plan.rot[..plan.num_rot as usize].iter().fold(
+                        DQuat::IDENTITY,
+                        |q, &(axis, col)| {
+                            let col = col as usize;
+                            q * axis.quat_from_half_sin_cos(s[col], c[col])
+                        },
+                    ),
+                }));
+                translations.extend(self.plans.iter().map(|plan| {
+                    let mut t = plan.offset_m;
+                    for &(axis, col) in &plan.pos[..plan.num_pos as usize] {
+                        t[axis as usize] = vals[col as usize] * self.unit;
+                    }
+                    t
+                }));
+            }
+        }
+    }
+}
+
+/// The frame lines, converted to a [`Clip`] a block at a time (while the block is in cache).
+fn parse_frames(
+    c: &mut Cursor<'_>,
+    header: &Header,
+    options: &BvhOptions,
+    warnings: &mut Vec<ParseError>,
+) -> Result<Clip, ParseError> {
+    let skeleton = &header.skeleton;
+    let width = skeleton.channel_count();
+    let num_joints = skeleton.len();
+    let plans = plans(skeleton);
+    let capacity = frames_capacity(c, width, header.declared).saturating_mul(num_joints);
+    let mut rotations: Vec<DQuat> = Vec::with_capacity(capacity);
+    let mut translations: Vec<DVec3> = Vec::with_capacity(capacity);
+    let mut converter = FrameConverter::new(&plans, skeleton);
+    read_frames(c, width, header.declared, options, warnings, |block| {
+        converter.convert(block, &mut rotations, &mut translations)
+    })?;
     Ok(Clip {
-        frame_time_s,
+        frame_time_s: header.frame_time_s,
         num_joints,
         rotations,
         translations,

@@ -4,7 +4,7 @@ use glam::{DMat3, DQuat, DVec3};
 use mocap::units::{CMU_UNIT_M, INCH_M};
 use mocap::{
     BvhOptions, BvhWriteOptions, Channel, EulerOrder, Format, LoadError, ParseErrorKind, load_any,
-    load_bvh, parse_bvh, parse_bvh_bytes, rotation_angle_between, write_bvh,
+    load_bvh, parse_bvh, parse_bvh_bytes, parse_bvh_channels, rotation_angle_between, write_bvh,
 };
 
 use crate::SMALL_BVH;
@@ -299,4 +299,72 @@ fn header_values_may_follow_the_colon_without_space() {
         .replace("Frame Time: ", "Frame Time:");
     let a = parse_bvh(&glued, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!((a.clip.num_frames(), a.clip.frame_time_s), (2, 0.0333333));
+}
+
+#[test]
+fn channel_values_are_the_file_numbers_and_convert_to_the_same_clip() {
+    for text in [DIALECTS, SMALL_BVH] {
+        let a = parse_bvh(text, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let ch = parse_bvh_channels(text.as_bytes(), &BvhOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(ch.skeleton, a.skeleton);
+        assert_eq!(ch.frame_time_s, a.clip.frame_time_s);
+        assert_eq!(ch.num_frames(), a.clip.num_frames());
+        // Every token after `Frame Time:`, as std reads it, bit for bit.
+        let motion = &text[text.find("Frame Time:").unwrap_or(0)..];
+        let expected: Vec<u64> = motion
+            .split_whitespace()
+            .skip(3)
+            .map(|t| t.parse::<f64>().map_or(u64::MAX, f64::to_bits))
+            .collect();
+        let got: Vec<u64> = ch.values.iter().map(|v| v.to_bits()).collect();
+        assert_eq!(got, expected);
+        assert_eq!(ch.frame(1).len(), ch.num_channels());
+        // The blocked conversion inside `parse_bvh` and the whole-matrix one agree exactly.
+        assert_eq!(ch.to_clip(), a.clip);
+    }
+}
+
+/// Many frames of random six-decimal angles, so that the reader's blocks of frames end mid-file
+/// and every quadrant of the sine reduction is hit.
+#[test]
+fn long_random_motion_matches_std_and_the_axis_rotation_product() {
+    let header = "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 90 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n  JOINT Chest\n  {\n    OFFSET 0 10 0\n    CHANNELS 2 Yrotation Xrotation\n    End Site\n    {\n      OFFSET 0 50 0\n    }\n  }\n}\nMOTION\n";
+    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+    let frames = 3000;
+    let mut text = format!("{header}Frames: {frames}\nFrame Time: 0.0083333\n");
+    for _ in 0..frames {
+        for c in 0..8 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let u = (x >> 11) as f64 / (1u64 << 53) as f64;
+            let decimals = (x % 7) as usize + 1;
+            let v = (u - 0.5) * 720.0;
+            text.push_str(&format!(
+                "{v:.decimals$}{}",
+                if c == 7 { "\n" } else { " " }
+            ));
+        }
+    }
+    let ch = parse_bvh_channels(text.as_bytes(), &BvhOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let a = parse_bvh(&text, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let motion = &text[text.find("Frame Time:").unwrap_or(0)..];
+    for (v, t) in ch.values.iter().zip(motion.split_whitespace().skip(3)) {
+        assert_eq!(Ok(v.to_bits()), t.parse::<f64>().map(f64::to_bits), "{t}");
+    }
+    assert_eq!(ch.values.len(), frames * 8);
+    for f in 0..frames {
+        let v = ch.frame(f);
+        let root =
+            EulerOrder::ZXY.to_quat([v[3].to_radians(), v[4].to_radians(), v[5].to_radians()]);
+        let chest =
+            DQuat::from_rotation_y(v[6].to_radians()) * DQuat::from_rotation_x(v[7].to_radians());
+        assert!(rotation_angle_between(a.clip.rotation(f, 0), root) < 1e-14);
+        assert!(rotation_angle_between(a.clip.rotation(f, 1), chest) < 1e-14);
+        let t = DVec3::new(v[0], v[1], v[2]) * a.skeleton.source_unit_m;
+        assert_eq!(a.clip.translation(f, 0), t);
+    }
+    assert_eq!(ch.to_clip(), a.clip);
 }
