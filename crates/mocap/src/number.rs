@@ -82,56 +82,67 @@ fn word(w: &[u8; SHORT_WINDOW], at: usize) -> u64 {
 }
 
 /// Number of leading digit bytes (0..=8) of a [`word`]: a byte x is a digit iff x < 10, i.e.
-/// x + 0x76 stays below 0x80 (carry-free: the high bit is masked first and ORed back).
+/// x + 0x76 stays below 0x80 and x itself is below 0x80. The bytewise sums may carry into the
+/// next byte, but only out of a byte ≥ 0x8a, which is flagged itself: bytes after the first
+/// non-digit may be misjudged, the count is exact.
 #[inline(always)]
 fn leading_digits(x: u64) -> usize {
-    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
     const HIGH: u64 = 0x8080_8080_8080_8080;
-    let non_digit = (((x & LOW7) + 0x7676_7676_7676_7676) | x) & HIGH;
+    let non_digit = (x.wrapping_add(0x7676_7676_7676_7676) | x) & HIGH;
     // The extra top bit makes the word non-zero (a plain `bsf`) and changes no count below 8.
     ((non_digit | 1 << 63).trailing_zeros() / 8) as usize
 }
 
 /// The value of the first `count` (1..=7) digits of a [`word`] (Lemire's SWAR: move them to the
-/// high bytes, then combine pairs, quads and octets with three multiplications).
+/// high bytes, shifting the other bytes out, then combine pairs, quads and octets with three
+/// multiplications; the digit bytes are already 0..=9, so the first combination needs no mask).
 #[inline(always)]
 fn digits_value(x: u64, count: usize) -> u64 {
     let v = x << ((8 * (8 - count)) & 63);
-    let v = (v & 0x0f0f_0f0f_0f0f_0f0f).wrapping_mul(2561) >> 8;
+    let v = v.wrapping_mul(2561) >> 8;
     let v = (v & 0x00ff_00ff_00ff_00ff).wrapping_mul(6_553_601) >> 16;
     (v & 0x0000_ffff_0000_ffff).wrapping_mul(42_949_672_960_001) >> 32
 }
 
-/// The motion-data case, without loops: `-?d{1,7}.d{1,7}` followed by whitespace (so no
-/// exponent), where the mantissa has at most 14 digits and the Clinger fast path applies, and
-/// the magnitude is below 10^7 = [`MAX_MAGNITUDE`]. Returns the value and the length (the
-/// offset of the whitespace), or `None` to take the general path.
+/// The motion-data case, without loops: `-?d{1,7}.d{1,7}`, where the mantissa has at most 14
+/// digits so the Clinger fast path applies, and the magnitude is below 10^7 =
+/// [`MAX_MAGNITUDE`]. Returns the value and the length, or `None` to take the general path. The
+/// caller checks that whitespace follows (so that it was not, say, `1.5e3`).
 #[inline(always)]
-pub(crate) fn parse_short_field(w: &[u8; SHORT_WINDOW]) -> Option<(f64, usize)> {
+pub(crate) fn parse_short_number(w: &[u8; SHORT_WINDOW]) -> Option<(f64, usize)> {
+    // The sign is dropped by a shift of the loaded word rather than by loading again at an
+    // offset that depends on it (one step less in the chain from one value to the next). The
+    // byte shifted in becomes 0x30, a non-digit, so a signed number has at most 7 digits here.
     // An explicit `+` is rare enough for the general path.
     let neg = w[0] == b'-';
     let s = usize::from(neg);
-    let x = word(w, s);
+    let x = (word(w, 0) ^ 0x3030_3030_3030_3030) >> (8 * s) ^ 0x3030_3030_3030_3030;
     let int_digits = leading_digits(x);
     let dot = s + int_digits;
-    // 1..=7 integer digits then a point (the point maps to 0x1e).
+    // 1..=7 integer digits, then a point.
     if int_digits.wrapping_sub(1) >= 7 || w[dot.min(SHORT_WINDOW - 1)] != b'.' {
         return None;
     }
     let y = word(w, dot + 1);
     let frac_digits = leading_digits(y);
-    let end = dot + 1 + frac_digits;
-    if frac_digits.wrapping_sub(1) >= 7 || !crate::text::is_space(w[end.min(SHORT_WINDOW - 1)]) {
+    if frac_digits.wrapping_sub(1) >= 7 {
         return None;
     }
     let mant = digits_value(x, int_digits) * POW10_U64[frac_digits] + digits_value(y, frac_digits);
     // Through i64: the unsigned conversion is a multi-instruction sequence on x86-64.
     let value = mant as i64 as f64 / POW10[frac_digits];
     // `value` is non-negative: setting the sign bit negates it (and gives -0.0 for "-0.0").
+    let sign = u64::from(neg) << 63;
     Some((
-        f64::from_bits(value.to_bits() | (u64::from(neg) << 63)),
-        end,
+        f64::from_bits(value.to_bits() | sign),
+        dot + 1 + frac_digits,
     ))
+}
+
+/// [`parse_short_number`] followed by whitespace: the length up to the whitespace.
+#[cfg(test)]
+fn parse_short_field(w: &[u8; SHORT_WINDOW]) -> Option<(f64, usize)> {
+    parse_short_number(w).filter(|&(_, len)| crate::text::is_space(w[len.min(SHORT_WINDOW - 1)]))
 }
 
 /// Any number the grammar allows (see [`parse_f64`]).

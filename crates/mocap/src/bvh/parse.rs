@@ -109,16 +109,20 @@ impl BvhChannels {
 pub fn parse_bvh_channels(bytes: &[u8], options: &BvhOptions) -> Result<BvhChannels, ParseError> {
     let (mut c, header) = parse_header(bytes, options)?;
     let width = header.skeleton.channel_count();
-    let mut values = Vec::with_capacity(frames_capacity(&c, width, header.declared) * width);
+    // Zeroed memory straight from the allocator (fresh pages, not a second pass), read into in
+    // place: one block with room for every frame the input can hold, so it is never reused.
+    let mut values = vec![0.0; frames_capacity(&c, width, header.declared) * width];
     let mut warnings = Vec::new();
-    read_frames(
+    let frames = read_frames(
         &mut c,
         width,
         header.declared,
         options,
         &mut warnings,
-        |block| values.extend_from_slice(block),
+        &mut values,
+        |_| {},
     )?;
+    values.truncate(frames * width);
     Ok(BvhChannels {
         skeleton: header.skeleton,
         frame_time_s: header.frame_time_s,
@@ -416,25 +420,27 @@ fn frames_capacity(c: &Cursor<'_>, width: usize, declared: usize) -> usize {
     declared.min(left / (2 * width.max(1)) + 1)
 }
 
-/// The frame lines: `declared` lines of `width` numbers each, handed to `sink` a block of whole
-/// frames at a time (frame-major, `width` values a frame). Returns the number of frames read.
+/// The frame lines: `declared` lines of `width` numbers each, read into `block` (whole frames,
+/// frame-major, `width` values a frame), which is handed to `sink` and reused whenever it is
+/// full, and once more at the end with the frames it then holds. Returns the number of frames
+/// read.
 fn read_frames(
     c: &mut Cursor<'_>,
     width: usize,
     declared: usize,
     options: &BvhOptions,
     warnings: &mut Vec<ParseError>,
+    block: &mut [f64],
     mut sink: impl FnMut(&[f64]),
 ) -> Result<usize, ParseError> {
     let b = c.bytes;
     let n = b.len();
     let mut p = c.pos;
-    let per_block = (BLOCK_VALUES / width.max(1)).clamp(1, declared.max(1));
-    let mut block = vec![0.0f64; per_block * width];
+    let per_block = block.len() / width.max(1);
     let mut filled = 0;
     let mut frames = 0;
     // `declared > 0` implies `width > 0` (checked with the header).
-    while frames < declared && width > 0 {
+    while frames < declared && per_block > 0 {
         while p < n && is_space(b[p]) {
             p += 1;
         }
@@ -457,7 +463,7 @@ fn read_frames(
         filled += 1;
         frames += 1;
         if filled == per_block {
-            sink(&block);
+            sink(block);
             filled = 0;
         }
     }
@@ -497,41 +503,57 @@ fn read_frame(
 ) -> Result<usize, ParseError> {
     let b = c.bytes;
     let n = b.len();
-    let last = row.len() - 1;
-    for (k, slot) in row.iter_mut().enumerate() {
-        // The common case: a short number followed by one space and the next value, all read
-        // from one window of bytes.
-        if let Some(w) = number::window(b, p)
-            && let Some((v, len)) = number::parse_short_field(w)
-        {
-            *slot = v;
-            let next = w[(len + 1).min(number::SHORT_WINDOW - 1)];
-            if k < last && w[len] == b' ' && !is_space(next) {
-                p += len + 1;
-                continue;
-            }
-            p += len;
-        } else {
-            match number::parse_general_field(b, p) {
-                Some((v, end)) if v.abs() <= MAX_MAGNITUDE => {
-                    *slot = v;
-                    p = end;
-                }
-                _ => return Err(bad_value(c, p)),
-            }
+    let width = row.len();
+    let (head, last) = row.split_at_mut(width - 1);
+    for (k, slot) in head.iter_mut().enumerate() {
+        let (v, end, value_follows) = field(c, p)?;
+        *slot = v;
+        if value_follows {
+            p = end + 1;
+            continue;
         }
+        p = end;
         while p < n && is_blank(b[p]) {
             p += 1;
         }
-        let line_end = p >= n || b[p] == b'\n' || b[p] == b'\r';
-        if k < last && line_end {
-            return Err(short_line(c, p, row.len(), frame, k + 1));
-        }
-        if k == last && !line_end {
-            return Err(long_line(c, p, row.len(), frame));
+        if p >= n || b[p] == b'\n' || b[p] == b'\r' {
+            return Err(short_line(c, p, width, frame, k + 1));
         }
     }
+    let (v, end, _) = field(c, p)?;
+    last[0] = v;
+    p = end;
+    while p < n && is_blank(b[p]) {
+        p += 1;
+    }
+    if p < n && b[p] != b'\n' && b[p] != b'\r' {
+        return Err(long_line(c, p, width, frame));
+    }
     Ok(p)
+}
+
+/// The value at `p`, the offset after it, and whether one space and the start of the next
+/// value follow (the common case, judged from the number's window of bytes).
+#[inline(always)]
+fn field(c: &Cursor<'_>, p: usize) -> Result<(f64, usize, bool), ParseError> {
+    let b = c.bytes;
+    if let Some(w) = number::window(b, p)
+        && let Some((v, len)) = number::parse_short_number(w)
+    {
+        // `len` ≤ 17 by construction; the clamps let the compiler drop the bounds checks.
+        let after = w[len.min(number::SHORT_WINDOW - 1)];
+        let next = w[(len + 1).min(number::SHORT_WINDOW - 1)];
+        if after == b' ' && !is_space(next) {
+            return Ok((v, p + len, true));
+        }
+        if is_space(after) {
+            return Ok((v, p + len, false));
+        }
+    }
+    match number::parse_general_field(b, p) {
+        Some((v, end)) if v.abs() <= MAX_MAGNITUDE => Ok((v, end, false)),
+        _ => Err(bad_value(c, p)),
+    }
 }
 
 #[cold]
@@ -653,9 +675,17 @@ fn parse_frames(
     let mut rotations: Vec<DQuat> = Vec::with_capacity(capacity);
     let mut translations: Vec<DVec3> = Vec::with_capacity(capacity);
     let mut converter = FrameConverter::new(&plans, skeleton);
-    read_frames(c, width, header.declared, options, warnings, |block| {
-        converter.convert(block, &mut rotations, &mut translations)
-    })?;
+    let per_block = (BLOCK_VALUES / width.max(1)).clamp(1, header.declared.max(1));
+    let mut block = vec![0.0; per_block * width];
+    read_frames(
+        c,
+        width,
+        header.declared,
+        options,
+        warnings,
+        &mut block,
+        |frames| converter.convert(frames, &mut rotations, &mut translations),
+    )?;
     Ok(Clip {
         frame_time_s: header.frame_time_s,
         num_joints,
