@@ -7,8 +7,8 @@
 //! integer digits, up to a dozen decimals, small exponents) take that path; anything else (more
 //! than 2^53 in the mantissa, large exponents) is handed to the standard library.
 //!
-//! The motion-data shape, `[+-]d{1,7}.d{1,7}` followed by whitespace, is read without loops from
-//! a 24-byte window ([`parse_short_field`]): each run of digits is found and valued eight bytes
+//! The motion-data shape, `-?d{1,7}[.d{1,7}]` followed by whitespace, is read without loops from
+//! a 24-byte window ([`parse_short_number`]): each run of digits is found and valued eight bytes
 //! at a time (SWAR), so the only branches left are ones the predictor gets right.
 
 use crate::ParseErrorKind;
@@ -104,8 +104,8 @@ fn digits_value(x: u64, count: usize) -> u64 {
     (v & 0x0000_ffff_0000_ffff).wrapping_mul(42_949_672_960_001) >> 32
 }
 
-/// The motion-data case, without loops: `-?d{1,7}.d{1,7}`, where the mantissa has at most 14
-/// digits so the Clinger fast path applies, and the magnitude is below 10^7 =
+/// The motion-data case, without loops: `-?d{1,7}` or `-?d{1,7}.d{1,7}`, where the mantissa has
+/// at most 14 digits so the Clinger fast path applies, and the magnitude is below 10^7 =
 /// [`MAX_MAGNITUDE`]. Returns the value and the length, or `None` to take the general path. The
 /// caller checks that whitespace follows (so that it was not, say, `1.5e3`).
 #[inline(always)]
@@ -119,9 +119,14 @@ pub(crate) fn parse_short_number(w: &[u8; SHORT_WINDOW]) -> Option<(f64, usize)>
     let x = (word(w, 0) ^ 0x3030_3030_3030_3030) >> (8 * s) ^ 0x3030_3030_3030_3030;
     let int_digits = leading_digits(x);
     let dot = s + int_digits;
-    // 1..=7 integer digits, then a point.
-    if int_digits.wrapping_sub(1) >= 7 || w[dot.min(SHORT_WINDOW - 1)] != b'.' {
+    // 1..=7 integer digits, then a point or (an integer) the end.
+    let sign = u64::from(neg) << 63;
+    if int_digits.wrapping_sub(1) >= 7 {
         return None;
+    }
+    if w[dot.min(SHORT_WINDOW - 1)] != b'.' {
+        let value = digits_value(x, int_digits) as i64 as f64;
+        return Some((f64::from_bits(value.to_bits() | sign), dot));
     }
     let y = word(w, dot + 1);
     let frac_digits = leading_digits(y);
@@ -132,7 +137,6 @@ pub(crate) fn parse_short_number(w: &[u8; SHORT_WINDOW]) -> Option<(f64, usize)>
     // Through i64: the unsigned conversion is a multi-instruction sequence on x86-64.
     let value = mant as i64 as f64 / POW10[frac_digits];
     // `value` is non-negative: setting the sign bit negates it (and gives -0.0 for "-0.0").
-    let sign = u64::from(neg) << 63;
     Some((
         f64::from_bits(value.to_bits() | sign),
         dot + 1 + frac_digits,

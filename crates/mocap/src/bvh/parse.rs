@@ -439,6 +439,7 @@ fn read_frames(
     let per_block = block.len() / width.max(1);
     let mut filled = 0;
     let mut frames = 0;
+    let mut pair_from = 0;
     // `declared > 0` implies `width > 0` (checked with the header).
     while frames < declared && per_block > 0 {
         while p < n && is_space(b[p]) {
@@ -457,6 +458,23 @@ fn read_frames(
                 break;
             }
             return Err(err);
+        }
+        if frames + 1 < declared && filled + 1 < per_block && frames >= pair_from {
+            let rows = &mut block[filled * width..(filled + 2) * width];
+            let (row_a, row_b) = rows.split_at_mut(width);
+            if let Some(end) = read_two_frames(b, p, row_a, row_b) {
+                p = end;
+                filled += 2;
+                frames += 2;
+                if filled == per_block {
+                    sink(block);
+                    filled = 0;
+                }
+                continue;
+            }
+            // Something unusual on one of the two lines: read them one at a time, which also
+            // reports any error exactly, and try pairs again a while later.
+            pair_from = frames + PAIR_BACKOFF;
         }
         let row = &mut block[filled * width..(filled + 1) * width];
         p = read_frame(c, p, frames, row)?;
@@ -532,23 +550,110 @@ fn read_frame(
     Ok(p)
 }
 
+/// Frames read two at a time after a failed pair are read one at a time for this many frames.
+const PAIR_BACKOFF: usize = 64;
+
+/// Two frame lines at once, the first from `pa` (on its first value), in the common shape only:
+/// short numbers ([`number::parse_short_number`]) separated by single spaces. The next line is
+/// found by a scan for the line end, and the two lines are then read value by value side by
+/// side: each line is a chain of dependent steps (where a value ends decides where the next
+/// begins), and two independent chains keep the core busy where one leaves it waiting. Returns
+/// the offset of the second line's end, or `None` (for [`read_frame`] to read both and report
+/// any error) when anything differs from that shape, including a first line that does not end
+/// at the line end found.
+#[inline(always)]
+fn read_two_frames(b: &[u8], mut pa: usize, row_a: &mut [f64], row_b: &mut [f64]) -> Option<usize> {
+    let n = b.len();
+    let line_end = find_newline(b, pa)?;
+    let mut pb = line_end + 1;
+    while pb < n && is_space(b[pb]) {
+        pb += 1;
+    }
+    let width = row_a.len();
+    if width == 0 || row_b.len() != width {
+        return None;
+    }
+    let (head_a, last_a) = row_a.split_at_mut(width - 1);
+    let (head_b, last_b) = row_b.split_at_mut(width - 1);
+    for (slot_a, slot_b) in head_a.iter_mut().zip(head_b.iter_mut()) {
+        let (va, ea, follows_a) = short_field(b, pa)?;
+        let (vb, eb, follows_b) = short_field(b, pb)?;
+        if !(follows_a && follows_b) {
+            return None;
+        }
+        *slot_a = va;
+        *slot_b = vb;
+        pa = ea + 1;
+        pb = eb + 1;
+    }
+    let (va, ea, _) = short_field(b, pa)?;
+    let (vb, eb, _) = short_field(b, pb)?;
+    last_a[0] = va;
+    last_b[0] = vb;
+    pa = ea;
+    while pa < n && is_blank(b[pa]) {
+        pa += 1;
+    }
+    // The first line ends at the LF found (or the CR of a CRLF there).
+    if !(pa == line_end || (pa + 1 == line_end && b[pa] == b'\r')) {
+        return None;
+    }
+    pb = eb;
+    while pb < n && is_blank(b[pb]) {
+        pb += 1;
+    }
+    if pb < n && b[pb] != b'\n' && b[pb] != b'\r' {
+        return None;
+    }
+    Some(pb)
+}
+
+/// The offset of the first LF at or after `from`, eight bytes at a time (a zero-byte test on
+/// the word XOR the LF pattern: exact for the lowest zero byte).
+#[inline(always)]
+fn find_newline(b: &[u8], from: usize) -> Option<usize> {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    let rest = b.get(from..)?;
+    let mut chunks = rest.chunks_exact(8);
+    for (i, chunk) in chunks.by_ref().enumerate() {
+        let mut word = [0u8; 8];
+        word.copy_from_slice(chunk);
+        let t = u64::from_le_bytes(word) ^ (ONES * u64::from(b'\n'));
+        let zero = t.wrapping_sub(ONES) & !t & (ONES << 7);
+        if zero != 0 {
+            return Some(from + 8 * i + (zero.trailing_zeros() / 8) as usize);
+        }
+    }
+    let tail = chunks.remainder();
+    let at = tail.iter().position(|&x| x == b'\n')?;
+    Some(b.len() - tail.len() + at)
+}
+
+/// [`field`] for short numbers only: the value at `p`, the offset after it, and whether one
+/// space and the start of the next value follow; `None` for anything else.
+#[inline(always)]
+fn short_field(b: &[u8], p: usize) -> Option<(f64, usize, bool)> {
+    let w = number::window(b, p)?;
+    let (v, len) = number::parse_short_number(w)?;
+    // `len` ≤ 17 by construction; the clamps let the compiler drop the bounds checks.
+    let after = w[len.min(number::SHORT_WINDOW - 1)];
+    let next = w[(len + 1).min(number::SHORT_WINDOW - 1)];
+    if after == b' ' && !is_space(next) {
+        return Some((v, p + len, true));
+    }
+    if is_space(after) {
+        return Some((v, p + len, false));
+    }
+    None
+}
+
 /// The value at `p`, the offset after it, and whether one space and the start of the next
 /// value follow (the common case, judged from the number's window of bytes).
 #[inline(always)]
 fn field(c: &Cursor<'_>, p: usize) -> Result<(f64, usize, bool), ParseError> {
     let b = c.bytes;
-    if let Some(w) = number::window(b, p)
-        && let Some((v, len)) = number::parse_short_number(w)
-    {
-        // `len` ≤ 17 by construction; the clamps let the compiler drop the bounds checks.
-        let after = w[len.min(number::SHORT_WINDOW - 1)];
-        let next = w[(len + 1).min(number::SHORT_WINDOW - 1)];
-        if after == b' ' && !is_space(next) {
-            return Ok((v, p + len, true));
-        }
-        if is_space(after) {
-            return Ok((v, p + len, false));
-        }
+    if let Some(r) = short_field(b, p) {
+        return Ok(r);
     }
     match number::parse_general_field(b, p) {
         Some((v, end)) if v.abs() <= MAX_MAGNITUDE => Ok((v, end, false)),

@@ -347,9 +347,71 @@ fn long_random_motion_matches_std_and_the_axis_rotation_product() {
             ));
         }
     }
+    check_long_motion(&text, frames);
+    // Frames are read two lines at a time when they have the usual shape: every line end, and
+    // errors on either line of a pair (or between them), give what reading one at a time gives.
+    for ending in ["\r\n", "\r"] {
+        let other = text.replace('\n', ending);
+        let a = parse_bvh(&text, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let b = parse_bvh(&other, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(a.clip, b.clip, "{ending:?}");
+    }
+    let header_lines = text[..text.find("Frame Time:").unwrap_or(0)]
+        .lines()
+        .count()
+        + 1;
+    for (frame, value, bad, kind) in [
+        (1000, 3, "1.5x", "number"),
+        (1001, 7, "-2..5", "number"),
+        (1002, 0, "nan", "bad"),
+        (1003, 5, "1e9", "bad"),
+    ] {
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        let line = header_lines + frame;
+        let mut fields: Vec<&str> = lines[line].split(' ').collect();
+        fields[value] = bad;
+        let column = 1 + fields[..value].iter().map(|f| f.len() + 1).sum::<usize>();
+        lines[line] = fields.join(" ");
+        let broken = lines.join("\n") + "\n";
+        let Err(e) = parse_bvh(&broken, &BvhOptions::default()) else {
+            panic!("accepted {bad}")
+        };
+        assert_eq!((e.line, e.column), (line + 1, column), "{bad}: {e}");
+        match kind {
+            "bad" => assert!(matches!(e.kind, ParseErrorKind::BadNumber { .. }), "{e}"),
+            _ => assert!(matches!(e.kind, ParseErrorKind::Unexpected { .. }), "{e}"),
+        }
+        let again = parse_bvh_channels(broken.as_bytes(), &BvhOptions::default());
+        assert_eq!(again.err(), Some(e));
+    }
+    // A short line, a long line and a blank line between frames.
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let line = header_lines + 2001;
+    let cut = lines[line].rfind(' ').unwrap_or(0);
+    lines[line].truncate(cut);
+    let short = lines.join("\n");
+    let e = parse_bvh(&short, &BvhOptions::default()).err();
+    assert_eq!(e.map(|e| (e.line, e.column)), Some((line + 1, cut + 1)));
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    lines[line].push_str(" 7");
+    let long = lines.join("\n");
+    let e = parse_bvh(&long, &BvhOptions::default()).err();
+    assert_eq!(
+        e.map(|e| (e.line, e.column)),
+        Some((line + 1, lines[line].len()))
+    );
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    lines.insert(line, "  \t".into());
+    let blank = lines.join("\n");
+    let a = parse_bvh(&text, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let b = parse_bvh(&blank, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(a.clip, b.clip);
+}
+
+fn check_long_motion(text: &str, frames: usize) {
     let ch = parse_bvh_channels(text.as_bytes(), &BvhOptions::default())
         .unwrap_or_else(|e| panic!("{e}"));
-    let a = parse_bvh(&text, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let a = parse_bvh(text, &BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     let motion = &text[text.find("Frame Time:").unwrap_or(0)..];
     for (v, t) in ch.values.iter().zip(motion.split_whitespace().skip(3)) {
         assert_eq!(Ok(v.to_bits()), t.parse::<f64>().map(f64::to_bits), "{t}");
