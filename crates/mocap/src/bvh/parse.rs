@@ -704,6 +704,10 @@ struct FrameConverter<'a> {
     plans: &'a [JointPlan],
     width: usize,
     unit: f64,
+    /// Every joint's rest offset, metres: a frame's translations start as a copy of it.
+    rest: Vec<DVec3>,
+    /// The joints with position channels (usually only the roots).
+    moving: Vec<usize>,
     sin: Vec<f64>,
     cos: Vec<f64>,
 }
@@ -714,6 +718,8 @@ impl<'a> FrameConverter<'a> {
             plans,
             width: skeleton.channel_count(),
             unit: skeleton.source_unit_m,
+            rest: plans.iter().map(|p| p.offset_m).collect(),
+            moving: (0..plans.len()).filter(|&j| plans[j].num_pos > 0).collect(),
             sin: Vec::new(),
             cos: Vec::new(),
         }
@@ -753,13 +759,15 @@ impl<'a> FrameConverter<'a> {
                         },
                     ),
                 }));
-                translations.extend(self.plans.iter().map(|plan| {
-                    let mut t = plan.offset_m;
+                let frame_start = translations.len();
+                translations.extend_from_slice(&self.rest);
+                let frame = &mut translations[frame_start..];
+                for &j in &self.moving {
+                    let plan = &self.plans[j];
                     for &(axis, col) in &plan.pos[..plan.num_pos as usize] {
-                        t[axis as usize] = vals[col as usize] * self.unit;
+                        frame[j][axis as usize] = vals[col as usize] * self.unit;
                     }
-                    t
-                }));
+                }
             }
         }
     }
