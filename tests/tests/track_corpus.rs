@@ -11,23 +11,7 @@ const UPPER_RMS_DEG: f64 = 3.0;
 const MAX_SPEED: f64 = 50.0;
 
 fn corpus_clips(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if matches!(p.extension().and_then(|e| e.to_str()), Some("bvh" | "amc")) {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
+    puppetry_tests::corpus_files(dir, &["bvh", "amc"])
 }
 
 fn run_corpus(name: &str, options: &TrackOptions) {
@@ -182,5 +166,36 @@ fn full_mode_runs_every_clip_without_numerical_failure() {
             "{}: {m:?}",
             path.display()
         );
+    }
+}
+
+#[test]
+fn every_corpus_skeleton_is_labelled_as_a_humanoid() {
+    use control::anatomy::{Part, Side};
+    let Some(dir) = puppetry_tests::corpus_or_skip("every_corpus_skeleton_is_labelled") else { return };
+    for path in corpus_clips(&dir) {
+        let anim = mocap::load_any(&path, None).expect("corpus loads").animation;
+        let (_, ch) = control::Character::standalone(&anim.skeleton, &control::CharacterParams::default())
+            .expect("builds");
+        let mut wanted = vec![Part::Pelvis, Part::Chest, Part::Head];
+        for side in [Side::Left, Side::Right] {
+            wanted.extend([
+                Part::UpperArm(side),
+                Part::Forearm(side),
+                Part::Hand(side),
+                Part::Thigh(side),
+                Part::Shin(side),
+                Part::Foot(side),
+            ]);
+        }
+        for part in wanted {
+            let b = ch.body_with_part(part);
+            assert!(b.is_some(), "{}: no body for {part:?}", path.display());
+        }
+        // Left is on the character's left: +X when the rest pose faces +Z, or wherever the
+        // names put it; the two thighs are never the same joint.
+        let l = ch.body_with_part(Part::Thigh(Side::Left));
+        let r = ch.body_with_part(Part::Thigh(Side::Right));
+        assert_ne!(l, r);
     }
 }
