@@ -51,7 +51,7 @@ pub(crate) fn parse_field(b: &[u8], start: usize) -> Option<(f64, usize)> {
     parse_general_field(b, start)
 }
 
-/// [`parse_field`] past the short path: the general grammar, then whitespace or the end.
+/// A field past the short path: the general grammar, then whitespace or the end.
 #[inline(never)]
 pub(crate) fn parse_general_field(b: &[u8], start: usize) -> Option<(f64, usize)> {
     match parse_general(b, start) {
@@ -60,7 +60,7 @@ pub(crate) fn parse_general_field(b: &[u8], start: usize) -> Option<(f64, usize)
     }
 }
 
-/// Bytes [`parse_short_field`] may look at: a sign, 7 digits, a point, 7 digits, the whitespace
+/// Bytes [`parse_short_number`] and its caller may look at: a sign, 7 digits, a point, 7 digits, the whitespace
 /// after them and the byte after that (which the BVH reader checks for the next value), rounded
 /// up so that every eight-byte load is in bounds by construction.
 pub(crate) const SHORT_WINDOW: usize = 24;

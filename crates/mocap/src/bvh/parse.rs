@@ -2,9 +2,15 @@
 //! MOTION, in one pass over the bytes.
 //!
 //! The MOTION section is the bulk of every file, so it is read by a tight loop: a byte offset, a
-//! hand-written float parser ([`crate::number`]), one pre-sized buffer per output array, and the
-//! line and column computed only when an error is reported. Each frame is one line; values on it
-//! are separated by spaces or tabs, blank lines between frames are skipped.
+//! hand-written float parser ([`crate::number`]), and the line and column computed only when an
+//! error is reported. Each frame is one line; values on it are separated by spaces or tabs, blank
+//! lines between frames are skipped. Lines of the usual shape are read two at a time (see
+//! [`read_two_frames`]); anything else, errors included, one at a time ([`read_frame`]).
+//!
+//! Two stages: text to channel values ([`parse_bvh_channels`] stops there, into one pre-sized
+//! matrix), and channel values to a [`Clip`] ([`parse_bvh`] converts blocks of frames while they
+//! are in cache: half-angle sines and cosines of a whole block in one vectorized loop, then the
+//! closed-form quaternion of each joint).
 
 use glam::{DQuat, DVec3};
 
