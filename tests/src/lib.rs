@@ -10,7 +10,11 @@ use std::path::{Path, PathBuf};
 pub fn corpus_dir() -> Option<PathBuf> {
     if let Some(dir) = std::env::var_os("PUPPETRY_CORPUS") {
         let dir = PathBuf::from(dir);
-        let dir = if dir.is_relative() { workspace_root().join(dir) } else { dir };
+        let dir = if dir.is_relative() {
+            workspace_root().join(dir)
+        } else {
+            dir
+        };
         return dir.is_dir().then_some(dir);
     }
     let dir = workspace_root().join("../shared/mocap");
@@ -28,7 +32,10 @@ pub fn corpus_or_skip(test: &str) -> Option<PathBuf> {
 
 /// The workspace root (the parent of this crate's folder).
 pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
 }
 
 /// The project's own assets folder.

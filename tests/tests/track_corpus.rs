@@ -172,11 +172,16 @@ fn full_mode_runs_every_clip_without_numerical_failure() {
 #[test]
 fn every_corpus_skeleton_is_labelled_as_a_humanoid() {
     use control::anatomy::{Part, Side};
-    let Some(dir) = puppetry_tests::corpus_or_skip("every_corpus_skeleton_is_labelled") else { return };
+    let Some(dir) = puppetry_tests::corpus_or_skip("every_corpus_skeleton_is_labelled") else {
+        return;
+    };
     for path in corpus_clips(&dir) {
-        let anim = mocap::load_any(&path, None).expect("corpus loads").animation;
-        let (_, ch) = control::Character::standalone(&anim.skeleton, &control::CharacterParams::default())
-            .expect("builds");
+        let anim = mocap::load_any(&path, None)
+            .expect("corpus loads")
+            .animation;
+        let (_, ch) =
+            control::Character::standalone(&anim.skeleton, &control::CharacterParams::default())
+                .expect("builds");
         let mut wanted = vec![Part::Pelvis, Part::Chest, Part::Head];
         for side in [Side::Left, Side::Right] {
             wanted.extend([

@@ -41,7 +41,10 @@ impl Clip {
 
     /// Number of frames.
     pub fn num_frames(&self) -> usize {
-        self.rotations.len().checked_div(self.num_joints).unwrap_or(0)
+        self.rotations
+            .len()
+            .checked_div(self.num_joints)
+            .unwrap_or(0)
     }
 
     /// Frames per second.
@@ -140,7 +143,10 @@ mod tests {
         let rest = c.world_positions(&s, 0);
         assert!((rest[1] - DVec3::new(0.5, 1.0, 0.0)).length() < 1e-12);
         let bent = c.world_positions(&s, 1);
-        assert!((bent[1] - DVec3::new(0.0, 1.5, 0.0)).length() < 1e-12, "{bent:?}");
+        assert!(
+            (bent[1] - DVec3::new(0.0, 1.5, 0.0)).length() < 1e-12,
+            "{bent:?}"
+        );
         assert_eq!(c.num_frames(), 2);
         assert!((c.duration_s() - 0.1).abs() < 1e-15);
     }

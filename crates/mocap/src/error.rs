@@ -86,7 +86,10 @@ impl ParseError {
         ParseError {
             line,
             column,
-            kind: ParseErrorKind::Unexpected { expected: expected.into(), found: found.into() },
+            kind: ParseErrorKind::Unexpected {
+                expected: expected.into(),
+                found: found.into(),
+            },
         }
     }
 }

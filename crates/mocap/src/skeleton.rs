@@ -51,7 +51,10 @@ impl Channel {
 
     /// True for the three position channels.
     pub fn is_position(self) -> bool {
-        matches!(self, Channel::Xposition | Channel::Yposition | Channel::Zposition)
+        matches!(
+            self,
+            Channel::Xposition | Channel::Yposition | Channel::Zposition
+        )
     }
 }
 
@@ -146,11 +149,18 @@ impl Skeleton {
             if let Some(p) = j.parent
                 && p >= i
             {
-                return Err(SkeletonError::ParentOrder { joint: i, name: j.name.clone(), parent: p });
+                return Err(SkeletonError::ParentOrder {
+                    joint: i,
+                    name: j.name.clone(),
+                    parent: p,
+                });
             }
             let finite = j.offset.is_finite() && j.end_site.is_none_or(|e| e.is_finite());
             if !finite {
-                return Err(SkeletonError::NonFinite { joint: i, name: j.name.clone() });
+                return Err(SkeletonError::NonFinite {
+                    joint: i,
+                    name: j.name.clone(),
+                });
             }
         }
         Ok(())

@@ -195,7 +195,12 @@ fn convert_writes_bvh_and_gltf_that_read_back() {
     // glTF out: both containers read back with the same forward kinematics.
     for name in ["clip.glb", "clip.gltf"] {
         let target = dir.join(name);
-        let o = puppetry(&[os("convert"), file.as_os_str(), os("-o"), target.as_os_str()]);
+        let o = puppetry(&[
+            os("convert"),
+            file.as_os_str(),
+            os("-o"),
+            target.as_os_str(),
+        ]);
         assert!(o.status.success(), "{name}: {}", stderr(&o));
         let (skeleton, clip) = mocap::gltf::load(&target).unwrap_or_else(|e| panic!("{e}"));
         for f in 0..a.clip.num_frames() {
@@ -206,9 +211,18 @@ fn convert_writes_bvh_and_gltf_that_read_back() {
             }
         }
     }
-    let o = puppetry(&[os("convert"), file.as_os_str(), os("-o"), dir.join("clip.xyz").as_os_str()]);
+    let o = puppetry(&[
+        os("convert"),
+        file.as_os_str(),
+        os("-o"),
+        dir.join("clip.xyz").as_os_str(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("unknown output format 'xyz'"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unknown output format 'xyz'"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(stderr(&o).lines().count(), 1);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -233,11 +247,27 @@ fn track_json_has_the_documented_keys_and_out_reads_back() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(stdout.lines().count(), 1, "exactly one JSON object: {stdout}");
-    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    assert_eq!(
+        stdout.lines().count(),
+        1,
+        "exactly one JSON object: {stdout}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
     let keys = [
-        "clip", "mode", "sim_seconds", "dt", "dof", "bodies", "fell", "fall_time_s",
-        "joint_rms_deg", "upper_joint_rms_deg", "com_rms_m", "root_rms_m", "steps_per_s",
+        "clip",
+        "mode",
+        "sim_seconds",
+        "dt",
+        "dof",
+        "bodies",
+        "fell",
+        "fall_time_s",
+        "joint_rms_deg",
+        "upper_joint_rms_deg",
+        "com_rms_m",
+        "root_rms_m",
+        "steps_per_s",
     ];
     let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
     for k in keys {
@@ -247,12 +277,20 @@ fn track_json_has_the_documented_keys_and_out_reads_back() {
     assert_eq!(v["mode"], "upper-body");
     assert_eq!(v["fell"], false);
     assert!(v["fall_time_s"].is_null());
-    assert!((v["sim_seconds"].as_f64().unwrap_or(0.0) - 1.0).abs() < 1e-6, "{v}");
-    assert!(v["upper_joint_rms_deg"].as_f64().unwrap_or(99.0) < 3.0, "{v}");
+    assert!(
+        (v["sim_seconds"].as_f64().unwrap_or(0.0) - 1.0).abs() < 1e-6,
+        "{v}"
+    );
+    assert!(
+        v["upper_joint_rms_deg"].as_f64().unwrap_or(99.0) < 3.0,
+        "{v}"
+    );
 
     // The simulated motion loads back in the reader and in `inspect`, on the source skeleton.
-    let sim = mocap::load_bvh(&out, &mocap::BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-    let src = mocap::load_bvh(idle_clip(), &mocap::BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let sim =
+        mocap::load_bvh(&out, &mocap::BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let src = mocap::load_bvh(idle_clip(), &mocap::BvhOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(sim.skeleton.len(), src.skeleton.len());
     assert_eq!(sim.clip.frame_time_s, src.clip.frame_time_s);
     assert_eq!(sim.clip.num_frames(), 60, "one second at the clip's 60 fps");
@@ -269,19 +307,42 @@ fn track_bad_input_is_one_line_and_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("bad.bvh:5:1: expected a number, found end of file"), "{err}");
+    assert!(
+        err.contains("bad.bvh:5:1: expected a number, found end of file"),
+        "{err}"
+    );
     let o = puppetry(&[os("track"), idle_clip().as_os_str(), os("--dt=-1")]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--dt"), "{}", stderr(&o));
     // A part-label file with a bad label names its file, line and column.
     let parts = write(&dir, "parts.txt", "Hips = pelvis\nHead = wing\n");
-    let o = puppetry(&[os("track"), idle_clip().as_os_str(), os("--parts"), parts.as_os_str()]);
+    let o = puppetry(&[
+        os("track"),
+        idle_clip().as_os_str(),
+        os("--parts"),
+        parts.as_os_str(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("parts.txt:2:8: expected a body-part label"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("parts.txt:2:8: expected a body-part label"),
+        "{}",
+        stderr(&o)
+    );
     // Never overwrite the input.
-    let copy = write(&dir, "idle.bvh", &std::fs::read_to_string(idle_clip()).unwrap_or_default());
+    let copy = write(
+        &dir,
+        "idle.bvh",
+        &std::fs::read_to_string(idle_clip()).unwrap_or_default(),
+    );
     let before = std::fs::read(&copy).unwrap_or_default();
-    let o = puppetry(&[os("track"), copy.as_os_str(), os("--seconds"), os("0.1"), os("--out"), copy.as_os_str()]);
+    let o = puppetry(&[
+        os("track"),
+        copy.as_os_str(),
+        os("--seconds"),
+        os("0.1"),
+        os("--out"),
+        copy.as_os_str(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(std::fs::read(&copy).unwrap_or_default(), before);
     let _ = std::fs::remove_dir_all(&dir);
