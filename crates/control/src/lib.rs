@@ -53,8 +53,10 @@
 pub mod anatomy;
 pub mod body_plan;
 pub mod character;
+pub mod com_target;
 pub mod joint_map;
 pub mod reference;
+pub mod support;
 pub mod track;
 pub mod tracking;
 

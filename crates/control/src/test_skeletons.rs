@@ -31,3 +31,10 @@ pub fn with_end_site(mut s: Skeleton, name: &str, end: [f64; 3]) -> Skeleton {
     }
     s
 }
+
+/// A tracking run of the shipped idle clip (`assets/idle.bvh`).
+pub fn idle_run(options: crate::track::TrackOptions) -> crate::track::TrackRun {
+    let text = include_str!("../../../assets/idle.bvh");
+    let anim = mocap::parse_bvh(text, &mocap::BvhOptions::default()).expect("idle.bvh parses");
+    crate::track::TrackRun::new(&anim.skeleton, &anim.clip, options).expect("idle builds")
+}

@@ -1,0 +1,353 @@
+//! The support polygon: the convex hull of the feet's ground contacts, projected on the ground.
+//!
+//! Ground coordinates are `(x, z)` of the world frame (Y is up), as a `DVec2`; the hull is
+//! counter-clockwise in that `(x, z)` plane (positive `(a − o) × (b − o) = a.x·b.y − a.y·b.x`
+//! turns). The hull is Andrew's monotone chain (Andrew 1979; de Berg et al., Computational
+//! Geometry, 2008, §1.1): sort, then one lower and one upper pass, collinear points dropped.
+//!
+//! A foot is in stance when the normal force of its ground contacts exceeds a threshold.
+
+use glam::{DVec2, DVec3};
+use sim_core::{BodyId, World};
+
+use crate::Character;
+use crate::anatomy::{Part, Side};
+
+/// Default stance threshold: a foot carrying more normal force than this is in stance, N
+/// (about 3 % of a 70 kg body weight; light grazing touches stay below it).
+pub const DEFAULT_STANCE_FORCE_N: f64 = 20.0;
+
+/// Ground coordinates `(x, z)` of a world point, m.
+pub fn ground_point(p: DVec3) -> DVec2 {
+    DVec2::new(p.x, p.z)
+}
+
+/// `(a − o) × (b − o)`: positive when `o → a → b` turns counter-clockwise, m².
+fn cross(o: DVec2, a: DVec2, b: DVec2) -> f64 {
+    (a - o).perp_dot(b - o)
+}
+
+/// Writes the convex hull of `points` into `hull`, counter-clockwise, without repeated or
+/// collinear vertices: empty for no points, one vertex for coincident points, two for collinear
+/// points (a segment). `points` is sorted in place. Allocates only when `hull` has less
+/// capacity than `points.len() + 1`.
+pub fn convex_hull(points: &mut [DVec2], hull: &mut Vec<DVec2>) {
+    hull.clear();
+    if let [p] = points {
+        hull.push(*p);
+        return;
+    }
+    points.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    // Lower chain left to right, then upper chain right to left; a vertex is popped while the
+    // last turn is not strictly counter-clockwise.
+    for pass in 0..2 {
+        let start = hull.len();
+        let push = |p: DVec2, hull: &mut Vec<DVec2>| {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        };
+        if pass == 0 {
+            points.iter().for_each(|&p| push(p, hull));
+        } else {
+            points.iter().rev().for_each(|&p| push(p, hull));
+        }
+        // The last point of each chain is the first of the other.
+        hull.pop();
+    }
+    // Coincident points leave two copies of the same vertex.
+    if hull.len() == 2 && hull[0] == hull[1] {
+        hull.pop();
+    }
+}
+
+/// Distance from `p` to the segment `a b`, m.
+fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let s = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + s * ab)).length()
+}
+
+/// Signed distance from `p` to the boundary of the counter-clockwise convex polygon `hull`, m:
+/// positive inside, negative outside, zero on an edge. A one-vertex or two-vertex hull (a point,
+/// a segment) has no inside: the result is minus the distance to it. An empty hull gives
+/// `-∞`.
+pub fn signed_distance(hull: &[DVec2], p: DVec2) -> f64 {
+    let n = hull.len();
+    if n == 0 {
+        return f64::NEG_INFINITY;
+    }
+    let mut nearest = f64::INFINITY;
+    let mut inside = n >= 3;
+    for i in 0..n {
+        let (a, b) = (hull[i], hull[(i + 1) % n]);
+        nearest = nearest.min(segment_distance(p, a, b));
+        inside &= cross(a, b, p) >= 0.0;
+    }
+    if inside { nearest } else { -nearest }
+}
+
+/// Area centroid of the counter-clockwise convex polygon `hull` (the vertex of a point, the
+/// midpoint of a segment), m; `None` when empty.
+pub fn centroid(hull: &[DVec2]) -> Option<DVec2> {
+    match hull.len() {
+        0 => None,
+        1 => Some(hull[0]),
+        2 => Some(0.5 * (hull[0] + hull[1])),
+        n => {
+            // Fan of triangles from vertex 0, each weighted by its signed area.
+            let (mut area, mut sum) = (0.0, DVec2::ZERO);
+            for i in 1..n - 1 {
+                let a = 0.5 * cross(hull[0], hull[i], hull[i + 1]);
+                area += a;
+                sum += a * (hull[0] + hull[i] + hull[i + 1]) / 3.0;
+            }
+            Some(if area > 0.0 { sum / area } else { hull[0] })
+        }
+    }
+}
+
+/// Index of a side in per-foot arrays: left 0, right 1.
+pub fn side_index(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+/// The support state of one character, updated from the contacts of the last step. Sized once;
+/// [`Support::update`] allocates nothing.
+#[derive(Clone, Debug)]
+pub struct Support {
+    /// The sim-core body of each foot (left, right), if the character has it.
+    pub feet: [Option<BodyId>; 2],
+    /// Normal force carried by each foot's ground contacts, N.
+    pub foot_force: [f64; 2],
+    /// Normal-force-weighted centre of pressure of each foot's contacts, world frame, m (the
+    /// foot's origin when it has none).
+    pub foot_cop: [DVec3; 2],
+    /// Whether each foot is in stance (normal force above the threshold).
+    pub stance: [bool; 2],
+    /// Stance threshold, N (see [`DEFAULT_STANCE_FORCE_N`]).
+    pub stance_force_n: f64,
+    points: Vec<DVec2>,
+    hull: Vec<DVec2>,
+}
+
+impl Support {
+    /// Support tracking for `character` in worlds of `world`'s model.
+    pub fn new(world: &World, character: &Character) -> Support {
+        let mut feet = [None; 2];
+        for (b, body) in character.plan.bodies.iter().enumerate() {
+            if let Part::Foot(side) = body.part {
+                feet[side_index(side)].get_or_insert(character.body_id(b));
+            }
+        }
+        let capacity = world.model().contact.capacity;
+        Support {
+            feet,
+            foot_force: [0.0; 2],
+            foot_cop: [DVec3::ZERO; 2],
+            stance: [false; 2],
+            stance_force_n: DEFAULT_STANCE_FORCE_N,
+            points: Vec::with_capacity(capacity),
+            hull: Vec::with_capacity(capacity + 1),
+        }
+    }
+
+    /// Recomputes stance and the support polygon from `world.contacts()` (the last step's).
+    pub fn update(&mut self, world: &World) {
+        self.points.clear();
+        self.foot_force = [0.0; 2];
+        let mut moment = [DVec3::ZERO; 2];
+        for c in world.contacts() {
+            // The foot may be either shape of the pair; the normal force on it is `force · n`
+            // both ways (the force on b is −force and its outward normal −n).
+            let foot = if c.body_b == BodyId::WORLD {
+                c.body_a
+            } else if c.body_a == BodyId::WORLD {
+                c.body_b
+            } else {
+                continue;
+            };
+            let Some(side) = self.feet.iter().position(|f| *f == Some(foot)) else {
+                continue;
+            };
+            let normal_force = c.force.dot(c.normal).max(0.0);
+            self.foot_force[side] += normal_force;
+            moment[side] += normal_force * c.point;
+            if self.points.len() < self.points.capacity() {
+                self.points.push(ground_point(c.point));
+            }
+        }
+        for side in 0..2 {
+            self.stance[side] = self.foot_force[side] > self.stance_force_n;
+            self.foot_cop[side] = if self.foot_force[side] > 0.0 {
+                moment[side] / self.foot_force[side]
+            } else {
+                self.feet[side].map_or(DVec3::ZERO, |f| world.world_from_body(f).translation)
+            };
+        }
+        convex_hull(&mut self.points, &mut self.hull);
+    }
+
+    /// The support polygon (ground `(x, z)`, counter-clockwise), m.
+    pub fn hull(&self) -> &[DVec2] {
+        &self.hull
+    }
+
+    /// Centroid of the support polygon, m; `None` without contacts.
+    pub fn centroid(&self) -> Option<DVec2> {
+        centroid(&self.hull)
+    }
+
+    /// Signed distance of `p` (ground `(x, z)`) to the support polygon's edge, m: positive
+    /// inside (see [`signed_distance`]).
+    pub fn signed_distance(&self, p: DVec2) -> f64 {
+        signed_distance(&self.hull, p)
+    }
+
+    /// Signed distance of the world's centre of mass, projected on the ground, m.
+    pub fn com_margin(&self, world: &World) -> f64 {
+        self.signed_distance(ground_point(world.com()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const EPS: f64 = 1e-12;
+
+    fn hull_of(points: &[[f64; 2]]) -> Vec<DVec2> {
+        let mut pts: Vec<DVec2> = points.iter().map(|&p| DVec2::from(p)).collect();
+        let mut hull = Vec::new();
+        convex_hull(&mut pts, &mut hull);
+        hull
+    }
+
+    #[test]
+    fn hull_of_a_square_with_inner_and_edge_points_is_its_corners_counter_clockwise() {
+        let hull = hull_of(&[
+            [0.5, 0.5],
+            [1.0, 1.0],
+            [0.0, 0.0],
+            [0.5, 0.0], // on an edge: collinear, dropped
+            [1.0, 0.0],
+            [0.0, 1.0],
+            [0.2, 0.7],
+            [1.0, 1.0], // repeated
+        ]);
+        let expected = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]].map(DVec2::from);
+        assert_eq!(hull, expected);
+        for i in 0..4 {
+            assert!(
+                cross(hull[i], hull[(i + 1) % 4], hull[(i + 2) % 4]) > 0.0,
+                "counter-clockwise"
+            );
+        }
+        assert!((centroid(&hull).expect("a polygon") - DVec2::new(0.5, 0.5)).length() < EPS);
+    }
+
+    #[test]
+    fn degenerate_hulls_are_empty_a_point_or_a_segment() {
+        assert!(hull_of(&[]).is_empty());
+        assert_eq!(hull_of(&[[1.0, 2.0]]), vec![DVec2::new(1.0, 2.0)]);
+        assert_eq!(
+            hull_of(&[[1.0, 2.0], [1.0, 2.0]]),
+            vec![DVec2::new(1.0, 2.0)]
+        );
+        assert_eq!(
+            hull_of(&[[2.0, 2.0], [0.0, 0.0], [1.0, 1.0]]),
+            vec![DVec2::ZERO, DVec2::new(2.0, 2.0)]
+        );
+    }
+
+    #[test]
+    fn signed_distance_is_positive_inside_zero_on_an_edge_and_negative_outside() {
+        // Triangle (0,0) (4,0) (0,3): the hypotenuse is 3x + 4y = 12.
+        let tri = hull_of(&[[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]]);
+        assert!((signed_distance(&tri, DVec2::new(1.0, 0.5)) - 0.5).abs() < EPS);
+        assert!((signed_distance(&tri, DVec2::new(1.0, 1.0)) - 1.0).abs() < EPS);
+        assert!(signed_distance(&tri, DVec2::new(2.0, 0.0)).abs() < EPS);
+        assert!(signed_distance(&tri, DVec2::new(2.0, 1.5)).abs() < EPS);
+        // Outside across the hypotenuse: (4, 3) is (12 + 12 − 12)/5 = 2.4 from it.
+        assert!((signed_distance(&tri, DVec2::new(4.0, 3.0)) + 2.4).abs() < EPS);
+        // Outside beyond a corner: the distance to the vertex.
+        assert!((signed_distance(&tri, DVec2::new(-3.0, -4.0)) + 5.0).abs() < EPS);
+        assert!((signed_distance(&tri, DVec2::new(1.0, -2.0)) + 2.0).abs() < EPS);
+    }
+
+    #[test]
+    fn a_point_or_segment_polygon_has_minus_the_distance_to_it() {
+        assert_eq!(signed_distance(&[], DVec2::ZERO), f64::NEG_INFINITY);
+        assert_eq!(centroid(&[]), None);
+        let point = [DVec2::new(1.0, 1.0)];
+        assert!((signed_distance(&point, DVec2::new(4.0, 5.0)) + 5.0).abs() < EPS);
+        assert!(signed_distance(&point, point[0]).abs() < EPS);
+        let segment = [DVec2::ZERO, DVec2::new(2.0, 0.0)];
+        assert!((signed_distance(&segment, DVec2::new(1.0, 0.3)) + 0.3).abs() < EPS);
+        assert!((signed_distance(&segment, DVec2::new(1.0, -0.3)) + 0.3).abs() < EPS);
+        assert!((signed_distance(&segment, DVec2::new(5.0, 4.0)) + 5.0).abs() < EPS);
+        assert!(signed_distance(&segment, DVec2::new(0.5, 0.0)).abs() < EPS);
+        assert_eq!(centroid(&segment), Some(DVec2::new(1.0, 0.0)));
+    }
+
+    #[test]
+    fn hull_needs_no_allocation_with_enough_capacity() {
+        let mut pts: Vec<DVec2> = (0..50)
+            .map(|i| DVec2::from_angle(i as f64 * 0.37) * (1.0 + 0.1 * (i % 3) as f64))
+            .collect();
+        let mut hull = Vec::with_capacity(pts.len() + 1);
+        let before = hull.as_ptr();
+        convex_hull(&mut pts, &mut hull);
+        assert_eq!(hull.as_ptr(), before, "no reallocation");
+        assert!(hull.len() >= 3);
+        // Every input point is inside or on the hull.
+        for &p in &pts {
+            assert!(signed_distance(&hull, p) >= -1e-12, "{p}");
+        }
+    }
+
+    #[test]
+    fn both_feet_are_in_stance_on_the_idle_clip_after_half_a_second() {
+        // Full mode: in upper-body mode the feet are kinematic at exactly the grounded
+        // reference, whose lowest foot point is at y = 0, so they never penetrate the ground
+        // and penalty contact (depth > 0) reports nothing.
+        let mut run = crate::test_skeletons::idle_run(crate::track::TrackOptions {
+            mode: crate::track::Mode::Full,
+            ..crate::track::TrackOptions::default()
+        });
+        let mut support = Support::new(&run.world, &run.character);
+        assert!(support.feet.iter().all(Option::is_some), "two feet");
+        for _ in 0..500 {
+            run.step();
+        }
+        support.update(&run.world);
+        eprintln!(
+            "idle, 0.5 s: foot forces {:?} N, hull {} vertices, COM margin {:.4} m",
+            support.foot_force,
+            support.hull().len(),
+            support.com_margin(&run.world)
+        );
+        assert_eq!(support.stance, [true, true], "{:?} N", support.foot_force);
+        assert!(support.hull().len() >= 3);
+        // The feet carry the body's weight (70 kg), give or take the sway.
+        let weight = run.world.model().total_mass() * 9.81;
+        let carried = support.foot_force[0] + support.foot_force[1];
+        assert!(
+            (carried / weight - 1.0).abs() < 0.1,
+            "{carried} N of {weight} N"
+        );
+        // Standing still, the COM projects inside the support polygon.
+        assert!(support.com_margin(&run.world) > 0.0);
+    }
+}
