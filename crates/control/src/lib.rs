@@ -51,6 +51,7 @@
 #![warn(missing_docs)]
 
 pub mod anatomy;
+pub mod balance;
 pub mod body_plan;
 pub mod character;
 pub mod com_target;

@@ -6,6 +6,7 @@ use mocap::{Clip, CurveError, CurveOptions, MotionCurve, Skeleton};
 use sim_core::World;
 
 use crate::anatomy::{Group, Part};
+use crate::balance::{Balance, BalanceParams};
 use crate::character::{Character, CharacterError, CharacterParams, lowest_y};
 use crate::joint_map::BodyPose;
 use crate::reference::{BodyTargets, Reference};
@@ -47,6 +48,9 @@ pub struct TrackOptions {
     /// Rotation steps of the clip faster than this are spread out before fitting (capture
     /// glitches; see [`mocap::repair`]), rad/s; `None` keeps the clip as it is.
     pub max_joint_speed: Option<f64>,
+    /// Balance control of the COM by the stance legs ([`crate::balance`]); `None` (the
+    /// default) leaves it off.
+    pub balance: Option<BalanceParams>,
 }
 
 impl Default for TrackOptions {
@@ -61,6 +65,7 @@ impl Default for TrackOptions {
             },
             smoothing: CurveOptions::default(),
             max_joint_speed: Some(mocap::repair::MAX_JOINT_SPEED_RAD_S),
+            balance: None,
         }
     }
 }
@@ -128,6 +133,9 @@ pub struct TrackRun {
     pub dynamic: Vec<bool>,
     /// Per body: gain multiplier applied on top of the groups (1 = full).
     pub gain_scale: Vec<f64>,
+    /// The balance term's state, present when [`TrackOptions::balance`] was set at
+    /// construction (it runs while `options.balance` is `Some`).
+    pub balance: Option<Balance>,
     targets: BodyTargets,
     tracker: Tracker,
     ghost: World,
@@ -228,6 +236,7 @@ impl TrackRun {
             })
             .collect();
         let tracker = Tracker::new(&world);
+        let balance = options.balance.map(|_| Balance::new(&world, &character));
         let nv = world.model().nv();
         let slices = (0..n)
             .map(|b| {
@@ -242,6 +251,7 @@ impl TrackRun {
             .collect();
         Ok(TrackRun {
             tracker,
+            balance,
             ghost,
             qacc: vec![0.0; nv],
             ref_q: q,
@@ -338,6 +348,10 @@ impl TrackRun {
             &self.gain_scale,
             &self.dynamic,
         );
+        // The ghost was posed at the reference of time t by `measure`.
+        if let (Some(balance), Some(params)) = (&mut self.balance, &self.options.balance) {
+            balance.apply(&mut self.world, &self.ghost, &self.character, params, dt);
+        }
         self.world.step(dt);
     }
 

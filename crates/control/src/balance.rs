@@ -1,0 +1,407 @@
+//! Balance: a PD on the centre of mass in task space, realised by the stance legs as a virtual
+//! force (a "virtual actuator", Pratt et al. 2001, Virtual Model Control).
+//!
+//! Desired horizontal force on the COM, with `m` the mass, `ω = 2π f`, ζ the damping ratio, `c̄`
+//! the desired COM ([`crate::com_target`]) and `c̄̇` its rate (finite difference over the step):
+//!
+//! `F = m (ω² (c̄ − c) + 2ζω (c̄̇ − ċ))`, horizontal components only, capped at `max_force_n`.
+//!
+//! Joint torques cannot push the COM directly (they are internal); they can push the body off a
+//! grounded foot. Treat the stance foot as the base: with the foot held, the leg joints move the
+//! rest of the body. The relative spatial velocity of the foot with respect to the pelvis is
+//! `V = Σ_k S_k q̇_k` over the leg joints (hip, knee, ankle), so with the foot held the pelvis
+//! moves by `−V`, and the point `x` carried by the pelvis has velocity `ẋ = −J(x) q̇`, where
+//! `J(x)` holds the leg columns of sim-core's point Jacobian of the foot evaluated at `x` (the
+//! velocity the point would have if it moved with the foot). By virtual work, the joint torques
+//! equivalent to a force `F` on the pelvis at `x` are
+//!
+//! `τ = (∂ẋ/∂q̇)ᵀ F = −J(x)ᵀ F`,
+//!
+//! with the reaction `−F` taken by the ground through the foot. `x` is the COM, so `F` makes no
+//! moment about it. The force is split between the stance feet in proportion to their normal
+//! force. The ground can only hold an ankle torque whose centre of pressure stays under the foot:
+//! the horizontal world ankle torque of the balance term is capped at `N · ankle_lever_m` (N the
+//! foot's normal force), and the cap is reported in [`Balance::ankle_limited`]. The cap covers
+//! the balance term only; the tracking servo's ankle torque comes on top.
+
+use glam::{DVec2, DVec3};
+use sim_core::{BodyId, JointKind, World, jacobian::point_jacobian};
+
+use crate::Character;
+use crate::com_target::ComTarget;
+use crate::support::{DEFAULT_STANCE_FORCE_N, Support};
+
+/// Parameters of the balance term, edited live by the viewer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BalanceParams {
+    /// Natural frequency of the COM servo, Hz. It must be well above the inverted-pendulum
+    /// divergence rate `√(g/h)/2π ≈ 0.5 Hz` of a 1 m high COM.
+    pub frequency_hz: f64,
+    /// Damping ratio of the COM servo (1 = critical).
+    pub damping_ratio: f64,
+    /// Largest horizontal force on the COM, N.
+    pub max_force_n: f64,
+    /// Normal force above which a foot is in stance, N.
+    pub stance_force_n: f64,
+    /// Largest horizontal distance between the ankle and the centre of pressure that the ankle
+    /// torque of the balance term may ask for, m (about half a foot's width).
+    pub ankle_lever_m: f64,
+}
+
+impl Default for BalanceParams {
+    /// For a 70 kg character: 1.5 Hz critically damped, so a 5 cm COM error asks for
+    /// `70 · (2π·1.5)² · 0.05 ≈ 311 N`, capped at 350 N (half the body weight); ankle lever 4 cm.
+    fn default() -> BalanceParams {
+        BalanceParams {
+            frequency_hz: 1.5,
+            damping_ratio: 1.0,
+            max_force_n: 350.0,
+            stance_force_n: DEFAULT_STANCE_FORCE_N,
+            ankle_lever_m: 0.04,
+        }
+    }
+}
+
+/// The balance term's state and scratch space (sized once; [`Balance::apply`] allocates
+/// nothing).
+#[derive(Clone, Debug)]
+pub struct Balance {
+    /// Support polygon and stance of the last step.
+    pub support: Support,
+    /// Desired COM and the normalised COM of the reference and the simulation, last step.
+    pub target: ComTarget,
+    /// Desired horizontal force on the COM of the last step, world frame, N.
+    pub force: DVec3,
+    /// Per foot (left, right): whether the ankle torque was capped to keep the centre of
+    /// pressure under the foot in the last step.
+    pub ankle_limited: [bool; 2],
+    /// Bodies of each leg (left, right), foot first, up to and excluding the root.
+    legs: [Vec<BodyId>; 2],
+    /// Point Jacobian scratch, 3 × nv.
+    jacobian: Vec<f64>,
+    /// Joint torques of the last step (`nv`), N·m.
+    torque: Vec<f64>,
+    previous_desired: Option<DVec3>,
+    /// Sum over steps of the squared difference of reference and simulated `(s, p)`, and the
+    /// number of steps that had both.
+    normalized_sq: (DVec2, u64),
+}
+
+impl Balance {
+    /// A balance term for `character` in worlds of `world`'s model.
+    pub fn new(world: &World, character: &Character) -> Balance {
+        let support = Support::new(world, character);
+        let legs = [0, 1].map(|side| {
+            let mut chain = Vec::new();
+            let mut b = support.feet[side].and_then(|f| character.plan_index(f));
+            while let Some(i) = b.filter(|&i| i != 0) {
+                chain.push(character.body_id(i));
+                b = character.plan.bodies[i].parent;
+            }
+            chain
+        });
+        let nv = world.model().nv();
+        Balance {
+            support,
+            target: ComTarget::default(),
+            force: DVec3::ZERO,
+            ankle_limited: [false; 2],
+            legs,
+            jacobian: vec![0.0; 3 * nv],
+            torque: vec![0.0; nv],
+            previous_desired: None,
+            normalized_sq: (DVec2::ZERO, 0),
+        }
+    }
+
+    /// Joint torques of the last step (`nv`), N·m.
+    pub fn torque(&self) -> &[f64] {
+        &self.torque
+    }
+
+    /// RMS over the steps so far of the reference minus the simulated normalised COM
+    /// `(s, p)` (dimensionless, see [`crate::com_target`]); `None` before any step had both.
+    pub fn normalized_com_rms(&self) -> Option<DVec2> {
+        let (sq, n) = self.normalized_sq;
+        (n > 0).then(|| (sq / n as f64).map(f64::sqrt))
+    }
+
+    /// Computes this step's force from `reference` (a world posed at the reference) and adds
+    /// the stance-leg torques to `world.tau_mut()`. `dt` is the step, s.
+    pub fn apply(
+        &mut self,
+        world: &mut World,
+        reference: &World,
+        character: &Character,
+        params: &BalanceParams,
+        dt: f64,
+    ) {
+        self.support.stance_force_n = params.stance_force_n;
+        self.support.update(world);
+        self.target = ComTarget::compute(reference, world, character);
+        if let (Some(r), Some(s)) = (self.target.reference, self.target.simulated) {
+            let d = r - s;
+            self.normalized_sq.0 += d * d;
+            self.normalized_sq.1 += 1;
+        }
+        let desired = self.target.desired;
+        let desired_rate = match self.previous_desired {
+            Some(p) if dt > 0.0 => (desired - p) / dt,
+            _ => DVec3::ZERO,
+        };
+        self.previous_desired = Some(desired);
+        let m = world.model().total_mass();
+        let w = std::f64::consts::TAU * params.frequency_hz;
+        let f = m
+            * (w * w * (desired - world.com())
+                + 2.0 * params.damping_ratio * w * (desired_rate - world.com_velocity()));
+        let horizontal = DVec3::new(f.x, 0.0, f.z);
+        self.force = horizontal.clamp_length_max(params.max_force_n.max(0.0));
+        let force = self.force;
+        self.leg_torques(world, force, params.ankle_lever_m);
+        for (t, b) in world.tau_mut().iter_mut().zip(&self.torque) {
+            *t += b;
+        }
+    }
+
+    /// Writes into [`Balance::torque`] the stance-leg torques that push the COM with `force`
+    /// (N, world frame), split by load, with the ankle cap of lever `ankle_lever_m` (m). Uses
+    /// the stance of the last [`Support::update`]; no stance foot gives zero torques.
+    pub fn leg_torques(&mut self, world: &World, force: DVec3, ankle_lever_m: f64) {
+        self.torque.iter_mut().for_each(|t| *t = 0.0);
+        self.ankle_limited = [false; 2];
+        let s = &self.support;
+        let load: f64 = (0..2)
+            .filter(|&i| s.stance[i])
+            .map(|i| s.foot_force[i])
+            .sum();
+        if load <= 0.0 {
+            return;
+        }
+        let (model, ws) = (world.model(), world.workspace());
+        let nv = model.nv();
+        let com = world.com();
+        for side in 0..2 {
+            let (Some(foot), true) = (s.feet[side], s.stance[side]) else {
+                continue;
+            };
+            let share = s.foot_force[side] / load;
+            point_jacobian(model, ws, foot, com, &mut self.jacobian);
+            for &id in &self.legs[side] {
+                let body = model.body(id);
+                let (o, n) = (body.v_offset, body.nv());
+                for k in o..o + n {
+                    let column = DVec3::new(
+                        self.jacobian[k],
+                        self.jacobian[nv + k],
+                        self.jacobian[2 * nv + k],
+                    );
+                    self.torque[k] = -share * column.dot(force);
+                }
+            }
+            // Ankle cap: the ankle is the foot's own joint (legs[side][0]).
+            let body = model.body(foot);
+            let (o, n) = (body.v_offset, body.nv());
+            let world_from_foot = world.world_from_body(foot).rotation;
+            let ankle: DVec3 = match body.joint {
+                JointKind::Fixed => DVec3::ZERO,
+                _ => (o..o + n)
+                    .map(|k| world_from_foot * model.axes()[k].angular * self.torque[k])
+                    .sum(),
+            };
+            let horizontal = DVec3::new(ankle.x, 0.0, ankle.z).length();
+            let cap = s.foot_force[side] * ankle_lever_m.max(0.0);
+            if horizontal > cap {
+                let scale = cap / horizontal;
+                self.torque[o..o + n].iter_mut().for_each(|t| *t *= scale);
+                self.ankle_limited[side] = true;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_skeletons::idle_run;
+    use crate::track::{Mode, TrackOptions, TrackRun};
+    use crate::tracking::{Tracker, TrackingParams};
+
+    /// The idle clip in full mode, settled on both feet for 0.5 s.
+    fn standing() -> TrackRun {
+        let mut run = idle_run(TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        });
+        for _ in 0..500 {
+            run.step();
+        }
+        run
+    }
+
+    /// COM velocity after `steps` of holding the current targets, with `force` pushed by the
+    /// stance legs (recomputed every step), and whether an ankle was capped.
+    fn com_velocity_after(run: &TrackRun, force: DVec3, steps: usize) -> (DVec3, bool) {
+        let mut world = run.world.clone();
+        let mut tracker = Tracker::new(&world);
+        let mut balance = Balance::new(&world, &run.character);
+        let n = run.character.body_count();
+        let (scale, dynamic) = (vec![1.0; n], vec![true; n]);
+        let mut limited = false;
+        for _ in 0..steps {
+            let params = TrackingParams::default();
+            tracker.apply(
+                &mut world,
+                &run.character,
+                run.targets(),
+                &params,
+                &scale,
+                &dynamic,
+            );
+            balance.support.update(&world);
+            balance.leg_torques(&world, force, BalanceParams::default().ankle_lever_m);
+            limited |= balance.ankle_limited.iter().any(|&l| l);
+            for (t, b) in world.tau_mut().iter_mut().zip(balance.torque()) {
+                *t += b;
+            }
+            world.step(run.options.dt);
+        }
+        (world.com_velocity(), limited)
+    }
+
+    #[test]
+    fn stance_leg_torques_accelerate_the_com_along_the_force() {
+        let run = standing();
+        // 50 ms: joint torques are internal, so the COM only moves once the ground pushes back,
+        // which the penalty contact does within a few steps.
+        let steps = 50;
+        let t = steps as f64 * run.options.dt;
+        let m = run.world.model().total_mass();
+        let (base, _) = com_velocity_after(&run, DVec3::ZERO, steps);
+        for force in [DVec3::new(20.0, 0.0, 0.0), DVec3::new(0.0, 0.0, -20.0)] {
+            let (v, limited) = com_velocity_after(&run, force, steps);
+            let dv = v - base;
+            let ideal = force * t / m;
+            let along = dv.dot(force.normalize());
+            let across = (dv - along * force.normalize()).length();
+            eprintln!(
+                "F = {force} N for {t} s: Δv_com = {dv} m/s (ideal {ideal}), ankle capped {limited}"
+            );
+            assert!(
+                along > 0.3 * ideal.length(),
+                "pushed along F: {dv} vs {ideal}"
+            );
+            assert!(
+                along < 1.5 * ideal.length(),
+                "not more than F: {dv} vs {ideal}"
+            );
+            assert!(across < 0.5 * along, "mostly along F: {dv}");
+        }
+    }
+
+    #[test]
+    fn no_stance_foot_gives_no_torque_and_a_large_force_caps_the_ankles() {
+        let run = standing();
+        let mut balance = Balance::new(&run.world, &run.character);
+        balance.leg_torques(&run.world, DVec3::new(100.0, 0.0, 0.0), 0.04);
+        assert!(
+            balance.torque().iter().all(|&t| t == 0.0),
+            "no update: no stance"
+        );
+        balance.support.update(&run.world);
+        assert_eq!(balance.support.stance, [true, true]);
+        let lever = 0.01;
+        balance.leg_torques(&run.world, DVec3::new(2000.0, 0.0, 0.0), lever);
+        assert!(
+            balance.ankle_limited.iter().all(|&l| l),
+            "{:?}",
+            balance.ankle_limited
+        );
+        let model = run.world.model();
+        for side in 0..2 {
+            let foot = balance.support.feet[side].expect("two feet");
+            let body = model.body(foot);
+            let r = run.world.world_from_body(foot).rotation;
+            let ankle: DVec3 = (body.v_offset..body.v_offset + body.nv())
+                .map(|k| r * model.axes()[k].angular * balance.torque()[k])
+                .sum();
+            let cap = balance.support.foot_force[side] * lever;
+            let horizontal = DVec3::new(ankle.x, 0.0, ankle.z).length();
+            assert!(horizontal <= cap * (1.0 + 1e-9), "{horizontal} > {cap}");
+            assert!(horizontal >= cap * (1.0 - 1e-9), "capped to the limit");
+        }
+        // The hips and knees keep their full share.
+        assert!(balance.torque().iter().any(|&t| t.abs() > 10.0));
+    }
+
+    #[test]
+    fn balance_keeps_the_idle_character_standing_longer_than_without() {
+        struct Figures {
+            fall_time: Option<f64>,
+            seconds: f64,
+            min_margin: f64,
+            capped_steps: usize,
+            max_force: f64,
+            normalized_rms: Option<DVec2>,
+        }
+        let run_full = |balance: Option<BalanceParams>| {
+            let mut run = idle_run(TrackOptions {
+                mode: Mode::Full,
+                balance,
+                ..TrackOptions::default()
+            });
+            let steps = (run.reference.duration_s() / run.options.dt) as usize;
+            let (mut min_margin, mut capped_steps, mut max_force) = (f64::INFINITY, 0, 0.0_f64);
+            for i in 0..steps {
+                run.step();
+                if let Some(b) = &run.balance
+                    && i >= 100
+                {
+                    min_margin = min_margin.min(b.support.com_margin(&run.world));
+                    capped_steps += usize::from(b.ankle_limited.iter().any(|&l| l));
+                    max_force = max_force.max(b.force.length());
+                }
+            }
+            let m = run.metrics();
+            assert!(!m.non_finite);
+            let f = Figures {
+                fall_time: m.fall_time_s,
+                seconds: m.sim_seconds,
+                min_margin,
+                capped_steps,
+                max_force,
+                normalized_rms: run.balance.as_ref().and_then(Balance::normalized_com_rms),
+            };
+            eprintln!(
+                "balance {}: fall at {:?} of {:.2} s; COM RMS {:.4} m; joint RMS {:.2}°; \
+                 COM margin ≥ {:.4} m; ankle capped in {} steps; |F| ≤ {:.1} N; (s, p) RMS {:?}",
+                balance.is_some(),
+                f.fall_time,
+                f.seconds,
+                m.com_rms_m,
+                m.joint_rms_deg,
+                f.min_margin,
+                f.capped_steps,
+                f.max_force,
+                f.normalized_rms
+            );
+            f
+        };
+        let without = run_full(None);
+        let with = run_full(Some(BalanceParams::default()));
+        // Without balance the character falls within the clip; with it, it does not.
+        assert!(without.fall_time.is_some_and(|t| t < without.seconds));
+        assert_eq!(
+            with.fall_time, None,
+            "stands for the whole {:.2} s",
+            with.seconds
+        );
+        // After the first 0.1 s the COM stays over the support polygon.
+        assert!(with.min_margin > 0.0, "{}", with.min_margin);
+        let rms = with.normalized_rms.expect("two feet every step");
+        assert!(
+            rms.x < 0.2 && rms.y < 0.2,
+            "simulated COM follows the mocap's: {rms}"
+        );
+    }
+}
