@@ -62,6 +62,15 @@ impl Default for BalanceParams {
     }
 }
 
+/// The COM servo's force (see the module docs), N: horizontal components of
+/// `m (ω² e + 2ζω ė)`, capped at `params.max_force_n`, for the mass `m` (kg) and the COM error
+/// `e = c̄ − c` (m) and its rate `ė` (m/s).
+pub fn com_force(params: &BalanceParams, mass: f64, error: DVec3, error_rate: DVec3) -> DVec3 {
+    let w = std::f64::consts::TAU * params.frequency_hz;
+    let f = mass * (w * w * error + 2.0 * params.damping_ratio * w * error_rate);
+    DVec3::new(f.x, 0.0, f.z).clamp_length_max(params.max_force_n.max(0.0))
+}
+
 /// The balance term's state and scratch space (sized once; [`Balance::apply`] allocates
 /// nothing).
 #[derive(Clone, Debug)]
@@ -150,13 +159,12 @@ impl Balance {
             _ => DVec3::ZERO,
         };
         self.previous_desired = Some(desired);
-        let m = world.model().total_mass();
-        let w = std::f64::consts::TAU * params.frequency_hz;
-        let f = m
-            * (w * w * (desired - world.com())
-                + 2.0 * params.damping_ratio * w * (desired_rate - world.com_velocity()));
-        let horizontal = DVec3::new(f.x, 0.0, f.z);
-        self.force = horizontal.clamp_length_max(params.max_force_n.max(0.0));
+        self.force = com_force(
+            params,
+            world.model().total_mass(),
+            desired - world.com(),
+            desired_rate - world.com_velocity(),
+        );
         let force = self.force;
         self.leg_torques(world, force, params.ankle_lever_m);
         for (t, b) in world.tau_mut().iter_mut().zip(&self.torque) {
@@ -297,6 +305,27 @@ mod tests {
             );
             assert!(across < 0.5 * along, "mostly along F: {dv}");
         }
+    }
+
+    #[test]
+    fn the_com_force_pulls_toward_the_target_damps_and_is_capped() {
+        let p = BalanceParams::default();
+        let w = std::f64::consts::TAU * p.frequency_hz;
+        let f = com_force(&p, 70.0, DVec3::new(0.01, 0.3, 0.0), DVec3::ZERO);
+        assert!(
+            (f - DVec3::new(70.0 * w * w * 0.01, 0.0, 0.0)).length() < 1e-9,
+            "{f}"
+        );
+        let f = com_force(&p, 70.0, DVec3::ZERO, DVec3::new(0.0, -1.0, -0.01));
+        assert!(
+            (f - DVec3::new(0.0, 0.0, -70.0 * 2.0 * w * 0.01)).length() < 1e-9,
+            "{f}"
+        );
+        let f = com_force(&p, 70.0, DVec3::new(-1.0, 0.0, 1.0), DVec3::ZERO);
+        assert!(
+            (f.length() - p.max_force_n).abs() < 1e-9 && f.x < 0.0 && f.z > 0.0,
+            "{f}"
+        );
     }
 
     #[test]

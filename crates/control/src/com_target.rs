@@ -15,8 +15,7 @@ use glam::{DVec2, DVec3};
 use sim_core::World;
 
 use crate::Character;
-use crate::anatomy::Part;
-use crate::support::{ground_point, side_index};
+use crate::support::{foot_bodies, ground_point};
 
 /// Feet closer than this (horizontally) define no normalised frame, m.
 pub const MIN_FOOT_DISTANCE_M: f64 = 0.01;
@@ -58,17 +57,6 @@ impl FeetFrame {
             None => 0.5 * (self.left + self.right),
         }
     }
-}
-
-/// Plan indices of the left and right feet of `character`.
-pub fn foot_bodies(character: &Character) -> [Option<usize>; 2] {
-    let mut feet = [None; 2];
-    for (b, body) in character.plan.bodies.iter().enumerate() {
-        if let Part::Foot(side) = body.part {
-            feet[side_index(side)].get_or_insert(b);
-        }
-    }
-    feet
 }
 
 /// The feet frame of `character` in `world`, from each foot's centre of mass; `None` without

@@ -123,6 +123,18 @@ pub fn side_index(side: Side) -> usize {
     }
 }
 
+/// Plan indices of the left and right feet of `character` (the first body of each side labelled
+/// [`Part::Foot`]).
+pub fn foot_bodies(character: &Character) -> [Option<usize>; 2] {
+    let mut feet = [None; 2];
+    for (b, body) in character.plan.bodies.iter().enumerate() {
+        if let Part::Foot(side) = body.part {
+            feet[side_index(side)].get_or_insert(b);
+        }
+    }
+    feet
+}
+
 /// The support state of one character, updated from the contacts of the last step. Sized once;
 /// [`Support::update`] allocates nothing.
 #[derive(Clone, Debug)]
@@ -145,12 +157,7 @@ pub struct Support {
 impl Support {
     /// Support tracking for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> Support {
-        let mut feet = [None; 2];
-        for (b, body) in character.plan.bodies.iter().enumerate() {
-            if let Part::Foot(side) = body.part {
-                feet[side_index(side)].get_or_insert(character.body_id(b));
-            }
-        }
+        let feet = foot_bodies(character).map(|f| f.map(|b| character.body_id(b)));
         let capacity = world.model().contact.capacity;
         Support {
             feet,
@@ -349,5 +356,31 @@ mod tests {
         );
         // Standing still, the COM projects inside the support polygon.
         assert!(support.com_margin(&run.world) > 0.0);
+    }
+
+    #[test]
+    fn a_lifted_character_or_a_high_threshold_has_no_stance() {
+        let mut run = crate::test_skeletons::idle_run(crate::track::TrackOptions {
+            mode: crate::track::Mode::Full,
+            ..crate::track::TrackOptions::default()
+        });
+        for _ in 0..200 {
+            run.step();
+        }
+        let mut support = Support::new(&run.world, &run.character);
+        support.stance_force_n = 1e6;
+        support.update(&run.world);
+        assert!(support.foot_force.iter().all(|&f| f > 0.0), "touching");
+        assert_eq!(support.stance, [false, false], "below a 1 MN threshold");
+        // Lift the whole character 0.5 m: the next step finds no ground contact.
+        let root = run.world.model().body(run.character.body_id(0)).q_offset;
+        run.world.state_mut().q[root + 1] += 0.5;
+        run.world.step(run.options.dt);
+        support.stance_force_n = DEFAULT_STANCE_FORCE_N;
+        support.update(&run.world);
+        assert_eq!(support.stance, [false, false]);
+        assert_eq!(support.foot_force, [0.0, 0.0]);
+        assert!(support.hull().is_empty() && support.centroid().is_none());
+        assert_eq!(support.com_margin(&run.world), f64::NEG_INFINITY);
     }
 }
