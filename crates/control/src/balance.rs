@@ -19,17 +19,25 @@
 //!
 //! with the reaction `−F` taken by the ground through the foot. `x` is the COM, so `F` makes no
 //! moment about it. The force is split between the stance feet in proportion to their normal
-//! force. The ground can only hold an ankle torque whose centre of pressure stays under the foot:
-//! the horizontal world ankle torque of the balance term is capped at `N · ankle_lever_m` (N the
-//! foot's normal force), and the cap is reported in [`Balance::ankle_limited`]. The cap covers
-//! the balance term only; the tracking servo's ankle torque comes on top.
+//! force.
+//!
+//! The ground can only hold an ankle torque whose centre of pressure (CoP) stays under the foot.
+//! The joint torque acts on the foot (the child) as `τ_w` (world frame); a quasi-static foot
+//! needs the ground's moment about the ankle to change by `−τ_w`. A normal force `N` whose CoP
+//! moves by `Δc` changes that moment by `Δc × N ŷ = N (−Δc_z, 0, Δc_x)`, so the balance torque
+//! moves the CoP by `Δc = (−τ_w.z, τ_w.x) / N` on the ground `(x, z)`. Starting from the foot's
+//! measured CoP, the ankle torque is scaled down so the CoP stays `cop_margin_m` inside the
+//! foot's contact polygon ([`crate::support::fraction_inside`]), and the cut is reported in
+//! [`Balance::ankle_limited`]. A foot without contact area (one or two contact points) gets no
+//! ankle torque. The cut covers the balance term only: the measured CoP already includes the
+//! tracking servo's ankle torque of the last step.
 
 use glam::{DVec2, DVec3};
 use sim_core::{BodyId, JointKind, World, jacobian::point_jacobian};
 
 use crate::Character;
 use crate::com_target::ComTarget;
-use crate::support::{DEFAULT_STANCE_FORCE_N, Support};
+use crate::support::{DEFAULT_STANCE_FORCE_N, Support, fraction_inside, ground_point};
 
 /// Parameters of the balance term, edited live by the viewer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,21 +51,22 @@ pub struct BalanceParams {
     pub max_force_n: f64,
     /// Normal force above which a foot is in stance, N.
     pub stance_force_n: f64,
-    /// Largest horizontal distance between the ankle and the centre of pressure that the ankle
-    /// torque of the balance term may ask for, m (about half a foot's width).
-    pub ankle_lever_m: f64,
+    /// How far inside the edge of the foot's contact polygon the ankle torque of the balance
+    /// term keeps the centre of pressure, m.
+    pub cop_margin_m: f64,
 }
 
 impl Default for BalanceParams {
     /// For a 70 kg character: 1.5 Hz critically damped, so a 5 cm COM error asks for
-    /// `70 · (2π·1.5)² · 0.05 ≈ 311 N`, capped at 350 N (half the body weight); ankle lever 4 cm.
+    /// `70 · (2π·1.5)² · 0.05 ≈ 311 N`, capped at 350 N (half the body weight); the centre of
+    /// pressure kept 1 cm inside each foot.
     fn default() -> BalanceParams {
         BalanceParams {
             frequency_hz: 1.5,
             damping_ratio: 1.0,
             max_force_n: 350.0,
             stance_force_n: DEFAULT_STANCE_FORCE_N,
-            ankle_lever_m: 0.04,
+            cop_margin_m: 0.01,
         }
     }
 }
@@ -166,16 +175,17 @@ impl Balance {
             desired_rate - world.com_velocity(),
         );
         let force = self.force;
-        self.leg_torques(world, force, params.ankle_lever_m);
+        self.leg_torques(world, force, params.cop_margin_m);
         for (t, b) in world.tau_mut().iter_mut().zip(&self.torque) {
             *t += b;
         }
     }
 
     /// Writes into [`Balance::torque`] the stance-leg torques that push the COM with `force`
-    /// (N, world frame), split by load, with the ankle cap of lever `ankle_lever_m` (m). Uses
-    /// the stance of the last [`Support::update`]; no stance foot gives zero torques.
-    pub fn leg_torques(&mut self, world: &World, force: DVec3, ankle_lever_m: f64) {
+    /// (N, world frame), split by load, with the ankle torques cut to keep each centre of
+    /// pressure `cop_margin_m` (m) inside its foot. Uses the contacts of the last
+    /// [`Support::update`]; no stance foot gives zero torques.
+    pub fn leg_torques(&mut self, world: &World, force: DVec3, cop_margin_m: f64) {
         self.torque.iter_mut().for_each(|t| *t = 0.0);
         self.ankle_limited = [false; 2];
         let s = &self.support;
@@ -217,10 +227,10 @@ impl Balance {
                     .map(|k| world_from_foot * model.axes()[k].angular * self.torque[k])
                     .sum(),
             };
-            let horizontal = DVec3::new(ankle.x, 0.0, ankle.z).length();
-            let cap = s.foot_force[side] * ankle_lever_m.max(0.0);
-            if horizontal > cap {
-                let scale = cap / horizontal;
+            let shift = DVec2::new(-ankle.z, ankle.x) / s.foot_force[side];
+            let cop = ground_point(s.foot_cop[side]);
+            let scale = fraction_inside(s.foot_hull(side), cop, shift, cop_margin_m);
+            if scale < 1.0 {
                 self.torque[o..o + n].iter_mut().for_each(|t| *t *= scale);
                 self.ankle_limited[side] = true;
             }
@@ -267,7 +277,7 @@ mod tests {
                 &dynamic,
             );
             balance.support.update(&world);
-            balance.leg_torques(&world, force, BalanceParams::default().ankle_lever_m);
+            balance.leg_torques(&world, force, BalanceParams::default().cop_margin_m);
             limited |= balance.ankle_limited.iter().any(|&l| l);
             for (t, b) in world.tau_mut().iter_mut().zip(balance.torque()) {
                 *t += b;
@@ -328,39 +338,100 @@ mod tests {
         );
     }
 
+    /// World-frame torque of the foot's own joint (the ankle) in `torque`, N·m.
+    fn ankle_torque(world: &World, foot: BodyId, torque: &[f64]) -> DVec3 {
+        let model = world.model();
+        let body = model.body(foot);
+        let r = world.world_from_body(foot).rotation;
+        (body.v_offset..body.v_offset + body.nv())
+            .map(|k| r * model.axes()[k].angular * torque[k])
+            .sum()
+    }
+
     #[test]
-    fn no_stance_foot_gives_no_torque_and_a_large_force_caps_the_ankles() {
+    fn no_stance_foot_gives_no_torque_and_a_large_force_keeps_the_cop_in_the_feet() {
         let run = standing();
         let mut balance = Balance::new(&run.world, &run.character);
-        balance.leg_torques(&run.world, DVec3::new(100.0, 0.0, 0.0), 0.04);
+        balance.leg_torques(&run.world, DVec3::new(100.0, 0.0, 0.0), 0.01);
         assert!(
             balance.torque().iter().all(|&t| t == 0.0),
             "no update: no stance"
         );
         balance.support.update(&run.world);
         assert_eq!(balance.support.stance, [true, true]);
-        let lever = 0.01;
-        balance.leg_torques(&run.world, DVec3::new(2000.0, 0.0, 0.0), lever);
-        assert!(
-            balance.ankle_limited.iter().all(|&l| l),
-            "{:?}",
-            balance.ankle_limited
-        );
-        let model = run.world.model();
-        for side in 0..2 {
-            let foot = balance.support.feet[side].expect("two feet");
-            let body = model.body(foot);
-            let r = run.world.world_from_body(foot).rotation;
-            let ankle: DVec3 = (body.v_offset..body.v_offset + body.nv())
-                .map(|k| r * model.axes()[k].angular * balance.torque()[k])
-                .sum();
-            let cap = balance.support.foot_force[side] * lever;
-            let horizontal = DVec3::new(ankle.x, 0.0, ankle.z).length();
-            assert!(horizontal <= cap * (1.0 + 1e-9), "{horizontal} > {cap}");
-            assert!(horizontal >= cap * (1.0 - 1e-9), "capped to the limit");
+        let margin = 0.01;
+        for force in [DVec3::new(2000.0, 0.0, 0.0), DVec3::new(0.0, 0.0, -2000.0)] {
+            balance.leg_torques(&run.world, force, margin);
+            assert!(
+                balance.ankle_limited.iter().all(|&l| l),
+                "{:?}",
+                balance.ankle_limited
+            );
+            let s = &balance.support;
+            for side in 0..2 {
+                let foot = s.feet[side].expect("two feet");
+                let tau = ankle_torque(&run.world, foot, balance.torque());
+                let cop =
+                    ground_point(s.foot_cop[side]) + DVec2::new(-tau.z, tau.x) / s.foot_force[side];
+                let inside = crate::support::signed_distance(s.foot_hull(side), cop);
+                eprintln!(
+                    "F {force}: foot {side} ankle {tau} N·m, predicted CoP {inside:.4} m inside"
+                );
+                assert!((inside - margin).abs() < 1e-9, "on the margin: {inside}");
+            }
+            // The hips and knees keep their full share.
+            assert!(balance.torque().iter().any(|&t| t.abs() > 10.0));
         }
-        // The hips and knees keep their full share.
-        assert!(balance.torque().iter().any(|&t| t.abs() > 10.0));
+    }
+
+    #[test]
+    fn an_ankle_torque_moves_the_centre_of_pressure_as_predicted() {
+        // Checks the sign of Δc = (−τ_z, τ_x)/N against the contact model: a small extra
+        // torque on the left ankle, held for 20 ms with the servos holding the pose.
+        let run = standing();
+        let foot = run
+            .character
+            .body_id(crate::support::foot_bodies(&run.character)[0].expect("left foot"));
+        let model = run.world.model();
+        let body = model.body(foot);
+        let r = run.world.world_from_body(foot).rotation;
+        let cop_after = |extra: DVec3| {
+            let mut world = run.world.clone();
+            let mut tracker = Tracker::new(&world);
+            let n = run.character.body_count();
+            let (scale, dynamic) = (vec![1.0; n], vec![true; n]);
+            let mut support = Support::new(&world, &run.character);
+            for _ in 0..20 {
+                let params = TrackingParams::default();
+                tracker.apply(
+                    &mut world,
+                    &run.character,
+                    run.targets(),
+                    &params,
+                    &scale,
+                    &dynamic,
+                );
+                // The world torque `extra` in the joint's coordinates (unit axes in foot axes).
+                for k in 0..body.nv() {
+                    world.tau_mut()[body.v_offset + k] +=
+                        (r * model.axes()[body.v_offset + k].angular).dot(extra);
+                }
+                world.step(run.options.dt);
+            }
+            support.update(&world);
+            (ground_point(support.foot_cop[0]), support.foot_force[0])
+        };
+        let (base, n) = cop_after(DVec3::ZERO);
+        for extra in [DVec3::new(5.0, 0.0, 0.0), DVec3::new(0.0, 0.0, 5.0)] {
+            let (cop, _) = cop_after(extra);
+            let predicted = DVec2::new(-extra.z, extra.x) / n;
+            let moved = cop - base;
+            eprintln!("ankle torque {extra} N·m: CoP moved {moved} m, predicted {predicted} m");
+            assert!(
+                moved.dot(predicted) > 0.5 * predicted.length_squared(),
+                "{moved} vs {predicted}"
+            );
+        }
     }
 
     #[test]

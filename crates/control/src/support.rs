@@ -115,6 +115,34 @@ pub fn centroid(hull: &[DVec2]) -> Option<DVec2> {
     }
 }
 
+/// The largest `α ∈ [0, 1]` such that `from + α·delta` lies at least `margin` (m) inside the
+/// counter-clockwise convex polygon `hull`: 1 when the whole step stays inside, 0 when `from`
+/// is not inside already (or the hull has no area and `delta` is not zero).
+pub fn fraction_inside(hull: &[DVec2], from: DVec2, delta: DVec2, margin: f64) -> f64 {
+    if delta == DVec2::ZERO {
+        return 1.0;
+    }
+    let n = hull.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let mut alpha = 1.0_f64;
+    for i in 0..n {
+        let (a, b) = (hull[i], hull[(i + 1) % n]);
+        let len = (b - a).length();
+        // Distance inside this edge's line along the step: d(α) = d0 + α·rate.
+        let d0 = cross(a, b, from) / len - margin;
+        let rate = (b - a).perp_dot(delta) / len;
+        if d0 < 0.0 {
+            return 0.0;
+        }
+        if rate < 0.0 {
+            alpha = alpha.min(d0 / -rate);
+        }
+    }
+    alpha.clamp(0.0, 1.0)
+}
+
 /// Index of a side in per-foot arrays: left 0, right 1.
 pub fn side_index(side: Side) -> usize {
     match side {
@@ -152,6 +180,8 @@ pub struct Support {
     pub stance_force_n: f64,
     points: Vec<DVec2>,
     hull: Vec<DVec2>,
+    foot_points: [Vec<DVec2>; 2],
+    foot_hulls: [Vec<DVec2>; 2],
 }
 
 impl Support {
@@ -167,12 +197,15 @@ impl Support {
             stance_force_n: DEFAULT_STANCE_FORCE_N,
             points: Vec::with_capacity(capacity),
             hull: Vec::with_capacity(capacity + 1),
+            foot_points: [(); 2].map(|_| Vec::with_capacity(capacity)),
+            foot_hulls: [(); 2].map(|_| Vec::with_capacity(capacity + 1)),
         }
     }
 
     /// Recomputes stance and the support polygon from `world.contacts()` (the last step's).
     pub fn update(&mut self, world: &World) {
         self.points.clear();
+        self.foot_points.iter_mut().for_each(Vec::clear);
         self.foot_force = [0.0; 2];
         let mut moment = [DVec3::ZERO; 2];
         for c in world.contacts() {
@@ -193,6 +226,7 @@ impl Support {
             moment[side] += normal_force * c.point;
             if self.points.len() < self.points.capacity() {
                 self.points.push(ground_point(c.point));
+                self.foot_points[side].push(ground_point(c.point));
             }
         }
         for side in 0..2 {
@@ -204,6 +238,15 @@ impl Support {
             };
         }
         convex_hull(&mut self.points, &mut self.hull);
+        for side in 0..2 {
+            convex_hull(&mut self.foot_points[side], &mut self.foot_hulls[side]);
+        }
+    }
+
+    /// The ground contact polygon of one foot (0 left, 1 right; ground `(x, z)`,
+    /// counter-clockwise), m.
+    pub fn foot_hull(&self, side: usize) -> &[DVec2] {
+        &self.foot_hulls[side]
     }
 
     /// The support polygon (ground `(x, z)`, counter-clockwise), m.
@@ -309,6 +352,19 @@ mod tests {
     }
 
     #[test]
+    fn fraction_inside_stops_a_step_at_the_margin_from_the_edge() {
+        let square = hull_of(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        let from = DVec2::new(0.5, 0.5);
+        assert_eq!(fraction_inside(&square, from, DVec2::new(0.2, 0.1), 0.0), 1.0);
+        assert!((fraction_inside(&square, from, DVec2::new(1.0, 0.0), 0.0) - 0.5).abs() < EPS);
+        assert!((fraction_inside(&square, from, DVec2::new(1.0, 0.0), 0.1) - 0.4).abs() < EPS);
+        assert!((fraction_inside(&square, from, DVec2::new(-2.0, 2.0), 0.0) - 0.25).abs() < EPS);
+        assert_eq!(fraction_inside(&square, DVec2::new(2.0, 0.5), DVec2::X, 0.0), 0.0);
+        assert_eq!(fraction_inside(&square[..2], from, DVec2::X, 0.0), 0.0, "no area");
+        assert_eq!(fraction_inside(&square[..2], from, DVec2::ZERO, 0.0), 1.0, "no step");
+    }
+
+    #[test]
     fn hull_needs_no_allocation_with_enough_capacity() {
         let mut pts: Vec<DVec2> = (0..50)
             .map(|i| DVec2::from_angle(i as f64 * 0.37) * (1.0 + 0.1 * (i % 3) as f64))
@@ -347,6 +403,14 @@ mod tests {
         );
         assert_eq!(support.stance, [true, true], "{:?} N", support.foot_force);
         assert!(support.hull().len() >= 3);
+        for side in 0..2 {
+            // Box feet lie flat: each has an area, containing its centre of pressure.
+            let hull = support.foot_hull(side);
+            let cop = ground_point(support.foot_cop[side]);
+            assert!(hull.len() >= 3, "foot {side}: {hull:?}");
+            assert!(signed_distance(hull, cop) > 0.0, "foot {side}: {cop} in {hull:?}");
+            assert!(signed_distance(support.hull(), cop) > 0.0);
+        }
         // The feet carry the body's weight (70 kg), give or take the sway.
         let weight = run.world.model().total_mass() * 9.81;
         let carried = support.foot_force[0] + support.foot_force[1];
