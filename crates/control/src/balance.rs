@@ -33,7 +33,7 @@
 //! tracking servo's ankle torque of the last step.
 
 use glam::{DVec2, DVec3};
-use sim_core::{BodyId, JointKind, World, jacobian::point_jacobian};
+use sim_core::{BodyId, World, jacobian::point_jacobian};
 
 use crate::Character;
 use crate::com_target::ComTarget;
@@ -214,19 +214,18 @@ impl Balance {
                         self.jacobian[nv + k],
                         self.jacobian[2 * nv + k],
                     );
-                    self.torque[k] = -share * column.dot(force);
+                    // `+=`: a body shared by both legs (none in a usual plan) gets both shares.
+                    self.torque[k] -= share * column.dot(force);
                 }
             }
             // Ankle cap: the ankle is the foot's own joint (legs[side][0]).
             let body = model.body(foot);
             let (o, n) = (body.v_offset, body.nv());
             let world_from_foot = world.world_from_body(foot).rotation;
-            let ankle: DVec3 = match body.joint {
-                JointKind::Fixed => DVec3::ZERO,
-                _ => (o..o + n)
-                    .map(|k| world_from_foot * model.axes()[k].angular * self.torque[k])
-                    .sum(),
-            };
+            // Unit joint axes in foot axes (orthonormal for a ball joint): τ_w = R Σ τ_k a_k.
+            let ankle: DVec3 = (o..o + n)
+                .map(|k| world_from_foot * model.axes()[k].angular * self.torque[k])
+                .sum();
             let shift = DVec2::new(-ankle.z, ankle.x) / s.foot_force[side];
             let cop = ground_point(s.foot_cop[side]);
             let scale = fraction_inside(s.foot_hull(side), cop, shift, cop_margin_m);

@@ -47,6 +47,13 @@
 //! assert!(!run.metrics().non_finite);
 //! ```
 
+//! # Balance
+//!
+//! In full mode, [`track::TrackOptions::balance`] adds a balance term ([`balance`]): the
+//! support polygon and stance of the feet ([`support`]), a desired centre of mass taken from
+//! the mocap and normalised between the feet ([`com_target`]), and a PD on the COM realised as
+//! stance-leg torques `τ = −Jᵀ F`.
+
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
