@@ -49,7 +49,8 @@ pub struct TrackOptions {
     /// glitches; see [`mocap::repair`]), rad/s; `None` keeps the clip as it is.
     pub max_joint_speed: Option<f64>,
     /// Balance control of the COM by the stance legs ([`crate::balance`]); `None` (the
-    /// default) leaves it off.
+    /// default) leaves it off. Meant for full mode: in upper-body mode the legs are kinematic
+    /// (and their feet, exactly on the ground plane, make no contact), so it does nothing.
     pub balance: Option<BalanceParams>,
 }
 
