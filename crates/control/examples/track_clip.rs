@@ -8,7 +8,9 @@
 use control::track::{TrackOptions, TrackRun};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = std::env::args().nth(1).unwrap_or_else(|| "assets/idle.bvh".into());
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "assets/idle.bvh".into());
     // Any BVH, ASF/AMC (its .asf beside it) or glTF file.
     let clip = mocap::load_any(std::path::Path::new(&path), None)?.animation;
 
@@ -35,6 +37,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let m = run.metrics();
-    println!("upper-body joint RMS {:.2}°, fell: {}", m.upper_joint_rms_deg, m.fell);
+    println!(
+        "upper-body joint RMS {:.2}°, fell: {}",
+        m.upper_joint_rms_deg, m.fell
+    );
     Ok(())
 }

@@ -181,7 +181,8 @@ mod tests {
                 let axis = DVec3::new((j as f64).sin(), 1.0, (j as f64 * 0.7).cos()).normalize();
                 c.rotations[f * s.len() + j] = DQuat::from_axis_angle(axis, a);
             }
-            c.translations[f * s.len()] = DVec3::new(0.3 * t, 0.95 + 0.02 * (3.0 * t).sin(), 0.1 * t * t);
+            c.translations[f * s.len()] =
+                DVec3::new(0.3 * t, 0.95 + 0.02 * (3.0 * t).sin(), 0.1 * t * t);
         }
         c
     }
@@ -193,7 +194,11 @@ mod tests {
         let curve = MotionCurve::fit(&moving_clip(&s), &CurveOptions::default()).expect("fits");
         let mut r = Reference::new(curve);
         let n = ch.body_count();
-        let (mut at, mut lo, mut hi) = (BodyTargets::new(n), BodyTargets::new(n), BodyTargets::new(n));
+        let (mut at, mut lo, mut hi) = (
+            BodyTargets::new(n),
+            BodyTargets::new(n),
+            BodyTargets::new(n),
+        );
         let h = 1e-5;
         for &t in &[0.31, 0.77, 1.42] {
             r.sample(&ch, t, &mut at);
@@ -201,19 +206,39 @@ mod tests {
             r.sample(&ch, t + h, &mut hi);
             for b in 1..n {
                 // Ball joints: R(t+h) ≈ R(t-h)·exp(2h ω_body).
-                let d = (lo.pose.rotations[b].inverse() * hi.pose.rotations[b]).to_scaled_axis() / (2.0 * h);
-                assert!((d - at.angular_velocity[b]).length() < 1e-5, "body {b}: {d} vs {}", at.angular_velocity[b]);
+                let d = (lo.pose.rotations[b].inverse() * hi.pose.rotations[b]).to_scaled_axis()
+                    / (2.0 * h);
+                assert!(
+                    (d - at.angular_velocity[b]).length() < 1e-5,
+                    "body {b}: {d} vs {}",
+                    at.angular_velocity[b]
+                );
                 let dd = (hi.angular_velocity[b] - lo.angular_velocity[b]) / (2.0 * h);
-                assert!((dd - at.angular_acceleration[b]).length() < 1e-3 * (1.0 + dd.length()), "body {b}");
+                assert!(
+                    (dd - at.angular_acceleration[b]).length() < 1e-3 * (1.0 + dd.length()),
+                    "body {b}"
+                );
             }
             // Root: world rotation and body-axis velocities.
             let r0 = at.pose.root_rotation;
-            let w = (lo.pose.root_rotation.inverse() * hi.pose.root_rotation).to_scaled_axis() / (2.0 * h);
-            assert!((w - at.angular_velocity[0]).length() < 1e-5, "root ω {w} vs {}", at.angular_velocity[0]);
+            let w = (lo.pose.root_rotation.inverse() * hi.pose.root_rotation).to_scaled_axis()
+                / (2.0 * h);
+            assert!(
+                (w - at.angular_velocity[0]).length() < 1e-5,
+                "root ω {w} vs {}",
+                at.angular_velocity[0]
+            );
             let v = r0.inverse() * (hi.pose.root_position - lo.pose.root_position) / (2.0 * h);
-            assert!((v - at.root_linear_velocity).length() < 1e-6, "root v {v} vs {}", at.root_linear_velocity);
+            assert!(
+                (v - at.root_linear_velocity).length() < 1e-6,
+                "root v {v} vs {}",
+                at.root_linear_velocity
+            );
             let a = (hi.root_linear_velocity - lo.root_linear_velocity) / (2.0 * h);
-            assert!((a - at.root_linear_acceleration).length() < 1e-3 * (1.0 + a.length()), "root a");
+            assert!(
+                (a - at.root_linear_acceleration).length() < 1e-3 * (1.0 + a.length()),
+                "root a"
+            );
         }
         let _ = model;
     }

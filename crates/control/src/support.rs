@@ -355,13 +355,27 @@ mod tests {
     fn fraction_inside_stops_a_step_at_the_margin_from_the_edge() {
         let square = hull_of(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
         let from = DVec2::new(0.5, 0.5);
-        assert_eq!(fraction_inside(&square, from, DVec2::new(0.2, 0.1), 0.0), 1.0);
+        assert_eq!(
+            fraction_inside(&square, from, DVec2::new(0.2, 0.1), 0.0),
+            1.0
+        );
         assert!((fraction_inside(&square, from, DVec2::new(1.0, 0.0), 0.0) - 0.5).abs() < EPS);
         assert!((fraction_inside(&square, from, DVec2::new(1.0, 0.0), 0.1) - 0.4).abs() < EPS);
         assert!((fraction_inside(&square, from, DVec2::new(-2.0, 2.0), 0.0) - 0.25).abs() < EPS);
-        assert_eq!(fraction_inside(&square, DVec2::new(2.0, 0.5), DVec2::X, 0.0), 0.0);
-        assert_eq!(fraction_inside(&square[..2], from, DVec2::X, 0.0), 0.0, "no area");
-        assert_eq!(fraction_inside(&square[..2], from, DVec2::ZERO, 0.0), 1.0, "no step");
+        assert_eq!(
+            fraction_inside(&square, DVec2::new(2.0, 0.5), DVec2::X, 0.0),
+            0.0
+        );
+        assert_eq!(
+            fraction_inside(&square[..2], from, DVec2::X, 0.0),
+            0.0,
+            "no area"
+        );
+        assert_eq!(
+            fraction_inside(&square[..2], from, DVec2::ZERO, 0.0),
+            1.0,
+            "no step"
+        );
     }
 
     #[test]
@@ -408,7 +422,10 @@ mod tests {
             let hull = support.foot_hull(side);
             let cop = ground_point(support.foot_cop[side]);
             assert!(hull.len() >= 3, "foot {side}: {hull:?}");
-            assert!(signed_distance(hull, cop) > 0.0, "foot {side}: {cop} in {hull:?}");
+            assert!(
+                signed_distance(hull, cop) > 0.0,
+                "foot {side}: {cop} in {hull:?}"
+            );
             assert!(signed_distance(support.hull(), cop) > 0.0);
         }
         // The feet carry the body's weight (70 kg), give or take the sway.

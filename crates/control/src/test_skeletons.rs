@@ -11,7 +11,10 @@ pub fn from_rows(rows: &[(&str, &str, [f64; 3])], translated: usize) -> Skeleton
         let parent = joints.iter().position(|j| j.name == parent);
         let mut channels = vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
         if i < translated {
-            channels.splice(0..0, [Channel::Xposition, Channel::Yposition, Channel::Zposition]);
+            channels.splice(
+                0..0,
+                [Channel::Xposition, Channel::Yposition, Channel::Zposition],
+            );
         }
         joints.push(Joint {
             name: name.into(),
@@ -21,7 +24,10 @@ pub fn from_rows(rows: &[(&str, &str, [f64; 3])], translated: usize) -> Skeleton
             end_site: None,
         });
     }
-    Skeleton { joints, source_unit_m: 1.0 }
+    Skeleton {
+        joints,
+        source_unit_m: 1.0,
+    }
 }
 
 /// Sets the end site of the joint called `name`.

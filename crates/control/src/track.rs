@@ -472,8 +472,11 @@ impl TrackRun {
         rotations.extend_from_slice(&pose.rotations);
         translations.clear();
         translations.extend_from_slice(&pose.translations);
-        self.character
-            .read_q(self.world.model(), &self.world.state().q, &mut self.sim_pose);
+        self.character.read_q(
+            self.world.model(),
+            &self.world.state().q,
+            &mut self.sim_pose,
+        );
         self.character
             .map
             .to_mocap(&self.sim_pose, rotations, translations);
@@ -568,7 +571,8 @@ mod tests {
         let mut clip = Clip::rest(&s, 120, 1.0 / 60.0);
         let knee = s.find("LeftLeg").expect("knee");
         for f in 0..120 {
-            clip.rotations[f * s.len() + knee] = glam::DQuat::from_rotation_x(0.5 * (f as f64 / 20.0).sin());
+            clip.rotations[f * s.len() + knee] =
+                glam::DQuat::from_rotation_x(0.5 * (f as f64 / 20.0).sin());
         }
         let mut run = TrackRun::new(&s, &clip, TrackOptions::default()).expect("builds");
         for _ in 0..1000 {
@@ -579,6 +583,9 @@ mod tests {
         assert!(m.root_rms_m < 1e-6, "the root follows the mocap: {m:?}");
         assert!(m.upper_joint_rms_deg < 3.0, "{m:?}");
         let shin = run.character.plan.body_of_joint[knee];
-        assert!(!run.dynamic[shin] && run.dynamic[run.character.body_with_part(Part::Head).expect("head")]);
+        assert!(
+            !run.dynamic[shin]
+                && run.dynamic[run.character.body_with_part(Part::Head).expect("head")]
+        );
     }
 }
