@@ -19,6 +19,9 @@ pub struct TrackArgs {
     /// Which joints the physics drives.
     #[arg(long, value_enum, default_value = "upper-body")]
     pub mode: ModeArg,
+    /// Balance control of the centre of mass over the feet (a virtual force on the stance legs).
+    #[arg(long, value_enum, default_value = "none")]
+    pub balance: BalanceArg,
     /// Simulated seconds (default: the clip's duration).
     #[arg(long)]
     pub seconds: Option<f64>,
@@ -53,6 +56,15 @@ pub enum ModeArg {
     UpperBody,
     /// Everything is simulated.
     Full,
+}
+
+/// `--balance` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum BalanceArg {
+    /// The virtual-actuator balance controller with its default gains.
+    Virtual,
+    /// No balance control.
+    None,
 }
 
 /// Runs `puppetry track`.
@@ -102,6 +114,9 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         tracking,
         ..TrackOptions::default()
     };
+    if let BalanceArg::Virtual = args.balance {
+        options.balance = Some(control::balance::BalanceParams::default());
+    }
     if let Some(parts) = &args.parts {
         let text = std::fs::read_to_string(parts)
             .with_context(|| format!("{}: cannot read the part labels", parts.display()))?;

@@ -347,3 +347,26 @@ fn track_bad_input_is_one_line_and_exit_2() {
     assert_eq!(std::fs::read(&copy).unwrap_or_default(), before);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn track_full_with_virtual_balance_keeps_the_idle_character_up() {
+    let run = |balance: &str| {
+        let o = puppetry(&[
+            os("track"),
+            idle_clip().as_os_str(),
+            os("--mode"),
+            os("full"),
+            os("--balance"),
+            os(balance),
+            os("--seconds"),
+            os("4"),
+            os("--json"),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        v["fell"].as_bool().unwrap_or(true)
+    };
+    assert!(run("none"), "without balance the full-body character falls");
+    assert!(!run("virtual"), "with balance it stands");
+}
