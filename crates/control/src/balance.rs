@@ -75,9 +75,30 @@ impl Default for BalanceParams {
 /// `m (ω² e + 2ζω ė)`, capped at `params.max_force_n`, for the mass `m` (kg) and the COM error
 /// `e = c̄ − c` (m) and its rate `ė` (m/s).
 pub fn com_force(params: &BalanceParams, mass: f64, error: DVec3, error_rate: DVec3) -> DVec3 {
-    let w = std::f64::consts::TAU * params.frequency_hz;
-    let f = mass * (w * w * error + 2.0 * params.damping_ratio * w * error_rate);
-    DVec3::new(f.x, 0.0, f.z).clamp_length_max(params.max_force_n.max(0.0))
+    com_pd(
+        params.frequency_hz,
+        params.damping_ratio,
+        mass,
+        error,
+        error_rate,
+    )
+    .clamp_length_max(params.max_force_n.max(0.0))
+}
+
+/// The uncapped horizontal COM PD force, N: the horizontal components of
+/// `m (ω² e + 2ζω ė)` with `ω = 2π frequency_hz` (Hz), ζ = `damping_ratio`, the mass `m` (kg),
+/// the COM error `e` (m) and its rate `ė` (m/s). Shared by [`com_force`] and the hand of God
+/// ([`crate::hand_of_god`]).
+pub fn com_pd(
+    frequency_hz: f64,
+    damping_ratio: f64,
+    mass: f64,
+    error: DVec3,
+    error_rate: DVec3,
+) -> DVec3 {
+    let w = std::f64::consts::TAU * frequency_hz;
+    let f = mass * (w * w * error + 2.0 * damping_ratio * w * error_rate);
+    DVec3::new(f.x, 0.0, f.z)
 }
 
 /// The balance term's state and scratch space (sized once; [`Balance::apply`] allocates

@@ -62,6 +62,8 @@ pub mod balance;
 pub mod body_plan;
 pub mod character;
 pub mod com_target;
+pub mod glue;
+pub mod hand_of_god;
 pub mod joint_map;
 pub mod reference;
 pub mod support;

@@ -8,6 +8,8 @@ use sim_core::World;
 use crate::anatomy::{Group, Part};
 use crate::balance::{Balance, BalanceParams};
 use crate::character::{Character, CharacterError, CharacterParams, lowest_y};
+use crate::glue::{FootGlue, GlueParams};
+use crate::hand_of_god::{HandOfGod, HandOfGodParams};
 use crate::joint_map::BodyPose;
 use crate::reference::{BodyTargets, Reference};
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
@@ -52,6 +54,12 @@ pub struct TrackOptions {
     /// default) leaves it off. Meant for full mode: in upper-body mode the legs are kinematic
     /// (and their feet, exactly on the ground plane, make no contact), so it does nothing.
     pub balance: Option<BalanceParams>,
+    /// The hand of God assist ([`crate::hand_of_god`]), an external force holding the COM
+    /// over its target; `None` (the default) leaves it off.
+    pub hand_of_god: Option<HandOfGodParams>,
+    /// The foot glue assist ([`crate::glue`]), holding stance feet where they landed; `None`
+    /// (the default) leaves it off.
+    pub glue: Option<GlueParams>,
 }
 
 impl Default for TrackOptions {
@@ -67,6 +75,8 @@ impl Default for TrackOptions {
             smoothing: CurveOptions::default(),
             max_joint_speed: Some(mocap::repair::MAX_JOINT_SPEED_RAD_S),
             balance: None,
+            hand_of_god: None,
+            glue: None,
         }
     }
 }
@@ -118,6 +128,13 @@ pub struct TrackMetrics {
     pub non_finite: bool,
     /// Steps taken.
     pub steps: u64,
+    /// Mean over steps of the total assist force magnitude (hand of God plus each glued
+    /// foot), N; 0 without assists.
+    pub assist_mean_n: f64,
+    /// Largest total assist force magnitude of one step, N.
+    pub assist_max_n: f64,
+    /// The character's weight `m |g|`, N (to compare the assist forces with).
+    pub body_weight_n: f64,
 }
 
 /// A character tracking a clip in its own world (ground plane at y = 0).
@@ -137,6 +154,12 @@ pub struct TrackRun {
     /// The balance term's state, present when [`TrackOptions::balance`] was set at
     /// construction (it runs while `options.balance` is `Some`).
     pub balance: Option<Balance>,
+    /// The hand of God's state, present when [`TrackOptions::hand_of_god`] was set at
+    /// construction (it runs while `options.hand_of_god` is `Some`).
+    pub hand_of_god: Option<HandOfGod>,
+    /// The foot glue's state, present when [`TrackOptions::glue`] was set at construction
+    /// (it runs while `options.glue` is `Some`).
+    pub glue: Option<FootGlue>,
     targets: BodyTargets,
     tracker: Tracker,
     ghost: World,
@@ -163,6 +186,8 @@ struct Accumulators {
     non_finite: bool,
     low_since: Option<f64>,
     fall_time: Option<f64>,
+    assist_sum: f64,
+    assist_max: f64,
 }
 
 fn is_upper(part: Part) -> bool {
@@ -196,6 +221,9 @@ impl TrackRun {
         // Ground the reference: the lowest foot point over the whole clip goes to y = 0 (so a
         // clip that leaves the ground keeps its flight).
         let mut lowest = f64::INFINITY;
+        // Each foot's own lowest point, for the glue's release height.
+        let feet = crate::support::foot_bodies(&character).map(|f| f.map(|b| character.body_id(b)));
+        let mut foot_floor = [f64::INFINITY; 2];
         for f in 0..clip.num_frames() {
             character.set_frame(
                 &mut ghost,
@@ -203,8 +231,20 @@ impl TrackRun {
                 clip.frame_translations(f),
             );
             lowest = lowest.min(foot_lowest(&character, &ghost));
+            for (floor, foot) in foot_floor.iter_mut().zip(feet) {
+                if let Some(foot) = foot {
+                    *floor = floor.min(body_lowest(&ghost, foot));
+                }
+            }
         }
         let ground_offset = if lowest.is_finite() { -lowest } else { 0.0 };
+        let foot_floor = foot_floor.map(|h| {
+            if h.is_finite() {
+                h + ground_offset
+            } else {
+                0.0
+            }
+        });
         let mut grounded = clip.clone();
         let repairs = match options.max_joint_speed {
             Some(max) => mocap::repair::limit_rotation_speed(&mut grounded, max),
@@ -238,6 +278,10 @@ impl TrackRun {
             .collect();
         let tracker = Tracker::new(&world);
         let balance = options.balance.map(|_| Balance::new(&world, &character));
+        let hand_of_god = options.hand_of_god.map(|_| HandOfGod::default());
+        let glue = options
+            .glue
+            .map(|_| FootGlue::new(&world, &character, foot_floor));
         let nv = world.model().nv();
         let slices = (0..n)
             .map(|b| {
@@ -253,6 +297,8 @@ impl TrackRun {
         Ok(TrackRun {
             tracker,
             balance,
+            hand_of_god,
+            glue,
             ghost,
             qacc: vec![0.0; nv],
             ref_q: q,
@@ -353,6 +399,17 @@ impl TrackRun {
         if let (Some(balance), Some(params)) = (&mut self.balance, &self.options.balance) {
             balance.apply(&mut self.world, &self.ghost, &self.character, params, dt);
         }
+        let mut assist = 0.0;
+        if let (Some(hog), Some(params)) = (&mut self.hand_of_god, &self.options.hand_of_god) {
+            hog.apply(&mut self.world, &self.ghost, &self.character, params, dt);
+            assist += hog.force.length();
+        }
+        if let (Some(glue), Some(params)) = (&mut self.glue, &self.options.glue) {
+            glue.apply(&mut self.world, &self.ghost, params);
+            assist += glue.force_magnitude();
+        }
+        self.acc.assist_sum += assist;
+        self.acc.assist_max = self.acc.assist_max.max(assist);
         self.world.step(dt);
     }
 
@@ -461,6 +518,13 @@ impl TrackRun {
             max_body_speed: a.max_speed,
             non_finite: a.non_finite,
             steps: a.steps,
+            assist_mean_n: if a.steps == 0 {
+                0.0
+            } else {
+                a.assist_sum / a.steps as f64
+            },
+            assist_max_n: a.assist_max,
+            body_weight_n: self.world.model().total_mass() * self.world.model().gravity.length(),
         }
     }
 
@@ -489,7 +553,7 @@ const FALL_WINDOW_S: f64 = 0.25;
 const REFERENCE_CLEARANCE_M: f64 = 0.05;
 
 /// Lowest point of the shapes of one body, m.
-fn body_lowest(world: &World, body: sim_core::BodyId) -> f64 {
+pub(crate) fn body_lowest(world: &World, body: sim_core::BodyId) -> f64 {
     world
         .model()
         .shapes()
@@ -586,6 +650,42 @@ mod tests {
         assert!(
             !run.dynamic[shin]
                 && run.dynamic[run.character.body_with_part(Part::Head).expect("head")]
+        );
+    }
+
+    #[test]
+    fn idle_in_full_mode_stands_for_5_s_on_both_assists_with_a_small_mean_force() {
+        let full = TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        };
+        let run_for = |options: TrackOptions| {
+            let mut run = crate::test_skeletons::idle_run(options);
+            run.run_for(Some(5.0), |_| {});
+            let m = run.metrics();
+            let cut = run.hand_of_god.as_ref().is_some_and(|h| h.cut_off);
+            eprintln!(
+                "fell {:?}; assist mean {:.1} N, max {:.1} N; weight {:.1} N; joint RMS {:.2}°; \
+                 hand of God cut off {cut}",
+                m.fall_time_s, m.assist_mean_n, m.assist_max_n, m.body_weight_n, m.joint_rms_deg
+            );
+            m
+        };
+        let bare = run_for(full.clone());
+        assert!(bare.fell, "without help the idle character falls: {bare:?}");
+        assert_eq!((bare.assist_mean_n, bare.assist_max_n), (0.0, 0.0));
+        let m = run_for(TrackOptions {
+            hand_of_god: Some(HandOfGodParams::default()),
+            glue: Some(GlueParams::default()),
+            ..full
+        });
+        assert!(!m.fell && !m.non_finite, "{m:?}");
+        assert!((m.sim_seconds - 5.0).abs() < 1e-6);
+        assert!(m.body_weight_n > 300.0, "{m:?}");
+        assert!(m.assist_mean_n > 0.0, "the assists did something: {m:?}");
+        assert!(
+            m.assist_mean_n < 0.1 * m.body_weight_n,
+            "mean assist below 10 % of the body weight: {m:?}"
         );
     }
 }

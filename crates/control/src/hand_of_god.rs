@@ -1,0 +1,279 @@
+//! Hand of God: an external force on the pelvis that holds the centre of mass over its target,
+//! the training-wheels assist of physics-based character animation (e.g. Yin, Loken and van de
+//! Panne 2007, SIMBICON, and Peng et al. 2018, DeepMimic, which use such assists while a
+//! controller is developed).
+//!
+//! The force is the balance term's COM PD ([`crate::balance::com_pd`]) on the horizontal error
+//! to the desired COM ([`crate::com_target`]), `F = m (ω² e + 2ζω ė)`, applied at the COM point
+//! on the pelvis so that it makes no moment about the whole-body COM. It fades by itself as the
+//! error shrinks (it is the PD), is capped at `cap_n`, and is cut off for good when the force
+//! the PD asks for exceeds `cutoff_n`: the assist will not drag a character that has clearly
+//! lost its balance, and the character may fall.
+//!
+//! An optional upright torque, `τ = k θ â − b ω` capped at `upright_cap_nm` (θ â the rotation
+//! vector from the pelvis to the reference pelvis orientation, ω the pelvis angular velocity,
+//! both world frame), keeps the trunk from toppling.
+
+use glam::{DQuat, DVec3};
+use sim_core::World;
+
+use crate::Character;
+use crate::balance::com_pd;
+use crate::com_target::ComTarget;
+
+/// Parameters of the hand of God.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HandOfGodParams {
+    /// Natural frequency of the COM servo, Hz.
+    pub frequency_hz: f64,
+    /// Damping ratio of the COM servo (1 = critical).
+    pub damping_ratio: f64,
+    /// Largest force applied, N.
+    pub cap_n: f64,
+    /// When the PD asks for more than this, the assist is cut off for the rest of the run, N.
+    pub cutoff_n: f64,
+    /// Whether the upright torque on the pelvis is applied.
+    pub upright: bool,
+    /// Stiffness of the upright torque, N·m/rad.
+    pub upright_stiffness_nm_per_rad: f64,
+    /// Damping of the upright torque, N·m·s/rad.
+    pub upright_damping_nms_per_rad: f64,
+    /// Largest upright torque, N·m.
+    pub upright_cap_nm: f64,
+}
+
+impl Default for HandOfGodParams {
+    /// For a 70 kg character: 1.5 Hz critically damped (as the balance term), so 200 N (about
+    /// 30 % of the body weight) is reached at a 3 cm COM error; cut off beyond 1000 N (a 16 cm
+    /// error, or a COM falling at 0.75 m/s). No upright torque; when switched on, 300 N·m/rad
+    /// with 30 N·m·s/rad, capped at 100 N·m.
+    fn default() -> HandOfGodParams {
+        HandOfGodParams {
+            frequency_hz: 1.5,
+            damping_ratio: 1.0,
+            cap_n: 200.0,
+            cutoff_n: 1000.0,
+            upright: false,
+            upright_stiffness_nm_per_rad: 300.0,
+            upright_damping_nms_per_rad: 30.0,
+            upright_cap_nm: 100.0,
+        }
+    }
+}
+
+/// The assist force for the mass `mass` (kg), COM error `error` (m) and its rate `error_rate`
+/// (m/s), N (horizontal, capped at `params.cap_n`), and whether the PD asked for more than
+/// `params.cutoff_n` (then the force is zero).
+pub fn assist_force(
+    params: &HandOfGodParams,
+    mass: f64,
+    error: DVec3,
+    error_rate: DVec3,
+) -> (DVec3, bool) {
+    let f = com_pd(
+        params.frequency_hz,
+        params.damping_ratio,
+        mass,
+        error,
+        error_rate,
+    );
+    // A NaN force fails the comparison and cuts the assist off too.
+    let within = f.length() <= params.cutoff_n;
+    if within {
+        (f.clamp_length_max(params.cap_n.max(0.0)), false)
+    } else {
+        (DVec3::ZERO, true)
+    }
+}
+
+/// The upright torque (N·m, world frame) turning the orientation `world_from_pelvis` toward
+/// `world_from_reference` with the pelvis angular velocity `omega` (rad/s, world frame), capped
+/// at `params.upright_cap_nm`.
+pub fn upright_torque(
+    params: &HandOfGodParams,
+    world_from_pelvis: DQuat,
+    world_from_reference: DQuat,
+    omega: DVec3,
+) -> DVec3 {
+    let mut delta = world_from_reference * world_from_pelvis.inverse();
+    // The short way round.
+    if delta.w < 0.0 {
+        delta = -delta;
+    }
+    let rotation = delta.to_scaled_axis();
+    let t =
+        params.upright_stiffness_nm_per_rad * rotation - params.upright_damping_nms_per_rad * omega;
+    t.clamp_length_max(params.upright_cap_nm.max(0.0))
+}
+
+/// The hand of God's state across steps.
+#[derive(Clone, Debug, Default)]
+pub struct HandOfGod {
+    /// Force applied on the pelvis in the last step, world frame, N.
+    pub force: DVec3,
+    /// Upright torque applied on the pelvis in the last step, world frame, N·m.
+    pub torque: DVec3,
+    /// Whether the assist has been cut off (it stays off for the rest of the run).
+    pub cut_off: bool,
+    previous_desired: Option<DVec3>,
+}
+
+impl HandOfGod {
+    /// Applies this step's force (and upright torque) on `character`'s pelvis in `world`,
+    /// toward the desired COM computed from `reference` (a world posed at the reference). `dt`
+    /// is the step, s.
+    pub fn apply(
+        &mut self,
+        world: &mut World,
+        reference: &World,
+        character: &Character,
+        params: &HandOfGodParams,
+        dt: f64,
+    ) {
+        self.force = DVec3::ZERO;
+        self.torque = DVec3::ZERO;
+        if self.cut_off {
+            return;
+        }
+        let desired = ComTarget::compute(reference, world, character).desired;
+        let desired_rate = match self.previous_desired {
+            Some(p) if dt > 0.0 => (desired - p) / dt,
+            _ => DVec3::ZERO,
+        };
+        self.previous_desired = Some(desired);
+        let com = world.com();
+        let (force, cut) = assist_force(
+            params,
+            world.model().total_mass(),
+            desired - com,
+            desired_rate - world.com_velocity(),
+        );
+        if cut {
+            self.cut_off = true;
+            return;
+        }
+        let pelvis = character.body_id(0);
+        // Finite by construction (a non-finite error cuts the assist off above).
+        let ok = world.apply_force(pelvis, com, force);
+        debug_assert!(ok.is_ok());
+        self.force = force;
+        if params.upright {
+            let sim = world.world_from_body(pelvis).rotation;
+            let omega = sim * world.body_velocity(pelvis).angular;
+            let target = reference.world_from_body(pelvis).rotation;
+            let torque = upright_torque(params, sim, target, omega);
+            if world.apply_torque(pelvis, torque).is_ok() {
+                self.torque = torque;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_skeletons::idle_run;
+    use crate::track::{Mode, TrackOptions};
+
+    #[test]
+    fn the_force_is_the_horizontal_pd_capped_and_cut_off_beyond_the_cutoff() {
+        let p = HandOfGodParams::default();
+        let w = std::f64::consts::TAU * p.frequency_hz;
+        // 1 cm in x, and a vertical error that must be ignored.
+        let (f, cut) = assist_force(&p, 70.0, DVec3::new(0.01, 0.5, 0.0), DVec3::ZERO);
+        assert!(!cut);
+        assert!(
+            (f - DVec3::new(70.0 * w * w * 0.01, 0.0, 0.0)).length() < 1e-9,
+            "{f}"
+        );
+        // Damping on the rate.
+        let (f, _) = assist_force(&p, 70.0, DVec3::ZERO, DVec3::new(0.0, 0.0, -0.1));
+        assert!(
+            (f - DVec3::new(0.0, 0.0, -70.0 * 2.0 * w * 0.1)).length() < 1e-9,
+            "{f}"
+        );
+        // 5 cm asks for ~311 N: capped at 200 N, same direction.
+        let (f, cut) = assist_force(&p, 70.0, DVec3::new(0.0, 0.0, 0.05), DVec3::ZERO);
+        assert!(
+            !cut && (f.length() - p.cap_n).abs() < 1e-9 && f.z > 0.0,
+            "{f}"
+        );
+        // 20 cm asks for ~1243 N > 1000 N: cut off.
+        let (f, cut) = assist_force(&p, 70.0, DVec3::new(0.2, 0.0, 0.0), DVec3::ZERO);
+        assert!(cut && f == DVec3::ZERO, "{f}");
+        // A non-finite error cuts it off too.
+        let (_, cut) = assist_force(&p, 70.0, DVec3::NAN, DVec3::ZERO);
+        assert!(cut);
+    }
+
+    #[test]
+    fn the_upright_torque_turns_toward_the_reference_damps_and_is_capped() {
+        let p = HandOfGodParams::default();
+        let small = upright_torque(
+            &p,
+            DQuat::IDENTITY,
+            DQuat::from_rotation_z(0.1),
+            DVec3::ZERO,
+        );
+        assert!(
+            (small - DVec3::new(0.0, 0.0, 0.1 * p.upright_stiffness_nm_per_rad)).length() < 1e-9,
+            "{small}"
+        );
+        let damped = upright_torque(&p, DQuat::IDENTITY, DQuat::IDENTITY, DVec3::X);
+        assert!((damped + p.upright_damping_nms_per_rad * DVec3::X).length() < 1e-9);
+        let big = upright_torque(
+            &p,
+            DQuat::IDENTITY,
+            DQuat::from_rotation_x(1.5),
+            DVec3::ZERO,
+        );
+        assert!(
+            (big.length() - p.upright_cap_nm).abs() < 1e-9 && big.x > 0.0,
+            "{big}"
+        );
+        // The quaternion's sign does not matter.
+        let neg = upright_torque(
+            &p,
+            -DQuat::IDENTITY,
+            DQuat::from_rotation_z(0.1),
+            DVec3::ZERO,
+        );
+        assert!((neg - small).length() < 1e-9, "{neg}");
+    }
+
+    #[test]
+    fn a_tiny_cutoff_removes_the_force_for_the_rest_of_the_run() {
+        let mut run = idle_run(TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        });
+        let params = HandOfGodParams {
+            cutoff_n: 1e-9,
+            ..HandOfGodParams::default()
+        };
+        let mut hog = HandOfGod::default();
+        for _ in 0..20 {
+            run.step();
+            let ghost = run.ghost().clone();
+            hog.apply(
+                &mut run.world,
+                &ghost,
+                &run.character,
+                &params,
+                run.options.dt,
+            );
+            if hog.cut_off {
+                break;
+            }
+        }
+        assert!(hog.cut_off && hog.force == DVec3::ZERO);
+        hog.apply(
+            &mut run.world.clone(),
+            run.ghost(),
+            &run.character,
+            &HandOfGodParams::default(),
+            1e-3,
+        );
+        assert!(hog.cut_off && hog.force == DVec3::ZERO, "stays off");
+    }
+}
