@@ -22,6 +22,13 @@ pub struct TrackArgs {
     /// Balance control of the centre of mass over the feet (a virtual force on the stance legs).
     #[arg(long, value_enum, default_value = "none")]
     pub balance: BalanceArg,
+    /// Assists for a character that cannot stand yet: an external force holding the COM over
+    /// its target (hand of God), stance feet held where they landed (glue), or both.
+    #[arg(long, value_enum)]
+    pub assist: Option<AssistArg>,
+    /// Largest hand-of-God force, N (default 200).
+    #[arg(long)]
+    pub hog_cap: Option<f64>,
     /// Simulated seconds (default: the clip's duration).
     #[arg(long)]
     pub seconds: Option<f64>,
@@ -65,6 +72,19 @@ pub enum BalanceArg {
     Virtual,
     /// No balance control.
     None,
+}
+
+/// `--assist` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AssistArg {
+    /// No assist.
+    None,
+    /// An external force on the pelvis toward the desired centre of mass.
+    HandOfGod,
+    /// Stance feet glued to the ground where they landed.
+    Glue,
+    /// Hand of God and glue.
+    Both,
 }
 
 /// Runs `puppetry track`.
@@ -116,6 +136,20 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     };
     if let BalanceArg::Virtual = args.balance {
         options.balance = Some(control::balance::BalanceParams::default());
+    }
+    let assist = args.assist.unwrap_or(AssistArg::None);
+    let mut hog = control::hand_of_god::HandOfGodParams::default();
+    if let Some(cap) = args.hog_cap {
+        if !(cap >= 0.0 && cap.is_finite()) {
+            bail!("--hog-cap must be a non-negative number of newtons, got {cap}");
+        }
+        hog.cap_n = cap;
+    }
+    if matches!(assist, AssistArg::HandOfGod | AssistArg::Both) {
+        options.hand_of_god = Some(hog);
+    }
+    if matches!(assist, AssistArg::Glue | AssistArg::Both) {
+        options.glue = Some(control::glue::GlueParams::default());
     }
     if let Some(parts) = &args.parts {
         let text = std::fs::read_to_string(parts)
@@ -187,7 +221,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     }
 
     let model = run.world.model();
-    let report = serde_json::json!({
+    let mut report = serde_json::json!({
         "clip": args.clip.display().to_string(),
         "mode": mode.name(),
         "sim_seconds": m.sim_seconds,
@@ -202,6 +236,14 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         "root_rms_m": m.root_rms_m,
         "steps_per_s": steps_per_s,
     });
+    // The assist figures only when assists or balance were asked for, so the default output
+    // keeps its documented keys.
+    let assisted = args.assist.is_some() || matches!(args.balance, BalanceArg::Virtual);
+    if assisted && let Some(obj) = report.as_object_mut() {
+        obj.insert("assist_mean_n".into(), m.assist_mean_n.into());
+        obj.insert("assist_max_n".into(), m.assist_max_n.into());
+        obj.insert("body_weight_n".into(), m.body_weight_n.into());
+    }
     if args.json {
         println!("{report}");
     } else {
@@ -225,6 +267,12 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             m.root_rms_m,
             steps_per_s
         );
+        if assisted {
+            println!(
+                "assist: mean {:.1} N, max {:.1} N (body weight {:.1} N)",
+                m.assist_mean_n, m.assist_max_n, m.body_weight_n
+            );
+        }
     }
     if m.non_finite {
         bail!("the simulation became unstable (NaN); try --stable-pd or a smaller --dt");

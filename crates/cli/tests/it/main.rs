@@ -370,3 +370,41 @@ fn track_full_with_virtual_balance_keeps_the_idle_character_up() {
     assert!(run("none"), "without balance the full-body character falls");
     assert!(!run("virtual"), "with balance it stands");
 }
+
+#[test]
+fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
+    let o = puppetry(&[
+        os("track"),
+        idle_clip().as_os_str(),
+        os("--mode"),
+        os("full"),
+        os("--balance"),
+        os("none"),
+        os("--assist"),
+        os("both"),
+        os("--seconds"),
+        os("2"),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let v: serde_json::Value =
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    assert_eq!(v["fell"], false, "{v}");
+    let mean = v["assist_mean_n"].as_f64().unwrap_or(-1.0);
+    let max = v["assist_max_n"].as_f64().unwrap_or(-1.0);
+    let weight = v["body_weight_n"].as_f64().unwrap_or(-1.0);
+    assert!(weight > 300.0, "{v}");
+    assert!(mean > 0.0 && mean < 0.1 * weight && max >= mean, "{v}");
+
+    // A bad cap is refused.
+    let o = puppetry(&[
+        os("track"),
+        idle_clip().as_os_str(),
+        os("--assist"),
+        os("hand-of-god"),
+        os("--hog-cap=-5"),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--hog-cap"), "{}", stderr(&o));
+}
