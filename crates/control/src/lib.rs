@@ -53,6 +53,12 @@
 //! support polygon and stance of the feet ([`support`]), a desired centre of mass taken from
 //! the mocap and normalised between the feet ([`com_target`]), and a PD on the COM realised as
 //! stance-leg torques `τ = −Jᵀ F`.
+//!
+//! # Assists
+//!
+//! [`track::TrackOptions::hand_of_god`] pushes the pelvis toward the desired COM from outside
+//! ([`hand_of_god`]) and [`track::TrackOptions::glue`] holds stance feet where they landed
+//! ([`glue`]); both are off by default and their forces are reported in the metrics.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
