@@ -189,4 +189,36 @@ mod tests {
         glue.apply(&mut run.world, &ghost, &params);
         assert!(glue.anchor[0].is_none());
     }
+
+    #[test]
+    fn a_com_outside_the_support_polygon_or_a_tiny_cap_glues_nothing() {
+        let mut run = idle_run(TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        });
+        // A negative margin asks for the COM a metre inside the polygon: it is always "out".
+        let out = GlueParams {
+            com_margin_m: -1.0,
+            ..GlueParams::default()
+        };
+        let weak = GlueParams {
+            cap_n: 0.0,
+            ..GlueParams::default()
+        };
+        let mut a = FootGlue::new(&run.world, &run.character, [0.0; 2]);
+        let mut b = a.clone();
+        for _ in 0..50 {
+            run.step();
+            let ghost = run.ghost().clone();
+            a.apply(&mut run.world.clone(), &ghost, &out);
+            b.apply(&mut run.world.clone(), &ghost, &weak);
+            assert!(a.anchor.iter().all(Option::is_none) && a.force_magnitude() == 0.0);
+            // Glued at touchdown, then let go in the same step: the force is over the cap.
+            assert!(b.anchor.iter().all(Option::is_none) && b.force_magnitude() == 0.0);
+        }
+        assert!(
+            a.support.stance.iter().all(|&s| s),
+            "the feet were in stance"
+        );
+    }
 }

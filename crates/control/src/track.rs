@@ -677,7 +677,7 @@ mod tests {
         let m = run_for(TrackOptions {
             hand_of_god: Some(HandOfGodParams::default()),
             glue: Some(GlueParams::default()),
-            ..full
+            ..full.clone()
         });
         assert!(!m.fell && !m.non_finite, "{m:?}");
         assert!((m.sim_seconds - 5.0).abs() < 1e-6);
@@ -686,6 +686,16 @@ mod tests {
         assert!(
             m.assist_mean_n < 0.1 * m.body_weight_n,
             "mean assist below 10 % of the body weight: {m:?}"
+        );
+        // The hand of God alone is enough for the idle clip, well under its cap.
+        let hog = run_for(TrackOptions {
+            hand_of_god: Some(HandOfGodParams::default()),
+            ..full
+        });
+        assert!(!hog.fell, "{hog:?}");
+        assert!(
+            hog.assist_max_n < HandOfGodParams::default().cap_n,
+            "{hog:?}"
         );
     }
 }
