@@ -233,20 +233,24 @@ impl Character {
 
     /// Lowest point of the character's collision shapes in `world` (its current pose), m.
     pub fn lowest_point(&self, world: &World) -> f64 {
-        let model = world.model();
-        model
-            .shapes()
-            .iter()
-            .filter(|s| {
-                let i = s.body.0;
-                i >= self.first_body.0 && i < self.first_body.0 + self.body_count() as u32
-            })
-            .map(|s| {
-                let world_from_shape = world.world_from_body(s.body) * s.body_from_shape;
-                lowest_y(&s.kind, &world_from_shape)
-            })
-            .fold(f64::INFINITY, f64::min)
+        lowest_shape_point(world, |body| self.plan_index(body).is_some())
     }
+}
+
+/// Lowest world y of the shapes of the bodies for which `on_body` is true (`+∞` for none), m.
+pub fn lowest_shape_point(world: &World, on_body: impl Fn(BodyId) -> bool) -> f64 {
+    world
+        .model()
+        .shapes()
+        .iter()
+        .filter(|s| on_body(s.body))
+        .map(|s| {
+            lowest_y(
+                &s.kind,
+                &(world.world_from_body(s.body) * s.body_from_shape),
+            )
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Lowest world y of a shape placed at `world_from_shape`.

@@ -7,7 +7,7 @@ use sim_core::World;
 
 use crate::anatomy::{Group, Part};
 use crate::balance::{Balance, BalanceParams};
-use crate::character::{Character, CharacterError, CharacterParams, lowest_y};
+use crate::character::{Character, CharacterError, CharacterParams, lowest_shape_point};
 use crate::glue::{FootGlue, GlueParams};
 use crate::hand_of_god::{HandOfGod, HandOfGodParams};
 use crate::joint_map::BodyPose;
@@ -554,18 +554,7 @@ const REFERENCE_CLEARANCE_M: f64 = 0.05;
 
 /// Lowest point of the shapes of one body, m.
 pub(crate) fn body_lowest(world: &World, body: sim_core::BodyId) -> f64 {
-    world
-        .model()
-        .shapes()
-        .iter()
-        .filter(|s| s.body == body)
-        .map(|s| {
-            lowest_y(
-                &s.kind,
-                &(world.world_from_body(s.body) * s.body_from_shape),
-            )
-        })
-        .fold(f64::INFINITY, f64::min)
+    lowest_shape_point(world, |b| b == body)
 }
 
 /// Coordinate ranges of one body's joint in `q` and `v`.
@@ -590,24 +579,17 @@ fn root_translation_joints(skeleton: &Skeleton) -> Vec<usize> {
 
 /// Lowest point of the character's feet (or of all its shapes, if it has no feet), m.
 fn foot_lowest(character: &Character, world: &World) -> f64 {
-    let feet: Vec<usize> = (0..character.body_count())
-        .filter(|&b| matches!(character.plan.bodies[b].part, Part::Foot(_)))
-        .collect();
-    if feet.is_empty() {
-        return character.lowest_point(world);
+    let is_foot = |body| {
+        character
+            .plan_index(body)
+            .is_some_and(|b| matches!(character.plan.bodies[b].part, Part::Foot(_)))
+    };
+    let feet = lowest_shape_point(world, is_foot);
+    if feet.is_finite() {
+        feet
+    } else {
+        character.lowest_point(world)
     }
-    let model = world.model();
-    model
-        .shapes()
-        .iter()
-        .filter(|s| feet.iter().any(|&b| character.body_id(b) == s.body))
-        .map(|s| {
-            lowest_y(
-                &s.kind,
-                &(world.world_from_body(s.body) * s.body_from_shape),
-            )
-        })
-        .fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]
