@@ -1,73 +1,90 @@
-//! Balance in full mode over the corpus (issue 5): it never breaks a run numerically, and it
-//! keeps characters up at least as long, in total, as tracking alone.
+//! Full-body balance over the corpus (issue 5): every clip with `--balance virtual` alone and
+//! with both assists, in a table (clip, fell, joint RMS, assist as a share of the weight). It
+//! never breaks a run numerically, the assists keep characters up longer in total, and the
+//! in-place clips stand on balance alone.
 
 use control::balance::BalanceParams;
-use control::track::{Mode, TrackOptions, TrackRun};
+use control::glue::GlueParams;
+use control::hand_of_god::HandOfGodParams;
+use control::track::{Mode, TrackMetrics, TrackOptions, TrackRun};
 
 /// Body speed above which a run counts as exploded, m/s.
 const MAX_SPEED: f64 = 50.0;
 
+/// In-place clips that must stand on balance alone (the issue names these, among others).
+const IN_PLACE: [&str; 2] = [
+    "bvh-games105/idle.bvh",
+    "bvh-bandai-namco/dataset-2_raise-up-both-hands_normal_001.bvh",
+];
+
 #[test]
-fn balance_in_full_mode_over_the_corpus() {
+fn balance_and_assists_in_full_mode_over_the_corpus() {
     let Some(dir) = puppetry_tests::corpus_or_skip("balance_full_mode") else {
         return;
     };
-    // Time standing per run: until the fall, or the whole clip, s.
-    let (mut up_without, mut up_with, mut total) = (0.0, 0.0, 0.0);
-    let (mut better, mut worse, mut clips) = (0, 0, 0);
+    let run = |anim: &mocap::Animation, assists: bool| -> TrackMetrics {
+        let options = TrackOptions {
+            mode: Mode::Full,
+            balance: Some(BalanceParams::default()),
+            hand_of_god: assists.then(HandOfGodParams::default),
+            glue: assists.then(GlueParams::default),
+            ..TrackOptions::default()
+        };
+        let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
+        run.run_for(None, |_| {});
+        run.metrics()
+    };
     eprintln!(
-        "{:<48} {:>7} {:>9} {:>9}",
-        "clip", "seconds", "fall", "fall+bal"
+        "{:<58} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7}",
+        "clip", "s", "fall", "RMS°", "fall+as", "RMS°", "assist"
     );
+    let (mut up_balance, mut up_assisted, mut total) = (0.0, 0.0, 0.0);
+    let (mut clips, mut whole) = (0, 0);
     for path in puppetry_tests::corpus_files(&dir, &["bvh", "amc"]) {
         let anim = mocap::load_any(&path, None)
             .expect("corpus loads")
             .animation;
-        let (mut standing, mut seconds) = ([0.0; 2], 0.0);
-        for (i, balance) in [None, Some(BalanceParams::default())]
-            .into_iter()
-            .enumerate()
-        {
-            let options = TrackOptions {
-                mode: Mode::Full,
-                balance,
-                ..TrackOptions::default()
-            };
-            let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
-            run.run_for(None, |_| {});
-            let m = run.metrics();
-            assert!(
-                !m.non_finite && m.max_body_speed < MAX_SPEED,
-                "{} (balance {}): {m:?}",
-                path.display(),
-                balance.is_some()
-            );
-            standing[i] = m.fall_time_s.unwrap_or(m.sim_seconds);
-            seconds = m.sim_seconds;
-        }
         let name = path
             .strip_prefix(&dir)
             .unwrap_or(&path)
             .display()
             .to_string();
+        let [alone, assisted] = [false, true].map(|a| run(&anim, a));
+        for m in [&alone, &assisted] {
+            assert!(
+                !m.non_finite && m.max_body_speed < MAX_SPEED,
+                "{name}: {m:?}"
+            );
+        }
+        let fall = |m: &TrackMetrics| {
+            m.fall_time_s
+                .map_or_else(|| "-".to_string(), |t| format!("{t:.2}"))
+        };
         eprintln!(
-            "{name:<48} {seconds:>7.2} {:>9.2} {:>9.2}",
-            standing[0], standing[1]
+            "{name:<58} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}%",
+            alone.sim_seconds,
+            fall(&alone),
+            alone.joint_rms_deg,
+            fall(&assisted),
+            assisted.joint_rms_deg,
+            100.0 * assisted.assist_mean_n / assisted.body_weight_n
         );
-        total += seconds;
-        up_without += standing[0];
-        up_with += standing[1];
+        if IN_PLACE.contains(&name.as_str()) {
+            assert!(!alone.fell, "{name} stands on balance alone: {alone:?}");
+        }
+        total += alone.sim_seconds;
+        up_balance += alone.fall_time_s.unwrap_or(alone.sim_seconds);
+        up_assisted += assisted.fall_time_s.unwrap_or(assisted.sim_seconds);
+        whole += usize::from(!assisted.fell);
         clips += 1;
-        better += usize::from(standing[1] > standing[0] + 0.05);
-        worse += usize::from(standing[1] + 0.05 < standing[0]);
     }
     eprintln!(
-        "{clips} clips, {total:.1} s: standing {up_without:.1} s without balance, {up_with:.1} s \
-         with; longer on {better}, shorter on {worse}"
+        "{clips} clips, {total:.1} s: standing {up_balance:.1} s on balance alone, \
+         {up_assisted:.1} s with both assists; {whole} clips stand to the end with the assists"
     );
-    // Balance without stepping cannot keep a walker up, but on the whole it must help.
+    assert!(clips > 0, "the corpus has clips");
     assert!(
-        up_with > up_without,
-        "{up_with} s with vs {up_without} s without balance"
+        up_assisted > up_balance,
+        "{up_assisted} s with assists vs {up_balance} s without"
     );
 }

@@ -44,6 +44,10 @@ pub struct TrackArgs {
     /// Implicit (stable) PD servos.
     #[arg(long)]
     pub stable_pd: bool,
+    /// Stance-leg servos scaled by the inertia of the body they hold up (on), or by the foot
+    /// below them like a swinging leg (off).
+    #[arg(long, value_enum, default_value = "on")]
+    pub stance_gains: OnOff,
     /// Body-part labels forced by joint name, one `joint name = label` per line (`pelvis`,
     /// `thigh.l`, `hand.r`, …), for skeletons whose names and structure mislead the labeller.
     #[arg(long)]
@@ -63,6 +67,15 @@ pub enum ModeArg {
     UpperBody,
     /// Everything is simulated.
     Full,
+}
+
+/// A switch.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnOff {
+    /// Switched on.
+    On,
+    /// Switched off.
+    Off,
 }
 
 /// `--balance` values.
@@ -132,6 +145,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         mode,
         dt: args.dt,
         tracking,
+        stance_gains: args.stance_gains == OnOff::On,
         ..TrackOptions::default()
     };
     if let BalanceArg::Virtual = args.balance {

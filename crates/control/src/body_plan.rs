@@ -30,6 +30,10 @@ pub struct PlanParams {
     pub hinge_knees: bool,
     /// Use hinge joints (one DoF) for elbows.
     pub hinge_elbows: bool,
+    /// Per foot (left, right): the sole's up direction in the foot's body frame, when known
+    /// from the motion (see [`crate::track::sole_directions`]); `None` takes the direction
+    /// opposite the shin at rest.
+    pub sole_up: [Option<DVec3>; 2],
 }
 
 impl Default for PlanParams {
@@ -40,6 +44,7 @@ impl Default for PlanParams {
             limb_radius_ratio: 0.14,
             hinge_knees: false,
             hinge_elbows: false,
+            sole_up: [None; 2],
         }
     }
 }
@@ -404,7 +409,13 @@ fn body_shape(
         child(&|p| p == Part::Thigh(Side::Right)),
     );
     match (body.part, thighs) {
-        (Part::Foot(_), _) => foot_box(skeleton, body, &points),
+        (Part::Foot(side), _) => {
+            let up = params.sole_up[match side {
+                Side::Left => 0,
+                Side::Right => 1,
+            }];
+            foot_box(skeleton, body, &points, up)
+        }
         (Part::Pelvis, (Some(l), Some(r))) => {
             // Across the hips, halfway between the pelvis joint and the hip joints.
             let radius = 0.8 * trunk_radius;
@@ -475,8 +486,14 @@ fn shrink_segment(a: DVec3, b: DVec3, r: f64) -> (DVec3, DVec3) {
 }
 
 /// A box from the heel to the toe tip, its sole below the ankle, aligned with the foot bone and
-/// with "up" opposite the shin (so it works on skeletons whose rest pose is not upright).
-fn foot_box(skeleton: &Skeleton, body: &PlannedBody, points: &[DVec3]) -> PlannedShape {
+/// with "up" `sole_up` when given, else opposite the shin (so it works on skeletons whose rest
+/// pose is not upright).
+fn foot_box(
+    skeleton: &Skeleton,
+    body: &PlannedBody,
+    points: &[DVec3],
+    sole_up: Option<DVec3>,
+) -> PlannedShape {
     let tip = points
         .iter()
         .copied()
@@ -485,17 +502,23 @@ fn foot_box(skeleton: &Skeleton, body: &PlannedBody, points: &[DVec3]) -> Planne
     // Shin direction: this foot's joint offset (from the knee) in the rest frame.
     let shin = skeleton.joints[body.joint].offset;
     let down = shin.normalize_or(DVec3::NEG_Y);
-    let up = -down;
+    let up = sole_up.and_then(|u| u.try_normalize()).unwrap_or(-down);
     let fwd_raw = tip - up * tip.dot(up);
     let fwd = fwd_raw.normalize_or(up.any_orthonormal_vector());
     let side = up.cross(fwd).normalize_or(DVec3::X);
     let along = tip.dot(fwd).max(0.08);
     let drop = (-tip.dot(up)).max(0.0);
     let height = (drop + 0.025).clamp(0.04, 0.12);
-    let length = along * 1.3;
+    // The farthest point may be the ball of the foot (a toe joint without an end site): the
+    // foot is at least 0.3 of the leg (thigh plus shin; a foot is about 0.152 of the stature
+    // and a leg 0.53, Drillis & Contini 1966), since the length of the sole is the room the
+    // centre of pressure has to balance in.
+    let knee = skeleton.joints[body.joint].parent;
+    let leg = shin.length() + knee.map_or(0.0, |k| skeleton.joints[k].offset.length());
+    let length = (along * 1.3).max(0.3 * leg);
     let width = (0.38 * length).clamp(0.06, 0.12);
-    // Heel 0.3·along behind the ankle, toe at the tip; sole `height` below the ankle.
-    let center = fwd * (0.5 * length - 0.3 * along) - up * (height * 0.5);
+    // Heel a quarter of the length behind the ankle; sole `height` below the ankle.
+    let center = fwd * (0.25 * length) - up * (height * 0.5);
     let rotation = DQuat::from_mat3(&DMat3::from_cols(side, up, fwd));
     PlannedShape::Box {
         center,

@@ -6,9 +6,12 @@
 //! The force is the balance term's COM PD ([`crate::balance::com_pd`]) on the horizontal error
 //! to the desired COM ([`crate::com_target`]), `F = m (ω² e + 2ζω ė)`, applied at the COM point
 //! on the pelvis so that it makes no moment about the whole-body COM. It fades by itself as the
-//! error shrinks (it is the PD), is capped at `cap_n`, and is cut off for good when the force
-//! the PD asks for exceeds `cutoff_n`: the assist will not drag a character that has clearly
-//! lost its balance, and the character may fall.
+//! error shrinks (it is the PD), is capped at `cap_n`, and is cut off for good when the
+//! stiffness part of the force the PD asks for, `m ω² |e|`, stays above `cutoff_n` for
+//! `cutoff_window_s`: the assist will not drag a character that has clearly lost its balance,
+//! and the character may fall. (The damping part is left out of the test: a desired COM that
+//! jumps as a foot lands has a spike of rate that says nothing about balance.) Once cut off,
+//! the force ramps down to zero over `ramp_down_s` rather than vanishing in one step.
 //!
 //! An optional upright torque, `τ = k θ â − b ω` capped at `upright_cap_nm` (θ â the rotation
 //! vector from the pelvis to the reference pelvis orientation, ω the pelvis angular velocity,
@@ -30,8 +33,13 @@ pub struct HandOfGodParams {
     pub damping_ratio: f64,
     /// Largest force applied, N.
     pub cap_n: f64,
-    /// When the PD asks for more than this, the assist is cut off for the rest of the run, N.
+    /// When the PD's stiffness part asks for more than this for `cutoff_window_s`, the assist
+    /// is cut off for the rest of the run, N.
     pub cutoff_n: f64,
+    /// How long the error must stay beyond the cutoff, s.
+    pub cutoff_window_s: f64,
+    /// Time over which the force fades out after a cutoff, s.
+    pub ramp_down_s: f64,
     /// Whether the upright torque on the pelvis is applied.
     pub upright: bool,
     /// Stiffness of the upright torque, N·m/rad.
@@ -44,15 +52,17 @@ pub struct HandOfGodParams {
 
 impl Default for HandOfGodParams {
     /// For a 70 kg character: 1.5 Hz critically damped (as the balance term), so 200 N (about
-    /// 30 % of the body weight) is reached at a 3 cm COM error; cut off beyond 1000 N (a 16 cm
-    /// error, or a COM falling at 0.75 m/s). No upright torque; when switched on, 300 N·m/rad
-    /// with 30 N·m·s/rad, capped at 100 N·m.
+    /// 30 % of the body weight) is reached at a 3 cm COM error; cut off after 0.1 s beyond
+    /// 1000 N (a 16 cm error), fading out over 0.2 s. No upright torque; when switched on,
+    /// 300 N·m/rad with 30 N·m·s/rad, capped at 100 N·m.
     fn default() -> HandOfGodParams {
         HandOfGodParams {
             frequency_hz: 1.5,
             damping_ratio: 1.0,
             cap_n: 200.0,
             cutoff_n: 1000.0,
+            cutoff_window_s: 0.1,
+            ramp_down_s: 0.2,
             upright: false,
             upright_stiffness_nm_per_rad: 300.0,
             upright_damping_nms_per_rad: 30.0,
@@ -62,8 +72,8 @@ impl Default for HandOfGodParams {
 }
 
 /// The assist force for the mass `mass` (kg), COM error `error` (m) and its rate `error_rate`
-/// (m/s), N (horizontal, capped at `params.cap_n`), and whether the PD asked for more than
-/// `params.cutoff_n` (then the force is zero).
+/// (m/s), N (horizontal, capped at `params.cap_n`), and whether the PD's stiffness part asks
+/// for more than `params.cutoff_n` (or the force is not finite: then it is zero).
 pub fn assist_force(
     params: &HandOfGodParams,
     mass: f64,
@@ -77,13 +87,14 @@ pub fn assist_force(
         error,
         error_rate,
     );
-    // A NaN force fails the comparison and cuts the assist off too.
-    let within = f.length() <= params.cutoff_n;
-    if within {
-        (f.clamp_length_max(params.cap_n.max(0.0)), false)
-    } else {
-        (DVec3::ZERO, true)
+    let stiffness = com_pd(params.frequency_hz, 0.0, mass, error, DVec3::ZERO);
+    if !f.is_finite() {
+        return (DVec3::ZERO, true);
     }
+    (
+        f.clamp_length_max(params.cap_n.max(0.0)),
+        stiffness.length().is_nan() || stiffness.length() > params.cutoff_n,
+    )
 }
 
 /// The upright torque (N·m, world frame) turning the orientation `world_from_pelvis` toward
@@ -113,9 +124,15 @@ pub struct HandOfGod {
     pub force: DVec3,
     /// Upright torque applied on the pelvis in the last step, world frame, N·m.
     pub torque: DVec3,
-    /// Whether the assist has been cut off (it stays off for the rest of the run).
+    /// Whether the assist has been cut off (it stays off for the rest of the run, after its
+    /// ramp-down).
     pub cut_off: bool,
     previous_desired: Option<DVec3>,
+    /// How long the error has been beyond the cutoff, s.
+    beyond_s: f64,
+    /// The force fades out from this after the cutoff, N, with the time since the cutoff, s.
+    fading: Option<(DVec3, f64)>,
+    previous_force: DVec3,
 }
 
 impl HandOfGod {
@@ -132,31 +149,51 @@ impl HandOfGod {
     ) {
         self.force = DVec3::ZERO;
         self.torque = DVec3::ZERO;
+        let pelvis = character.body_id(0);
         if self.cut_off {
+            // Ramp-down: the last force fades out linearly, then nothing.
+            if let Some((f0, since)) = self.fading.as_mut() {
+                *since += dt;
+                let left = 1.0 - *since / params.ramp_down_s.max(dt).max(1e-9);
+                if left > 0.0 {
+                    let f = *f0 * left;
+                    let com = world.com();
+                    if world.apply_force(pelvis, com, f).is_ok() {
+                        self.force = f;
+                    }
+                } else {
+                    self.fading = None;
+                }
+            }
             return;
         }
         let desired = ComTarget::compute(reference, world, character).desired;
+        // The first step takes the reference COM's own velocity as the target's rate (a
+        // character that starts walking must not be braked, nor the assist cut off, at once).
         let desired_rate = match self.previous_desired {
             Some(p) if dt > 0.0 => (desired - p) / dt,
-            _ => DVec3::ZERO,
+            _ => world.com_velocity(),
         };
         self.previous_desired = Some(desired);
         let com = world.com();
-        let (force, cut) = assist_force(
+        let (force, beyond) = assist_force(
             params,
             world.model().total_mass(),
             desired - com,
             desired_rate - world.com_velocity(),
         );
-        if cut {
+        self.beyond_s = if beyond { self.beyond_s + dt } else { 0.0 };
+        if !force.is_finite() || self.beyond_s > params.cutoff_window_s {
             self.cut_off = true;
+            let last = self.previous_force;
+            self.fading = (last.is_finite() && last != DVec3::ZERO).then_some((last, 0.0));
             return;
         }
-        let pelvis = character.body_id(0);
-        // Finite by construction (a non-finite error cuts the assist off above).
+        // Finite (a non-finite force cuts the assist off above).
         let ok = world.apply_force(pelvis, com, force);
         debug_assert!(ok.is_ok());
         self.force = force;
+        self.previous_force = force;
         if params.upright {
             let sim = world.world_from_body(pelvis).rotation;
             let omega = sim * world.body_velocity(pelvis).angular;
@@ -198,9 +235,13 @@ mod tests {
             !cut && (f.length() - p.cap_n).abs() < 1e-9 && f.z > 0.0,
             "{f}"
         );
-        // 20 cm asks for ~1243 N > 1000 N: cut off.
+        // 20 cm asks for ~1243 N > 1000 N: beyond the cutoff (still capped while the window
+        // runs).
         let (f, cut) = assist_force(&p, 70.0, DVec3::new(0.2, 0.0, 0.0), DVec3::ZERO);
-        assert!(cut && f == DVec3::ZERO, "{f}");
+        assert!(cut && (f.length() - p.cap_n).abs() < 1e-9, "{f}");
+        // A fast error rate alone is not beyond it: only the stiffness part counts.
+        let (_, cut) = assist_force(&p, 70.0, DVec3::ZERO, DVec3::new(3.0, 0.0, 0.0));
+        assert!(!cut);
         // A non-finite error cuts it off too.
         let (_, cut) = assist_force(&p, 70.0, DVec3::NAN, DVec3::ZERO);
         assert!(cut);
@@ -249,6 +290,8 @@ mod tests {
         });
         let params = HandOfGodParams {
             cutoff_n: 1e-9,
+            cutoff_window_s: 0.0,
+            ramp_down_s: 0.0,
             ..HandOfGodParams::default()
         };
         let mut hog = HandOfGod::default();

@@ -72,6 +72,7 @@ pub mod glue;
 pub mod hand_of_god;
 pub mod joint_map;
 pub mod reference;
+pub mod stance_gains;
 pub mod support;
 pub mod track;
 pub mod tracking;

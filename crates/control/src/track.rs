@@ -12,6 +12,7 @@ use crate::glue::{FootGlue, GlueParams};
 use crate::hand_of_god::{HandOfGod, HandOfGodParams};
 use crate::joint_map::BodyPose;
 use crate::reference::{BodyTargets, Reference};
+use crate::stance_gains::StanceGains;
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
 
 /// Which joints the physics drives.
@@ -60,6 +61,15 @@ pub struct TrackOptions {
     /// The foot glue assist ([`crate::glue`]), holding stance feet where they landed; `None`
     /// (the default) leaves it off.
     pub glue: Option<GlueParams>,
+    /// Stance-leg servos scaled by the inertia of the body they hold up rather than the foot
+    /// below them ([`crate::stance_gains`]); on by default. Only full mode has stance feet.
+    pub stance_gains: bool,
+    /// Ankle targets of planted reference feet turned so the sole is flat on the ground: the
+    /// capture's small foot tilts, harmless kinematically, would stand a stiff stance ankle
+    /// on its heel or toe edge. Applied while the reference foot is within 1.5 cm of its
+    /// lowest and tilted less than 10° (fading out by 3 cm and 20°); on by default, full mode
+    /// only.
+    pub flat_feet: bool,
 }
 
 impl Default for TrackOptions {
@@ -77,6 +87,8 @@ impl Default for TrackOptions {
             balance: None,
             hand_of_god: None,
             glue: None,
+            stance_gains: true,
+            flat_feet: true,
         }
     }
 }
@@ -160,6 +172,9 @@ pub struct TrackRun {
     /// The foot glue's state, present when [`TrackOptions::glue`] was set at construction
     /// (it runs while `options.glue` is `Some`).
     pub glue: Option<FootGlue>,
+    /// Stance inertias of the leg joints ([`crate::stance_gains`]), updated every step while
+    /// [`TrackOptions::stance_gains`] is on.
+    pub stance: StanceGains,
     targets: BodyTargets,
     tracker: Tracker,
     ghost: World,
@@ -171,6 +186,9 @@ pub struct TrackRun {
     acc: Accumulators,
     ground_offset: f64,
     repairs: Vec<mocap::repair::SpeedRepair>,
+    /// Per foot (left, right): plan index, sole up in the foot frame, lowest height of the
+    /// reference foot over the clip (m).
+    feet: [Option<(usize, DVec3, f64)>; 2],
 }
 
 #[derive(Clone, Debug, Default)]
@@ -217,6 +235,19 @@ impl TrackRun {
         }
         let (model, character) = Character::standalone(skeleton, &options.character)?;
         let mut ghost = World::new(model.clone());
+        // Soles flat on the ground where the clip stands on them (the foot bone of many
+        // skeletons points down or sideways): rebuild the feet with their stance "up".
+        let (model, character, sole_up) =
+            if options.character.plan.sole_up.iter().all(Option::is_none) {
+                let mut params = options.character.clone();
+                params.plan.sole_up = sole_directions(&character, &mut ghost, clip);
+                let (model, character) = Character::standalone(skeleton, &params)?;
+                ghost = World::new(model.clone());
+                (model, character, params.plan.sole_up)
+            } else {
+                let sole_up = options.character.plan.sole_up;
+                (model, character, sole_up)
+            };
 
         // Ground the reference: the lowest foot point over the whole clip goes to y = 0 (so a
         // clip that leaves the ground keeps its flight).
@@ -277,11 +308,18 @@ impl TrackRun {
             })
             .collect();
         let tracker = Tracker::new(&world);
+        let stance = StanceGains::new(&world, &character);
         let balance = options.balance.map(|_| Balance::new(&world, &character));
         let hand_of_god = options.hand_of_god.map(|_| HandOfGod::default());
         let glue = options
             .glue
             .map(|_| FootGlue::new(&world, &character, foot_floor));
+        let plan_feet = crate::support::foot_bodies(&character);
+        let feet = [0, 1].map(|side| {
+            let b = plan_feet[side]?;
+            let up = sole_up[side].unwrap_or(DVec3::Y);
+            Some((b, up, foot_floor[side]))
+        });
         let nv = world.model().nv();
         let slices = (0..n)
             .map(|b| {
@@ -296,6 +334,7 @@ impl TrackRun {
             .collect();
         Ok(TrackRun {
             tracker,
+            stance,
             balance,
             hand_of_god,
             glue,
@@ -308,6 +347,7 @@ impl TrackRun {
             acc: Accumulators::default(),
             ground_offset,
             repairs,
+            feet,
             targets,
             dynamic,
             gain_scale: vec![1.0; n],
@@ -360,6 +400,9 @@ impl TrackRun {
         let dt = self.options.dt;
         self.reference.sample(&self.character, t, &mut self.targets);
         self.measure(t);
+        if self.options.mode == Mode::Full && self.options.flat_feet {
+            self.flatten_planted_feet();
+        }
 
         // Kinematic bodies follow the reference exactly: their coordinates are set to it and
         // their accelerations prescribed (hybrid dynamics).
@@ -387,6 +430,17 @@ impl TrackRun {
             }
             self.world.update_kinematics();
         }
+        if self.options.stance_gains && self.options.mode == Mode::Full {
+            self.stance.update(&self.world, &self.character, dt);
+            self.tracker
+                .stance_inertia
+                .copy_from_slice(self.stance.extra_inertia());
+        } else {
+            self.tracker
+                .stance_inertia
+                .iter_mut()
+                .for_each(|x| *x = 0.0);
+        }
         self.tracker.apply(
             &mut self.world,
             &self.character,
@@ -405,12 +459,38 @@ impl TrackRun {
             assist += hog.force.length();
         }
         if let (Some(glue), Some(params)) = (&mut self.glue, &self.options.glue) {
-            glue.apply(&mut self.world, &self.ghost, params);
+            glue.apply(&mut self.world, &self.ghost, &self.character, params);
             assist += glue.force_magnitude();
         }
         self.acc.assist_sum += assist;
         self.acc.assist_max = self.acc.assist_max.max(assist);
         self.world.step(dt);
+    }
+
+    /// Turns the ankle targets of planted reference feet so their soles are flat on the ground
+    /// (see [`TrackOptions::flat_feet`]). Uses the ghost, posed at the reference by `measure`.
+    fn flatten_planted_feet(&mut self) {
+        for (b, up, floor) in self.feet.into_iter().flatten() {
+            let Some(shin) = self.character.plan.bodies[b].parent else {
+                continue;
+            };
+            let foot = self.ghost.world_from_body(self.character.body_id(b));
+            let height = body_lowest(&self.ghost, self.character.body_id(b)) - floor;
+            let sole = foot.rotation * up;
+            let tilt = sole.angle_between(DVec3::Y);
+            let w = fade(height, FLAT_HEIGHT_M) * fade(tilt, FLAT_TILT_RAD);
+            if w <= 0.0 {
+                continue;
+            }
+            let flat = DQuat::from_rotation_arc(sole.normalize(), DVec3::Y) * foot.rotation;
+            let shin = self
+                .ghost
+                .world_from_body(self.character.body_id(shin))
+                .rotation;
+            let local = &mut self.targets.pose.rotations[b];
+            let target = (shin.inverse() * flat).normalize();
+            *local = local.slerp(target, w).normalize();
+        }
     }
 
     /// Runs until `seconds` of simulated time have passed (or the reference ends when `None`).
@@ -557,6 +637,55 @@ pub(crate) fn body_lowest(world: &World, body: sim_core::BodyId) -> f64 {
     lowest_shape_point(world, |b| b == body)
 }
 
+/// A reference foot is flattened fully up to this height above its lowest, and not at all
+/// from twice it, m.
+const FLAT_HEIGHT_M: f64 = 0.015;
+/// A reference sole tilted up to this is flattened fully, and not at all from twice it (a
+/// heel strike or a toe-off keeps its roll), rad.
+const FLAT_TILT_RAD: f64 = 0.17;
+
+/// 1 up to `x0`, 0 from `2 x0`, smooth in between.
+fn fade(x: f64, x0: f64) -> f64 {
+    let u = ((x - x0) / x0).clamp(0.0, 1.0);
+    1.0 - u * u * (3.0 - 2.0 * u)
+}
+
+/// Height above its lowest over the clip within which an ankle counts as planted, m.
+const PLANTED_ANKLE_M: f64 = 0.03;
+
+/// Per foot (left, right): the mean world up direction in the foot's body frame over the
+/// frames of `clip` where that foot is planted (its joint within [`PLANTED_ANKLE_M`] of its
+/// lowest), for [`crate::body_plan::PlanParams::sole_up`]; `None` for a missing foot. `world`
+/// is posed through the clip (any world of the character's model).
+pub fn sole_directions(
+    character: &Character,
+    world: &mut World,
+    clip: &Clip,
+) -> [Option<DVec3>; 2] {
+    let feet = crate::support::foot_bodies(character).map(|f| f.map(|b| character.body_id(b)));
+    let frames = clip.num_frames();
+    let mut samples: [Vec<(f64, DVec3)>; 2] =
+        [Vec::with_capacity(frames), Vec::with_capacity(frames)];
+    for f in 0..frames {
+        character.set_frame(world, clip.frame_rotations(f), clip.frame_translations(f));
+        for (side, foot) in feet.iter().enumerate() {
+            if let Some(foot) = *foot {
+                let x = world.world_from_body(foot);
+                samples[side].push((x.translation.y, x.rotation.inverse() * DVec3::Y));
+            }
+        }
+    }
+    samples.map(|s| {
+        let low = s.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+        let sum: DVec3 = s
+            .iter()
+            .filter(|p| p.0 <= low + PLANTED_ANKLE_M)
+            .map(|p| p.1)
+            .sum();
+        sum.try_normalize()
+    })
+}
+
 /// Coordinate ranges of one body's joint in `q` and `v`.
 #[derive(Clone, Copy, Debug, Default)]
 struct JointSlice {
@@ -636,7 +765,7 @@ mod tests {
     }
 
     #[test]
-    fn idle_in_full_mode_stands_for_5_s_on_both_assists_with_a_small_mean_force() {
+    fn idle_in_full_mode_stands_for_5_s_on_stance_gains_and_on_assists_with_a_small_mean_force() {
         let full = TrackOptions {
             mode: Mode::Full,
             ..TrackOptions::default()
@@ -653,8 +782,18 @@ mod tests {
             );
             m
         };
+        // Swing gains on the stance legs are far too soft: the character falls.
+        let soft = run_for(TrackOptions {
+            stance_gains: false,
+            ..full.clone()
+        });
+        assert!(
+            soft.fell,
+            "without stance gains the idle character falls: {soft:?}"
+        );
+        // Stance gains alone hold it up, with no assist.
         let bare = run_for(full.clone());
-        assert!(bare.fell, "without help the idle character falls: {bare:?}");
+        assert!(!bare.fell, "stance gains alone stand: {bare:?}");
         assert_eq!((bare.assist_mean_n, bare.assist_max_n), (0.0, 0.0));
         let m = run_for(TrackOptions {
             hand_of_god: Some(HandOfGodParams::default()),

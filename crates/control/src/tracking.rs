@@ -105,6 +105,12 @@ impl TrackingParams {
 /// The tracking controller's scratch space (sized once; `apply` allocates nothing).
 #[derive(Clone, Debug)]
 pub struct Tracker {
+    /// Extra inertia per degree of freedom (`nv`), kg·m², added to the subtree inertia of
+    /// joints whose far end is held: the stance legs ([`crate::stance_gains`]). Zero by
+    /// default; the servo of a degree of freedom with a nonzero entry is implicit (stable PD)
+    /// whatever [`TrackingParams::stable_pd`] says, since its gain is far above what the
+    /// subtree alone can take with explicit stiffness.
+    pub stance_inertia: Vec<f64>,
     inertia: Vec<f64>,
     q_target: Vec<f64>,
     v_target: Vec<f64>,
@@ -116,6 +122,7 @@ impl Tracker {
     pub fn new(world: &World) -> Tracker {
         let m = world.model();
         Tracker {
+            stance_inertia: vec![0.0; m.nv()],
             inertia: vec![0.0; m.nv()],
             q_target: m.neutral_q(),
             v_target: vec![0.0; m.nv()],
@@ -152,7 +159,11 @@ impl Tracker {
                     .copy_from_slice(&self.q_target[oq..oq + joint.nq()]);
                 pd.v_target_mut()[ov..ov + nv].copy_from_slice(&self.v_target[ov..ov + nv]);
                 for k in ov..ov + nv {
-                    let i = if on { self.inertia[k] * scale } else { 0.0 };
+                    let i = if on {
+                        (self.inertia[k] + self.stance_inertia[k]) * scale
+                    } else {
+                        0.0
+                    };
                     pd.kp_mut()[k] = params.stiffness * i;
                     pd.kd_mut()[k] = params.damping * i;
                 }
@@ -162,8 +173,19 @@ impl Tracker {
             // (kp = 0): a light body between two heavy ones (a clavicle, the neck) has a
             // counter-rotation mode whose inertia is far below M_kk, and explicit damping of
             // b'·M_kk on it is unstable at any useful gain. Implicit damping is stable for all.
+            let stance = on && self.stance_inertia[ov..ov + nv].iter().any(|&x| x > 0.0);
             let pd = world.pd_mut();
             pd.v_target_mut()[ov..ov + nv].copy_from_slice(&self.v_target[ov..ov + nv]);
+            if stance {
+                pd.q_target_mut()[oq..oq + joint.nq()]
+                    .copy_from_slice(&self.q_target[oq..oq + joint.nq()]);
+                for k in ov..ov + nv {
+                    let i = (self.inertia[k] + self.stance_inertia[k]) * scale;
+                    pd.kp_mut()[k] = params.stiffness * i;
+                    pd.kd_mut()[k] = params.damping * i;
+                }
+                continue;
+            }
             for k in ov..ov + nv {
                 let i = if on { self.inertia[k] * scale } else { 0.0 };
                 pd.kp_mut()[k] = 0.0;

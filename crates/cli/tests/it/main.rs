@@ -350,7 +350,7 @@ fn track_bad_input_is_one_line_and_exit_2() {
 
 #[test]
 fn track_full_with_virtual_balance_keeps_the_idle_character_up() {
-    let run = |balance: &str| {
+    let run = |balance: &str, stance_gains: &str| {
         let o = puppetry(&[
             os("track"),
             idle_clip().as_os_str(),
@@ -358,6 +358,8 @@ fn track_full_with_virtual_balance_keeps_the_idle_character_up() {
             os("full"),
             os("--balance"),
             os(balance),
+            os("--stance-gains"),
+            os(stance_gains),
             os("--seconds"),
             os("4"),
             os("--json"),
@@ -367,8 +369,12 @@ fn track_full_with_virtual_balance_keeps_the_idle_character_up() {
             serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
         v["fell"].as_bool().unwrap_or(true)
     };
-    assert!(run("none"), "without balance the full-body character falls");
-    assert!(!run("virtual"), "with balance it stands");
+    assert!(
+        run("none", "off"),
+        "with swing gains on the stance legs and no balance the full-body character falls"
+    );
+    assert!(!run("none", "on"), "stance gains alone keep it up");
+    assert!(!run("virtual", "on"), "and with balance it stands");
 }
 
 #[test]
