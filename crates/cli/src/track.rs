@@ -55,6 +55,10 @@ pub struct TrackArgs {
     /// Write what the physics did as BVH on the clip's skeleton.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write a CSV row per step: time, normalised COM of the mocap estimate and of the
+    /// simulation (s and p), support margin, assist force, balance torque, joint RMS.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -118,11 +122,17 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     if anim.clip.num_frames() == 0 {
         bail!("{}: the clip has no frames to track", args.clip.display());
     }
-    if let Some(out) = &args.out {
-        let inputs: Vec<&std::path::Path> = std::iter::once(args.clip.as_path())
-            .chain(args.skeleton.as_deref())
-            .collect();
+    let inputs: Vec<&std::path::Path> = std::iter::once(args.clip.as_path())
+        .chain(args.skeleton.as_deref())
+        .chain(args.parts.as_deref())
+        .collect();
+    for out in args.out.iter().chain(&args.trace) {
         crate::files::check_output(out, &inputs)?;
+    }
+    if let (Some(a), Some(b)) = (&args.out, &args.trace)
+        && a == b
+    {
+        bail!("--out and --trace are the same file, {}", a.display());
     }
     let mut tracking = TrackingParams::default();
     if let Some(k) = args.stiffness {
@@ -194,6 +204,11 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let end = args.seconds.unwrap_or_else(|| run.reference.duration_s());
     let steps = (end / args.dt).round() as u64;
     let tty = std::io::stderr().is_terminal() && !args.json;
+    let mut trace = args.trace.as_ref().map(|_| {
+        let mut csv = String::with_capacity(96 * steps as usize + 128);
+        csv.push_str(TRACE_HEADER);
+        csv
+    });
     let started = Instant::now();
     let mut next_frame = 0.0;
     let mut last_shown = 0;
@@ -205,6 +220,9 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             next_frame += frame_time;
         }
         run.step();
+        if let Some(csv) = trace.as_mut() {
+            trace_row(csv, run.last_step());
+        }
         if tty {
             let pct = (100 * (i + 1) / steps.max(1)) as usize;
             if pct != last_shown {
@@ -234,6 +252,10 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         mocap::write_atomically(out, text.as_bytes())?;
     }
 
+    if let (Some(path), Some(csv)) = (&args.trace, &trace) {
+        mocap::write_atomically(path, csv.as_bytes())?;
+    }
+
     let model = run.world.model();
     let mut report = serde_json::json!({
         "clip": args.clip.display().to_string(),
@@ -257,6 +279,13 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         obj.insert("assist_mean_n".into(), m.assist_mean_n.into());
         obj.insert("assist_max_n".into(), m.assist_max_n.into());
         obj.insert("body_weight_n".into(), m.body_weight_n.into());
+        obj.insert("balance_mean_nm".into(), m.balance_mean_nm.into());
+        obj.insert("glue_torque_mean_nm".into(), m.glue_torque_mean_nm.into());
+    }
+    if mode == Mode::Full
+        && let Some(obj) = report.as_object_mut()
+    {
+        obj.insert("foot_slide_m".into(), m.foot_slide_m.into());
     }
     if args.json {
         println!("{report}");
@@ -283,8 +312,9 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         );
         if assisted {
             println!(
-                "assist: mean {:.1} N, max {:.1} N (body weight {:.1} N)",
-                m.assist_mean_n, m.assist_max_n, m.body_weight_n
+                "assist: mean {:.1} N, max {:.1} N (body weight {:.1} N); balance torque mean \
+                 {:.1} N·m",
+                m.assist_mean_n, m.assist_max_n, m.body_weight_n, m.balance_mean_nm
             );
         }
     }
@@ -292,4 +322,35 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         bail!("the simulation became unstable (NaN); try --stable-pd or a smaller --dt");
     }
     Ok(())
+}
+
+/// Columns of `--trace`.
+const TRACE_HEADER: &str = "t_s,com_s_mocap,com_p_mocap,com_s_sim,com_p_sim,support_margin_m,\
+                            assist_n,balance_nm,joint_rms_deg\n";
+
+/// Appends one `--trace` row; a missing value is an empty field.
+fn trace_row(csv: &mut String, r: &control::track::StepReport) {
+    use std::fmt::Write;
+    let num = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.5}")
+        } else {
+            String::new()
+        }
+    };
+    let opt = |v: Option<f64>| v.map(num).unwrap_or_default();
+    // Writing into a String cannot fail.
+    let _ = writeln!(
+        csv,
+        "{:.4},{},{},{},{},{},{},{},{}",
+        r.t,
+        opt(r.com_reference.map(|c| c.x)),
+        opt(r.com_reference.map(|c| c.y)),
+        opt(r.com_simulated.map(|c| c.x)),
+        opt(r.com_simulated.map(|c| c.y)),
+        num(r.support_margin),
+        num(r.assist_n),
+        num(r.balance_nm),
+        num(r.joint_rms_deg),
+    );
 }

@@ -11,11 +11,13 @@
 //! at `p_i`, less the mean of the corners' vertical components (so the glue holds the sole in
 //! place and flat but carries no weight, which is the ground contact's job), with the reaction
 //! taken by the world (the ground). The glue lets go of a foot
-//! when its reference foot rises more than `release_height_m` above the lowest that reference
-//! foot ever is (the mocap lifts it), when the COM is farther than `lost_m` from where it
+//! when its reference ankle rises more than `release_height_m` above where it is when that
+//! foot stands flat (the mocap lifts it), when the COM is farther than `lost_m` from where it
 //! should be (holding the feet would only make a falling character pivot about them), or when
 //! the net glue force exceeds `cap_n` (the foot slips, and is glued again where it is on the
-//! next step, like static friction).
+//! next step, like static friction). A corner the reference lifts more than
+//! `corner_release_m` (a heel raised while the toes stay down) is let go, and anchored again
+//! where it is when the reference puts it back.
 
 use glam::DVec3;
 use sim_core::{ShapeKind, World};
@@ -23,7 +25,6 @@ use sim_core::{ShapeKind, World};
 use crate::Character;
 use crate::com_target::ComTarget;
 use crate::support::Support;
-use crate::track::body_lowest;
 
 /// Parameters of the foot glue.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,12 +39,15 @@ pub struct GlueParams {
     pub release_height_m: f64,
     /// The COM this far (horizontally) from the desired COM releases both feet, m.
     pub lost_m: f64,
+    /// A sole corner the reference lifts this far above the ground is let go, m.
+    pub corner_release_m: f64,
 }
 
 impl Default for GlueParams {
     /// 20 kN/m and 150 N·s/m per corner, four corners: a 1 cm slip is held with 800 N, and a
     /// foot of about 1 kg stays stable at a 1 ms step (`4 b·dt/m = 0.6`, `4 k·dt²/m = 0.08`);
-    /// released above 800 N, a 3 cm rise of the reference foot, or a COM 25 cm off its target.
+    /// released above 800 N, a 3 cm rise of the reference foot, or a COM 25 cm off its target;
+    /// a corner the reference raises 1.5 cm is let go.
     fn default() -> GlueParams {
         GlueParams {
             stiffness_n_per_m: 2.0e4,
@@ -51,6 +55,7 @@ impl Default for GlueParams {
             cap_n: 800.0,
             release_height_m: 0.03,
             lost_m: 0.25,
+            corner_release_m: 0.015,
         }
     }
 }
@@ -73,6 +78,8 @@ pub struct Anchor {
     pub foot: [DVec3; MAX_POINTS],
     /// How many points are used.
     pub len: usize,
+    /// Which points hold (a point the reference lifts is let go).
+    pub active: [bool; MAX_POINTS],
 }
 
 /// The foot glue's state across steps (sized once; [`FootGlue::apply`] allocates nothing).
@@ -86,15 +93,16 @@ pub struct FootGlue {
     pub force: [DVec3; 2],
     /// Per foot: the net glue torque about the foot's origin in the last step, N·m.
     pub torque: [DVec3; 2],
-    /// Per foot: the lowest height of the reference foot over the clip, m.
+    /// Per foot: the height of the reference ankle (the foot's joint) when the foot stands
+    /// flat, m.
     pub reference_floor: [f64; 2],
     /// Per foot: the sole corners, foot frame (empty: anchor the centre of pressure).
     sole: [Vec<DVec3>; 2],
 }
 
 impl FootGlue {
-    /// Foot glue for `character` in worlds of `world`'s model; `reference_floor` is the lowest
-    /// height of each reference foot (left, right) over the clip, m.
+    /// Foot glue for `character` in worlds of `world`'s model; `reference_floor` is the height
+    /// of each reference ankle (left, right) when its foot stands flat, m.
     pub fn new(world: &World, character: &Character, reference_floor: [f64; 2]) -> FootGlue {
         let support = Support::new(world, character);
         let sole = support.feet.map(|foot| {
@@ -152,8 +160,8 @@ impl FootGlue {
             let Some(foot) = self.support.feet[side] else {
                 continue;
             };
-            let lifted =
-                body_lowest(reference, foot) - self.reference_floor[side] > params.release_height_m;
+            let lifted = reference.world_from_body(foot).translation.y - self.reference_floor[side]
+                > params.release_height_m;
             if lifted || lost {
                 self.anchor[side] = None;
                 continue;
@@ -164,6 +172,7 @@ impl FootGlue {
                     world: [DVec3::ZERO; MAX_POINTS],
                     foot: [DVec3::ZERO; MAX_POINTS],
                     len: 0,
+                    active: [true; MAX_POINTS],
                 };
                 if self.sole[side].is_empty() {
                     let cop = self.support.foot_cop[side];
@@ -179,9 +188,24 @@ impl FootGlue {
                 }
                 self.anchor[side] = Some(a);
             }
-            let Some(anchor) = self.anchor[side] else {
+            let Some(anchor) = self.anchor[side].as_mut() else {
                 continue;
             };
+            // Corners the reference lifts (a heel raised, a toe-off) are let go; one that
+            // comes back down is anchored again where it is.
+            let reference_foot = reference.world_from_body(foot);
+            for i in 0..anchor.len {
+                // The reference is grounded with its flat soles at y = 0.
+                let up = reference_foot.transform_point(anchor.foot[i]).y > params.corner_release_m;
+                if up {
+                    anchor.active[i] = false;
+                } else if !anchor.active[i] {
+                    anchor.active[i] = true;
+                    anchor.world[i] = world_from_foot.transform_point(anchor.foot[i]);
+                }
+            }
+            let anchor = *anchor;
+            let active = anchor.active[..anchor.len].iter().filter(|&&a| a).count();
             // The corners' vertical forces less their mean: the glue holds the sole flat and
             // in place, and leaves carrying the weight (or pulling the foot down) to the
             // ground contact.
@@ -191,16 +215,19 @@ impl FootGlue {
             let mut mean_y = 0.0;
             for i in 0..anchor.len {
                 points[i] = world_from_foot.transform_point(anchor.foot[i]);
+                if !anchor.active[i] {
+                    continue;
+                }
                 forces[i] = glue_force(
                     params,
                     anchor.world[i],
                     points[i],
                     world.point_velocity(foot, points[i]),
                 );
-                mean_y += forces[i].y / anchor.len as f64;
+                mean_y += forces[i].y / active as f64;
             }
             let (mut net, mut torque) = (DVec3::ZERO, DVec3::ZERO);
-            for i in 0..anchor.len {
+            for i in (0..anchor.len).filter(|&i| anchor.active[i]) {
                 forces[i].y -= mean_y;
                 net += forces[i];
                 torque += (points[i] - origin).cross(forces[i]);
@@ -210,7 +237,7 @@ impl FootGlue {
                 self.anchor[side] = None;
                 continue;
             }
-            for i in 0..anchor.len {
+            for i in (0..anchor.len).filter(|&i| anchor.active[i]) {
                 let ok = world.apply_force(foot, points[i], forces[i]);
                 debug_assert!(ok.is_ok(), "finite by the cap test");
             }
@@ -257,7 +284,13 @@ mod tests {
             mode: Mode::Full,
             ..TrackOptions::default()
         });
-        let mut glue = FootGlue::new(&run.world, &run.character, [0.0; 2]);
+        // The idle clip stands flat: its ankles' heights now are their flat-stance heights.
+        run.step();
+        let floor = crate::support::foot_bodies(&run.character).map(|f| {
+            let foot = run.character.body_id(f.expect("two feet"));
+            run.ghost().world_from_body(foot).translation.y
+        });
+        let mut glue = FootGlue::new(&run.world, &run.character, floor);
         let params = GlueParams::default();
         for _ in 0..50 {
             glue_step(&mut run, &mut glue, &params);
@@ -271,12 +304,12 @@ mod tests {
             assert!(glue.force[side].length() < params.cap_n);
         }
         // A reference foot far above its floor lets go.
-        glue.reference_floor = [-1.0, 0.0];
+        glue.reference_floor = [floor[0] - 1.0, floor[1]];
         glue_step(&mut run, &mut glue, &params);
         assert!(glue.anchor[0].is_none() && glue.force[0] == DVec3::ZERO);
         assert!(glue.anchor[1].is_some());
         // Back on its floor and still in stance, it is glued again where it is.
-        glue.reference_floor = [0.0, 0.0];
+        glue.reference_floor = floor;
         glue_step(&mut run, &mut glue, &params);
         assert!(glue.anchor[0].is_some());
     }
@@ -296,7 +329,7 @@ mod tests {
             cap_n: 0.0,
             ..GlueParams::default()
         };
-        let mut a = FootGlue::new(&run.world, &run.character, [0.0; 2]);
+        let mut a = FootGlue::new(&run.world, &run.character, [1.0; 2]);
         let mut b = a.clone();
         for _ in 0..50 {
             run.step();

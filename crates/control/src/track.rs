@@ -1,13 +1,14 @@
 //! A tracking run: one character following one clip, stepped at a fixed `dt`, with metrics.
 //! Shared by `puppetry track`, the viewer and the tests.
 
-use glam::{DQuat, DVec3};
+use glam::{DQuat, DVec2, DVec3};
 use mocap::{Clip, CurveError, CurveOptions, MotionCurve, Skeleton};
 use sim_core::World;
 
 use crate::anatomy::{Group, Part};
 use crate::balance::{Balance, BalanceParams};
 use crate::character::{Character, CharacterError, CharacterParams, lowest_shape_point};
+use crate::com_target::ComTarget;
 use crate::glue::{FootGlue, GlueParams};
 use crate::hand_of_god::{HandOfGod, HandOfGodParams};
 use crate::joint_map::BodyPose;
@@ -147,6 +148,35 @@ pub struct TrackMetrics {
     pub assist_max_n: f64,
     /// The character's weight `m |g|`, N (to compare the assist forces with).
     pub body_weight_n: f64,
+    /// Mean over steps of the magnitude (Euclidean norm over the degrees of freedom) of the
+    /// balance term's joint torques, N·m; 0 without balance.
+    pub balance_mean_nm: f64,
+    /// Mean over steps of the glue's net torque on the feet, N·m; 0 without glue.
+    pub glue_torque_mean_nm: f64,
+    /// Largest horizontal distance a foot moved while it stayed in stance, m (from where its
+    /// stance began; full mode only).
+    pub foot_slide_m: f64,
+}
+
+/// What the last step did, for traces and plots ([`TrackRun::last_step`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepReport {
+    /// Time at the start of the step, s.
+    pub t: f64,
+    /// Normalised horizontal COM `(s, p)` of the reference between its feet (the estimate
+    /// from the mocap, see [`crate::com_target`]).
+    pub com_reference: Option<DVec2>,
+    /// The same for the simulation between its feet.
+    pub com_simulated: Option<DVec2>,
+    /// Signed distance of the COM to the support polygon's edge, m (positive inside; −∞
+    /// without ground contact; full mode only, else NaN).
+    pub support_margin: f64,
+    /// Total assist force magnitude, N.
+    pub assist_n: f64,
+    /// Magnitude of the balance torques, N·m.
+    pub balance_nm: f64,
+    /// RMS over the joints of the angle between simulated and reference rotations, degrees.
+    pub joint_rms_deg: f64,
 }
 
 /// A character tracking a clip in its own world (ground plane at y = 0).
@@ -186,9 +216,10 @@ pub struct TrackRun {
     acc: Accumulators,
     ground_offset: f64,
     repairs: Vec<mocap::repair::SpeedRepair>,
-    /// Per foot (left, right): plan index, sole up in the foot frame, lowest height of the
-    /// reference foot over the clip (m).
+    /// Per foot (left, right): plan index, sole up in the foot frame, height of the
+    /// reference ankle when the foot stands flat (m).
     feet: [Option<(usize, DVec3, f64)>; 2],
+    last: StepReport,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -206,6 +237,11 @@ struct Accumulators {
     fall_time: Option<f64>,
     assist_sum: f64,
     assist_max: f64,
+    balance_sum: f64,
+    glue_torque_sum: f64,
+    /// Per foot: where its current stance began (horizontal), m.
+    stance_start: [Option<DVec2>; 2],
+    foot_slide: f64,
 }
 
 fn is_upper(part: Part) -> bool {
@@ -249,12 +285,22 @@ impl TrackRun {
                 (model, character, sole_up)
             };
 
-        // Ground the reference: the lowest foot point over the whole clip goes to y = 0 (so a
-        // clip that leaves the ground keeps its flight).
-        let mut lowest = f64::INFINITY;
-        // Each foot's own lowest point, for the glue's release height.
+        // Ground the reference where its feet stand flat: a rigid foot box pitched at a heel
+        // strike or a toe-off dips a corner below the sole (a real foot bends at the toes), so
+        // the lowest point over the clip would leave every flat stance floating. Each foot's
+        // floor is a low percentile of its lowest point over the frames where its sole is
+        // within 10° of level; the lower floor goes to y = 0. A foot never flat (acrobatics)
+        // falls back to its lowest point over the clip, and a clip without feet to the lowest
+        // point of the character (so a clip that leaves the ground keeps its flight).
         let feet = crate::support::foot_bodies(&character).map(|f| f.map(|b| character.body_id(b)));
-        let mut foot_floor = [f64::INFINITY; 2];
+        let mut lowest = f64::INFINITY;
+        let mut foot_min = [f64::INFINITY; 2];
+        let mut flat: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        // Ankle (foot joint) heights over the flat frames: the glue, the slide metric and the
+        // flat-foot targets tell a lifted reference foot by its ankle, which a rolling foot
+        // does not move much while a corner of its box dips or rises.
+        let mut flat_ankle: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let mut ankle_min = [f64::INFINITY; 2];
         for f in 0..clip.num_frames() {
             character.set_frame(
                 &mut ghost,
@@ -262,14 +308,42 @@ impl TrackRun {
                 clip.frame_translations(f),
             );
             lowest = lowest.min(foot_lowest(&character, &ghost));
-            for (floor, foot) in foot_floor.iter_mut().zip(feet) {
-                if let Some(foot) = foot {
-                    *floor = floor.min(body_lowest(&ghost, foot));
+            for side in 0..2 {
+                let Some(foot) = feet[side] else {
+                    continue;
+                };
+                let h = body_lowest(&ghost, foot);
+                foot_min[side] = foot_min[side].min(h);
+                let up = ghost.world_from_body(foot).rotation * sole_up[side].unwrap_or(DVec3::Y);
+                let ankle = ghost.world_from_body(foot).translation.y;
+                ankle_min[side] = ankle_min[side].min(ankle);
+                if up.angle_between(DVec3::Y) < FLAT_SOLE_RAD {
+                    flat[side].push(h);
+                    flat_ankle[side].push(ankle);
                 }
             }
         }
-        let ground_offset = if lowest.is_finite() { -lowest } else { 0.0 };
-        let foot_floor = foot_floor.map(|h| {
+        let low_percentile = |mut h: Vec<f64>, fallback: f64| {
+            if h.is_empty() {
+                return fallback;
+            }
+            h.sort_by(f64::total_cmp);
+            h[(h.len() - 1) / 10]
+        };
+        let [f0, f1] = flat;
+        let raw_floor = [
+            low_percentile(f0, foot_min[0]),
+            low_percentile(f1, foot_min[1]),
+        ];
+        let [a0, a1] = flat_ankle;
+        let ankle_floor = [
+            low_percentile(a0, ankle_min[0]),
+            low_percentile(a1, ankle_min[1]),
+        ];
+        let ground = raw_floor[0].min(raw_floor[1]);
+        let ground = if ground.is_finite() { ground } else { lowest };
+        let ground_offset = if ground.is_finite() { -ground } else { 0.0 };
+        let foot_floor = ankle_floor.map(|h| {
             if h.is_finite() {
                 h + ground_offset
             } else {
@@ -348,6 +422,7 @@ impl TrackRun {
             ground_offset,
             repairs,
             feet,
+            last: StepReport::default(),
             targets,
             dynamic,
             gain_scale: vec![1.0; n],
@@ -430,8 +505,12 @@ impl TrackRun {
             }
             self.world.update_kinematics();
         }
-        if self.options.stance_gains && self.options.mode == Mode::Full {
+        let full = self.options.mode == Mode::Full;
+        if full {
             self.stance.update(&self.world, &self.character, dt);
+            self.measure_feet();
+        }
+        if self.options.stance_gains && full {
             self.tracker
                 .stance_inertia
                 .copy_from_slice(self.stance.extra_inertia());
@@ -450,9 +529,16 @@ impl TrackRun {
             &self.dynamic,
         );
         // The ghost was posed at the reference of time t by `measure`.
-        if let (Some(balance), Some(params)) = (&mut self.balance, &self.options.balance) {
-            balance.apply(&mut self.world, &self.ghost, &self.character, params, dt);
-        }
+        let mut balance_nm = 0.0;
+        let target = match (&mut self.balance, &self.options.balance) {
+            (Some(balance), Some(params)) => {
+                balance.apply(&mut self.world, &self.ghost, &self.character, params, dt);
+                balance_nm = balance.torque().iter().map(|t| t * t).sum::<f64>().sqrt();
+                balance.target
+            }
+            _ => ComTarget::compute(&self.ghost, &self.world, &self.character),
+        };
+        self.acc.balance_sum += balance_nm;
         let mut assist = 0.0;
         if let (Some(hog), Some(params)) = (&mut self.hand_of_god, &self.options.hand_of_god) {
             hog.apply(&mut self.world, &self.ghost, &self.character, params, dt);
@@ -461,10 +547,55 @@ impl TrackRun {
         if let (Some(glue), Some(params)) = (&mut self.glue, &self.options.glue) {
             glue.apply(&mut self.world, &self.ghost, &self.character, params);
             assist += glue.force_magnitude();
+            self.acc.glue_torque_sum += glue.torque_magnitude();
         }
         self.acc.assist_sum += assist;
         self.acc.assist_max = self.acc.assist_max.max(assist);
+        self.last = StepReport {
+            t,
+            com_reference: target.reference,
+            com_simulated: target.simulated,
+            support_margin: if full {
+                self.stance.support.com_margin(&self.world)
+            } else {
+                f64::NAN
+            },
+            assist_n: assist,
+            balance_nm,
+            joint_rms_deg: self.last.joint_rms_deg,
+        };
         self.world.step(dt);
+    }
+
+    /// What the last step did: the normalised COM of the reference and the simulation,
+    /// support margin, assist and balance magnitudes, joint RMS.
+    pub fn last_step(&self) -> &StepReport {
+        &self.last
+    }
+
+    /// Foot slide: how far each stance foot has moved since its stance began. A stance ends
+    /// when the reference lifts the foot (3 cm above its lowest), so contact flicker as a foot
+    /// rolls does not hide a slide.
+    fn measure_feet(&mut self) {
+        let support = &self.stance.support;
+        for side in 0..2 {
+            let Some(foot) = support.feet[side] else {
+                continue;
+            };
+            let lifted = self.feet[side].is_some_and(|(_, _, floor)| {
+                self.ghost.world_from_body(foot).translation.y - floor > LIFTED_REFERENCE_FOOT_M
+            });
+            if lifted {
+                self.acc.stance_start[side] = None;
+            }
+            if !support.stance[side] {
+                continue;
+            }
+            let p = self.world.world_from_body(foot).translation;
+            let here = DVec2::new(p.x, p.z);
+            let start = *self.acc.stance_start[side].get_or_insert(here);
+            self.acc.foot_slide = self.acc.foot_slide.max(here.distance(start));
+        }
     }
 
     /// Turns the ankle targets of planted reference feet so their soles are flat on the ground
@@ -475,7 +606,7 @@ impl TrackRun {
                 continue;
             };
             let foot = self.ghost.world_from_body(self.character.body_id(b));
-            let height = body_lowest(&self.ghost, self.character.body_id(b)) - floor;
+            let height = foot.translation.y - floor;
             let sole = foot.rotation * up;
             let tilt = sole.angle_between(DVec3::Y);
             let w = fade(height, FLAT_HEIGHT_M) * fade(tilt, FLAT_TILT_RAD);
@@ -525,6 +656,7 @@ impl TrackRun {
         let model = self.world.model();
         self.character
             .read_q(model, &self.world.state().q, &mut self.sim_pose);
+        let (mut step_sq, mut step_n) = (0.0, 0u32);
         for b in 1..self.character.body_count() {
             let part = self.character.plan.bodies[b].part;
             let err = self.sim_pose.rotations[b]
@@ -532,6 +664,8 @@ impl TrackRun {
                 .to_degrees();
             a.joint_sq += err * err;
             a.joint_n += 1;
+            step_sq += err * err;
+            step_n += 1;
             if is_upper(part) {
                 a.upper_sq += err * err;
                 a.upper_n += 1;
@@ -543,6 +677,11 @@ impl TrackRun {
                 .length();
             a.max_speed = a.max_speed.max(speed);
         }
+        self.last.joint_rms_deg = if step_n == 0 {
+            0.0
+        } else {
+            (step_sq / f64::from(step_n)).sqrt()
+        };
         let root_err = self.sim_pose.root_position - self.targets.pose.root_position;
         a.root_sq += root_err.length_squared();
 
@@ -587,6 +726,13 @@ impl TrackRun {
     pub fn metrics(&self) -> TrackMetrics {
         let a = &self.acc;
         let rms = |sq: f64, n: u64| if n == 0 { 0.0 } else { (sq / n as f64).sqrt() };
+        let mean = |sum: f64| {
+            if a.steps == 0 {
+                0.0
+            } else {
+                sum / a.steps as f64
+            }
+        };
         TrackMetrics {
             sim_seconds: self.world.state().t,
             fell: a.fall_time.is_some() || a.non_finite,
@@ -605,6 +751,9 @@ impl TrackRun {
             },
             assist_max_n: a.assist_max,
             body_weight_n: self.world.model().total_mass() * self.world.model().gravity.length(),
+            balance_mean_nm: mean(a.balance_sum),
+            glue_torque_mean_nm: mean(a.glue_torque_sum),
+            foot_slide_m: a.foot_slide,
         }
     }
 
@@ -637,6 +786,10 @@ pub(crate) fn body_lowest(world: &World, body: sim_core::BodyId) -> f64 {
     lowest_shape_point(world, |b| b == body)
 }
 
+/// A reference foot this far above its lowest is lifted (it ends a stance for the slide
+/// metric), m.
+const LIFTED_REFERENCE_FOOT_M: f64 = 0.03;
+
 /// A reference foot is flattened fully up to this height above its lowest, and not at all
 /// from twice it, m.
 const FLAT_HEIGHT_M: f64 = 0.015;
@@ -649,6 +802,9 @@ fn fade(x: f64, x0: f64) -> f64 {
     let u = ((x - x0) / x0).clamp(0.0, 1.0);
     1.0 - u * u * (3.0 - 2.0 * u)
 }
+
+/// A sole within this of level counts as flat for grounding the clip, rad (10°).
+const FLAT_SOLE_RAD: f64 = 0.1745;
 
 /// Height above its lowest over the clip within which an ankle counts as planted, m.
 const PLANTED_ANKLE_M: f64 = 0.03;

@@ -414,3 +414,87 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--hog-cap"), "{}", stderr(&o));
 }
+
+#[test]
+fn track_stands_the_idle_clip_a_minute_on_balance_alone_and_traces_every_step() {
+    let dir = temp_dir("track_trace");
+    let trace = dir.join("trace.csv");
+    let o = puppetry(&[
+        os("track"),
+        idle_clip().as_os_str(),
+        os("--mode"),
+        os("full"),
+        os("--balance"),
+        os("virtual"),
+        os("--assist"),
+        os("none"),
+        os("--seconds"),
+        os("60"),
+        os("--trace"),
+        trace.as_os_str(),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+    eprintln!("{v}");
+    assert_eq!(v["fell"], false, "{v}");
+    let slide = v["foot_slide_m"].as_f64().unwrap_or(1.0);
+    assert!(slide < 0.02, "the feet slide less than 2 cm: {v}");
+    assert!(v["balance_mean_nm"].as_f64().unwrap_or(0.0) > 0.0, "{v}");
+    assert_eq!(v["assist_mean_n"].as_f64(), Some(0.0), "{v}");
+
+    let csv = std::fs::read_to_string(&trace).unwrap_or_default();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    assert_eq!(
+        header,
+        [
+            "t_s",
+            "com_s_mocap",
+            "com_p_mocap",
+            "com_s_sim",
+            "com_p_sim",
+            "support_margin_m",
+            "assist_n",
+            "balance_nm",
+            "joint_rms_deg"
+        ]
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 60_000, "one row per 1 ms step");
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    // Late in the run both feet are down: every value is there, the COM estimate and the
+    // simulation between 0 and 1 (between the feet), the margin positive.
+    let late = &rows[59_000];
+    let num = |i: usize| late[i].parse::<f64>().unwrap_or(f64::NAN);
+    assert!(
+        (0.0..=1.0).contains(&num(1)) && (0.0..=1.0).contains(&num(3)),
+        "{late:?}"
+    );
+    assert!(num(5) > 0.0, "{late:?}");
+
+    // The trace never replaces an input, nor the --out file.
+    let clip = dir.join("idle.bvh");
+    std::fs::copy(idle_clip(), &clip).unwrap_or_default();
+    for (out, tr) in [(None, &clip), (Some(&trace), &trace)] {
+        let mut args = vec![
+            os("track"),
+            clip.as_os_str(),
+            os("--seconds"),
+            os("0.01"),
+            os("--trace"),
+            tr.as_os_str(),
+        ];
+        if let Some(out) = out {
+            args.extend([os("--out"), out.as_os_str()]);
+        }
+        let o = puppetry(&args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    }
+    assert_eq!(
+        std::fs::read(&clip).unwrap_or_default(),
+        std::fs::read(idle_clip()).unwrap_or_default()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
