@@ -39,7 +39,8 @@ pub struct GlueParams {
     pub release_height_m: f64,
     /// The COM this far (horizontally) from the desired COM releases both feet, m.
     pub lost_m: f64,
-    /// A sole corner the reference lifts this far above the ground is let go, m.
+    /// A sole corner the reference lifts this far above the foot's flat-stance sole is let
+    /// go, m.
     pub corner_release_m: f64,
 }
 
@@ -96,6 +97,9 @@ pub struct FootGlue {
     /// Per foot: the height of the reference ankle (the foot's joint) when the foot stands
     /// flat, m.
     pub reference_floor: [f64; 2],
+    /// Per foot: the height of the reference sole when the foot stands flat, m (0 by
+    /// default: the reference is grounded with its flat soles at y = 0).
+    pub sole_floor: [f64; 2],
     /// Per foot: the sole corners, foot frame (empty: anchor the centre of pressure).
     sole: [Vec<DVec3>; 2],
 }
@@ -135,6 +139,7 @@ impl FootGlue {
             force: [DVec3::ZERO; 2],
             torque: [DVec3::ZERO; 2],
             reference_floor,
+            sole_floor: [0.0; 2],
             sole,
         }
     }
@@ -195,8 +200,8 @@ impl FootGlue {
             // comes back down is anchored again where it is.
             let reference_foot = reference.world_from_body(foot);
             for i in 0..anchor.len {
-                // The reference is grounded with its flat soles at y = 0.
-                let up = reference_foot.transform_point(anchor.foot[i]).y > params.corner_release_m;
+                let up = reference_foot.transform_point(anchor.foot[i]).y - self.sole_floor[side]
+                    > params.corner_release_m;
                 if up {
                     anchor.active[i] = false;
                 } else if !anchor.active[i] {

@@ -296,6 +296,7 @@ impl TrackRun {
         let mut lowest = f64::INFINITY;
         let mut foot_min = [f64::INFINITY; 2];
         let mut flat: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let mut all_lows: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
         // Ankle (foot joint) heights over the flat frames: the glue, the slide metric and the
         // flat-foot targets tell a lifted reference foot by its ankle, which a rolling foot
         // does not move much while a corner of its box dips or rises.
@@ -314,6 +315,7 @@ impl TrackRun {
                 };
                 let h = body_lowest(&ghost, foot);
                 foot_min[side] = foot_min[side].min(h);
+                all_lows[side].push(h);
                 let up = ghost.world_from_body(foot).rotation * sole_up[side].unwrap_or(DVec3::Y);
                 let ankle = ghost.world_from_body(foot).translation.y;
                 ankle_min[side] = ankle_min[side].min(ankle);
@@ -323,23 +325,39 @@ impl TrackRun {
                 }
             }
         }
-        let low_percentile = |mut h: Vec<f64>, fallback: f64| {
+        // Flat frames count only near the ground: within `FLAT_NEAR_LOWEST_M` of the foot's
+        // lowest over the clip (a dancer's foot held flat in the air is not a stance).
+        let low_percentile = |h: &[f64], near: &[bool], fallback: f64| {
+            let mut h: Vec<f64> = h
+                .iter()
+                .zip(near)
+                .filter(|(_, n)| **n)
+                .map(|(h, _)| *h)
+                .collect();
             if h.is_empty() {
                 return fallback;
             }
             h.sort_by(f64::total_cmp);
             h[(h.len() - 1) / 10]
         };
-        let [f0, f1] = flat;
-        let raw_floor = [
-            low_percentile(f0, foot_min[0]),
-            low_percentile(f1, foot_min[1]),
-        ];
-        let [a0, a1] = flat_ankle;
-        let ankle_floor = [
-            low_percentile(a0, ankle_min[0]),
-            low_percentile(a1, ankle_min[1]),
-        ];
+        // The foot's lowest, robustly: a low percentile of its lowest point per frame, so one
+        // glitch frame under the floor does not set it.
+        let foot_min = [0, 1].map(|side| {
+            let mut h = std::mem::take(&mut all_lows[side]);
+            h.sort_by(f64::total_cmp);
+            h.get(h.len().saturating_sub(1) / 50)
+                .copied()
+                .unwrap_or(foot_min[side])
+        });
+        let near = [0, 1].map(|side| {
+            flat[side]
+                .iter()
+                .map(|&h| h <= foot_min[side] + FLAT_NEAR_LOWEST_M)
+                .collect::<Vec<bool>>()
+        });
+        let raw_floor = [0, 1].map(|side| low_percentile(&flat[side], &near[side], foot_min[side]));
+        let ankle_floor =
+            [0, 1].map(|side| low_percentile(&flat_ankle[side], &near[side], ankle_min[side]));
         let ground = raw_floor[0].min(raw_floor[1]);
         let ground = if ground.is_finite() { ground } else { lowest };
         let ground_offset = if ground.is_finite() { -ground } else { 0.0 };
@@ -385,9 +403,18 @@ impl TrackRun {
         let stance = StanceGains::new(&world, &character);
         let balance = options.balance.map(|_| Balance::new(&world, &character));
         let hand_of_god = options.hand_of_god.map(|_| HandOfGod::default());
-        let glue = options
-            .glue
-            .map(|_| FootGlue::new(&world, &character, foot_floor));
+        let sole_floor = raw_floor.map(|h| {
+            if h.is_finite() {
+                h + ground_offset
+            } else {
+                0.0
+            }
+        });
+        let glue = options.glue.map(|_| {
+            let mut glue = FootGlue::new(&world, &character, foot_floor);
+            glue.sole_floor = sole_floor;
+            glue
+        });
         let plan_feet = crate::support::foot_bodies(&character);
         let feet = [0, 1].map(|side| {
             let b = plan_feet[side]?;
@@ -803,6 +830,9 @@ fn fade(x: f64, x0: f64) -> f64 {
     1.0 - u * u * (3.0 - 2.0 * u)
 }
 
+/// A flat sole this far above the foot's lowest point over the clip is in the air, m.
+const FLAT_NEAR_LOWEST_M: f64 = 0.05;
+
 /// A sole within this of level counts as flat for grounding the clip, rad (10°).
 const FLAT_SOLE_RAD: f64 = 0.1745;
 
@@ -831,16 +861,30 @@ pub fn sole_directions(
             }
         }
     }
-    samples.map(|s| {
-        let low = s.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    [0, 1].map(|side| {
+        let s = &samples[side];
+        // A low percentile, not the minimum: a glitch frame with the foot under the floor
+        // must not decide which frames are planted.
+        let mut heights: Vec<f64> = s.iter().map(|p| p.0).collect();
+        heights.sort_by(f64::total_cmp);
+        let low = *heights.get(heights.len().saturating_sub(1) / 20)?;
         let sum: DVec3 = s
             .iter()
             .filter(|p| p.0 <= low + PLANTED_ANKLE_M)
             .map(|p| p.1)
             .sum();
-        sum.try_normalize()
+        let count = s.iter().filter(|p| p.0 <= low + PLANTED_ANKLE_M).count();
+        // Planted frames that disagree on "up" (a foot that never stands the same way twice:
+        // kneeling, acrobatics) keep the rest direction.
+        (sum.length() >= MIN_SOLE_AGREEMENT * count as f64)
+            .then(|| sum.try_normalize())
+            .flatten()
     })
 }
+
+/// Least mean resultant length of the planted frames' up directions for a stance up to be
+/// trusted (1 = all the same).
+const MIN_SOLE_AGREEMENT: f64 = 0.9;
 
 /// Coordinate ranges of one body's joint in `q` and `v`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -894,6 +938,34 @@ mod tests {
         let lowest = foot_lowest(&run.character, &run.world);
         assert!(lowest.abs() < 1e-9, "{lowest}");
         assert!(run.ground_offset() < -1.0, "{}", run.ground_offset());
+    }
+
+    #[test]
+    fn a_glitch_frame_under_the_floor_does_not_lift_the_clip_off_the_ground() {
+        let s = test_skeleton();
+        let mut clip = Clip::rest(&s, 200, 0.01);
+        for f in 0..200 {
+            clip.translations[f * s.len()].y = 1.0;
+        }
+        // One frame sinks 30 cm (a capture glitch).
+        clip.translations[77 * s.len()].y = 0.7;
+        let run = TrackRun::new(&s, &clip, TrackOptions::default()).expect("builds");
+        let lowest = foot_lowest(&run.character, &run.world);
+        assert!(
+            lowest.abs() < 1e-6,
+            "the standing frames touch the ground: {lowest}"
+        );
+        // The sole is flat on the ground at rest.
+        let feet = crate::support::foot_bodies(&run.character);
+        for b in feet.into_iter().flatten() {
+            let id = run.character.body_id(b);
+            for shape in run.world.model().shapes().iter().filter(|x| x.body == id) {
+                let up = run.world.world_from_body(id).rotation
+                    * shape.body_from_shape.rotation
+                    * DVec3::Y;
+                assert!(up.angle_between(DVec3::Y) < 1e-6, "{up}");
+            }
+        }
     }
 
     #[test]
