@@ -36,7 +36,8 @@ use glam::{DVec2, DVec3};
 use sim_core::{BodyId, World, jacobian::point_jacobian};
 
 use crate::Character;
-use crate::com_target::ComTarget;
+use crate::com_shift::{ComShift, ComShiftParams};
+use crate::com_target::{ComTarget, TargetRate};
 use crate::support::{DEFAULT_STANCE_FORCE_N, Support, fraction_inside, ground_point};
 
 /// Parameters of the balance term, edited live by the viewer.
@@ -54,6 +55,11 @@ pub struct BalanceParams {
     /// How far inside the edge of the foot's contact polygon the ankle torque of the balance
     /// term keeps the centre of pressure, m.
     pub cop_margin_m: f64,
+    /// The COM shift through the stance legs' targets ([`crate::com_shift`]); `None` (the
+    /// default) leaves the balance to its torques alone. It halves the hand of God's force on
+    /// a standing clip but, measured over the corpus, costs dynamic clips more standing time
+    /// than it gains, so it is opt-in.
+    pub shift: Option<ComShiftParams>,
 }
 
 impl Default for BalanceParams {
@@ -67,6 +73,7 @@ impl Default for BalanceParams {
             max_force_n: 350.0,
             stance_force_n: DEFAULT_STANCE_FORCE_N,
             cop_margin_m: 0.01,
+            shift: None,
         }
     }
 }
@@ -114,13 +121,15 @@ pub struct Balance {
     /// Per foot (left, right): whether the ankle torque was capped to keep the centre of
     /// pressure under the foot in the last step.
     pub ankle_limited: [bool; 2],
+    /// The COM shift's state: its joint target offsets go to the tracker.
+    pub shift: ComShift,
     /// Bodies of each leg (left, right), foot first, up to and excluding the root.
     legs: [Vec<BodyId>; 2],
     /// Point Jacobian scratch, 3 × nv.
     jacobian: Vec<f64>,
     /// Joint torques of the last step (`nv`), N·m.
     torque: Vec<f64>,
-    previous_desired: Option<DVec3>,
+    rate: TargetRate,
     /// Sum over steps of the squared difference of reference and simulated `(s, p)`, and the
     /// number of steps that had both.
     normalized_sq: (DVec2, u64),
@@ -140,7 +149,9 @@ impl Balance {
             chain
         });
         let nv = world.model().nv();
+        let shift = ComShift::new(world, character, &support);
         Balance {
+            shift,
             support,
             target: ComTarget::default(),
             force: DVec3::ZERO,
@@ -148,7 +159,7 @@ impl Balance {
             legs,
             jacobian: vec![0.0; 3 * nv],
             torque: vec![0.0; nv],
-            previous_desired: None,
+            rate: TargetRate::default(),
             normalized_sq: (DVec2::ZERO, 0),
         }
     }
@@ -184,11 +195,7 @@ impl Balance {
             self.normalized_sq.1 += 1;
         }
         let desired = self.target.desired;
-        let desired_rate = match self.previous_desired {
-            Some(p) if dt > 0.0 => (desired - p) / dt,
-            _ => DVec3::ZERO,
-        };
-        self.previous_desired = Some(desired);
+        let desired_rate = self.rate.update(desired, dt, world.com_velocity());
         self.force = com_force(
             params,
             world.model().total_mass(),
@@ -196,6 +203,22 @@ impl Balance {
             desired_rate - world.com_velocity(),
         );
         let force = self.force;
+        match &params.shift {
+            Some(shift) => {
+                let error = desired - world.com();
+                self.shift.update(world, &self.support, shift, error, dt);
+            }
+            None => self.shift.update(
+                world,
+                &self.support,
+                &ComShiftParams {
+                    max_shift_m: 0.0,
+                    ..ComShiftParams::default()
+                },
+                DVec3::ZERO,
+                dt,
+            ),
+        }
         self.leg_torques(world, force, params.cop_margin_m);
         for (t, b) in world.tau_mut().iter_mut().zip(&self.torque) {
             *t += b;

@@ -79,6 +79,40 @@ pub fn feet_frame(world: &World, character: &Character) -> Option<FeetFrame> {
     })
 }
 
+/// Time constant of the low-pass filter on the desired COM's rate, s.
+pub const RATE_TIME_CONSTANT_S: f64 = 0.05;
+
+/// The rate of the desired COM, s⁻¹·m: a finite difference low-pass filtered over
+/// [`RATE_TIME_CONSTANT_S`]. The desired COM moves with the feet's contacts, which flicker by a
+/// millimetre from one step to the next; unfiltered, that is a metre per second of rate and a
+/// damping force of hundreds of newtons that means nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TargetRate {
+    previous: Option<DVec3>,
+    rate: DVec3,
+}
+
+impl TargetRate {
+    /// Feeds this step's desired COM (m) after a step of `dt` (s); returns the filtered rate,
+    /// m/s. The first call returns `initial` (and starts the filter there).
+    pub fn update(&mut self, desired: DVec3, dt: f64, initial: DVec3) -> DVec3 {
+        match self.previous {
+            Some(p) if dt > 0.0 => {
+                let raw = (desired - p) / dt;
+                let a = (dt / RATE_TIME_CONSTANT_S).min(1.0);
+                self.rate += a * (raw - self.rate);
+            }
+            Some(_) => {}
+            None => self.rate = initial,
+        }
+        self.previous = Some(desired);
+        if !self.rate.is_finite() {
+            self.rate = DVec3::ZERO;
+        }
+        self.rate
+    }
+}
+
 /// The desired COM of one step and the comparison between the mocap and the simulation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ComTarget {

@@ -22,7 +22,7 @@ use sim_core::World;
 
 use crate::Character;
 use crate::balance::com_pd;
-use crate::com_target::ComTarget;
+use crate::com_target::{ComTarget, TargetRate};
 
 /// Parameters of the hand of God.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,7 +127,7 @@ pub struct HandOfGod {
     /// Whether the assist has been cut off (it stays off for the rest of the run, after its
     /// ramp-down).
     pub cut_off: bool,
-    previous_desired: Option<DVec3>,
+    rate: TargetRate,
     /// How long the error has been beyond the cutoff, s.
     beyond_s: f64,
     /// The force fades out from this after the cutoff, N, with the time since the cutoff, s.
@@ -170,11 +170,7 @@ impl HandOfGod {
         let desired = ComTarget::compute(reference, world, character).desired;
         // The first step takes the reference COM's own velocity as the target's rate (a
         // character that starts walking must not be braked, nor the assist cut off, at once).
-        let desired_rate = match self.previous_desired {
-            Some(p) if dt > 0.0 => (desired - p) / dt,
-            _ => world.com_velocity(),
-        };
-        self.previous_desired = Some(desired);
+        let desired_rate = self.rate.update(desired, dt, world.com_velocity());
         let com = world.com();
         let (force, beyond) = assist_force(
             params,

@@ -67,6 +67,7 @@ pub mod anatomy;
 pub mod balance;
 pub mod body_plan;
 pub mod character;
+pub mod com_shift;
 pub mod com_target;
 pub mod glue;
 pub mod hand_of_god;

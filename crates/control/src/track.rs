@@ -537,6 +537,11 @@ impl TrackRun {
             self.stance.update(&self.world, &self.character, dt);
             self.measure_feet();
         }
+        // The balance term's COM shift of the last step moves the stance legs' targets.
+        match (&self.balance, &self.options.balance) {
+            (Some(b), Some(_)) => self.tracker.target_offset.copy_from_slice(b.shift.offset()),
+            _ => self.tracker.target_offset.iter_mut().for_each(|x| *x = 0.0),
+        }
         if self.options.stance_gains && full {
             self.tracker
                 .stance_inertia

@@ -111,6 +111,11 @@ pub struct Tracker {
     /// whatever [`TrackingParams::stable_pd`] says, since its gain is far above what the
     /// subtree alone can take with explicit stiffness.
     pub stance_inertia: Vec<f64>,
+    /// Offsets of the position targets per degree of freedom (`nv`, velocity coordinates:
+    /// body-axis rotation vectors for ball joints), added to the reference's; the balance
+    /// term's COM shift ([`crate::com_shift`]) moves the stance legs' targets with it. Zero by
+    /// default.
+    pub target_offset: Vec<f64>,
     inertia: Vec<f64>,
     q_target: Vec<f64>,
     v_target: Vec<f64>,
@@ -123,6 +128,7 @@ impl Tracker {
         let m = world.model();
         Tracker {
             stance_inertia: vec![0.0; m.nv()],
+            target_offset: vec![0.0; m.nv()],
             inertia: vec![0.0; m.nv()],
             q_target: m.neutral_q(),
             v_target: vec![0.0; m.nv()],
@@ -144,6 +150,14 @@ impl Tracker {
     ) {
         world.joint_inertia_diagonal(&mut self.inertia);
         character.write_q(world.model(), &targets.pose, &mut self.q_target);
+        if self.target_offset.iter().any(|&x| x != 0.0) {
+            sim_core::kinematics::integrate_positions(
+                world.model(),
+                &mut self.q_target,
+                &self.target_offset,
+                1.0,
+            );
+        }
         character.write_v(world.model(), targets, &mut self.v_target);
         for b in 1..character.body_count() {
             let id = character.body_id(b);

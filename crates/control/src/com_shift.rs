@@ -1,0 +1,287 @@
+//! COM shift: balance by moving the stance legs' targets, for servos too stiff to be pushed.
+//!
+//! With stance gains ([`crate::stance_gains`]) a stance leg's servo holds the body above it
+//! with a stiffness of `k'·I_body` (hundreds of kN·m/rad at the ankle). The balance term's
+//! torques ([`crate::balance`]) then only deflect the joints by `τ/k`, a fraction of a
+//! millimetre at the COM: the servos, not the torques, decide where the body is. So the
+//! balance also moves the servos' targets, the way a person shifts their weight: the COM error
+//! `e = c̄ − c` (horizontal) is integrated into a COM shift `s`,
+//!
+//! `ṡ = k_i e`, `|s + k_p e| ≤ max_shift_m`,
+//!
+//! and every stance leg's targets are offset by the joint motion `Δq` that, with its foot held,
+//! moves the COM by `d = s + k_p e` without turning the pelvis: the damped least-squares
+//! solution of
+//!
+//! `J_ω Δq = 0`, `J_xz Δq = −d`,
+//!
+//! where `J_ω` is the world angular part of the foot's Jacobian over the leg's joints and `J_xz`
+//! the horizontal rows of the point Jacobian of the foot at the COM (the pelvis moves by minus
+//! the foot's motion relative to it, see [`crate::balance`]). Both legs get the same pelvis
+//! motion, so in double stance they agree. The offsets reach the servos on the next step
+//! through [`crate::tracking::Tracker::target_offset`]. The shift integrates only in double
+//! stance (standing, shifting weight); in single stance or flight, where the mocap's own
+//! motion carries the COM beyond the support, it decays.
+
+use glam::{DMat3, DVec3};
+use sim_core::{
+    BodyId, World,
+    jacobian::{body_jacobian, point_jacobian},
+};
+
+use crate::Character;
+use crate::support::Support;
+
+/// Parameters of the COM shift.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ComShiftParams {
+    /// Integral gain on the COM error, 1/s.
+    pub integral_per_s: f64,
+    /// Proportional share of the COM error added to the shift (dimensionless).
+    pub proportional: f64,
+    /// Largest COM shift, m.
+    pub max_shift_m: f64,
+    /// Damping of the least-squares solve, m (of COM motion per unit joint motion).
+    pub damping_m: f64,
+    /// Rate at which the shift decays without a stance foot, 1/s.
+    pub decay_per_s: f64,
+}
+
+impl Default for ComShiftParams {
+    /// The shift closes a steady COM error with a 0.5 s time constant, adds a fifth of the
+    /// error at once, and stays within 8 cm.
+    fn default() -> ComShiftParams {
+        ComShiftParams {
+            integral_per_s: 2.0,
+            proportional: 0.2,
+            max_shift_m: 0.08,
+            damping_m: 0.05,
+            decay_per_s: 4.0,
+        }
+    }
+}
+
+/// Rows of the least-squares system: pelvis rotation (3) and horizontal COM motion (2).
+const ROWS: usize = 5;
+
+/// The COM shift's state and scratch space (sized once; [`ComShift::update`] allocates
+/// nothing).
+#[derive(Clone, Debug)]
+pub struct ComShift {
+    /// The integrated COM shift, world frame (horizontal), m.
+    pub shift: DVec3,
+    /// The COM motion asked of the stance legs in the last step, m.
+    pub commanded: DVec3,
+    /// Joint target offsets (`nv`, velocity coordinates): nonzero on stance legs.
+    offset: Vec<f64>,
+    legs: [Vec<BodyId>; 2],
+    point: Vec<f64>,
+    body: Vec<f64>,
+    /// Per leg, scratch: the 5 × n system, row-major, and its columns' velocity indices.
+    a: Vec<f64>,
+    columns: Vec<usize>,
+}
+
+impl ComShift {
+    /// A COM shift for `character` in worlds of `world`'s model; `support` gives the feet.
+    pub fn new(world: &World, character: &Character, support: &Support) -> ComShift {
+        let legs = [0, 1].map(|side| {
+            let mut chain = Vec::new();
+            let mut b = support.feet[side].and_then(|f| character.plan_index(f));
+            while let Some(i) = b.filter(|&i| i != 0) {
+                chain.push(character.body_id(i));
+                b = character.plan.bodies[i].parent;
+            }
+            chain
+        });
+        let nv = world.model().nv();
+        ComShift {
+            shift: DVec3::ZERO,
+            commanded: DVec3::ZERO,
+            offset: vec![0.0; nv],
+            legs,
+            point: vec![0.0; 3 * nv],
+            body: vec![0.0; 6 * nv],
+            a: vec![0.0; ROWS * nv],
+            columns: Vec::with_capacity(nv),
+        }
+    }
+
+    /// Joint target offsets of the last update (`nv`).
+    pub fn offset(&self) -> &[f64] {
+        &self.offset
+    }
+
+    /// Integrates the COM error `error` (m, horizontal components used) over the step `dt`
+    /// and recomputes the stance legs' target offsets at the current pose, for the feet in
+    /// stance in `support`.
+    pub fn update(
+        &mut self,
+        world: &World,
+        support: &Support,
+        params: &ComShiftParams,
+        error: DVec3,
+        dt: f64,
+    ) {
+        let e = DVec3::new(error.x, 0.0, error.z);
+        // Shift the weight while standing on both feet; in single stance or flight (a step,
+        // a kick) the motion is dynamic and the shift fades.
+        let stance = support.stance[0] && support.stance[1];
+        if !e.is_finite() || !stance {
+            self.shift *= (1.0 - params.decay_per_s * dt).clamp(0.0, 1.0);
+        } else {
+            self.shift += params.integral_per_s * dt * e;
+        }
+        let max = params.max_shift_m.max(0.0);
+        self.shift = self.shift.clamp_length_max(max);
+        let p = if e.is_finite() {
+            params.proportional * e
+        } else {
+            DVec3::ZERO
+        };
+        self.commanded = (self.shift + p).clamp_length_max(max);
+        self.offset.iter_mut().for_each(|x| *x = 0.0);
+        if !stance || self.commanded == DVec3::ZERO {
+            return;
+        }
+        let (model, ws) = (world.model(), world.workspace());
+        let nv = model.nv();
+        let com = world.com();
+        let b = [0.0, 0.0, 0.0, -self.commanded.x, -self.commanded.z];
+        let lambda2 = params.damping_m * params.damping_m;
+        for side in 0..2 {
+            let (Some(foot), true) = (support.feet[side], support.stance[side]) else {
+                continue;
+            };
+            point_jacobian(model, ws, foot, com, &mut self.point);
+            body_jacobian(model, ws, foot, &mut self.body);
+            let r = DMat3::from_quat(world.world_from_body(foot).rotation);
+            self.columns.clear();
+            for &id in &self.legs[side] {
+                let body = model.body(id);
+                self.columns
+                    .extend(body.v_offset..body.v_offset + body.nv());
+            }
+            let n = self.columns.len();
+            for (j, &k) in self.columns.iter().enumerate() {
+                let w = r * DVec3::new(self.body[k], self.body[nv + k], self.body[2 * nv + k]);
+                let col = [w.x, w.y, w.z, self.point[k], self.point[2 * nv + k]];
+                for (i, v) in col.into_iter().enumerate() {
+                    self.a[i * n + j] = v;
+                }
+            }
+            // (A Aᵀ + λ² I) y = b, then Δq = Aᵀ y.
+            let mut m = [[0.0; ROWS]; ROWS];
+            for (i, row) in m.iter_mut().enumerate() {
+                for (k, x) in row.iter_mut().enumerate() {
+                    *x = (0..n).map(|j| self.a[i * n + j] * self.a[k * n + j]).sum();
+                }
+                row[i] += lambda2;
+            }
+            let Some(y) = solve_spd(m, b) else {
+                continue;
+            };
+            for (j, &k) in self.columns.iter().enumerate() {
+                self.offset[k] = (0..ROWS).map(|i| self.a[i * n + j] * y[i]).sum();
+            }
+        }
+    }
+}
+
+/// Solves the symmetric positive definite system `m x = b` by Cholesky; `None` if it is not
+/// positive definite (or not finite).
+fn solve_spd(m: [[f64; ROWS]; ROWS], b: [f64; ROWS]) -> Option<[f64; ROWS]> {
+    let mut l = [[0.0; ROWS]; ROWS];
+    for i in 0..ROWS {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                let d = m[i][i] - s;
+                if !(d > 0.0 && d.is_finite()) {
+                    return None;
+                }
+                l[i][i] = d.sqrt();
+            } else {
+                l[i][j] = (m[i][j] - s) / l[j][j];
+            }
+        }
+    }
+    let mut y = [0.0; ROWS];
+    for i in 0..ROWS {
+        y[i] = (b[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
+    }
+    let mut x = [0.0; ROWS];
+    for i in (0..ROWS).rev() {
+        x[i] = (y[i] - (i + 1..ROWS).map(|k| l[k][i] * x[k]).sum::<f64>()) / l[i][i];
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::balance::BalanceParams;
+    use crate::hand_of_god::HandOfGodParams;
+    use crate::test_skeletons::idle_run;
+    use crate::track::{Mode, TrackOptions};
+
+    #[test]
+    fn the_shift_takes_over_from_the_hand_of_god_on_a_standing_clip() {
+        let assist = |shift: Option<ComShiftParams>| {
+            let mut run = idle_run(TrackOptions {
+                mode: Mode::Full,
+                balance: Some(BalanceParams {
+                    shift,
+                    ..BalanceParams::default()
+                }),
+                hand_of_god: Some(HandOfGodParams::default()),
+                ..TrackOptions::default()
+            });
+            run.run_for(Some(5.0), |_| {});
+            let m = run.metrics();
+            let moved = run
+                .balance
+                .as_ref()
+                .map_or(0.0, |b| b.shift.commanded.length());
+            eprintln!(
+                "shift {}: fell {:?}, hand of God mean {:.1} N, joint RMS {:.2}°, shift {moved:.4} m",
+                shift.is_some(),
+                m.fall_time_s,
+                m.assist_mean_n,
+                m.joint_rms_deg
+            );
+            assert!(!m.fell && !m.non_finite, "{m:?}");
+            (m.assist_mean_n, moved)
+        };
+        let (without, none) = assist(None);
+        let (with, moved) = assist(Some(ComShiftParams::default()));
+        assert_eq!(none, 0.0);
+        assert!(moved > 0.0 && moved <= ComShiftParams::default().max_shift_m);
+        assert!(
+            with < 0.7 * without,
+            "{with} N with the shift vs {without} N without"
+        );
+    }
+
+    #[test]
+    fn cholesky_solves_a_small_spd_system() {
+        let mut m = [[0.0; ROWS]; ROWS];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (k, x) in row.iter_mut().enumerate() {
+                *x = if i == k { 4.0 + i as f64 } else { 0.5 };
+            }
+        }
+        let x_true = [1.0, -2.0, 0.5, 3.0, -1.0];
+        let mut b = [0.0; ROWS];
+        for i in 0..ROWS {
+            b[i] = (0..ROWS).map(|k| m[i][k] * x_true[k]).sum();
+        }
+        let x = solve_spd(m, b).expect("positive definite");
+        for i in 0..ROWS {
+            assert!((x[i] - x_true[i]).abs() < 1e-12, "{x:?}");
+        }
+        let mut bad = m;
+        bad[2][2] = -1.0;
+        assert!(solve_spd(bad, b).is_none());
+    }
+}
