@@ -59,6 +59,11 @@
 //! [`track::TrackOptions::hand_of_god`] pushes the pelvis toward the desired COM from outside
 //! ([`hand_of_god`]) and [`track::TrackOptions::glue`] holds stance feet where they landed
 //! ([`glue`]); both are off by default and their forces are reported in the metrics.
+//! [`track::TrackOptions::markers`] adds marker springs ([`marker_springs`], after Zordan &
+//! Horst 2003): landmarks on the bodies pulled toward the same landmarks on the reference, with
+//! gains per unit mass and damping relative to the reference's motion. They can add to joint
+//! tracking or, with [`track::TrackOptions::joint_tracking`] off, drive the character alone;
+//! their forces count as assists in the metrics and are also reported on their own.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -71,6 +76,7 @@ pub mod com_target;
 pub mod glue;
 pub mod hand_of_god;
 pub mod joint_map;
+pub mod marker_springs;
 pub mod reference;
 pub mod stance_gains;
 pub mod support;

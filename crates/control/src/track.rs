@@ -11,6 +11,7 @@ use crate::character::{Character, CharacterError, CharacterParams, lowest_shape_
 use crate::glue::{FootGlue, GlueParams};
 use crate::hand_of_god::{HandOfGod, HandOfGodParams};
 use crate::joint_map::BodyPose;
+use crate::marker_springs::{MarkerParams, MarkerSprings};
 use crate::reference::{BodyTargets, Reference};
 use crate::stance_gains::StanceGains;
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
@@ -70,6 +71,14 @@ pub struct TrackOptions {
     /// lowest and tilted less than 10° (fading out by 3 cm and 20°); on by default, full mode
     /// only.
     pub flat_feet: bool,
+    /// Marker springs ([`crate::marker_springs`]), external forces pulling landmarks on the
+    /// bodies toward the same landmarks on the reference; `None` (the default) leaves them
+    /// off.
+    pub markers: Option<MarkerParams>,
+    /// Whether the joint servos track the reference (on by default). Off, the servos get zero
+    /// gains (no stiffness, no damping, the stance legs included) and everything else runs:
+    /// with [`TrackOptions::markers`] the springs alone drive the character.
+    pub joint_tracking: bool,
 }
 
 impl Default for TrackOptions {
@@ -89,6 +98,8 @@ impl Default for TrackOptions {
             glue: None,
             stance_gains: true,
             flat_feet: true,
+            markers: None,
+            joint_tracking: true,
         }
     }
 }
@@ -141,12 +152,16 @@ pub struct TrackMetrics {
     /// Steps taken.
     pub steps: u64,
     /// Mean over steps of the total assist force magnitude (hand of God plus each glued
-    /// foot), N; 0 without assists.
+    /// foot plus each marker spring: all external forces a controller adds), N; 0 without
+    /// assists.
     pub assist_mean_n: f64,
     /// Largest total assist force magnitude of one step, N.
     pub assist_max_n: f64,
     /// The character's weight `m |g|`, N (to compare the assist forces with).
     pub body_weight_n: f64,
+    /// Mean over steps of the summed marker spring force magnitudes, N (also counted in
+    /// `assist_mean_n`); 0 without markers.
+    pub marker_mean_n: f64,
 }
 
 /// A character tracking a clip in its own world (ground plane at y = 0).
@@ -172,6 +187,9 @@ pub struct TrackRun {
     /// The foot glue's state, present when [`TrackOptions::glue`] was set at construction
     /// (it runs while `options.glue` is `Some`).
     pub glue: Option<FootGlue>,
+    /// The marker springs' state, present when [`TrackOptions::markers`] was set at
+    /// construction (they run while `options.markers` is `Some`).
+    pub markers: Option<MarkerSprings>,
     /// Stance inertias of the leg joints ([`crate::stance_gains`]), updated every step while
     /// [`TrackOptions::stance_gains`] is on.
     pub stance: StanceGains,
@@ -206,6 +224,7 @@ struct Accumulators {
     fall_time: Option<f64>,
     assist_sum: f64,
     assist_max: f64,
+    marker_sum: f64,
 }
 
 fn is_upper(part: Part) -> bool {
@@ -314,6 +333,7 @@ impl TrackRun {
         let glue = options
             .glue
             .map(|_| FootGlue::new(&world, &character, foot_floor));
+        let markers = options.markers.map(|_| MarkerSprings::new(&character));
         let plan_feet = crate::support::foot_bodies(&character);
         let feet = [0, 1].map(|side| {
             let b = plan_feet[side]?;
@@ -338,6 +358,7 @@ impl TrackRun {
             balance,
             hand_of_god,
             glue,
+            markers,
             ghost,
             qacc: vec![0.0; nv],
             ref_q: q,
@@ -441,11 +462,20 @@ impl TrackRun {
                 .iter_mut()
                 .for_each(|x| *x = 0.0);
         }
+        let off = TrackingParams {
+            stiffness: 0.0,
+            damping: 0.0,
+            ..self.options.tracking
+        };
         self.tracker.apply(
             &mut self.world,
             &self.character,
             &self.targets,
-            &self.options.tracking,
+            if self.options.joint_tracking {
+                &self.options.tracking
+            } else {
+                &off
+            },
             &self.gain_scale,
             &self.dynamic,
         );
@@ -461,6 +491,18 @@ impl TrackRun {
         if let (Some(glue), Some(params)) = (&mut self.glue, &self.options.glue) {
             glue.apply(&mut self.world, &self.ghost, &self.character, params);
             assist += glue.force_magnitude();
+        }
+        if let (Some(markers), Some(params)) = (&mut self.markers, &self.options.markers) {
+            markers.apply(
+                &mut self.world,
+                &self.ghost,
+                &self.character,
+                params,
+                &self.dynamic,
+                dt,
+            );
+            assist += markers.total_n;
+            self.acc.marker_sum += markers.total_n;
         }
         self.acc.assist_sum += assist;
         self.acc.assist_max = self.acc.assist_max.max(assist);
@@ -605,6 +647,11 @@ impl TrackRun {
             },
             assist_max_n: a.assist_max,
             body_weight_n: self.world.model().total_mass() * self.world.model().gravity.length(),
+            marker_mean_n: if a.steps == 0 {
+                0.0
+            } else {
+                a.marker_sum / a.steps as f64
+            },
         }
     }
 
@@ -818,5 +865,37 @@ mod tests {
             hog.assist_max_n < HandOfGodParams::default().cap_n,
             "{hog:?}"
         );
+    }
+
+    #[test]
+    fn idle_in_full_mode_stands_and_follows_on_marker_springs_alone() {
+        let options = TrackOptions {
+            mode: Mode::Full,
+            markers: Some(MarkerParams::default()),
+            joint_tracking: false,
+            ..TrackOptions::default()
+        };
+        let mut run = crate::test_skeletons::idle_run(options.clone());
+        run.run_for(Some(3.0), |_| {});
+        let m = run.metrics();
+        eprintln!(
+            "markers alone: root {:.4} m, joint RMS {:.2}°, marker mean {:.1} N",
+            m.root_rms_m, m.joint_rms_deg, m.marker_mean_n
+        );
+        assert!(!m.fell && !m.non_finite, "{m:?}");
+        assert!(m.root_rms_m < 0.05, "{m:?}");
+        assert!(m.marker_mean_n > 0.0, "{m:?}");
+        assert_eq!(
+            m.assist_mean_n, m.marker_mean_n,
+            "markers are the only assist"
+        );
+        // Neither springs nor servos: the ragdoll collapses.
+        let mut limp = crate::test_skeletons::idle_run(TrackOptions {
+            markers: None,
+            ..options
+        });
+        limp.run_for(Some(3.0), |_| {});
+        let l = limp.metrics();
+        assert!(l.fell && l.marker_mean_n == 0.0, "{l:?}");
     }
 }
