@@ -29,6 +29,15 @@ pub struct TrackArgs {
     /// Largest hand-of-God force, N (default 200).
     #[arg(long)]
     pub hog_cap: Option<f64>,
+    /// Marker springs: landmarks on the bodies (every centre of mass, the far ends of hands,
+    /// feet and head) pulled toward the same landmarks on the mocap by external forces. They
+    /// add to joint tracking; "markers alone" is `--markers --joint-tracking off`.
+    #[arg(long)]
+    pub markers: bool,
+    /// Joint servos toward the mocap (on), or none at all (off: zero servo gains, everything
+    /// else still runs).
+    #[arg(long, value_enum, default_value = "on")]
+    pub joint_tracking: OnOff,
     /// Simulated seconds (default: the clip's duration).
     #[arg(long)]
     pub seconds: Option<f64>,
@@ -146,6 +155,10 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         dt: args.dt,
         tracking,
         stance_gains: args.stance_gains == OnOff::On,
+        markers: args
+            .markers
+            .then(control::marker_springs::MarkerParams::default),
+        joint_tracking: args.joint_tracking == OnOff::On,
         ..TrackOptions::default()
     };
     if let BalanceArg::Virtual = args.balance {
@@ -252,11 +265,18 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     });
     // The assist figures only when assists or balance were asked for, so the default output
     // keeps its documented keys.
-    let assisted = args.assist.is_some() || matches!(args.balance, BalanceArg::Virtual);
-    if assisted && let Some(obj) = report.as_object_mut() {
-        obj.insert("assist_mean_n".into(), m.assist_mean_n.into());
-        obj.insert("assist_max_n".into(), m.assist_max_n.into());
-        obj.insert("body_weight_n".into(), m.body_weight_n.into());
+    // Marker springs count as assists (external forces) and add their own mean.
+    let assisted =
+        args.assist.is_some() || matches!(args.balance, BalanceArg::Virtual) || args.markers;
+    if let Some(obj) = report.as_object_mut() {
+        if assisted {
+            obj.insert("assist_mean_n".into(), m.assist_mean_n.into());
+            obj.insert("assist_max_n".into(), m.assist_max_n.into());
+            obj.insert("body_weight_n".into(), m.body_weight_n.into());
+        }
+        if args.markers {
+            obj.insert("marker_mean_n".into(), m.marker_mean_n.into());
+        }
     }
     if args.json {
         println!("{report}");
@@ -286,6 +306,9 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
                 "assist: mean {:.1} N, max {:.1} N (body weight {:.1} N)",
                 m.assist_mean_n, m.assist_max_n, m.body_weight_n
             );
+        }
+        if args.markers {
+            println!("marker springs: mean {:.1} N", m.marker_mean_n);
         }
     }
     if m.non_finite {

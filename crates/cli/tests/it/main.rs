@@ -414,3 +414,43 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--hog-cap"), "{}", stderr(&o));
 }
+
+#[test]
+fn track_markers_alone_follow_the_idle_clip_and_report_the_marker_force() {
+    let clip = idle_clip();
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            os("track"),
+            clip.as_os_str(),
+            os("--mode"),
+            os("full"),
+            os("--seconds"),
+            os("2"),
+            os("--json"),
+        ];
+        args.extend(extra.iter().map(|a| os(a)));
+        let o = puppetry(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let v = run(&["--markers", "--joint-tracking", "off"]);
+    assert_eq!(v["fell"], false, "{v}");
+    let root = v["root_rms_m"].as_f64().unwrap_or(1.0);
+    assert!(root < 0.05, "{v}");
+    let markers = v["marker_mean_n"].as_f64().unwrap_or(-1.0);
+    let assist = v["assist_mean_n"].as_f64().unwrap_or(-1.0);
+    assert!(markers > 0.0 && (assist - markers).abs() < 1e-9, "{v}");
+    // Without the springs the key is absent, and with neither springs nor servos it falls.
+    let limp = run(&["--joint-tracking", "off"]);
+    assert!(limp.get("marker_mean_n").is_none(), "{limp}");
+    assert_eq!(limp["fell"], true, "{limp}");
+    // A bad switch value is one error line, exit 2.
+    let o = puppetry(&[
+        os("track"),
+        idle_clip().as_os_str(),
+        os("--joint-tracking"),
+        os("maybe"),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--joint-tracking"), "{}", stderr(&o));
+}
