@@ -1,0 +1,74 @@
+//! Marker springs alone over the corpus (issue 5): every clip in full mode with the springs on
+//! and the joint servos off (`puppetry track --mode full --markers --joint-tracking off`), in a
+//! table (clip, root RMS, joint RMS, mean marker force). Every clip's root must stay within
+//! [`ROOT_RMS_M`] of the mocap's. Each clip runs for its first [`SECONDS`] s (the corpus holds
+//! clips of up to a minute; the springs' error does not grow with time, so the first seconds
+//! of every clip already hold its fastest kinds of motion) to keep the test short.
+
+use control::marker_springs::MarkerParams;
+use control::track::{Mode, TrackOptions, TrackRun};
+
+/// Root RMS bound with markers alone, m (issue 5 acceptance).
+const ROOT_RMS_M: f64 = 0.05;
+/// Simulated seconds per clip (at most).
+const SECONDS: f64 = 10.0;
+/// Body speed above which a run counts as exploded, m/s.
+const MAX_SPEED: f64 = 50.0;
+
+#[test]
+fn marker_springs_alone_keep_every_corpus_root_on_the_mocap() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("marker_springs_alone") else {
+        return;
+    };
+    let options = TrackOptions {
+        mode: Mode::Full,
+        markers: Some(MarkerParams::default()),
+        joint_tracking: false,
+        ..TrackOptions::default()
+    };
+    eprintln!(
+        "{:<58} {:>6} {:>8} {:>7} {:>9} {:>6}",
+        "clip", "s", "root m", "joint°", "marker N", "% wt"
+    );
+    let (mut clips, mut failures, mut worst) = (0, Vec::new(), (0.0_f64, String::new()));
+    for path in puppetry_tests::corpus_files(&dir, &["bvh", "amc"]) {
+        let name = path
+            .strip_prefix(&dir)
+            .unwrap_or(&path)
+            .display()
+            .to_string();
+        let anim = mocap::load_any(&path, None)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .animation;
+        let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options.clone())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let seconds = run.reference.duration_s().min(SECONDS);
+        run.run_for(Some(seconds), |_| {});
+        let m = run.metrics();
+        eprintln!(
+            "{name:<58} {:>6.2} {:>8.4} {:>7.2} {:>9.1} {:>5.0}%",
+            m.sim_seconds,
+            m.root_rms_m,
+            m.joint_rms_deg,
+            m.marker_mean_n,
+            100.0 * m.marker_mean_n / m.body_weight_n
+        );
+        if m.non_finite || m.max_body_speed >= MAX_SPEED || !(m.root_rms_m <= ROOT_RMS_M) {
+            failures.push(format!("{name}: {m:?}"));
+        }
+        if m.root_rms_m > worst.0 {
+            worst = (m.root_rms_m, name);
+        }
+        clips += 1;
+    }
+    eprintln!(
+        "{clips} clips; worst root RMS {:.4} m ({})",
+        worst.0, worst.1
+    );
+    assert!(clips >= 30, "expected the whole corpus, found {clips} clips");
+    assert!(
+        failures.is_empty(),
+        "root RMS above {ROOT_RMS_M} m or unstable:\n{}",
+        failures.join("\n")
+    );
+}
