@@ -1,7 +1,10 @@
 //! Marker springs alone over the corpus (issue 5): every clip in full mode with the springs on
 //! and the joint servos off (`puppetry track --mode full --markers --joint-tracking off`), in a
 //! table (clip, root RMS, joint RMS, mean marker force). Every clip's root must stay within
-//! [`ROOT_RMS_M`] of the mocap's. Each clip runs for its first [`SECONDS`] s (the corpus holds
+//! [`ROOT_RMS_M`] of the mocap's (the issue's acceptance), and its joints within
+//! [`JOINT_RMS_DEG`] (a guard: with one landmark per limb the limbs twisted freely, 11° to 113°).
+//! The mean marker force is about the body weight or more: with no servos the joints are limp,
+//! so the springs hold every body up. Each clip runs for its first [`SECONDS`] s (the corpus holds
 //! clips of up to a minute; the springs' error does not grow with time, so the first seconds
 //! of every clip already hold its fastest kinds of motion) to keep the test short.
 
@@ -10,10 +13,17 @@ use control::track::{Mode, TrackOptions, TrackRun};
 
 /// Root RMS bound with markers alone, m (issue 5 acceptance).
 const ROOT_RMS_M: f64 = 0.05;
+/// Joint RMS bound with markers alone, degrees.
+const JOINT_RMS_DEG: f64 = 6.0;
 /// Simulated seconds per clip (at most).
 const SECONDS: f64 = 10.0;
 /// Body speed above which a run counts as exploded, m/s.
 const MAX_SPEED: f64 = 50.0;
+
+/// `x ≤ max`, false for NaN.
+fn within(x: f64, max: f64) -> bool {
+    x <= max
+}
 
 #[test]
 fn marker_springs_alone_keep_every_corpus_root_on_the_mocap() {
@@ -53,7 +63,11 @@ fn marker_springs_alone_keep_every_corpus_root_on_the_mocap() {
             m.marker_mean_n,
             100.0 * m.marker_mean_n / m.body_weight_n
         );
-        if m.non_finite || m.max_body_speed >= MAX_SPEED || !(m.root_rms_m <= ROOT_RMS_M) {
+        if m.non_finite
+            || m.max_body_speed >= MAX_SPEED
+            || !within(m.root_rms_m, ROOT_RMS_M)
+            || !within(m.joint_rms_deg, JOINT_RMS_DEG)
+        {
             failures.push(format!("{name}: {m:?}"));
         }
         if m.root_rms_m > worst.0 {
@@ -65,10 +79,13 @@ fn marker_springs_alone_keep_every_corpus_root_on_the_mocap() {
         "{clips} clips; worst root RMS {:.4} m ({})",
         worst.0, worst.1
     );
-    assert!(clips >= 30, "expected the whole corpus, found {clips} clips");
+    assert!(
+        clips >= 30,
+        "expected the whole corpus, found {clips} clips"
+    );
     assert!(
         failures.is_empty(),
-        "root RMS above {ROOT_RMS_M} m or unstable:\n{}",
+        "root RMS above {ROOT_RMS_M} m, joint RMS above {JOINT_RMS_DEG}° or unstable:\n{}",
         failures.join("\n")
     );
 }

@@ -2,8 +2,12 @@
 //! simulations that hit and react" (SCA 2003), where virtual markers on the simulated bodies
 //! are pulled by springs toward the same markers on the mocap.
 //!
-//! Each landmark is a point fixed on one body (by default every body's centre of mass, and
-//! the far end of the hands, feet and head, which the COM alone would leave free to turn). The
+//! Each landmark is a point fixed on one body. By default every body has three: its centre
+//! of mass, the far end of its shape along the bone ([`end_point`]), and a point beside the COM
+//! off the bone's axis ([`side_point`]); the three fix the body's orientation as well as its
+//! place. (The COM alone, with a far end on the hands, feet and head only, leaves every limb
+//! free to twist about its own axis, and with no servos nothing damps that: over the corpus the
+//! joint RMS was 11° to 113°, against 0.4° to 3.7° with three landmarks per body.) The
 //! same point on the reference pose (the ghost, a world posed at the reference) is its target.
 //! Each step the landmark at `x` moving at `v` gets
 //!
@@ -26,7 +30,7 @@ use glam::DVec3;
 use sim_core::World;
 
 use crate::Character;
-use crate::anatomy::{Group, Part};
+use crate::anatomy::Group;
 use crate::body_plan::PlannedShape;
 
 /// Landmark weights per body group (dimensionless, 1 = the full spring).
@@ -40,13 +44,15 @@ pub struct MarkerWeights {
     pub arms: f64,
     /// Legs and feet.
     pub legs: f64,
-    /// Multiplier of the far-end landmarks (hands, feet, head) on top of their group.
+    /// Multiplier of the far-end landmarks on top of their group (0 switches them off).
     pub end: f64,
+    /// Multiplier of the side landmarks on top of their group (0 switches them off).
+    pub side: f64,
 }
 
 impl Default for MarkerWeights {
-    /// Every group at 1; the far ends at 0.5 (the body's COM landmark already carries its
-    /// position, the end landmark mainly its orientation).
+    /// Every group at 1; the far-end and side landmarks at 0.5 (the body's COM landmark
+    /// carries its position, the other two mainly its orientation).
     fn default() -> MarkerWeights {
         MarkerWeights {
             trunk: 1.0,
@@ -54,6 +60,7 @@ impl Default for MarkerWeights {
             arms: 1.0,
             legs: 1.0,
             end: 0.5,
+            side: 0.5,
         }
     }
 }
@@ -129,8 +136,10 @@ pub fn spring_force(
 pub enum LandmarkKind {
     /// The body's centre of mass.
     Com,
-    /// The far end of the body's shape (hands, feet, head).
+    /// The far end of the body's shape, along its long axis.
     End,
+    /// A point beside the centre of mass, off the long axis (holds the twist about it).
+    Side,
 }
 
 /// One landmark: a point fixed on a body.
@@ -154,6 +163,7 @@ impl Landmark {
         let end = match self.kind {
             LandmarkKind::Com => 1.0,
             LandmarkKind::End => weights.end,
+            LandmarkKind::Side => weights.side,
         };
         weights.of(self.group) * end
     }
@@ -196,10 +206,68 @@ pub fn far_end(shape: &PlannedShape) -> DVec3 {
     }
 }
 
-/// The default landmarks of `character`: every body's COM, plus the far end of each hand, foot
-/// and head.
+/// The far-end landmark of plan body `b`, body coordinates, m: the shape's [`far_end`], or,
+/// where that is within [`MIN_SIDE_M`] of the COM (a shape collapsed onto its joint, as a chest
+/// body whose bone has no length), the child joint farthest from the COM, or failing that a
+/// point [`MIN_SIDE_M`] above the COM.
+pub fn end_point(character: &Character, b: usize) -> DVec3 {
+    let body = &character.plan.bodies[b];
+    let end = far_end(&body.shape);
+    if end.distance(body.com) >= MIN_SIDE_M {
+        return end;
+    }
+    let child = character
+        .plan
+        .bodies
+        .iter()
+        .filter(|c| c.parent == Some(b))
+        .map(|c| c.joint_in_parent)
+        .max_by(|p, q| p.distance(body.com).total_cmp(&q.distance(body.com)));
+    match child {
+        Some(c) if c.distance(body.com) >= MIN_SIDE_M => c,
+        _ => body.com + DVec3::Y * MIN_SIDE_M,
+    }
+}
+
+/// A point beside `com` (body coordinates, m), perpendicular to the axis from `com` to `end`, at the shape's radius (a box: its half extent along that perpendicular), at
+/// least [`MIN_SIDE_M`] out.
+pub fn side_point(shape: &PlannedShape, com: DVec3, end: DVec3) -> DVec3 {
+    let axis = (end - com).try_normalize().unwrap_or(DVec3::Y);
+    let (perp, r) = match *shape {
+        PlannedShape::Capsule { radius, .. } => (axis.any_orthonormal_vector(), radius),
+        PlannedShape::Sphere { radius, .. } => (axis.any_orthonormal_vector(), radius),
+        PlannedShape::Box {
+            rotation,
+            half_extents,
+            ..
+        } => {
+            // The box axis most across the long axis, and the box's reach along it.
+            let axes = [
+                rotation * DVec3::X * half_extents.x,
+                rotation * DVec3::Y * half_extents.y,
+                rotation * DVec3::Z * half_extents.z,
+            ];
+            let across = axes
+                .into_iter()
+                .map(|a| a - axis * a.dot(axis))
+                .max_by(|p, q| p.length_squared().total_cmp(&q.length_squared()))
+                .unwrap_or(DVec3::ZERO);
+            match across.try_normalize() {
+                Some(d) => (d, across.length()),
+                None => (axis.any_orthonormal_vector(), 0.0),
+            }
+        }
+    };
+    com + perp * r.max(MIN_SIDE_M)
+}
+
+/// Side landmarks sit at least this far from the COM, m.
+pub const MIN_SIDE_M: f64 = 0.03;
+
+/// The default landmarks of `character`: per body its COM, its [`end_point`] and a
+/// [`side_point`], in plan order.
 pub fn default_landmarks(character: &Character) -> Vec<Landmark> {
-    let mut out = Vec::with_capacity(character.body_count() + 5);
+    let mut out = Vec::with_capacity(3 * character.body_count());
     for (b, body) in character.plan.bodies.iter().enumerate() {
         let group = body.part.group();
         out.push(Landmark {
@@ -209,15 +277,21 @@ pub fn default_landmarks(character: &Character) -> Vec<Landmark> {
             group,
             mass: body.mass,
         });
-        if matches!(body.part, Part::Hand(_) | Part::Foot(_) | Part::Head) {
-            out.push(Landmark {
-                body: b,
-                point: far_end(&body.shape),
-                kind: LandmarkKind::End,
-                group,
-                mass: body.mass,
-            });
-        }
+        let end = end_point(character, b);
+        out.push(Landmark {
+            body: b,
+            point: end,
+            kind: LandmarkKind::End,
+            group,
+            mass: body.mass,
+        });
+        out.push(Landmark {
+            body: b,
+            point: side_point(&body.shape, body.com, end),
+            kind: LandmarkKind::Side,
+            group,
+            mass: body.mass,
+        });
     }
     out
 }
@@ -312,6 +386,7 @@ impl MarkerSprings {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::anatomy::Part;
     use crate::test_skeletons::idle_run;
     use crate::track::{Mode, TrackOptions};
 
@@ -420,24 +495,63 @@ mod tests {
     }
 
     #[test]
-    fn default_landmarks_are_every_com_and_the_ends_of_hands_feet_and_head() {
+    fn default_landmarks_are_a_com_an_end_and_a_side_point_per_body_spread_apart() {
         let run = idle_run(TrackOptions::default());
         let c = &run.character;
         let l = default_landmarks(c);
-        let ends = c
+        assert_eq!(l.len(), 3 * c.body_count());
+        for (b, body) in c.plan.bodies.iter().enumerate() {
+            let mine: Vec<&Landmark> = l.iter().filter(|l| l.body == b).collect();
+            let kinds: Vec<LandmarkKind> = mine.iter().map(|l| l.kind).collect();
+            assert_eq!(
+                kinds,
+                [LandmarkKind::Com, LandmarkKind::End, LandmarkKind::Side]
+            );
+            let (com, end, side) = (mine[0].point, mine[1].point, mine[2].point);
+            assert_eq!(com, body.com);
+            // Three points that are not on one line: they hold the orientation.
+            let area = (end - com).cross(side - com).length();
+            assert!(
+                end.distance(com) >= MIN_SIDE_M - 1e-12 && area > 1e-4,
+                "{} {:?}: {com} {end} {side}",
+                body.name,
+                body.part
+            );
+        }
+        // A hand's far end is beyond its COM, away from the wrist.
+        let hand = c
+            .body_with_part(Part::Hand(crate::anatomy::Side::Left))
+            .expect("a hand");
+        let end = end_point(c, hand);
+        assert!(end.length() > c.plan.bodies[hand].com.length(), "{end}");
+    }
+
+    #[test]
+    fn a_shape_collapsed_onto_its_joint_takes_its_far_end_from_a_child_joint() {
+        // The CMU cgspeed chest body has a zero-length bone: its capsule is a point at the
+        // joint, and its far end was its COM, which left the chest free to turn (over 100°).
+        let mut run = idle_run(TrackOptions::default());
+        let chest = run.character.body_with_part(Part::Chest).expect("a chest");
+        let body = &mut run.character.plan.bodies[chest];
+        body.shape = PlannedShape::Capsule {
+            a: DVec3::ZERO,
+            b: DVec3::ZERO,
+            radius: 0.07,
+        };
+        body.com = DVec3::ZERO;
+        let end = end_point(&run.character, chest);
+        let children: Vec<DVec3> = run
+            .character
             .plan
             .bodies
             .iter()
-            .filter(|b| matches!(b.part, Part::Hand(_) | Part::Foot(_) | Part::Head))
-            .count();
-        assert_eq!(
-            ends, 5,
-            "the idle character has two hands, two feet, a head"
-        );
-        assert_eq!(l.len(), c.body_count() + ends);
-        assert_eq!(
-            l.iter().filter(|l| l.kind == LandmarkKind::Com).count(),
-            c.body_count()
+            .filter(|c| c.parent == Some(chest))
+            .map(|c| c.joint_in_parent)
+            .collect();
+        assert!(!children.is_empty());
+        assert!(
+            children.contains(&end) && end.length() >= MIN_SIDE_M,
+            "{end}"
         );
     }
 
@@ -497,7 +611,15 @@ mod tests {
             &dynamic,
             1e-3,
         );
-        assert_eq!(springs.forces[0], DVec3::ZERO);
-        assert!(springs.forces[1].y < 0.0);
+        for (l, f) in springs.landmarks().iter().zip(&springs.forces) {
+            assert!(
+                if l.body == 0 {
+                    *f == DVec3::ZERO
+                } else {
+                    f.y < 0.0
+                },
+                "{l:?}: {f}"
+            );
+        }
     }
 }
