@@ -300,13 +300,11 @@ pub fn default_landmarks(character: &Character) -> Vec<Landmark> {
 /// [`MarkerSprings::apply`] allocates nothing).
 #[derive(Clone, Debug)]
 pub struct MarkerSprings {
-    /// The landmarks; may be replaced (keep [`MarkerSprings::forces`] the same length, or
-    /// build anew with [`MarkerSprings::with_landmarks`]).
     landmarks: Vec<Landmark>,
-    /// Force added at each landmark in the last step, world frame, N (one per landmark).
-    pub forces: Vec<DVec3>,
-    /// Each landmark's target (on the reference) in the last step, world frame, m.
-    pub targets: Vec<DVec3>,
+    /// One per landmark, world frame, N.
+    forces: Vec<DVec3>,
+    /// One per landmark, world frame, m.
+    targets: Vec<DVec3>,
     /// Sum of the landmark force magnitudes in the last step, N.
     pub total_n: f64,
     has_previous: bool,
@@ -318,7 +316,8 @@ impl MarkerSprings {
         MarkerSprings::with_landmarks(default_landmarks(character))
     }
 
-    /// Springs on the given landmarks.
+    /// Springs on the given landmarks (a landmark on a body the character does not have gets
+    /// no force).
     pub fn with_landmarks(landmarks: Vec<Landmark>) -> MarkerSprings {
         let n = landmarks.len();
         MarkerSprings {
@@ -333,6 +332,18 @@ impl MarkerSprings {
     /// The landmarks.
     pub fn landmarks(&self) -> &[Landmark] {
         &self.landmarks
+    }
+
+    /// The force added at each landmark in the last step (one per landmark, in order), world
+    /// frame, N.
+    pub fn forces(&self) -> &[DVec3] {
+        &self.forces
+    }
+
+    /// Each landmark's target on the reference in the last step (one per landmark), world
+    /// frame, m.
+    pub fn targets(&self) -> &[DVec3] {
+        &self.targets
     }
 
     /// Applies this step's spring forces on `character`'s bodies in `world`, toward the same
@@ -350,11 +361,14 @@ impl MarkerSprings {
     ) {
         self.total_n = 0.0;
         for (i, l) in self.landmarks.iter().enumerate() {
+            self.forces[i] = DVec3::ZERO;
+            if l.body >= character.body_count() {
+                continue;
+            }
             let id = character.body_id(l.body);
             let target = reference.world_from_body(id).transform_point(l.point);
             let previous = self.targets[i];
             self.targets[i] = target;
-            self.forces[i] = DVec3::ZERO;
             if !dynamic.get(l.body).copied().unwrap_or(true) {
                 continue;
             }
@@ -556,6 +570,32 @@ mod tests {
     }
 
     #[test]
+    fn a_landmark_on_a_body_the_character_lacks_gets_no_force() {
+        let mut run = idle_run(TrackOptions::default());
+        let ghost = run.ghost().clone();
+        let missing = Landmark {
+            body: run.character.body_count(),
+            point: DVec3::ZERO,
+            kind: LandmarkKind::Com,
+            group: Group::Trunk,
+            mass: 1.0,
+        };
+        let mut springs = MarkerSprings::with_landmarks(vec![missing]);
+        springs.apply(
+            &mut run.world,
+            &ghost,
+            &run.character,
+            &MarkerParams::default(),
+            &[],
+            1e-3,
+        );
+        assert_eq!(
+            (springs.forces(), springs.total_n),
+            (&[DVec3::ZERO][..], 0.0)
+        );
+    }
+
+    #[test]
     fn springs_pull_displaced_bodies_back_and_record_each_force() {
         let mut run = idle_run(TrackOptions {
             mode: Mode::Full,
@@ -589,11 +629,11 @@ mod tests {
             1e-3,
         );
         assert!(
-            springs.forces.iter().all(|f| f.y < 0.0),
+            springs.forces().iter().all(|f| f.y < 0.0),
             "{:?}",
             springs.forces
         );
-        let sum: f64 = springs.forces.iter().map(|f| f.length()).sum();
+        let sum: f64 = springs.forces().iter().map(|f| f.length()).sum();
         assert!((springs.total_n - sum).abs() < 1e-9);
         assert!(
             springs.total_n > 10.0 * on_target.max(1.0),
@@ -611,7 +651,7 @@ mod tests {
             &dynamic,
             1e-3,
         );
-        for (l, f) in springs.landmarks().iter().zip(&springs.forces) {
+        for (l, f) in springs.landmarks().iter().zip(springs.forces()) {
             assert!(
                 if l.body == 0 {
                     *f == DVec3::ZERO
