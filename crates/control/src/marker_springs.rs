@@ -7,7 +7,7 @@
 //! off the bone's axis ([`side_point`]); the three fix the body's orientation as well as its
 //! place. (The COM alone, with a far end on the hands, feet and head only, leaves every limb
 //! free to twist about its own axis, and with no servos nothing damps that: over the corpus the
-//! joint RMS was 11° to 113°, against 0.4° to 3.7° with three landmarks per body.) The
+//! joint RMS was 11° to 113°, against 0.35° to 3.9° with three landmarks per body.) The
 //! same point on the reference pose (the ghost, a world posed at the reference) is its target.
 //! Each step the landmark at `x` moving at `v` gets
 //!
@@ -99,8 +99,10 @@ impl Default for MarkerParams {
     /// A 10 Hz spring, critically damped: `k' = (2π·10)² ≈ 3948 s⁻²`, `b' = 2√k' ≈ 126 s⁻¹`;
     /// gravity alone sags a body on its spring by `g/k' ≈ 2.5 mm`, and a 1 cm error pulls a
     /// 10 kg pelvis with about 400 N. Capped at 2000 N per landmark (a 5 cm error of that
-    /// pelvis), so a character that is knocked far off its reference is not yanked back
-    /// (`ω·dt` = 0.063 at 1 kHz, 0.26 at 240 Hz).
+    /// pelvis), so a character that is knocked far off its reference is not yanked back.
+    /// The springs are explicit forces: `ω·dt` = 0.063 at 1 kHz. Markers alone (no servos)
+    /// want that 1 ms step: at 1/240 s a limp character's light feet on the penalty contact
+    /// blow up, with or without the springs (measured on the GAMES-105 idle clip).
     fn default() -> MarkerParams {
         let w = std::f64::consts::TAU * DEFAULT_MARKER_HZ;
         MarkerParams {
@@ -207,13 +209,13 @@ pub fn far_end(shape: &PlannedShape) -> DVec3 {
 }
 
 /// The far-end landmark of plan body `b`, body coordinates, m: the shape's [`far_end`], or,
-/// where that is within [`MIN_SIDE_M`] of the COM (a shape collapsed onto its joint, as a chest
+/// where that is within [`MIN_END_M`] of the COM (a shape collapsed onto its joint, as a chest
 /// body whose bone has no length), the child joint farthest from the COM, or failing that a
-/// point [`MIN_SIDE_M`] above the COM.
+/// point [`MIN_END_M`] above the COM.
 pub fn end_point(character: &Character, b: usize) -> DVec3 {
     let body = &character.plan.bodies[b];
     let end = far_end(&body.shape);
-    if end.distance(body.com) >= MIN_SIDE_M {
+    if end.distance(body.com) >= MIN_END_M {
         return end;
     }
     let child = character
@@ -224,13 +226,17 @@ pub fn end_point(character: &Character, b: usize) -> DVec3 {
         .map(|c| c.joint_in_parent)
         .max_by(|p, q| p.distance(body.com).total_cmp(&q.distance(body.com)));
     match child {
-        Some(c) if c.distance(body.com) >= MIN_SIDE_M => c,
-        _ => body.com + DVec3::Y * MIN_SIDE_M,
+        Some(c) if c.distance(body.com) >= MIN_END_M => c,
+        _ => body.com + DVec3::Y * MIN_END_M,
     }
 }
 
-/// A point beside `com` (body coordinates, m), perpendicular to the axis from `com` to `end`, at the shape's radius (a box: its half extent along that perpendicular), at
-/// least [`MIN_SIDE_M`] out.
+/// A point beside `com` (body coordinates, m), perpendicular to the axis from `com` to `end`,
+/// at the shape's radius (a box: its half extent along that perpendicular), at least
+/// [`MIN_SIDE_M`] out. The twist the point holds has the same natural frequency at any
+/// distance (for a capsule the spring's moment and the inertia about the axis both grow with
+/// its square), and a point beyond the surface would only lower the body's effective mass
+/// there, which an explicit damper feels.
 pub fn side_point(shape: &PlannedShape, com: DVec3, end: DVec3) -> DVec3 {
     let axis = (end - com).try_normalize().unwrap_or(DVec3::Y);
     let (perp, r) = match *shape {
@@ -262,7 +268,10 @@ pub fn side_point(shape: &PlannedShape, com: DVec3, end: DVec3) -> DVec3 {
 }
 
 /// Side landmarks sit at least this far from the COM, m.
-pub const MIN_SIDE_M: f64 = 0.03;
+pub const MIN_SIDE_M: f64 = 0.01;
+
+/// Far-end landmarks sit at least this far from the COM, m.
+pub const MIN_END_M: f64 = 0.03;
 
 /// The default landmarks of `character`: per body its COM, its [`end_point`] and a
 /// [`side_point`], in plan order.
@@ -526,7 +535,7 @@ mod tests {
             // Three points that are not on one line: they hold the orientation.
             let area = (end - com).cross(side - com).length();
             assert!(
-                end.distance(com) >= MIN_SIDE_M - 1e-12 && area > 1e-4,
+                end.distance(com) >= MIN_END_M - 1e-12 && area > 1e-4,
                 "{} {:?}: {com} {end} {side}",
                 body.name,
                 body.part
@@ -564,7 +573,7 @@ mod tests {
             .collect();
         assert!(!children.is_empty());
         assert!(
-            children.contains(&end) && end.length() >= MIN_SIDE_M,
+            children.contains(&end) && end.length() >= MIN_END_M,
             "{end}"
         );
     }
