@@ -12,6 +12,7 @@ use crate::com_target::ComTarget;
 use crate::glue::{FootGlue, GlueParams};
 use crate::hand_of_god::{HandOfGod, HandOfGodParams};
 use crate::joint_map::BodyPose;
+use crate::marker_springs::{MarkerParams, MarkerSprings};
 use crate::reference::{BodyTargets, Reference};
 use crate::stance_gains::StanceGains;
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
@@ -71,6 +72,14 @@ pub struct TrackOptions {
     /// lowest and tilted less than 10° (fading out by 3 cm and 20°); on by default, full mode
     /// only.
     pub flat_feet: bool,
+    /// Marker springs ([`crate::marker_springs`]), external forces pulling landmarks on the
+    /// bodies toward the same landmarks on the reference; `None` (the default) leaves them
+    /// off.
+    pub markers: Option<MarkerParams>,
+    /// Whether the joint servos track the reference (on by default). Off, the servos get zero
+    /// gains (no stiffness, no damping, the stance legs included) and everything else runs:
+    /// with [`TrackOptions::markers`] the springs alone drive the character.
+    pub joint_tracking: bool,
 }
 
 impl Default for TrackOptions {
@@ -90,6 +99,8 @@ impl Default for TrackOptions {
             glue: None,
             stance_gains: true,
             flat_feet: true,
+            markers: None,
+            joint_tracking: true,
         }
     }
 }
@@ -142,7 +153,8 @@ pub struct TrackMetrics {
     /// Steps taken.
     pub steps: u64,
     /// Mean over steps of the total assist force magnitude (hand of God plus each glued
-    /// foot), N; 0 without assists.
+    /// foot plus each marker spring: all external forces a controller adds), N; 0 without
+    /// assists.
     pub assist_mean_n: f64,
     /// Largest total assist force magnitude of one step, N.
     pub assist_max_n: f64,
@@ -156,6 +168,9 @@ pub struct TrackMetrics {
     /// Largest horizontal distance a foot moved while it stayed in stance, m (from where its
     /// stance began; full mode only).
     pub foot_slide_m: f64,
+    /// Mean over steps of the summed marker spring force magnitudes, N (also counted in
+    /// `assist_mean_n`); 0 without markers.
+    pub marker_mean_n: f64,
 }
 
 /// What the last step did, for traces and plots ([`TrackRun::last_step`]).
@@ -202,6 +217,9 @@ pub struct TrackRun {
     /// The foot glue's state, present when [`TrackOptions::glue`] was set at construction
     /// (it runs while `options.glue` is `Some`).
     pub glue: Option<FootGlue>,
+    /// The marker springs' state, present when [`TrackOptions::markers`] was set at
+    /// construction (they run while `options.markers` is `Some`).
+    pub markers: Option<MarkerSprings>,
     /// Stance inertias of the leg joints ([`crate::stance_gains`]), updated every step while
     /// [`TrackOptions::stance_gains`] is on.
     pub stance: StanceGains,
@@ -242,6 +260,7 @@ struct Accumulators {
     /// Per foot: where its current stance began (horizontal), m.
     stance_start: [Option<DVec2>; 2],
     foot_slide: f64,
+    marker_sum: f64,
 }
 
 fn is_upper(part: Part) -> bool {
@@ -415,6 +434,7 @@ impl TrackRun {
             glue.sole_floor = sole_floor;
             glue
         });
+        let markers = options.markers.map(|_| MarkerSprings::new(&character));
         let plan_feet = crate::support::foot_bodies(&character);
         let feet = [0, 1].map(|side| {
             let b = plan_feet[side]?;
@@ -439,6 +459,7 @@ impl TrackRun {
             balance,
             hand_of_god,
             glue,
+            markers,
             ghost,
             qacc: vec![0.0; nv],
             ref_q: q,
@@ -552,11 +573,20 @@ impl TrackRun {
                 .iter_mut()
                 .for_each(|x| *x = 0.0);
         }
+        let off = TrackingParams {
+            stiffness: 0.0,
+            damping: 0.0,
+            ..self.options.tracking
+        };
         self.tracker.apply(
             &mut self.world,
             &self.character,
             &self.targets,
-            &self.options.tracking,
+            if self.options.joint_tracking {
+                &self.options.tracking
+            } else {
+                &off
+            },
             &self.gain_scale,
             &self.dynamic,
         );
@@ -580,6 +610,18 @@ impl TrackRun {
             glue.apply(&mut self.world, &self.ghost, &self.character, params);
             assist += glue.force_magnitude();
             self.acc.glue_torque_sum += glue.torque_magnitude();
+        }
+        if let (Some(markers), Some(params)) = (&mut self.markers, &self.options.markers) {
+            markers.apply(
+                &mut self.world,
+                &self.ghost,
+                &self.character,
+                params,
+                &self.dynamic,
+                dt,
+            );
+            assist += markers.total_n;
+            self.acc.marker_sum += markers.total_n;
         }
         self.acc.assist_sum += assist;
         self.acc.assist_max = self.acc.assist_max.max(assist);
@@ -786,6 +828,7 @@ impl TrackRun {
             balance_mean_nm: mean(a.balance_sum),
             glue_torque_mean_nm: mean(a.glue_torque_sum),
             foot_slide_m: a.foot_slide,
+            marker_mean_n: mean(a.marker_sum),
         }
     }
 
@@ -1051,5 +1094,37 @@ mod tests {
             hog.assist_max_n < HandOfGodParams::default().cap_n,
             "{hog:?}"
         );
+    }
+
+    #[test]
+    fn idle_in_full_mode_stands_and_follows_on_marker_springs_alone() {
+        let options = TrackOptions {
+            mode: Mode::Full,
+            markers: Some(MarkerParams::default()),
+            joint_tracking: false,
+            ..TrackOptions::default()
+        };
+        let mut run = crate::test_skeletons::idle_run(options.clone());
+        run.run_for(Some(3.0), |_| {});
+        let m = run.metrics();
+        eprintln!(
+            "markers alone: root {:.4} m, joint RMS {:.2}°, marker mean {:.1} N",
+            m.root_rms_m, m.joint_rms_deg, m.marker_mean_n
+        );
+        assert!(!m.fell && !m.non_finite, "{m:?}");
+        assert!(m.root_rms_m < 0.05, "{m:?}");
+        assert!(m.marker_mean_n > 0.0, "{m:?}");
+        assert_eq!(
+            m.assist_mean_n, m.marker_mean_n,
+            "markers are the only assist"
+        );
+        // Neither springs nor servos: the ragdoll collapses.
+        let mut limp = crate::test_skeletons::idle_run(TrackOptions {
+            markers: None,
+            ..options
+        });
+        limp.run_for(Some(3.0), |_| {});
+        let l = limp.metrics();
+        assert!(l.fell && l.marker_mean_n == 0.0, "{l:?}");
     }
 }
