@@ -10,6 +10,13 @@
 //!
 //! and `c = L + D (s u + p w)` maps them back. The height is the reference COM's. Feet closer
 //! than [`MIN_FOOT_DISTANCE_M`] give no frame (the line between them is undefined).
+//!
+//! The desired COM keeps `s` (the share of the way from one foot to the other) but takes the
+//! offset across the foot line in metres, `D_ref p`: normalised by a foot distance that shrinks
+//! to a few centimetres as a walker's feet pass each other, `p` would blow a 10 cm lean up into
+//! half a metre between the simulated feet. While either pair of feet is closer than
+//! [`STABLE_FOOT_DISTANCE_M`] the reference COM keeps its offset from the feet's midpoint
+//! instead.
 
 use glam::{DVec2, DVec3};
 use sim_core::World;
@@ -19,6 +26,9 @@ use crate::support::{foot_bodies, ground_point};
 
 /// Feet closer than this (horizontally) define no normalised frame, m.
 pub const MIN_FOOT_DISTANCE_M: f64 = 0.01;
+
+/// Feet closer than this map the desired COM by its offset from their midpoint, m.
+pub const STABLE_FOOT_DISTANCE_M: f64 = 0.1;
 
 /// The horizontal frame of a pair of feet.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,6 +57,23 @@ impl FeetFrame {
         let (u, w, len) = self.axes()?;
         let r = c - self.left;
         Some(DVec2::new(r.dot(u), r.dot(w)) / len)
+    }
+
+    /// The ground point `c` of the frame `from` carried into this frame (see the module
+    /// docs): the same share `s` of the way between the feet, the same offset across their
+    /// line in metres, or the same offset from their midpoint when either pair of feet is
+    /// closer than [`STABLE_FOOT_DISTANCE_M`].
+    pub fn carry(&self, from: &FeetFrame, c: DVec2) -> DVec2 {
+        let mid = |f: &FeetFrame| 0.5 * (f.left + f.right);
+        match (from.axes(), self.axes()) {
+            (Some((u0, w0, d0)), Some((u1, w1, d1)))
+                if d0 >= STABLE_FOOT_DISTANCE_M && d1 >= STABLE_FOOT_DISTANCE_M =>
+            {
+                let r = c - from.left;
+                self.left + (r.dot(u0) / d0) * d1 * u1 + r.dot(w0) * w1
+            }
+            _ => mid(self) + (c - mid(from)),
+        }
     }
 
     /// The ground point with normalised coordinates `sp`, m; the feet's midpoint when the feet
@@ -121,8 +148,9 @@ pub struct ComTarget {
     pub reference: Option<DVec2>,
     /// Normalised `(s, p)` of the simulated COM between the simulated feet.
     pub simulated: Option<DVec2>,
-    /// The desired COM, world frame, m: `reference` re-applied between the simulated feet, at
-    /// the reference COM's height (the reference COM itself when either frame is missing).
+    /// The desired COM, world frame, m: the reference COM carried from the reference feet to
+    /// the simulated feet ([`FeetFrame::carry`]), at the reference COM's height (the reference
+    /// COM itself when either frame is missing).
     pub desired: DVec3,
 }
 
@@ -135,9 +163,9 @@ impl ComTarget {
         let sim_frame = feet_frame(world, character);
         let ref_sp = ref_frame.and_then(|f| f.normalize(ground_point(ref_com)));
         let sim_sp = sim_frame.and_then(|f| f.normalize(ground_point(world.com())));
-        let desired = match (ref_sp, sim_frame) {
-            (Some(sp), Some(frame)) => {
-                let g = frame.denormalize(sp);
+        let desired = match (ref_frame, sim_frame) {
+            (Some(from), Some(to)) => {
+                let g = to.carry(&from, ground_point(ref_com));
                 DVec3::new(g.x, ref_com.y, g.y)
             }
             _ => ref_com,
