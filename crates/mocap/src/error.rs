@@ -113,6 +113,18 @@ pub enum LoadError {
         /// Where and what.
         source: ParseError,
     },
+    /// A binary file (C3D) does not parse. Displays as `file: byte OFFSET: expected …, found …`.
+    #[error("{}: byte {offset}: expected {expected}, found {found}", path.display())]
+    Binary {
+        /// The file.
+        path: PathBuf,
+        /// 0-based byte offset of the offending field.
+        offset: u64,
+        /// What the format allows there, in words.
+        expected: String,
+        /// What the file has there.
+        found: String,
+    },
     /// The file's format could not be told from its name or contents.
     #[error("{}: {message}", path.display())]
     Format {

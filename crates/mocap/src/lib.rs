@@ -1,4 +1,5 @@
-//! Motion capture in and out: BVH, ASF/AMC and glTF readers and writers, one [`Skeleton`] and
+//! Motion capture in and out: BVH, ASF/AMC and glTF readers and writers, C3D and TRC marker
+//! readers ([`markers`]), one [`Skeleton`] and
 //! [`Clip`] model for all of them, and spline fitting into continuous motion curves.
 //!
 //! Conventions (shared with the rest of Puppetry): SI units (file units are converted to metres
@@ -13,6 +14,7 @@ mod clip;
 mod curve;
 mod error;
 pub mod gltf;
+pub mod markers;
 mod skeleton;
 mod spline;
 
@@ -40,4 +42,5 @@ pub use bvh::{
     parse_bvh_channels, save_bvh, write_bvh,
 };
 pub use euler::{Axis, EulerOrder, rotation_angle_between};
+pub use markers::{MarkerData, load_markers};
 pub use number::MAX_MAGNITUDE;

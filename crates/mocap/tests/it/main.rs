@@ -6,6 +6,7 @@ mod curve;
 mod fuzz;
 mod gltf;
 mod malformed;
+mod markers;
 
 /// A small BVH in centimetres: a 6-channel root with one 3-channel child and an end site.
 /// Line numbers are referred to by the malformed-input table.
