@@ -60,6 +60,13 @@
 //! ([`hand_of_god`]) and [`track::TrackOptions::glue`] holds stance feet where they landed
 //! ([`glue`]); both are off by default and their forces are reported in the metrics.
 
+//! # Markers
+//!
+//! [`marker_set`] binds optical marker names to body landmarks and [`marker_solve`] maps marker
+//! trajectories ([`mocap::markers`]) onto a character with marker springs and resistive joint
+//! damping (Zordan & Horst 2003), optionally with foot plants, on the subject's skeleton or
+//! another for retargeting.
+
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -71,6 +78,9 @@ pub mod com_target;
 pub mod glue;
 pub mod hand_of_god;
 pub mod joint_map;
+pub mod marker_fit;
+pub mod marker_set;
+pub mod marker_solve;
 pub mod reference;
 pub mod support;
 pub mod track;

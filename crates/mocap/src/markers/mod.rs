@@ -56,6 +56,39 @@ impl MarkerData {
             .or_else(|| self.names.iter().position(|n| bare_name(n) == name))
     }
 
+    /// The trajectories low-pass filtered with a Gaussian kernel whose −3 dB frequency is
+    /// `cutoff_hz` (σ = 0.1325 / cutoff seconds, kernel cut at 3σ), zero lag. Only present
+    /// samples are averaged (weights renormalised), and gaps stay gaps.
+    pub fn smoothed(&self, cutoff_hz: f64) -> MarkerData {
+        let sigma = 0.1325 / cutoff_hz * self.frame_rate_hz; // in frames
+        if !(sigma.is_finite() && sigma > 0.3) {
+            return self.clone();
+        }
+        let radius = (3.0 * sigma).ceil() as usize;
+        let weights: Vec<f64> = (0..=radius)
+            .map(|k| (-0.5 * (k as f64 / sigma).powi(2)).exp())
+            .collect();
+        let n = self.num_frames();
+        let mut out = self.clone();
+        for m in 0..self.num_markers() {
+            for f in 0..n {
+                if self.frames[f][m].is_none() {
+                    continue;
+                }
+                let (mut sum, mut w) = (DVec3::ZERO, 0.0);
+                for g in f.saturating_sub(radius)..(f + radius + 1).min(n) {
+                    if let Some(p) = self.frames[g][m] {
+                        let k = weights[f.abs_diff(g)];
+                        sum += p * k;
+                        w += k;
+                    }
+                }
+                out.frames[f][m] = Some(sum / w);
+            }
+        }
+        out
+    }
+
     /// Number of missing samples over all frames and markers.
     pub fn gap_count(&self) -> usize {
         self.frames

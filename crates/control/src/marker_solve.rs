@@ -1,0 +1,696 @@
+//! Optical markers → skeletal motion with a physical model — after Zordan & Horst (2003),
+//! "Mapping optical motion capture data to skeletal motion using a physical model", SCA 2003.
+//!
+//! Each marker pulls its landmark on a fixed-limb-length skeleton (a [`Character`]) with a spring
+//! `f = k (m − x)`; every joint resists motion with a damping torque `τ = −b q̇`. With damping
+//! this strong the limbs' inertia is negligible, so the skeleton is overdamped:
+//! `B q̇ = Σ Jᵢᵀ fᵢ`. One frame of motion is one backward-Euler step of that flow over the frame
+//! time `h`, `B Δq / h = Σ Jᵢᵀ k (mᵢ − xᵢ(q + Δq))`, solved by Gauss–Newton (each iteration
+//! linearises `xᵢ` with the point Jacobians of sim-core) and warm-started from the previous frame;
+//! [`SolveOptions::steps_per_frame`] such steps run per frame, so the skeleton settles at the
+//! equilibrium of the springs. Gravity is off: there is no controller holding the character up,
+//! and gravity would only sag limbs whose markers are missing.
+//!
+//! A gap drops that marker's spring; the damping then holds what no marker sees. Optional foot
+//! plants: while a foot marker is at rest near the ground, its landmark is also pulled, more
+//! stiffly, to where it was when the plant began (horizontally) and to the marker's height above
+//! the ground, so a character of other proportions keeps its feet planted.
+
+use glam::{DMat3, DQuat, DVec3};
+use mocap::{Clip, MarkerData, Skeleton};
+use sim_core::{BodyId, JointKind, Model, World, jacobian, kinematics};
+
+use crate::anatomy::Part;
+use crate::character::{Character, CharacterError, CharacterParams};
+use crate::joint_map::BodyPose;
+use crate::marker_set::MarkerSet;
+
+/// Parameters of the marker solve. Only ratios matter: stiffness against damping per frame time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveOptions {
+    /// Marker spring stiffness, N/m.
+    pub marker_stiffness: f64,
+    /// Resistive damping of every rotational degree of freedom, N·m·s/rad.
+    pub joint_damping: f64,
+    /// Resistive damping of the root's translation, N·s/m.
+    pub root_damping: f64,
+    /// A weak spring of every joint (not the root) toward its rest rotation, N·m/rad. It
+    /// decides what the markers cannot see, such as the twist of a clavicle, which trades off
+    /// against the upper arm's: the least rotation that fits the markers wins.
+    pub rest_stiffness: f64,
+    /// Backward-Euler steps of the frame time per frame.
+    pub steps_per_frame: usize,
+    /// Warm-start each frame from the previous frame moved on at its velocity (a constant-
+    /// velocity prediction), so the damping resists changes of joint velocity rather than
+    /// motion itself: it filters marker noise without making the skeleton lag.
+    pub predict: bool,
+    /// Low-pass the marker trajectories before solving (zero-lag Gaussian, this −3 dB
+    /// frequency in Hz; see [`MarkerData::smoothed`]); `None` solves the raw samples. Errors are
+    /// always reported against the raw samples.
+    pub marker_cutoff_hz: Option<f64>,
+    /// Gauss–Newton iterations per step at most.
+    pub iterations_per_step: usize,
+    /// A step ends when no coordinate moves more than this in an iteration (rad or m).
+    pub tolerance: f64,
+    /// Pull planted feet to the ground (see the module docs).
+    pub foot_plants: bool,
+    /// Height of the ground, m (world Y).
+    pub ground_y_m: f64,
+    /// A foot marker is at rest below this speed, m/s.
+    pub plant_speed_mps: f64,
+    /// … and near the ground when less than this above it, m.
+    pub plant_height_m: f64,
+    /// Stiffness of a plant spring, N/m.
+    pub plant_stiffness: f64,
+}
+
+impl Default for SolveOptions {
+    fn default() -> SolveOptions {
+        SolveOptions {
+            marker_stiffness: 1000.0,
+            joint_damping: 0.005,
+            root_damping: 0.05,
+            rest_stiffness: 0.0,
+            steps_per_frame: 2,
+            predict: false,
+            marker_cutoff_hz: Some(8.0),
+            iterations_per_step: 6,
+            tolerance: 1e-5,
+            foot_plants: false,
+            ground_y_m: 0.0,
+            plant_speed_mps: 0.3,
+            plant_height_m: 0.1,
+            plant_stiffness: 4000.0,
+        }
+    }
+}
+
+/// Character parameters for marker solving: the body plan merges spine and neck bones shorter
+/// than 13 cm, so the trunk is pelvis, chest and head, the segments common marker sets observe.
+pub fn solver_character_params() -> CharacterParams {
+    let mut p = CharacterParams::default();
+    p.plan.merge_below_m = 0.13;
+    p
+}
+
+/// A marker bound to a landmark of the character.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Landmark {
+    /// Marker name as in the marker set.
+    pub name: String,
+    /// Index of the marker in the [`MarkerData`].
+    pub marker: usize,
+    /// Plan index of the body it rides on.
+    pub body: usize,
+    /// The landmark in the body's frame, m.
+    pub offset: DVec3,
+}
+
+/// Why a solve could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// The skeleton does not make a character.
+    #[error(transparent)]
+    Character(#[from] CharacterError),
+    /// Too few markers of the set are in the data (or on bodies the character has).
+    #[error(
+        "only {bound} markers of the marker set are in the data and on a body of the character \
+         (need at least 6){hint}"
+    )]
+    TooFewMarkers {
+        /// Markers bound.
+        bound: usize,
+        /// A word on what was missing.
+        hint: String,
+    },
+    /// The data has no frames.
+    #[error("the marker data has no frames")]
+    NoFrames,
+}
+
+/// Figures of a solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveReport {
+    /// Frames solved.
+    pub frames: usize,
+    /// Markers bound to landmarks.
+    pub markers: usize,
+    /// Mean distance from a present marker to its landmark after the solve, m.
+    pub mean_marker_error_m: f64,
+    /// Largest such distance, m.
+    pub max_marker_error_m: f64,
+    /// Missing samples of bound markers (their landmarks are where the solve put them).
+    pub gaps_filled: usize,
+    /// Largest frame-to-frame rotation of any joint (root included), degrees.
+    pub max_joint_step_deg: f64,
+    /// Foot-marker samples that were planted.
+    pub planted_samples: usize,
+}
+
+/// The result of a solve: the motion on the character's skeleton, the body poses, the figures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Solution {
+    /// Motion on the solver's skeleton, one frame per marker frame.
+    pub clip: Clip,
+    /// The solved body pose of every frame.
+    pub poses: Vec<BodyPose>,
+    /// Per frame, per landmark: the landmark's world position after the solve, m.
+    pub landmarks: Vec<Vec<DVec3>>,
+    /// Per frame, per landmark: true when that landmark was planted.
+    pub planted: Vec<Vec<bool>>,
+    /// Figures.
+    pub report: SolveReport,
+}
+
+/// A character with markers bound to its landmarks, and the scratch of the solve.
+pub struct MarkerSolver {
+    /// The character (its skeleton is the output skeleton).
+    pub character: Character,
+    /// The bound markers.
+    pub landmarks: Vec<Landmark>,
+    /// Parameters.
+    pub options: SolveOptions,
+    world: World,
+    /// Per body: the velocity columns that move it (its ancestors' degrees of freedom).
+    columns: Vec<Vec<usize>>,
+    jac: Vec<f64>,
+    hess: Vec<f64>,
+    grad: Vec<f64>,
+}
+
+impl MarkerSolver {
+    /// Builds the character for `skeleton` (gravity off) and binds the markers of `set` found in
+    /// `data` to the first body of each marker's part.
+    pub fn new(
+        skeleton: &Skeleton,
+        params: &CharacterParams,
+        set: &MarkerSet,
+        data: &MarkerData,
+        options: SolveOptions,
+    ) -> Result<MarkerSolver, SolveError> {
+        let mut builder = sim_core::ModelBuilder::new();
+        builder.gravity(DVec3::ZERO);
+        let character = Character::add_to(&mut builder, skeleton, params)?;
+        let model = builder.build().map_err(CharacterError::from)?;
+        let mut landmarks = Vec::new();
+        let mut missing_parts: Vec<String> = Vec::new();
+        for def in &set.markers {
+            let Some(marker) = data.find(&def.name) else {
+                continue;
+            };
+            match character.body_with_part(def.part) {
+                Some(body) => landmarks.push(Landmark {
+                    name: def.name.clone(),
+                    marker,
+                    body,
+                    offset: def.offset,
+                }),
+                None => missing_parts.push(crate::marker_set::part_label(def.part)),
+            }
+        }
+        if landmarks.len() < 6 {
+            missing_parts.dedup();
+            let hint = if missing_parts.is_empty() {
+                "; is it the right marker set for these labels?".to_string()
+            } else {
+                format!("; the character has no {}", missing_parts.join(", "))
+            };
+            return Err(SolveError::TooFewMarkers {
+                bound: landmarks.len(),
+                hint,
+            });
+        }
+        let mut columns = Vec::with_capacity(character.body_count());
+        for b in 0..character.body_count() {
+            let mut cols = Vec::new();
+            let mut id = character.body_id(b);
+            while id != BodyId::WORLD {
+                let body = model.body(id);
+                cols.extend(body.v_offset..body.v_offset + body.joint.nv());
+                id = body.parent;
+            }
+            cols.sort_unstable();
+            columns.push(cols);
+        }
+        let nv = model.nv();
+        Ok(MarkerSolver {
+            character,
+            landmarks,
+            options,
+            world: World::new(model),
+            columns,
+            jac: vec![0.0; 3 * nv],
+            hess: vec![0.0; nv * nv],
+            grad: vec![0.0; nv],
+        })
+    }
+
+    /// The sim-core model of the character (gravity off).
+    pub fn model(&self) -> &Model {
+        self.world.model()
+    }
+
+    /// The world the solve poses (its `q` is the last solved frame).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// World position of landmark `l` in the current pose, m.
+    pub fn landmark_position(&self, l: usize) -> DVec3 {
+        let lm = &self.landmarks[l];
+        self.world.world_from_body(self.character.body_id(lm.body)) * lm.offset
+    }
+
+    /// Places the character at rest, rotated and moved to best fit (Kabsch, least squares) the
+    /// markers present in `frame`.
+    pub fn initialise(&mut self, frame: &[Option<DVec3>]) {
+        self.reset_velocity();
+        let n = self.character.body_count();
+        let mut pose = BodyPose::identity(n);
+        let mut q = self.world.model().neutral_q();
+        self.character.write_q(self.world.model(), &pose, &mut q);
+        let _ = self.world.set_q(&q);
+        let pairs: Vec<(DVec3, DVec3)> = (0..self.landmarks.len())
+            .filter_map(|l| frame[self.landmarks[l].marker].map(|m| (self.landmark_position(l), m)))
+            .collect();
+        if pairs.len() < 3 {
+            return;
+        }
+        let ca = pairs.iter().map(|p| p.0).sum::<DVec3>() / pairs.len() as f64;
+        let cb = pairs.iter().map(|p| p.1).sum::<DVec3>() / pairs.len() as f64;
+        let mut h = DMat3::ZERO;
+        for (a, b) in &pairs {
+            let (a, b) = (*a - ca, *b - cb);
+            h += DMat3::from_cols(b * a.x, b * a.y, b * a.z);
+        }
+        let r = best_rotation(h);
+        pose.root_rotation = r;
+        pose.root_position = cb - r * ca;
+        self.character.write_q(self.world.model(), &pose, &mut q);
+        let _ = self.world.set_q(&q);
+    }
+
+    /// Integrates one frame to equilibrium from the current pose: `steps` backward-Euler steps
+    /// of `h` seconds with the springs of the present markers and of `plants` (landmark, target).
+    pub fn solve_frame(
+        &mut self,
+        frame: &[Option<DVec3>],
+        plants: &[(usize, DVec3)],
+        h: f64,
+        steps: usize,
+    ) {
+        let model = self.world.model().clone();
+        let nv = model.nv();
+        let start = self.world.state().q.clone();
+        let mut q = start.clone();
+        if self.options.predict {
+            let v = self.world.state().v.clone();
+            kinematics::integrate_positions(&model, &mut q, &v, h);
+            let _ = self.world.set_q(&q);
+            q.copy_from_slice(&self.world.state().q);
+        }
+        let mut total = vec![0.0; nv];
+        let mut acc = vec![0.0; nv];
+        let mut delta = vec![0.0; nv];
+        let damping: Vec<f64> = (0..nv)
+            .map(|i| {
+                let root = model.body(self.character.first_body);
+                let lin = root.joint == JointKind::Free
+                    && i >= root.v_offset + 3
+                    && i < root.v_offset + 6;
+                if lin {
+                    self.options.root_damping / h
+                } else {
+                    self.options.joint_damping / h
+                }
+            })
+            .collect();
+        for _ in 0..steps {
+            acc.iter_mut().for_each(|a| *a = 0.0);
+            for _ in 0..self.options.iterations_per_step {
+                self.hess.iter_mut().for_each(|x| *x = 0.0);
+                self.grad.iter_mut().for_each(|x| *x = 0.0);
+                let springs = (0..self.landmarks.len())
+                    .filter_map(|l| {
+                        frame[self.landmarks[l].marker]
+                            .map(|m| (l, m, self.options.marker_stiffness))
+                    })
+                    .chain(
+                        plants
+                            .iter()
+                            .map(|&(l, t)| (l, t, self.options.plant_stiffness)),
+                    )
+                    .collect::<Vec<_>>();
+                for (l, target, k) in springs {
+                    let lm = &self.landmarks[l];
+                    let id = self.character.body_id(lm.body);
+                    let p = self.world.world_from_body(id) * lm.offset;
+                    let e = target - p;
+                    jacobian::point_jacobian(&model, self.world.workspace(), id, p, &mut self.jac);
+                    let cols = &self.columns[lm.body];
+                    for &a in cols {
+                        let ja = [self.jac[a], self.jac[nv + a], self.jac[2 * nv + a]];
+                        self.grad[a] += k * (ja[0] * e.x + ja[1] * e.y + ja[2] * e.z);
+                        for &b in cols {
+                            let jb = [self.jac[b], self.jac[nv + b], self.jac[2 * nv + b]];
+                            self.hess[a * nv + b] +=
+                                k * (ja[0] * jb[0] + ja[1] * jb[1] + ja[2] * jb[2]);
+                        }
+                    }
+                }
+                if self.options.rest_stiffness > 0.0 {
+                    self.add_rest_springs(&model, &q, nv);
+                }
+                for i in 0..nv {
+                    self.hess[i * nv + i] += damping[i] + 1e-9;
+                    self.grad[i] -= damping[i] * acc[i];
+                }
+                if !cholesky_solve(&mut self.hess, &self.grad, &mut delta, nv) {
+                    return;
+                }
+                kinematics::integrate_positions(&model, &mut q, &delta, 1.0);
+                let _ = self.world.set_q(&q);
+                q.copy_from_slice(&self.world.state().q);
+                let mut largest = 0.0f64;
+                for i in 0..nv {
+                    acc[i] += delta[i];
+                    largest = largest.max(delta[i].abs());
+                }
+                if largest < self.options.tolerance {
+                    break;
+                }
+            }
+            for i in 0..nv {
+                total[i] += acc[i];
+            }
+        }
+        // The frame's velocity, for the next prediction: the predicted motion plus what the
+        // steps added (v-space displacements add to first order).
+        if self.options.predict {
+            let mut v = self.world.state().v.clone();
+            for i in 0..nv {
+                v[i] += total[i] / h;
+            }
+            let _ = self.world.set_v(&v);
+        }
+        let _ = start;
+    }
+
+    /// Forgets the velocity used by the constant-velocity prediction (after a jump in time).
+    pub fn reset_velocity(&mut self) {
+        let nv = self.world.model().nv();
+        let _ = self.world.set_v(&vec![0.0; nv]);
+    }
+
+    /// Adds the rest springs of the ball and hinge joints to the Gauss–Newton system: the energy
+    /// `½ κ |φ|²` of the rotation vector `φ` of each joint, whose gradient in the joint's
+    /// body-frame velocity coordinates is `κ φ` (to first order) and whose Hessian is `κ`.
+    fn add_rest_springs(&mut self, model: &Model, q: &[f64], nv: usize) {
+        let kappa = self.options.rest_stiffness;
+        for body in &model.bodies()[1..] {
+            let (iq, iv) = (body.q_offset, body.v_offset);
+            match body.joint {
+                JointKind::Ball => {
+                    let r = kinematics::read_quat(q, iq);
+                    let r = if r.w < 0.0 { -r } else { r };
+                    let phi = r.to_scaled_axis();
+                    for k in 0..3 {
+                        self.grad[iv + k] -= kappa * phi[k];
+                        self.hess[(iv + k) * nv + iv + k] += kappa;
+                    }
+                }
+                JointKind::Hinge { .. } => {
+                    self.grad[iv] -= kappa * q[iq];
+                    self.hess[iv * nv + iv] += kappa;
+                }
+                JointKind::Free | JointKind::Fixed => {}
+            }
+        }
+    }
+
+    /// Calibrates every landmark offset by least squares over `frames`: poses are solved with
+    /// the current offsets, then each offset becomes the mean of its marker in the body's frame
+    /// (with the current offset counted as one more sample, which keeps badly seen markers near
+    /// their guess). Three rounds. Leaves the solver at the first frame's pose.
+    pub fn calibrate(&mut self, data: &MarkerData, frames: &[usize]) {
+        let frames: Vec<usize> = frames
+            .iter()
+            .copied()
+            .filter(|&f| f < data.num_frames())
+            .collect();
+        if frames.is_empty() {
+            return;
+        }
+        let h = 1.0 / data.frame_rate_hz;
+        let mut qs: Vec<Vec<f64>> = Vec::new();
+        for round in 0..3 {
+            let mut sums = vec![DVec3::ZERO; self.landmarks.len()];
+            let mut counts = vec![0usize; self.landmarks.len()];
+            for (i, &f) in frames.iter().enumerate() {
+                if round == 0 {
+                    self.initialise(&data.frames[f]);
+                    self.solve_frame(&data.frames[f], &[], h, 40);
+                    qs.push(self.world.state().q.clone());
+                } else {
+                    let _ = self.world.set_q(&qs[i]);
+                    self.reset_velocity();
+                    self.solve_frame(&data.frames[f], &[], h, 10);
+                    qs[i].copy_from_slice(&self.world.state().q);
+                }
+                for (l, lm) in self.landmarks.iter().enumerate() {
+                    if let Some(m) = data.frames[f][lm.marker] {
+                        let x = self.world.world_from_body(self.character.body_id(lm.body));
+                        sums[l] += x.inverse() * m;
+                        counts[l] += 1;
+                    }
+                }
+            }
+            for (l, lm) in self.landmarks.iter_mut().enumerate() {
+                lm.offset = (sums[l] + lm.offset) / (counts[l] + 1) as f64;
+            }
+        }
+        let _ = self.world.set_q(&qs[0]);
+        self.reset_velocity();
+    }
+
+    /// Solves every frame of `data` (starting from a fit of the first frame) and returns the
+    /// motion on the character's skeleton.
+    pub fn solve(&mut self, data: &MarkerData) -> Result<Solution, SolveError> {
+        let frames = data.num_frames();
+        if frames == 0 {
+            return Err(SolveError::NoFrames);
+        }
+        let h = 1.0 / data.frame_rate_hz;
+        let raw = data;
+        let smoothed = self.options.marker_cutoff_hz.map(|c| data.smoothed(c));
+        let data = smoothed.as_ref().unwrap_or(raw);
+        let plant_flags = self.plant_flags(data);
+        self.initialise(&data.frames[0]);
+        self.solve_frame(&data.frames[0], &[], h, 60);
+        self.reset_velocity();
+
+        let skeleton = self.character.skeleton.clone();
+        let mut clip = Clip::rest(&skeleton, frames, h);
+        let n = skeleton.len();
+        let mut poses = Vec::with_capacity(frames);
+        let mut landmarks = Vec::with_capacity(frames);
+        let mut anchors: Vec<Option<DVec3>> = vec![None; self.landmarks.len()];
+        let (mut sum, mut count, mut max) = (0.0, 0usize, 0.0f64);
+        let mut gaps = 0;
+        let mut planted_samples = 0;
+        let mut pose = BodyPose::identity(self.character.body_count());
+        for f in 0..frames {
+            let frame = &data.frames[f];
+            let mut plants = Vec::new();
+            for l in 0..self.landmarks.len() {
+                if !plant_flags[f][l] {
+                    anchors[l] = None;
+                    continue;
+                }
+                let m = frame[self.landmarks[l].marker];
+                let anchor = *anchors[l].get_or_insert_with(|| self.landmark_position(l));
+                if let Some(m) = m {
+                    plants.push((l, DVec3::new(anchor.x, m.y, anchor.z)));
+                    planted_samples += 1;
+                }
+            }
+            if f > 0 {
+                self.solve_frame(frame, &plants, h, self.options.steps_per_frame);
+            }
+            let mut row = Vec::with_capacity(self.landmarks.len());
+            for (l, lm) in self.landmarks.iter().enumerate() {
+                let x = self.world.world_from_body(self.character.body_id(lm.body)) * lm.offset;
+                row.push(x);
+                match raw.frames[f][lm.marker] {
+                    Some(m) => {
+                        let e = (m - x).length();
+                        sum += e;
+                        count += 1;
+                        max = max.max(e);
+                    }
+                    None => gaps += 1,
+                }
+                let _ = l;
+            }
+            landmarks.push(row);
+            self.character
+                .read_q(self.world.model(), &self.world.state().q, &mut pose);
+            let (r, t) = (
+                &mut clip.rotations[f * n..(f + 1) * n],
+                &mut clip.translations[f * n..(f + 1) * n],
+            );
+            self.character.map.to_mocap(&pose, r, t);
+            poses.push(pose.clone());
+        }
+        let max_step = max_joint_step_deg(&poses);
+        Ok(Solution {
+            clip,
+            poses,
+            landmarks,
+            planted: plant_flags,
+            report: SolveReport {
+                frames,
+                markers: self.landmarks.len(),
+                mean_marker_error_m: if count > 0 { sum / count as f64 } else { 0.0 },
+                max_marker_error_m: max,
+                gaps_filled: gaps,
+                max_joint_step_deg: max_step,
+                planted_samples,
+            },
+        })
+    }
+
+    /// Per frame, per landmark: planted (a foot landmark whose marker is present, slower than
+    /// the plant speed by central differences, and within the plant height of the ground).
+    fn plant_flags(&self, data: &MarkerData) -> Vec<Vec<bool>> {
+        let n = data.num_frames();
+        let mut out = vec![vec![false; self.landmarks.len()]; n];
+        if !self.options.foot_plants {
+            return out;
+        }
+        let h = 1.0 / data.frame_rate_hz;
+        for (l, lm) in self.landmarks.iter().enumerate() {
+            if !matches!(self.character.plan.bodies[lm.body].part, Part::Foot(_)) {
+                continue;
+            }
+            for f in 0..n {
+                let at = |g: usize| data.frames.get(g).and_then(|r| r[lm.marker]);
+                let (Some(m), Some(a), Some(b)) =
+                    (at(f), at(f.saturating_sub(1)), at((f + 1).min(n - 1)))
+                else {
+                    continue;
+                };
+                let span = ((f + 1).min(n - 1) - f.saturating_sub(1)).max(1) as f64 * h;
+                let speed = (b - a).length() / span;
+                out[f][l] = speed < self.options.plant_speed_mps
+                    && m.y - self.options.ground_y_m < self.options.plant_height_m;
+            }
+        }
+        out
+    }
+}
+
+/// Largest frame-to-frame rotation of the root or any joint over `poses`, degrees.
+pub fn max_joint_step_deg(poses: &[BodyPose]) -> f64 {
+    let mut max = 0.0f64;
+    for w in poses.windows(2) {
+        max = max.max(w[0].root_rotation.angle_between(w[1].root_rotation));
+        for (a, b) in w[0].rotations.iter().zip(&w[1].rotations) {
+            max = max.max(a.angle_between(*b));
+        }
+    }
+    max.to_degrees()
+}
+
+/// The rotation `R` maximising `tr(Rᵀ H)` for `H = Σ b aᵀ` (Kabsch), by polar decomposition
+/// with Newton's iteration on the rotation part, falling back to identity for degenerate input.
+fn best_rotation(h: DMat3) -> DQuat {
+    // Horn's quaternion method: the eigenvector of the largest eigenvalue of a 4×4 symmetric
+    // matrix, found by power iteration on a shifted matrix.
+    let (sxx, sxy, sxz) = (h.x_axis.x, h.y_axis.x, h.z_axis.x);
+    let (syx, syy, syz) = (h.x_axis.y, h.y_axis.y, h.z_axis.y);
+    let (szx, szy, szz) = (h.x_axis.z, h.y_axis.z, h.z_axis.z);
+    // h = Σ b aᵀ, so h[r][c] = Σ b_r a_c; Horn uses S = Σ a bᵀ: S_ij = h[j][i].
+    let s = |i: usize, j: usize| -> f64 {
+        let m = [[sxx, sxy, sxz], [syx, syy, syz], [szx, szy, szz]];
+        m[j][i]
+    };
+    let n = [
+        [
+            s(0, 0) + s(1, 1) + s(2, 2),
+            s(1, 2) - s(2, 1),
+            s(2, 0) - s(0, 2),
+            s(0, 1) - s(1, 0),
+        ],
+        [
+            s(1, 2) - s(2, 1),
+            s(0, 0) - s(1, 1) - s(2, 2),
+            s(0, 1) + s(1, 0),
+            s(2, 0) + s(0, 2),
+        ],
+        [
+            s(2, 0) - s(0, 2),
+            s(0, 1) + s(1, 0),
+            -s(0, 0) + s(1, 1) - s(2, 2),
+            s(1, 2) + s(2, 1),
+        ],
+        [
+            s(0, 1) - s(1, 0),
+            s(2, 0) + s(0, 2),
+            s(1, 2) + s(2, 1),
+            -s(0, 0) - s(1, 1) + s(2, 2),
+        ],
+    ];
+    let shift: f64 = n.iter().flatten().map(|x| x.abs()).sum::<f64>() + 1e-12;
+    let mut v = [1.0, 0.1, 0.2, 0.3];
+    for _ in 0..200 {
+        let mut w = [0.0; 4];
+        for i in 0..4 {
+            w[i] = shift * v[i] + (0..4).map(|j| n[i][j] * v[j]).sum::<f64>();
+        }
+        let len = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if !(len > 0.0 && len.is_finite()) {
+            return DQuat::IDENTITY;
+        }
+        v = w.map(|x| x / len);
+    }
+    DQuat::from_xyzw(v[1], v[2], v[3], v[0]).normalize()
+}
+
+/// Solves `A x = b` for symmetric positive definite `A` (`n × n`, row-major, overwritten by its
+/// Cholesky factor). False when `A` is not positive definite.
+fn cholesky_solve(a: &mut [f64], b: &[f64], x: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[i * n + k] * x[k];
+        }
+        x[i] = s / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= a[k * n + i] * x[k];
+        }
+        x[i] = s / a[i * n + i];
+    }
+    true
+}

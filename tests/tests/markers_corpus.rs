@@ -1,0 +1,296 @@
+//! Optical markers to skeletal motion (issue 11): the corpus C3D files load, a synthetic round
+//! trip solves back to its source, the C3D files solve, and retargeting keeps the feet planted.
+
+use std::path::Path;
+
+use control::anatomy::Overrides;
+use control::marker_fit::{fit_template_skeleton, spread_frames};
+use control::marker_set::MarkerSet;
+use control::marker_solve::{MarkerSolver, Solution, SolveOptions, solver_character_params};
+use control::{Character, CharacterParams};
+use glam::DVec3;
+use mocap::MarkerData;
+use sim_core::World;
+
+/// Synthetic round trip bounds (issue 11 acceptance).
+const ROUND_TRIP_RMS_DEG: f64 = 3.0;
+const ROUND_TRIP_MEAN_M: f64 = 0.01;
+/// Corpus C3D solve bound on the mean marker error, m (issue 11 acceptance).
+const CORPUS_MEAN_M: f64 = 0.02;
+/// A joint flip shows as a jump of a large fraction of a turn between two frames; real motion
+/// at 120-175 Hz turns a joint by a few degrees a frame (a 720°/s twist is 6° at 120 Hz).
+const MAX_STEP_DEG: f64 = 30.0;
+
+/// Deterministic xorshift64* with Box-Muller normals, so the test data is the same every run.
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let u = self.uniform().max(1e-300);
+        let v = self.uniform();
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+fn cmu_params() -> CharacterParams {
+    let text =
+        std::fs::read_to_string(puppetry_tests::assets_dir().join("markersets/cmu-asf.parts"))
+            .expect("assets/markersets/cmu-asf.parts");
+    let mut p = solver_character_params();
+    p.overrides = Overrides::parse(&text).expect("parts file parses");
+    p
+}
+
+/// RMS over frames and bodies (root orientation included) of the angle between solved and
+/// source body rotations, degrees.
+fn rotation_rms_deg(ch: &Character, clip: &mocap::Clip, solution: &Solution) -> f64 {
+    let mut pose = control::joint_map::BodyPose::identity(ch.body_count());
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (f, solved) in solution.poses.iter().enumerate() {
+        ch.map.to_bodies(
+            clip.frame_rotations(f),
+            clip.frame_translations(f),
+            &mut pose,
+        );
+        let mut add = |a: f64| {
+            sum += a * a;
+            n += 1;
+        };
+        add(pose.root_rotation.angle_between(solved.root_rotation));
+        for b in 1..ch.body_count() {
+            add(pose.rotations[b].angle_between(solved.rotations[b]));
+        }
+    }
+    if std::env::var_os("MARKERS_DEBUG").is_some() {
+        for b in 1..ch.body_count() {
+            let mut s2 = 0.0;
+            for (f, solved) in solution.poses.iter().enumerate() {
+                ch.map.to_bodies(
+                    clip.frame_rotations(f),
+                    clip.frame_translations(f),
+                    &mut pose,
+                );
+                s2 += pose.rotations[b].angle_between(solved.rotations[b]).powi(2);
+            }
+            eprintln!(
+                "  {} {:.2}°",
+                ch.plan.bodies[b].name,
+                (s2 / solution.poses.len() as f64).sqrt().to_degrees()
+            );
+        }
+        let mut line = String::new();
+        for (f, solved) in solution.poses.iter().enumerate().step_by(20) {
+            ch.map.to_bodies(
+                clip.frame_rotations(f),
+                clip.frame_translations(f),
+                &mut pose,
+            );
+            let (w, wb) = (1..ch.body_count())
+                .map(|b| (pose.rotations[b].angle_between(solved.rotations[b]), b))
+                .fold((0.0, 0), |a, x| if x.0 > a.0 { x } else { a });
+            line.push_str(&format!(
+                "{:.0}{} ",
+                w.to_degrees(),
+                if w.to_degrees() > 10.0 {
+                    ch.plan.bodies[wb].name.clone()
+                } else {
+                    String::new()
+                }
+            ));
+        }
+        eprintln!("worst per 20 frames: {line}");
+    }
+    (sum / n as f64).sqrt().to_degrees()
+}
+
+#[test]
+fn corpus_c3d_files_load_with_their_readme_counts() {
+    let Some(dir) =
+        puppetry_tests::corpus_or_skip("corpus_c3d_files_load_with_their_readme_counts")
+    else {
+        return;
+    };
+    // (file, markers, frames, rate) from shared/mocap/README.md.
+    for (name, markers, frames, rate) in [
+        ("85_02.c3d", 41, 810, 120.0),
+        ("03_rolling.c3d", 68, 2305, 175.0),
+    ] {
+        let d = mocap::load_markers(&dir.join("c3d").join(name)).expect(name);
+        assert_eq!(
+            (d.num_markers(), d.num_frames(), d.frame_rate_hz),
+            (markers, frames, rate),
+            "{name}"
+        );
+        // Metres, Y up: the markers span a standing or lying person above the floor.
+        let ys: Vec<f64> = d.frames.iter().flatten().flatten().map(|p| p.y).collect();
+        let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        eprintln!(
+            "{name}: {markers} markers, {frames} frames, {rate} Hz, {} gaps, y {lo:.3}..{hi:.3} m",
+            d.gap_count()
+        );
+        assert!(
+            lo > -0.05 && hi < 2.5 && hi - lo > 0.4,
+            "{name}: y {lo}..{hi}"
+        );
+    }
+}
+
+#[test]
+fn truncated_corpus_c3d_is_an_error_never_a_panic() {
+    let Some(dir) =
+        puppetry_tests::corpus_or_skip("truncated_corpus_c3d_is_an_error_never_a_panic")
+    else {
+        return;
+    };
+    let bytes = std::fs::read(dir.join("c3d/85_02.c3d")).expect("85_02.c3d");
+    // Every byte of the header and parameter section, then every 997th byte of the data.
+    let cuts = (0..9216).chain((9216..bytes.len()).step_by(997));
+    for len in cuts {
+        let r = mocap::markers::parse_c3d(&bytes[..len]);
+        assert!(r.is_err(), "a file cut at {len} bytes parsed");
+    }
+}
+
+/// Virtual CMU markers on a character posed by FK of `clip` (frames `range`), with Gaussian
+/// noise of `noise_m` per axis and a fraction `drop` of samples missing.
+fn virtual_markers(
+    skeleton: &mocap::Skeleton,
+    clip: &mocap::Clip,
+    params: &CharacterParams,
+    set: &MarkerSet,
+    frames: usize,
+    noise_m: f64,
+    drop: f64,
+    rng: &mut Rng,
+) -> MarkerData {
+    let (model, ch) = Character::standalone(skeleton, params).expect("character");
+    let mut world = World::new(model);
+    let bodies: Vec<usize> = set
+        .markers
+        .iter()
+        .map(|m| ch.body_with_part(m.part).expect("every part has a body"))
+        .collect();
+    let mut out = Vec::with_capacity(frames);
+    for f in 0..frames {
+        ch.set_frame(
+            &mut world,
+            clip.frame_rotations(f),
+            clip.frame_translations(f),
+        );
+        let row = set
+            .markers
+            .iter()
+            .zip(&bodies)
+            .map(|(m, &b)| {
+                let x = world.world_from_body(ch.body_id(b)) * m.offset;
+                let noisy = x + DVec3::new(rng.normal(), rng.normal(), rng.normal()) * noise_m;
+                (rng.uniform() >= drop).then_some(noisy)
+            })
+            .collect();
+        out.push(row);
+    }
+    MarkerData {
+        names: set.markers.iter().map(|m| m.name.clone()).collect(),
+        frame_rate_hz: 1.0 / clip.frame_time_s,
+        source_unit_m: 1.0,
+        frames: out,
+    }
+}
+
+#[test]
+fn synthetic_markers_of_a_cmu_clip_solve_back_to_its_joint_angles() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("synthetic_markers_of_a_cmu_clip_solve_back")
+    else {
+        return;
+    };
+    let amc = dir.join("cmu-asf-amc/05_02.amc");
+    let anim = mocap::load_any(&amc, None).expect("05_02").animation;
+    let params = cmu_params();
+    let set = MarkerSet::cmu();
+    let frames = anim.clip.num_frames().min(1200);
+    let mut rng = Rng(0x5eed_0011);
+    let data = virtual_markers(
+        &anim.skeleton,
+        &anim.clip,
+        &params,
+        &set,
+        frames,
+        0.002,
+        0.05,
+        &mut rng,
+    );
+    let gaps = data.gap_count();
+    let o = SolveOptions::default();
+    let mut solver = MarkerSolver::new(&anim.skeleton, &params, &set, &data, o).expect("solver");
+    let t = std::time::Instant::now();
+    let solution = solver.solve(&data).expect("solves");
+    let secs = t.elapsed().as_secs_f64();
+    let rms = rotation_rms_deg(&solver.character, &anim.clip, &solution);
+    let r = &solution.report;
+    eprintln!(
+        "synthetic 05_02 ({} frames, {} markers, 2 mm noise, {gaps} gaps = {:.1} %): joint RMS {rms:.2}°, mean marker error {:.2} mm, max {:.2} mm, max joint step {:.1}°, {:.0} frames/s",
+        r.frames,
+        r.markers,
+        100.0 * gaps as f64 / (frames * set.markers.len()) as f64,
+        1000.0 * r.mean_marker_error_m,
+        1000.0 * r.max_marker_error_m,
+        r.max_joint_step_deg,
+        r.frames as f64 / secs
+    );
+    assert_eq!(r.gaps_filled, gaps);
+    assert!(rms <= ROUND_TRIP_RMS_DEG, "joint RMS {rms}°");
+    assert!(r.mean_marker_error_m <= ROUND_TRIP_MEAN_M, "{r:?}");
+}
+
+/// Fits the template skeleton to a corpus C3D file, calibrates, solves.
+fn solve_corpus(path: &Path, set: &MarkerSet, options: SolveOptions) -> (MarkerSolver, Solution) {
+    let data = mocap::load_markers(path).expect("loads");
+    let params = solver_character_params();
+    let frames = spread_frames(&data, 8);
+    let (skeleton, scaled, scales) =
+        fit_template_skeleton(&data, set, &params, &frames).expect("fits");
+    let mut solver =
+        MarkerSolver::new(&skeleton, &params, &scaled, &data, options).expect("solver");
+    solver.calibrate(&data, &frames);
+    let t = std::time::Instant::now();
+    let solution = solver.solve(&data).expect("solves");
+    let r = &solution.report;
+    eprintln!(
+        "{}: scales {scales:.3?}; {} frames, {} markers, {} gaps filled: mean marker error {:.2} mm, max {:.1} mm, max joint step {:.1}°, {:.0} frames/s",
+        path.file_name()
+            .map(|n| n.to_string_lossy())
+            .unwrap_or_default(),
+        r.frames,
+        r.markers,
+        r.gaps_filled,
+        1000.0 * r.mean_marker_error_m,
+        1000.0 * r.max_marker_error_m,
+        r.max_joint_step_deg,
+        r.frames as f64 / t.elapsed().as_secs_f64()
+    );
+    (solver, solution)
+}
+
+#[test]
+fn cmu_c3d_solves_within_two_centimetres_without_flips() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("cmu_c3d_solves") else {
+        return;
+    };
+    let (_, s) = solve_corpus(
+        &dir.join("c3d/85_02.c3d"),
+        &MarkerSet::cmu(),
+        SolveOptions::default(),
+    );
+    assert!(
+        s.report.mean_marker_error_m <= CORPUS_MEAN_M,
+        "{:?}",
+        s.report
+    );
+    assert!(s.report.max_joint_step_deg < MAX_STEP_DEG, "{:?}", s.report);
+}
