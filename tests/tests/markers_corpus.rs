@@ -274,6 +274,37 @@ fn solve_corpus(path: &Path, set: &MarkerSet, options: SolveOptions) -> (MarkerS
         r.max_joint_step_deg,
         r.frames as f64 / t.elapsed().as_secs_f64()
     );
+    if std::env::var_os("MARKERS_DEBUG").is_some() {
+        let (at, body) = solution.report.max_joint_step_at;
+        let ch = &solver.character;
+        eprintln!(
+            "worst step at frame {at}, body {}",
+            ch.plan.bodies[body].name
+        );
+        for f in at.saturating_sub(4)..(at + 3).min(solution.poses.len()) {
+            let mut line = format!("f{f}:");
+            for b in 0..ch.body_count() {
+                let present = solver
+                    .landmarks
+                    .iter()
+                    .filter(|l| l.body == b && data.frames[f][l.marker].is_some())
+                    .count();
+                let total = solver.landmarks.iter().filter(|l| l.body == b).count();
+                let step = if f > 0 {
+                    solution.poses[f - 1].rotations[b]
+                        .angle_between(solution.poses[f].rotations[b])
+                        .to_degrees()
+                } else {
+                    0.0
+                };
+                line.push_str(&format!(
+                    " {}:{present}/{total}:{step:.0}",
+                    ch.plan.bodies[b].name
+                ));
+            }
+            eprintln!("{line}");
+        }
+    }
     (solver, solution)
 }
 
@@ -293,4 +324,123 @@ fn cmu_c3d_solves_within_two_centimetres_without_flips() {
         s.report
     );
     assert!(s.report.max_joint_step_deg < MAX_STEP_DEG, "{:?}", s.report);
+}
+
+#[test]
+fn numediart_c3d_solves_within_two_centimetres_without_flips() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("numediart_c3d_solves") else {
+        return;
+    };
+    let text =
+        std::fs::read_to_string(puppetry_tests::assets_dir().join("markersets/numediart.txt"))
+            .expect("assets/markersets/numediart.txt");
+    let set = MarkerSet::parse(&text).expect("numediart set parses");
+    let o = SolveOptions::default();
+    let (_, s) = solve_corpus(&dir.join("c3d/03_rolling.c3d"), &set, o);
+    assert!(
+        s.report.mean_marker_error_m <= CORPUS_MEAN_M,
+        "{:?}",
+        s.report
+    );
+    assert!(s.report.max_joint_step_deg < MAX_STEP_DEG, "{:?}", s.report);
+}
+
+/// Mean over planted samples of the height of the lowest point of that foot's collision shape
+/// above the ground, and of the landmark's horizontal slide from where the plant began, m.
+fn plant_figures(solver: &MarkerSolver, s: &Solution) -> (f64, f64, usize) {
+    let params = solver_character_params();
+    let (model, ch) =
+        Character::standalone(&solver.character.skeleton, &params).expect("character");
+    let mut world = World::new(model);
+    let mut q = world.state().q.clone();
+    let (mut sole, mut slide, mut n) = (0.0, 0.0, 0usize);
+    let mut start: Vec<Option<DVec3>> = vec![None; solver.landmarks.len()];
+    for (f, pose) in s.poses.iter().enumerate() {
+        ch.write_q(world.model(), pose, &mut q);
+        world.set_q(&q).expect("q");
+        for (l, lm) in solver.landmarks.iter().enumerate() {
+            if !s.planted[f][l] {
+                start[l] = None;
+                continue;
+            }
+            let foot = ch.body_id(lm.body);
+            sole += control::character::lowest_shape_point(&world, |b| b == foot);
+            let x = s.landmarks[f][l];
+            let x0 = *start[l].get_or_insert(x);
+            if std::env::var_os("MARKERS_DEBUG").is_some() && n % 200 == 0 {
+                eprintln!(
+                    "  f{f} {} y {:.3} sole {:.3}",
+                    lm.name,
+                    x.y,
+                    control::character::lowest_shape_point(&world, |b| b == foot)
+                );
+            }
+            slide += DVec3::new(x.x - x0.x, 0.0, x.z - x0.z).length();
+            n += 1;
+        }
+    }
+    (sole / n.max(1) as f64, slide / n.max(1) as f64, n)
+}
+
+#[test]
+fn retargeting_onto_scaled_skeletons_keeps_the_feet_planted() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("retargeting_keeps_feet_planted") else {
+        return;
+    };
+    /// Planted feet stand on the ground: the sole within this of y = 0 on average, m.
+    const SOLE_M: f64 = 0.02;
+    /// … and do not skate: mean horizontal slide of a planted landmark, m.
+    const SLIDE_M: f64 = 0.01;
+    let data = mocap::load_markers(&dir.join("c3d/85_02.c3d")).expect("loads");
+    let params = solver_character_params();
+    let frames = spread_frames(&data, 8);
+    // The actor: the template fitted to the markers, its landmarks calibrated. A character of
+    // other proportions carries the actor's landmarks scaled with it: calibrating on the
+    // character itself would move its landmarks to wherever the actor's markers are.
+    let (actor, set, scales) =
+        fit_template_skeleton(&data, &MarkerSet::cmu(), &params, &frames).expect("fits");
+    let mut solver =
+        MarkerSolver::new(&actor, &params, &set, &data, SolveOptions::default()).expect("solver");
+    solver.calibrate(&data, &frames);
+    let calibrated = solver.marker_set();
+    for factor in [1.0, 0.8, 1.2] {
+        let skeleton = control::marker_fit::template_skeleton(scales.map(|s| s * factor));
+        let set =
+            control::marker_fit::scaled_set(&calibrated, [factor; control::marker_fit::GROUPS]);
+        for plants in [false, true] {
+            let options = SolveOptions {
+                foot_plants: true,
+                plant_stiffness: if plants {
+                    SolveOptions::default().plant_stiffness
+                } else {
+                    0.0
+                },
+                marker_scale: factor,
+                ..SolveOptions::default()
+            };
+            let mut solver =
+                MarkerSolver::new(&skeleton, &params, &set, &data, options).expect("solver");
+            let s = solver.solve(&data).expect("solves");
+            let (sole, slide, n) = plant_figures(&solver, &s);
+            let r = &s.report;
+            eprintln!(
+                "85_02 onto the fitted skeleton x{factor}, plants {}: mean marker error {:.1} mm, max {:.1} mm; {n} planted samples: sole {:+.1} mm, slide {:.1} mm, max joint step {:.1}°",
+                if plants { "on" } else { "off" },
+                1000.0 * r.mean_marker_error_m,
+                1000.0 * r.max_marker_error_m,
+                1000.0 * sole,
+                1000.0 * slide,
+                r.max_joint_step_deg
+            );
+            if plants {
+                assert!(
+                    n > 100,
+                    "the actor stands still on the ground for a while: {n}"
+                );
+                assert!(sole.abs() < SOLE_M, "x{factor}: sole {sole} m");
+                assert!(slide < SLIDE_M, "x{factor}: slide {slide} m");
+                assert!(r.max_joint_step_deg < MAX_STEP_DEG, "{r:?}");
+            }
+        }
+    }
 }

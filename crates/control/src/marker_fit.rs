@@ -117,7 +117,7 @@ pub fn fit_template_skeleton(
     let h = 1.0 / data.frame_rate_hz;
     for _ in 0..4 {
         let skeleton = template_skeleton(scales);
-        let scaled = scale_set(set, scales);
+        let scaled = scaled_set(set, scales);
         let mut solver =
             MarkerSolver::new(&skeleton, params, &scaled, data, SolveOptions::default())?;
         let mut num = [0.0; GROUPS];
@@ -146,7 +146,7 @@ pub fn fit_template_skeleton(
             }
         }
     }
-    Ok((template_skeleton(scales), scale_set(set, scales), scales))
+    Ok((template_skeleton(scales), scaled_set(set, scales), scales))
 }
 
 /// World position of the joint where group `g` starts (pelvis origin for the trunk, the
@@ -158,8 +158,8 @@ fn group_base(solver: &MarkerSolver, g: usize) -> DVec3 {
     solver.world().world_from_body(ch.body_id(b)).translation
 }
 
-/// The marker set with each offset multiplied by its body group's scale.
-fn scale_set(set: &MarkerSet, scales: [f64; GROUPS]) -> MarkerSet {
+/// The marker set with each offset multiplied by its body group's scale (see [`group_of`]).
+pub fn scaled_set(set: &MarkerSet, scales: [f64; GROUPS]) -> MarkerSet {
     let mut out = set.clone();
     for m in &mut out.markers {
         m.offset *= scales[group_of(m.part)];

@@ -48,6 +48,16 @@ pub struct SolveOptions {
     /// frequency in Hz; see [`MarkerData::smoothed`]); `None` solves the raw samples. Errors are
     /// always reported against the raw samples.
     pub marker_cutoff_hz: Option<f64>,
+    /// Retargeting: marker positions are scaled by this factor about the world origin on the
+    /// ground (`y` about [`SolveOptions::ground_y_m`]) before solving, so an actor's motion fits
+    /// a character this many times the actor's size (the ratio of their heights), the way a root
+    /// trajectory is scaled; 1 solves the data as it is. Errors are measured against the scaled
+    /// markers.
+    pub marker_scale: f64,
+    /// Largest joint speed, rad/s: within one frame no rotational coordinate moves more than
+    /// this times the frame time. A limb that drifted while its markers were hidden then swings
+    /// back over a few frames when they reappear, instead of flipping in one. `None`: no limit.
+    pub max_joint_speed_rad_s: Option<f64>,
     /// Gauss–Newton iterations per step at most.
     pub iterations_per_step: usize,
     /// A step ends when no coordinate moves more than this in an iteration (rad or m).
@@ -74,13 +84,15 @@ impl Default for SolveOptions {
             steps_per_frame: 2,
             predict: false,
             marker_cutoff_hz: Some(8.0),
+            marker_scale: 1.0,
+            max_joint_speed_rad_s: Some(40.0),
             iterations_per_step: 6,
             tolerance: 1e-5,
             foot_plants: false,
             ground_y_m: 0.0,
             plant_speed_mps: 0.3,
             plant_height_m: 0.1,
-            plant_stiffness: 4000.0,
+            plant_stiffness: 50_000.0,
         }
     }
 }
@@ -143,6 +155,8 @@ pub struct SolveReport {
     pub gaps_filled: usize,
     /// Largest frame-to-frame rotation of any joint (root included), degrees.
     pub max_joint_step_deg: f64,
+    /// Where that largest step happened: (frame, plan index of the body; 0 is the root).
+    pub max_joint_step_at: (usize, usize),
     /// Foot-marker samples that were planted.
     pub planted_samples: usize,
 }
@@ -245,6 +259,23 @@ impl MarkerSolver {
         })
     }
 
+    /// The marker set as bound and (after [`MarkerSolver::calibrate`]) calibrated: each
+    /// landmark's part and current offset. Scaled, it carries an actor's calibration over to a
+    /// character of other proportions (see [`crate::marker_fit::scaled_set`]).
+    pub fn marker_set(&self) -> MarkerSet {
+        MarkerSet {
+            markers: self
+                .landmarks
+                .iter()
+                .map(|lm| crate::marker_set::MarkerDef {
+                    name: lm.name.clone(),
+                    part: self.character.plan.bodies[lm.body].part,
+                    offset: lm.offset,
+                })
+                .collect(),
+        }
+    }
+
     /// The sim-core model of the character (gravity off).
     pub fn model(&self) -> &Model {
         self.world.model()
@@ -299,6 +330,19 @@ impl MarkerSolver {
         h: f64,
         steps: usize,
     ) {
+        self.solve_frame_limited(frame, plants, h, steps, None);
+    }
+
+    /// [`MarkerSolver::solve_frame`] with each rotational coordinate's motion over the frame
+    /// limited to `±limit` (rad).
+    fn solve_frame_limited(
+        &mut self,
+        frame: &[Option<DVec3>],
+        plants: &[(usize, DVec3)],
+        h: f64,
+        steps: usize,
+        limit: Option<f64>,
+    ) {
         let model = self.world.model().clone();
         let nv = model.nv();
         let start = self.world.state().q.clone();
@@ -312,13 +356,15 @@ impl MarkerSolver {
         let mut total = vec![0.0; nv];
         let mut acc = vec![0.0; nv];
         let mut delta = vec![0.0; nv];
+        let root = model.body(self.character.first_body);
+        let is_linear: Vec<bool> = (0..nv)
+            .map(|i| {
+                root.joint == JointKind::Free && i >= root.v_offset + 3 && i < root.v_offset + 6
+            })
+            .collect();
         let damping: Vec<f64> = (0..nv)
             .map(|i| {
-                let root = model.body(self.character.first_body);
-                let lin = root.joint == JointKind::Free
-                    && i >= root.v_offset + 3
-                    && i < root.v_offset + 6;
-                if lin {
+                if is_linear[i] {
                     self.options.root_damping / h
                 } else {
                     self.options.joint_damping / h
@@ -367,6 +413,14 @@ impl MarkerSolver {
                 }
                 if !cholesky_solve(&mut self.hess, &self.grad, &mut delta, nv) {
                     return;
+                }
+                if let Some(limit) = limit {
+                    for i in 0..nv {
+                        if !is_linear[i] {
+                            let moved = total[i] + acc[i];
+                            delta[i] = (moved + delta[i]).clamp(-limit, limit) - moved;
+                        }
+                    }
                 }
                 kinematics::integrate_positions(&model, &mut q, &delta, 1.0);
                 let _ = self.world.set_q(&q);
@@ -481,8 +535,10 @@ impl MarkerSolver {
             return Err(SolveError::NoFrames);
         }
         let h = 1.0 / data.frame_rate_hz;
-        let raw = data;
-        let smoothed = self.options.marker_cutoff_hz.map(|c| data.smoothed(c));
+        let scaled = (self.options.marker_scale != 1.0)
+            .then(|| scale_markers(data, self.options.marker_scale, self.options.ground_y_m));
+        let raw = scaled.as_ref().unwrap_or(data);
+        let smoothed = self.options.marker_cutoff_hz.map(|c| raw.smoothed(c));
         let data = smoothed.as_ref().unwrap_or(raw);
         let plant_flags = self.plant_flags(data);
         self.initialise(&data.frames[0]);
@@ -515,7 +571,8 @@ impl MarkerSolver {
                 }
             }
             if f > 0 {
-                self.solve_frame(frame, &plants, h, self.options.steps_per_frame);
+                let limit = self.options.max_joint_speed_rad_s.map(|w| w * h);
+                self.solve_frame_limited(frame, &plants, h, self.options.steps_per_frame, limit);
             }
             let mut row = Vec::with_capacity(self.landmarks.len());
             for (l, lm) in self.landmarks.iter().enumerate() {
@@ -542,7 +599,7 @@ impl MarkerSolver {
             self.character.map.to_mocap(&pose, r, t);
             poses.push(pose.clone());
         }
-        let max_step = max_joint_step_deg(&poses);
+        let (max_step, step_frame, step_body) = max_joint_step(&poses);
         Ok(Solution {
             clip,
             poses,
@@ -555,6 +612,7 @@ impl MarkerSolver {
                 max_marker_error_m: max,
                 gaps_filled: gaps,
                 max_joint_step_deg: max_step,
+                max_joint_step_at: (step_frame, step_body),
                 planted_samples,
             },
         })
@@ -590,16 +648,39 @@ impl MarkerSolver {
     }
 }
 
-/// Largest frame-to-frame rotation of the root or any joint over `poses`, degrees.
-pub fn max_joint_step_deg(poses: &[BodyPose]) -> f64 {
-    let mut max = 0.0f64;
-    for w in poses.windows(2) {
-        max = max.max(w[0].root_rotation.angle_between(w[1].root_rotation));
-        for (a, b) in w[0].rotations.iter().zip(&w[1].rotations) {
-            max = max.max(a.angle_between(*b));
+/// Marker positions scaled by `s` about the origin on the ground at height `ground_y`.
+pub fn scale_markers(data: &MarkerData, s: f64, ground_y: f64) -> MarkerData {
+    let mut out = data.clone();
+    let origin = DVec3::new(0.0, ground_y, 0.0);
+    for p in out.frames.iter_mut().flatten().flatten() {
+        *p = origin + (*p - origin) * s;
+    }
+    out
+}
+
+/// Largest frame-to-frame rotation of the root or any joint over `poses`, degrees, with the
+/// frame it ends at and the body (plan index; 0 is the root's world rotation).
+pub fn max_joint_step(poses: &[BodyPose]) -> (f64, usize, usize) {
+    let mut max = (0.0f64, 0, 0);
+    for (f, w) in poses.windows(2).enumerate() {
+        let root = w[0].root_rotation.angle_between(w[1].root_rotation);
+        if root > max.0 {
+            max = (root, f + 1, 0);
+        }
+        for (b, (a, c)) in w[0]
+            .rotations
+            .iter()
+            .zip(&w[1].rotations)
+            .enumerate()
+            .skip(1)
+        {
+            let step = a.angle_between(*c);
+            if step > max.0 {
+                max = (step, f + 1, b);
+            }
         }
     }
-    max.to_degrees()
+    (max.0.to_degrees(), max.1, max.2)
 }
 
 /// The rotation `R` maximising `tr(Rᵀ H)` for `H = Σ b aᵀ` (Kabsch), by polar decomposition
