@@ -6,6 +6,7 @@
 mod convert;
 mod files;
 mod inspect;
+mod solve_markers;
 mod track;
 
 use std::path::PathBuf;
@@ -51,6 +52,9 @@ enum Command {
     },
     /// Build a character from the clip's skeleton and track the clip with PD servos.
     Track(track::TrackArgs),
+    /// Solve optical marker trajectories (C3D or TRC) to a BVH clip: marker springs pull
+    /// landmarks of a damped skeleton (Zordan & Horst 2003).
+    SolveMarkers(solve_markers::SolveMarkersArgs),
 }
 
 fn main() {
@@ -68,6 +72,7 @@ fn main() {
             decimals,
         } => convert::run(&input, skeleton.as_deref(), &output, decimals),
         Command::Track(args) => track::run(&args),
+        Command::SolveMarkers(args) => solve_markers::run(&args),
     };
     if let Err(e) = result {
         // One line: the chain of causes, skipping a cause whose text its parent already shows

@@ -408,3 +408,152 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--hog-cap"), "{}", stderr(&o));
 }
+
+/// A TRC take of virtual CMU markers on Puppetry's template humanoid: standing, walking 20 cm
+/// forward and raising the left arm over 30 frames at 60 Hz.
+fn virtual_trc(dir: &Path) -> PathBuf {
+    use control::marker_set::MarkerSet;
+    let skeleton = control::marker_fit::template_skeleton([1.0; control::marker_fit::GROUPS]);
+    let params = control::marker_solve::solver_character_params();
+    let (model, ch) = control::Character::standalone(&skeleton, &params).expect("character");
+    let mut world = sim_core::World::new(model);
+    let set = MarkerSet::cmu();
+    let frames = 30;
+    let mut clip = mocap::Clip::rest(&skeleton, frames, 1.0 / 60.0);
+    let n = skeleton.len();
+    let arm = skeleton.find("LeftArm").expect("arm");
+    let mut rows = Vec::new();
+    for f in 0..frames {
+        let t = f as f64 / frames as f64;
+        clip.translations[f * n] += glam::DVec3::new(0.0, 0.0, 0.2 * t);
+        clip.rotations[f * n + arm] = glam::DQuat::from_rotation_z(0.8 * t);
+        ch.set_frame(
+            &mut world,
+            clip.frame_rotations(f),
+            clip.frame_translations(f),
+        );
+        rows.push(
+            set.markers
+                .iter()
+                .map(|m| {
+                    let b = ch.body_with_part(m.part).expect("part");
+                    Some(world.world_from_body(ch.body_id(b)) * m.offset)
+                })
+                .collect(),
+        );
+    }
+    let data = mocap::MarkerData {
+        names: set.markers.iter().map(|m| m.name.clone()).collect(),
+        frame_rate_hz: 60.0,
+        source_unit_m: 0.001,
+        frames: rows,
+    };
+    write(
+        dir,
+        "take.trc",
+        &mocap::markers::write_trc(&data, "take.trc"),
+    )
+}
+
+#[test]
+fn solve_markers_json_has_the_documented_keys_and_the_bvh_reads_back() {
+    let dir = temp_dir("solve-markers");
+    let trc = virtual_trc(&dir);
+    let out = dir.join("take.bvh");
+    let o = puppetry(&[
+        os("solve-markers"),
+        trc.as_os_str(),
+        os("-o"),
+        out.as_os_str(),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("one JSON object");
+    for key in [
+        "frames",
+        "markers",
+        "mean_marker_error_m",
+        "max_marker_error_m",
+        "gaps_filled",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(v["frames"], 30);
+    assert_eq!(v["markers"], 41);
+    assert_eq!(v["gaps_filled"], 0);
+    // Exact virtual markers on a skeleton of the same family: the fit is close.
+    let mean = v["mean_marker_error_m"].as_f64().expect("number");
+    assert!(mean < 0.01, "{v}");
+    let back = mocap::load_any(&out, None).expect("the BVH reads back");
+    assert_eq!(back.animation.clip.num_frames(), 30);
+}
+
+#[test]
+fn solve_markers_bad_input_is_one_line_with_its_position_and_exit_2() {
+    let dir = temp_dir("solve-markers-bad");
+    let trc = virtual_trc(&dir);
+    let set = write(&dir, "set.txt", "LFHD head 0 0 0\nRFHD elbow 0 0 0\n");
+    let out = dir.join("out.bvh");
+    let o = puppetry(&[
+        os("solve-markers"),
+        trc.as_os_str(),
+        os("--markerset"),
+        set.as_os_str(),
+        os("-o"),
+        out.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.starts_with(&format!(
+            "error: {}:2:6: expected a body-part label",
+            set.display()
+        )),
+        "{e}"
+    );
+    assert!(e.trim_end().ends_with("found 'elbow'"), "{e}");
+
+    // A malformed TRC: line and column of the bad value.
+    let text = std::fs::read_to_string(&trc).expect("trc");
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut row: Vec<String> = lines[6].split('\t').map(str::to_string).collect();
+    row[3] = "1.2.3".into();
+    let col = row[0].len() + row[1].len() + row[2].len() + 4;
+    lines[6] = row.join("\t");
+    let bad = write(&dir, "bad.trc", &lines.join("\n"));
+    let o = puppetry(&[
+        os("solve-markers"),
+        bad.as_os_str(),
+        os("-o"),
+        out.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        stderr(&o).trim_end(),
+        format!(
+            "error: {}:7:{col}: expected a number, found '1.2.3'",
+            bad.display()
+        )
+    );
+
+    // Never over an input.
+    let skel = write(&dir, "skel.bvh", SMALL_BVH);
+    let o = puppetry(&[
+        os("solve-markers"),
+        trc.as_os_str(),
+        os("--skeleton"),
+        skel.as_os_str(),
+        os("-o"),
+        skel.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("refusing to overwrite the input"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&skel).expect("kept"), SMALL_BVH);
+    assert!(!out.exists(), "nothing written after an error");
+}
