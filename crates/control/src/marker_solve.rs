@@ -34,10 +34,15 @@ pub struct SolveOptions {
     pub joint_damping: f64,
     /// Resistive damping of the root's translation, N·s/m.
     pub root_damping: f64,
-    /// A weak spring of every joint (not the root) toward its rest rotation, N·m/rad. It
-    /// decides what the markers cannot see, such as the twist of a clavicle, which trades off
-    /// against the upper arm's: the least rotation that fits the markers wins.
+    /// A spring of every joint (not the root) toward its rest rotation, N·m/rad. Off by
+    /// default: it pulls large joint rotations toward the rest pose and spreads them over
+    /// neighbouring joints.
     pub rest_stiffness: f64,
+    /// A spring of the clavicle joints toward their rest rotation, N·m/rad. Common marker sets
+    /// put one marker on the shoulder girdle, close to the clavicle's long axis, so its twist is
+    /// all but unseen and trades off against the upper arm's; the shoulder girdle moves little,
+    /// so a stiff clavicle picks the anatomical split.
+    pub clavicle_stiffness: f64,
     /// Backward-Euler steps of the frame time per frame.
     pub steps_per_frame: usize,
     /// Warm-start each frame from the previous frame moved on at its velocity (a constant-
@@ -81,9 +86,10 @@ impl Default for SolveOptions {
             joint_damping: 0.005,
             root_damping: 0.05,
             rest_stiffness: 0.0,
-            steps_per_frame: 2,
+            clavicle_stiffness: 2.0,
+            steps_per_frame: 3,
             predict: false,
-            marker_cutoff_hz: Some(8.0),
+            marker_cutoff_hz: Some(10.0),
             marker_scale: 1.0,
             max_joint_speed_rad_s: Some(40.0),
             iterations_per_step: 6,
@@ -404,7 +410,7 @@ impl MarkerSolver {
                         }
                     }
                 }
-                if self.options.rest_stiffness > 0.0 {
+                if self.options.rest_stiffness > 0.0 || self.options.clavicle_stiffness > 0.0 {
                     self.add_rest_springs(&model, &q, nv);
                 }
                 for i in 0..nv {
@@ -456,12 +462,21 @@ impl MarkerSolver {
         let _ = self.world.set_v(&vec![0.0; nv]);
     }
 
-    /// Adds the rest springs of the ball and hinge joints to the Gauss–Newton system: the energy
+    /// Adds the rest springs (see [`SolveOptions::rest_stiffness`] and
+    /// [`SolveOptions::clavicle_stiffness`]) of the ball and hinge joints to the Gauss–Newton system: the energy
     /// `½ κ |φ|²` of the rotation vector `φ` of each joint, whose gradient in the joint's
     /// body-frame velocity coordinates is `κ φ` (to first order) and whose Hessian is `κ`.
     fn add_rest_springs(&mut self, model: &Model, q: &[f64], nv: usize) {
-        let kappa = self.options.rest_stiffness;
-        for body in &model.bodies()[1..] {
+        for (b, planned) in self.character.plan.bodies.iter().enumerate() {
+            let kappa = if matches!(planned.part, Part::Clavicle(_)) {
+                self.options.rest_stiffness + self.options.clavicle_stiffness
+            } else {
+                self.options.rest_stiffness
+            };
+            if kappa == 0.0 {
+                continue;
+            }
+            let body = model.body(self.character.body_id(b));
             let (iq, iv) = (body.q_offset, body.v_offset);
             match body.joint {
                 JointKind::Ball => {
