@@ -444,3 +444,116 @@ fn retargeting_onto_scaled_skeletons_keeps_the_feet_planted() {
         }
     }
 }
+
+#[test]
+fn calibration_recovers_landmarks_from_a_rough_marker_set() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("calibration_recovers_landmarks") else {
+        return;
+    };
+    /// Each offset of the rough set is off by up to this per axis, m.
+    const OFF_M: f64 = 0.02;
+    let amc = dir.join("cmu-asf-amc/05_02.amc");
+    let anim = mocap::load_any(&amc, None).expect("05_02").animation;
+    let params = cmu_params();
+    let truth = MarkerSet::cmu();
+    let frames = anim.clip.num_frames().min(1200);
+    let mut rng = Rng(0x5eed_0012);
+    let data = virtual_markers(
+        &anim.skeleton,
+        &anim.clip,
+        &params,
+        &truth,
+        frames,
+        0.002,
+        0.05,
+        &mut rng,
+    );
+    let mut rough = truth.clone();
+    for m in &mut rough.markers {
+        m.offset += DVec3::new(
+            rng.uniform() - 0.5,
+            rng.uniform() - 0.5,
+            rng.uniform() - 0.5,
+        ) * (2.0 * OFF_M);
+    }
+    let offset_error = |set: &MarkerSet| {
+        let sum: f64 = set
+            .markers
+            .iter()
+            .map(|m| {
+                let t = truth
+                    .markers
+                    .iter()
+                    .find(|t| t.name == m.name)
+                    .expect("same names");
+                (m.offset - t.offset).length()
+            })
+            .sum();
+        sum / set.markers.len() as f64
+    };
+    // Frames of unknown pose: the landmarks move toward the truth, and the markers are fitted,
+    // but a body's rotation and its landmarks can trade off, so angles keep a bias.
+    let mut solver = MarkerSolver::new(
+        &anim.skeleton,
+        &params,
+        &rough,
+        &data,
+        SolveOptions::default(),
+    )
+    .expect("solver");
+    let before = offset_error(&solver.marker_set());
+    solver.calibrate(&data, &spread_frames(&data, 8));
+    let after = offset_error(&solver.marker_set());
+    let solution = solver.solve(&data).expect("solves");
+    let rms = rotation_rms_deg(&solver.character, &anim.clip, &solution);
+    let r = &solution.report;
+    eprintln!(
+        "calibration on 8 frames of unknown pose, set off by up to {:.0} mm per axis: mean landmark error {:.1} -> {:.1} mm; joint RMS {rms:.2}°, mean marker error {:.2} mm",
+        1000.0 * OFF_M,
+        1000.0 * before,
+        1000.0 * after,
+        1000.0 * r.mean_marker_error_m
+    );
+    assert!(after < 0.6 * before, "landmark error {before} -> {after}");
+    assert!(r.mean_marker_error_m <= ROUND_TRIP_MEAN_M, "{r:?}");
+
+    // Frames of known pose (as a static trial; here the source poses of the first half
+    // second): the landmarks come back to the noise level and the angles to the round-trip
+    // bound.
+    let mut solver = MarkerSolver::new(
+        &anim.skeleton,
+        &params,
+        &rough,
+        &data,
+        SolveOptions::default(),
+    )
+    .expect("solver");
+    let known: Vec<(usize, control::joint_map::BodyPose)> = (0..60)
+        .map(|f| {
+            let mut pose = control::joint_map::BodyPose::identity(solver.character.body_count());
+            solver.character.map.to_bodies(
+                anim.clip.frame_rotations(f),
+                anim.clip.frame_translations(f),
+                &mut pose,
+            );
+            (f, pose)
+        })
+        .collect();
+    solver.calibrate_at_poses(&data, &known);
+    let after = offset_error(&solver.marker_set());
+    let solution = solver.solve(&data).expect("solves");
+    let rms = rotation_rms_deg(&solver.character, &anim.clip, &solution);
+    let r = &solution.report;
+    eprintln!(
+        "calibration on 60 frames of known pose: mean landmark error {:.1} -> {:.1} mm; joint RMS {rms:.2}°, mean marker error {:.2} mm",
+        1000.0 * before,
+        1000.0 * after,
+        1000.0 * r.mean_marker_error_m
+    );
+    /// Landmarks from 60 frames with 2 mm noise: under the 3.5 mm noise of one sample (what is
+    /// left is mostly the root fit's share of the rough set's error), m.
+    const CALIBRATED_M: f64 = 0.003;
+    assert!(after < CALIBRATED_M, "landmark error {after} m");
+    assert!(rms <= ROUND_TRIP_RMS_DEG, "joint RMS {rms}°");
+    assert!(r.mean_marker_error_m <= ROUND_TRIP_MEAN_M, "{r:?}");
+}

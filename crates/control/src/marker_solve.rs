@@ -310,19 +310,11 @@ impl MarkerSolver {
         let pairs: Vec<(DVec3, DVec3)> = (0..self.landmarks.len())
             .filter_map(|l| frame[self.landmarks[l].marker].map(|m| (self.landmark_position(l), m)))
             .collect();
-        if pairs.len() < 3 {
+        let Some((r, t)) = rigid_fit(&pairs) else {
             return;
-        }
-        let ca = pairs.iter().map(|p| p.0).sum::<DVec3>() / pairs.len() as f64;
-        let cb = pairs.iter().map(|p| p.1).sum::<DVec3>() / pairs.len() as f64;
-        let mut h = DMat3::ZERO;
-        for (a, b) in &pairs {
-            let (a, b) = (*a - ca, *b - cb);
-            h += DMat3::from_cols(b * a.x, b * a.y, b * a.z);
-        }
-        let r = best_rotation(h);
+        };
         pose.root_rotation = r;
-        pose.root_position = cb - r * ca;
+        pose.root_position = t;
         self.character.write_q(self.world.model(), &pose, &mut q);
         let _ = self.world.set_q(&q);
     }
@@ -495,6 +487,55 @@ impl MarkerSolver {
                 JointKind::Free | JointKind::Fixed => {}
             }
         }
+    }
+
+    /// Calibrates every landmark offset from frames whose poses are known (a static trial: the
+    /// subject standing still in a known pose, typically the skeleton's rest T-pose, over a
+    /// second or so): per frame the root is placed by a least-squares rigid fit of the landmarks
+    /// to the markers, and each offset becomes the mean of its marker in the body's frame over
+    /// the frames; the two alternate three times. Unlike [`MarkerSolver::calibrate`], nothing is
+    /// left to trade off between a body's rotation and its landmarks, so the calibrated set
+    /// gives unbiased joint angles.
+    pub fn calibrate_at_poses(&mut self, data: &MarkerData, known: &[(usize, BodyPose)]) {
+        let mut q = self.world.state().q.clone();
+        let mut poses: Vec<(usize, BodyPose)> = known
+            .iter()
+            .filter(|(f, _)| *f < data.num_frames())
+            .cloned()
+            .collect();
+        for _ in 0..3 {
+            let mut sums = vec![DVec3::ZERO; self.landmarks.len()];
+            let mut counts = vec![0usize; self.landmarks.len()];
+            for (f, pose) in &mut poses {
+                let frame = &data.frames[*f];
+                self.character.write_q(self.world.model(), pose, &mut q);
+                let _ = self.world.set_q(&q);
+                let pairs: Vec<(DVec3, DVec3)> = (0..self.landmarks.len())
+                    .filter_map(|l| {
+                        frame[self.landmarks[l].marker].map(|m| (self.landmark_position(l), m))
+                    })
+                    .collect();
+                if let Some((r, t)) = rigid_fit(&pairs) {
+                    pose.root_rotation = (r * pose.root_rotation).normalize();
+                    pose.root_position = r * pose.root_position + t;
+                    self.character.write_q(self.world.model(), pose, &mut q);
+                    let _ = self.world.set_q(&q);
+                }
+                for (l, lm) in self.landmarks.iter().enumerate() {
+                    if let Some(m) = frame[lm.marker] {
+                        let x = self.world.world_from_body(self.character.body_id(lm.body));
+                        sums[l] += x.inverse() * m;
+                        counts[l] += 1;
+                    }
+                }
+            }
+            for (l, lm) in self.landmarks.iter_mut().enumerate() {
+                if counts[l] > 0 {
+                    lm.offset = sums[l] / counts[l] as f64;
+                }
+            }
+        }
+        self.reset_velocity();
     }
 
     /// Calibrates every landmark offset by least squares over `frames`: poses are solved with
@@ -696,6 +737,23 @@ pub fn max_joint_step(poses: &[BodyPose]) -> (f64, usize, usize) {
         }
     }
     (max.0.to_degrees(), max.1, max.2)
+}
+
+/// The rigid motion `(R, t)` that best maps the first points of `pairs` onto the second in
+/// the least-squares sense (Kabsch / Horn); `None` for fewer than three pairs.
+fn rigid_fit(pairs: &[(DVec3, DVec3)]) -> Option<(DQuat, DVec3)> {
+    if pairs.len() < 3 {
+        return None;
+    }
+    let ca = pairs.iter().map(|p| p.0).sum::<DVec3>() / pairs.len() as f64;
+    let cb = pairs.iter().map(|p| p.1).sum::<DVec3>() / pairs.len() as f64;
+    let mut h = DMat3::ZERO;
+    for (a, b) in pairs {
+        let (a, b) = (*a - ca, *b - cb);
+        h += DMat3::from_cols(b * a.x, b * a.y, b * a.z);
+    }
+    let r = best_rotation(h);
+    Some((r, cb - r * ca))
 }
 
 /// The rotation `R` maximising `tr(Rᵀ H)` for `H = Σ b aᵀ` (Kabsch), by polar decomposition
