@@ -30,6 +30,10 @@ pub struct SolveMarkersArgs {
     /// spread over the take).
     #[arg(long, value_delimiter = ',')]
     pub calibrate_frames: Vec<usize>,
+    /// Calibrate instead on frames where the subject stands in the skeleton's rest pose (a
+    /// T-pose static trial), comma-separated, 0-based: unbiased joint angles.
+    #[arg(long, value_delimiter = ',', conflicts_with = "calibrate_frames")]
+    pub tpose_frames: Vec<usize>,
     /// Keep the marker set's offsets as they are (no calibration).
     #[arg(long)]
     pub no_calibrate: bool,
@@ -94,20 +98,23 @@ pub fn run(args: &SolveMarkersArgs) -> anyhow::Result<()> {
         params.overrides = control::anatomy::Overrides::parse(&read_text(parts, "part labels")?)
             .map_err(|e| anyhow::anyhow!("{}:{e}", parts.display()))?;
     }
-    let frames = if args.calibrate_frames.is_empty() {
-        spread_frames(&data, 8)
-    } else {
-        if let Some(&f) = args
-            .calibrate_frames
-            .iter()
-            .find(|&&f| f >= data.num_frames())
-        {
+    for (flag, list) in [
+        ("--calibrate-frames", &args.calibrate_frames),
+        ("--tpose-frames", &args.tpose_frames),
+    ] {
+        if let Some(&f) = list.iter().find(|&&f| f >= data.num_frames()) {
             bail!(
-                "--calibrate-frames: frame {f} is past the last frame ({})",
+                "{flag}: frame {f} is past the last frame ({})",
                 data.num_frames() - 1
             );
         }
+    }
+    let frames = if !args.calibrate_frames.is_empty() {
         args.calibrate_frames.clone()
+    } else if !args.tpose_frames.is_empty() {
+        args.tpose_frames.clone()
+    } else {
+        spread_frames(&data, 8)
     };
     let scaled_data;
     let fit_data = if args.marker_scale != 1.0 {
@@ -135,7 +142,13 @@ pub fn run(args: &SolveMarkersArgs) -> anyhow::Result<()> {
     let mut solver = MarkerSolver::new(&skeleton, &params, &set, &data, options)
         .with_context(|| format!("{}", args.markers.display()))?;
     if !args.no_calibrate {
-        solver.calibrate(fit_data, &frames);
+        if args.tpose_frames.is_empty() {
+            solver.calibrate(fit_data, &frames);
+        } else {
+            let rest = control::joint_map::BodyPose::identity(solver.character.body_count());
+            let known: Vec<_> = frames.iter().map(|&f| (f, rest.clone())).collect();
+            solver.calibrate_at_poses(fit_data, &known);
+        }
     }
     let solution = solver
         .solve(&data)

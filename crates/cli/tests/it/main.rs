@@ -557,3 +557,63 @@ fn solve_markers_bad_input_is_one_line_with_its_position_and_exit_2() {
     assert_eq!(std::fs::read_to_string(&skel).expect("kept"), SMALL_BVH);
     assert!(!out.exists(), "nothing written after an error");
 }
+
+#[test]
+fn solve_markers_on_its_own_skeleton_calibrated_on_a_tpose_frame_fits_exactly() {
+    let dir = temp_dir("solve-markers-tpose");
+    let trc = virtual_trc(&dir);
+    // The take's skeleton, as a BVH; frame 0 of the take is its rest pose.
+    let skeleton = control::marker_fit::template_skeleton([1.0; control::marker_fit::GROUPS]);
+    let rest = mocap::Clip::rest(&skeleton, 1, 1.0 / 60.0);
+    let text = mocap::write_bvh(&skeleton, &rest, &mocap::BvhWriteOptions::default()).expect("bvh");
+    let skel = write(&dir, "template.bvh", &text);
+    // A rough marker set: every landmark 2 cm off along a diagonal.
+    let mut rough = control::marker_set::MarkerSet::cmu();
+    for (i, m) in rough.markers.iter_mut().enumerate() {
+        let s = if i % 2 == 0 { 1.0 } else { -1.0 };
+        m.offset += glam::DVec3::new(0.0115 * s, -0.0115, 0.0115);
+    }
+    let set = write(&dir, "rough.txt", &rough.to_text());
+    let out = dir.join("take.bvh");
+    let run = |calibration: &[&str]| -> f64 {
+        let mut args = vec![
+            os("solve-markers"),
+            trc.as_os_str(),
+            os("--skeleton"),
+            skel.as_os_str(),
+            os("--markerset"),
+            set.as_os_str(),
+            os("-o"),
+            out.as_os_str(),
+            os("--json"),
+        ];
+        args.extend(calibration.iter().map(|a| os(a)));
+        let o = puppetry(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value =
+            serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).expect("JSON");
+        v["mean_marker_error_m"].as_f64().expect("number")
+    };
+    let uncalibrated = run(&["--no-calibrate"]);
+    let calibrated = run(&["--tpose-frames", "0"]);
+    eprintln!(
+        "rough set: mean marker error {uncalibrated} m uncalibrated, {calibrated} m calibrated on the T-pose frame"
+    );
+    // Landmarks from the frame of known pose are exact: what is left is the 10 Hz marker
+    // low-pass on a 30-frame take.
+    assert!(uncalibrated > 0.005, "the rough set misses: {uncalibrated}");
+    assert!(calibrated < 0.002, "{calibrated}");
+    let o = puppetry(&[
+        os("solve-markers"),
+        trc.as_os_str(),
+        os("--tpose-frames"),
+        os("30"),
+        os("-o"),
+        out.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        stderr(&o).trim_end(),
+        "error: --tpose-frames: frame 30 is past the last frame (29)"
+    );
+}
