@@ -16,7 +16,7 @@
 //! stiffly, to where it was when the plant began (horizontally) and to the marker's height above
 //! the ground, so a character of other proportions keeps its feet planted.
 
-use glam::{DMat3, DQuat, DVec3};
+use glam::DVec3;
 use mocap::{Clip, MarkerData, Skeleton};
 use sim_core::{BodyId, JointKind, Model, World, jacobian, kinematics};
 
@@ -24,6 +24,11 @@ use crate::anatomy::Part;
 use crate::character::{Character, CharacterError, CharacterParams};
 use crate::joint_map::BodyPose;
 use crate::marker_set::MarkerSet;
+
+mod calibrate;
+mod linalg;
+
+use linalg::{cholesky_solve, rigid_fit};
 
 /// Parameters of the marker solve. Only ratios matter: stiffness against damping per frame time.
 #[derive(Clone, Debug, PartialEq)]
@@ -489,100 +494,6 @@ impl MarkerSolver {
         }
     }
 
-    /// Calibrates every landmark offset from frames whose poses are known (a static trial: the
-    /// subject standing still in a known pose, typically the skeleton's rest T-pose, over a
-    /// second or so): per frame the root is placed by a least-squares rigid fit of the landmarks
-    /// to the markers, and each offset becomes the mean of its marker in the body's frame over
-    /// the frames; the two alternate three times. Unlike [`MarkerSolver::calibrate`], nothing is
-    /// left to trade off between a body's rotation and its landmarks, so the calibrated set
-    /// gives unbiased joint angles.
-    pub fn calibrate_at_poses(&mut self, data: &MarkerData, known: &[(usize, BodyPose)]) {
-        let mut q = self.world.state().q.clone();
-        let mut poses: Vec<(usize, BodyPose)> = known
-            .iter()
-            .filter(|(f, _)| *f < data.num_frames())
-            .cloned()
-            .collect();
-        for _ in 0..3 {
-            let mut sums = vec![DVec3::ZERO; self.landmarks.len()];
-            let mut counts = vec![0usize; self.landmarks.len()];
-            for (f, pose) in &mut poses {
-                let frame = &data.frames[*f];
-                self.character.write_q(self.world.model(), pose, &mut q);
-                let _ = self.world.set_q(&q);
-                let pairs: Vec<(DVec3, DVec3)> = (0..self.landmarks.len())
-                    .filter_map(|l| {
-                        frame[self.landmarks[l].marker].map(|m| (self.landmark_position(l), m))
-                    })
-                    .collect();
-                if let Some((r, t)) = rigid_fit(&pairs) {
-                    pose.root_rotation = (r * pose.root_rotation).normalize();
-                    pose.root_position = r * pose.root_position + t;
-                    self.character.write_q(self.world.model(), pose, &mut q);
-                    let _ = self.world.set_q(&q);
-                }
-                for (l, lm) in self.landmarks.iter().enumerate() {
-                    if let Some(m) = frame[lm.marker] {
-                        let x = self.world.world_from_body(self.character.body_id(lm.body));
-                        sums[l] += x.inverse() * m;
-                        counts[l] += 1;
-                    }
-                }
-            }
-            for (l, lm) in self.landmarks.iter_mut().enumerate() {
-                if counts[l] > 0 {
-                    lm.offset = sums[l] / counts[l] as f64;
-                }
-            }
-        }
-        self.reset_velocity();
-    }
-
-    /// Calibrates every landmark offset by least squares over `frames`: poses are solved with
-    /// the current offsets, then each offset becomes the mean of its marker in the body's frame
-    /// (with the current offset counted as one more sample, which keeps badly seen markers near
-    /// their guess). Three rounds. Leaves the solver at the first frame's pose.
-    pub fn calibrate(&mut self, data: &MarkerData, frames: &[usize]) {
-        let frames: Vec<usize> = frames
-            .iter()
-            .copied()
-            .filter(|&f| f < data.num_frames())
-            .collect();
-        if frames.is_empty() {
-            return;
-        }
-        let h = 1.0 / data.frame_rate_hz;
-        let mut qs: Vec<Vec<f64>> = Vec::new();
-        for round in 0..3 {
-            let mut sums = vec![DVec3::ZERO; self.landmarks.len()];
-            let mut counts = vec![0usize; self.landmarks.len()];
-            for (i, &f) in frames.iter().enumerate() {
-                if round == 0 {
-                    self.initialise(&data.frames[f]);
-                    self.solve_frame(&data.frames[f], &[], h, 40);
-                    qs.push(self.world.state().q.clone());
-                } else {
-                    let _ = self.world.set_q(&qs[i]);
-                    self.reset_velocity();
-                    self.solve_frame(&data.frames[f], &[], h, 10);
-                    qs[i].copy_from_slice(&self.world.state().q);
-                }
-                for (l, lm) in self.landmarks.iter().enumerate() {
-                    if let Some(m) = data.frames[f][lm.marker] {
-                        let x = self.world.world_from_body(self.character.body_id(lm.body));
-                        sums[l] += x.inverse() * m;
-                        counts[l] += 1;
-                    }
-                }
-            }
-            for (l, lm) in self.landmarks.iter_mut().enumerate() {
-                lm.offset = (sums[l] + lm.offset) / (counts[l] + 1) as f64;
-            }
-        }
-        let _ = self.world.set_q(&qs[0]);
-        self.reset_velocity();
-    }
-
     /// Solves every frame of `data` (starting from a fit of the first frame) and returns the
     /// motion on the character's skeleton.
     pub fn solve(&mut self, data: &MarkerData) -> Result<Solution, SolveError> {
@@ -737,114 +648,4 @@ pub fn max_joint_step(poses: &[BodyPose]) -> (f64, usize, usize) {
         }
     }
     (max.0.to_degrees(), max.1, max.2)
-}
-
-/// The rigid motion `(R, t)` that best maps the first points of `pairs` onto the second in
-/// the least-squares sense (Kabsch / Horn); `None` for fewer than three pairs.
-fn rigid_fit(pairs: &[(DVec3, DVec3)]) -> Option<(DQuat, DVec3)> {
-    if pairs.len() < 3 {
-        return None;
-    }
-    let ca = pairs.iter().map(|p| p.0).sum::<DVec3>() / pairs.len() as f64;
-    let cb = pairs.iter().map(|p| p.1).sum::<DVec3>() / pairs.len() as f64;
-    let mut h = DMat3::ZERO;
-    for (a, b) in pairs {
-        let (a, b) = (*a - ca, *b - cb);
-        h += DMat3::from_cols(b * a.x, b * a.y, b * a.z);
-    }
-    let r = best_rotation(h);
-    Some((r, cb - r * ca))
-}
-
-/// The rotation `R` maximising `tr(Rᵀ H)` for `H = Σ b aᵀ` (Kabsch), by polar decomposition
-/// with Newton's iteration on the rotation part, falling back to identity for degenerate input.
-fn best_rotation(h: DMat3) -> DQuat {
-    // Horn's quaternion method: the eigenvector of the largest eigenvalue of a 4×4 symmetric
-    // matrix, found by power iteration on a shifted matrix.
-    let (sxx, sxy, sxz) = (h.x_axis.x, h.y_axis.x, h.z_axis.x);
-    let (syx, syy, syz) = (h.x_axis.y, h.y_axis.y, h.z_axis.y);
-    let (szx, szy, szz) = (h.x_axis.z, h.y_axis.z, h.z_axis.z);
-    // h = Σ b aᵀ, so h[r][c] = Σ b_r a_c; Horn uses S = Σ a bᵀ: S_ij = h[j][i].
-    let s = |i: usize, j: usize| -> f64 {
-        let m = [[sxx, sxy, sxz], [syx, syy, syz], [szx, szy, szz]];
-        m[j][i]
-    };
-    let n = [
-        [
-            s(0, 0) + s(1, 1) + s(2, 2),
-            s(1, 2) - s(2, 1),
-            s(2, 0) - s(0, 2),
-            s(0, 1) - s(1, 0),
-        ],
-        [
-            s(1, 2) - s(2, 1),
-            s(0, 0) - s(1, 1) - s(2, 2),
-            s(0, 1) + s(1, 0),
-            s(2, 0) + s(0, 2),
-        ],
-        [
-            s(2, 0) - s(0, 2),
-            s(0, 1) + s(1, 0),
-            -s(0, 0) + s(1, 1) - s(2, 2),
-            s(1, 2) + s(2, 1),
-        ],
-        [
-            s(0, 1) - s(1, 0),
-            s(2, 0) + s(0, 2),
-            s(1, 2) + s(2, 1),
-            -s(0, 0) - s(1, 1) + s(2, 2),
-        ],
-    ];
-    let shift: f64 = n.iter().flatten().map(|x| x.abs()).sum::<f64>() + 1e-12;
-    let mut v = [1.0, 0.1, 0.2, 0.3];
-    for _ in 0..200 {
-        let mut w = [0.0; 4];
-        for i in 0..4 {
-            w[i] = shift * v[i] + (0..4).map(|j| n[i][j] * v[j]).sum::<f64>();
-        }
-        let len = w.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if !(len > 0.0 && len.is_finite()) {
-            return DQuat::IDENTITY;
-        }
-        v = w.map(|x| x / len);
-    }
-    DQuat::from_xyzw(v[1], v[2], v[3], v[0]).normalize()
-}
-
-/// Solves `A x = b` for symmetric positive definite `A` (`n × n`, row-major, overwritten by its
-/// Cholesky factor). False when `A` is not positive definite.
-fn cholesky_solve(a: &mut [f64], b: &[f64], x: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
-        }
-    }
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= a[i * n + k] * x[k];
-        }
-        x[i] = s / a[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= a[k * n + i] * x[k];
-        }
-        x[i] = s / a[i * n + i];
-    }
-    true
 }
