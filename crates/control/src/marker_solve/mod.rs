@@ -649,3 +649,116 @@ pub fn max_joint_step(poses: &[BodyPose]) -> (f64, usize, usize) {
     }
     (max.0.to_degrees(), max.1, max.2)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::marker_fit::{GROUPS, template_skeleton};
+
+    /// Virtual CMU markers on the template humanoid swinging its left arm and walking forward;
+    /// the left hand's markers are hidden for frames 20..35.
+    fn take() -> (Skeleton, MarkerData, Vec<DQuatFrame>) {
+        let skeleton = template_skeleton([1.0; GROUPS]);
+        let (model, ch) =
+            Character::standalone(&skeleton, &solver_character_params()).expect("character");
+        let mut world = World::new(model);
+        let set = MarkerSet::cmu();
+        let n = skeleton.len();
+        let frames = 60;
+        let mut clip = Clip::rest(&skeleton, frames, 1.0 / 60.0);
+        let arm = skeleton.find("LeftArm").expect("arm");
+        let fore = skeleton.find("LeftForeArm").expect("forearm");
+        let mut rows = Vec::new();
+        let mut truth = Vec::new();
+        for f in 0..frames {
+            let t = f as f64 / 60.0;
+            clip.translations[f * n] += DVec3::new(0.0, 0.0, 0.5 * t);
+            clip.rotations[f * n + arm] =
+                glam::DQuat::from_rotation_z(-1.0 + 0.8 * (3.0 * t).sin());
+            clip.rotations[f * n + fore] = glam::DQuat::from_rotation_y(0.6 * t);
+            ch.set_frame(
+                &mut world,
+                clip.frame_rotations(f),
+                clip.frame_translations(f),
+            );
+            let mut pose = BodyPose::identity(ch.body_count());
+            ch.read_q(world.model(), &world.state().q, &mut pose);
+            truth.push(pose.rotations.clone());
+            rows.push(
+                set.markers
+                    .iter()
+                    .map(|m| {
+                        let hidden = m.part == Part::Hand(crate::anatomy::Side::Left)
+                            && (20..35).contains(&f);
+                        let b = ch.body_with_part(m.part).expect("part");
+                        (!hidden).then(|| world.world_from_body(ch.body_id(b)) * m.offset)
+                    })
+                    .collect(),
+            );
+        }
+        let data = MarkerData {
+            names: set.markers.iter().map(|m| m.name.clone()).collect(),
+            frame_rate_hz: 60.0,
+            source_unit_m: 1.0,
+            frames: rows,
+        };
+        (skeleton, data, truth)
+    }
+    type DQuatFrame = Vec<glam::DQuat>;
+
+    #[test]
+    fn exact_markers_with_a_gap_solve_back_and_count_the_gap() {
+        let (skeleton, data, truth) = take();
+        let options = SolveOptions {
+            marker_cutoff_hz: None,
+            ..SolveOptions::default()
+        };
+        let mut solver = MarkerSolver::new(
+            &skeleton,
+            &solver_character_params(),
+            &MarkerSet::cmu(),
+            &data,
+            options,
+        )
+        .expect("solver");
+        let s = solver.solve(&data).expect("solves");
+        let r = &s.report;
+        assert_eq!(r.frames, 60);
+        assert_eq!(r.markers, 41);
+        assert_eq!(r.gaps_filled, 3 * 15, "three hand markers for 15 frames");
+        assert!(r.mean_marker_error_m < 0.001, "{r:?}");
+        // Joint angles back, hand included (it keeps its pose through the gap).
+        let mut worst = 0.0f64;
+        for (pose, want) in s.poses.iter().zip(&truth) {
+            for b in 1..want.len() {
+                worst = worst.max(pose.rotations[b].angle_between(want[b]));
+            }
+        }
+        assert!(
+            worst.to_degrees() < 5.0,
+            "worst joint error {}°",
+            worst.to_degrees()
+        );
+        assert!(r.max_joint_step_deg < 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn too_few_markers_is_an_error_that_says_why() {
+        let (skeleton, mut data, _) = take();
+        data.names = (0..data.names.len()).map(|i| format!("X{i}")).collect();
+        let e = MarkerSolver::new(
+            &skeleton,
+            &solver_character_params(),
+            &MarkerSet::cmu(),
+            &data,
+            SolveOptions::default(),
+        )
+        .err()
+        .expect("no marker of the set is in the data");
+        assert!(
+            e.to_string()
+                .starts_with("only 0 markers of the marker set"),
+            "{e}"
+        );
+    }
+}
