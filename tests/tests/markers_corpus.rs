@@ -275,6 +275,50 @@ fn solve_corpus(path: &Path, set: &MarkerSet, options: SolveOptions) -> (MarkerS
         r.frames as f64 / t.elapsed().as_secs_f64()
     );
     if std::env::var_os("MARKERS_DEBUG").is_some() {
+        let mut worst = (0.0, 0, 0);
+        for (f, row) in solution.landmarks.iter().enumerate() {
+            for (l, x) in row.iter().enumerate() {
+                if let Some(m) = data.frames[f][solver.landmarks[l].marker] {
+                    let e = (m - *x).length();
+                    if e > worst.0 {
+                        worst = (e, f, l);
+                    }
+                }
+            }
+        }
+        let big = solution
+            .landmarks
+            .iter()
+            .enumerate()
+            .flat_map(|(f, row)| {
+                row.iter()
+                    .enumerate()
+                    .filter_map(move |(l, x)| Some((f, l, *x)))
+            })
+            .filter(|&(f, l, x)| {
+                data.frames[f][solver.landmarks[l].marker].is_some_and(|m| (m - x).length() > 0.05)
+            })
+            .count();
+        eprintln!(
+            "worst marker error {:.1} mm: {} at frame {}; {big} samples over 5 cm",
+            1000.0 * worst.0,
+            solver.landmarks[worst.2].name,
+            worst.1
+        );
+        let name = &solver.landmarks[worst.2].name;
+        let m = data.find(name).expect("marker");
+        for f in worst.1.saturating_sub(6)..(worst.1 + 6).min(data.num_frames()) {
+            let near: Vec<String> = solver
+                .landmarks
+                .iter()
+                .filter(|o| o.body == solver.landmarks[worst.2].body && &o.name != name)
+                .map(|o| match (data.frames[f][m], data.frames[f][o.marker]) {
+                    (Some(a), Some(b)) => format!("{}:{:.0}mm", o.name, 1000.0 * (a - b).length()),
+                    _ => format!("{}:gap", o.name),
+                })
+                .collect();
+            eprintln!("  f{f} {name} to {near:?}");
+        }
         let (at, body) = solution.report.max_joint_step_at;
         let ch = &solver.character;
         eprintln!(
