@@ -290,11 +290,7 @@ fn solve_corpus(path: &Path, set: &MarkerSet, options: SolveOptions) -> (MarkerS
             .landmarks
             .iter()
             .enumerate()
-            .flat_map(|(f, row)| {
-                row.iter()
-                    .enumerate()
-                    .filter_map(move |(l, x)| Some((f, l, *x)))
-            })
+            .flat_map(|(f, row)| row.iter().enumerate().map(move |(l, x)| (f, l, *x)))
             .filter(|&(f, l, x)| {
                 data.frames[f][solver.landmarks[l].marker].is_some_and(|m| (m - x).length() > 0.05)
             })
