@@ -244,6 +244,33 @@ fn synthetic_markers_of_a_cmu_clip_solve_back_to_its_joint_angles() {
         r.frames as f64 / secs
     );
     assert_eq!(r.gaps_filled, gaps);
+    // The output clip, written as BVH and read back, carries the solved poses.
+    let text = mocap::write_bvh(
+        &anim.skeleton,
+        &solution.clip,
+        &mocap::BvhWriteOptions::default(),
+    )
+    .expect("writes");
+    let back = mocap::parse_bvh(&text, &mocap::BvhOptions::default()).expect("reads back");
+    let ch = &solver.character;
+    let mut pose = control::joint_map::BodyPose::identity(ch.body_count());
+    let mut worst = 0.0f64;
+    for (f, solved) in solution.poses.iter().enumerate() {
+        ch.map.to_bodies(
+            back.clip.frame_rotations(f),
+            back.clip.frame_translations(f),
+            &mut pose,
+        );
+        worst = worst.max(pose.root_rotation.angle_between(solved.root_rotation));
+        worst = worst.max((pose.root_position - solved.root_position).length());
+        for b in 1..ch.body_count() {
+            worst = worst.max(pose.rotations[b].angle_between(solved.rotations[b]));
+        }
+    }
+    assert!(
+        worst < 1e-6,
+        "BVH out differs from the solve by {worst} (rad or m)"
+    );
     assert!(rms <= ROUND_TRIP_RMS_DEG, "joint RMS {rms}°");
     assert!(r.mean_marker_error_m <= ROUND_TRIP_MEAN_M, "{r:?}");
 }
