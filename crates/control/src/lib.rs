@@ -65,6 +65,13 @@
 //! tracking or, with [`track::TrackOptions::joint_tracking`] off, drive the character alone;
 //! their forces count as assists in the metrics and are also reported on their own.
 
+//! # Markers
+//!
+//! [`marker_set`] binds optical marker names to body landmarks and [`marker_solve`] maps marker
+//! trajectories ([`mocap::markers`]) onto a character with marker springs and resistive joint
+//! damping (Zordan & Horst 2003), optionally with foot plants, on the subject's skeleton or
+//! another for retargeting.
+
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -77,6 +84,9 @@ pub mod com_target;
 pub mod glue;
 pub mod hand_of_god;
 pub mod joint_map;
+pub mod marker_fit;
+pub mod marker_set;
+pub mod marker_solve;
 pub mod marker_springs;
 pub mod reference;
 pub mod stance_gains;
