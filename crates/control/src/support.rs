@@ -182,6 +182,9 @@ pub struct Support {
     hull: Vec<DVec2>,
     foot_points: [Vec<DVec2>; 2],
     foot_hulls: [Vec<DVec2>; 2],
+    /// Contact points kept per step (the model's contact capacity). Not `points.capacity()`:
+    /// a clone's vectors start with no capacity.
+    capacity: usize,
 }
 
 impl Support {
@@ -199,6 +202,7 @@ impl Support {
             hull: Vec::with_capacity(capacity + 1),
             foot_points: [(); 2].map(|_| Vec::with_capacity(capacity)),
             foot_hulls: [(); 2].map(|_| Vec::with_capacity(capacity + 1)),
+            capacity,
         }
     }
 
@@ -206,6 +210,15 @@ impl Support {
     pub fn update(&mut self, world: &World) {
         self.points.clear();
         self.foot_points.iter_mut().for_each(Vec::clear);
+        // A cloned `Support` has empty vectors: give them their capacity back once, so that
+        // stepping allocates nothing from then on.
+        let n = self.capacity;
+        for v in std::iter::once(&mut self.points).chain(&mut self.foot_points) {
+            v.reserve(n);
+        }
+        for v in std::iter::once(&mut self.hull).chain(&mut self.foot_hulls) {
+            v.reserve(n + 1);
+        }
         self.foot_force = [0.0; 2];
         let mut moment = [DVec3::ZERO; 2];
         for c in world.contacts() {
@@ -224,7 +237,7 @@ impl Support {
             let normal_force = c.force.dot(c.normal).max(0.0);
             self.foot_force[side] += normal_force;
             moment[side] += normal_force * c.point;
-            if self.points.len() < self.points.capacity() {
+            if self.points.len() < self.capacity {
                 self.points.push(ground_point(c.point));
                 self.foot_points[side].push(ground_point(c.point));
             }

@@ -137,7 +137,9 @@ pub struct TrackMetrics {
     pub body_weight_n: f64,
 }
 
-/// A character tracking a clip in its own world (ground plane at y = 0).
+/// A character tracking a clip in its own world (ground plane at y = 0). A clone is an
+/// independent run from the same state (see [`crate::crowd`]).
+#[derive(Clone)]
 pub struct TrackRun {
     /// The simulated world.
     pub world: World,
@@ -679,5 +681,24 @@ mod tests {
             hog.assist_max_n < HandOfGodParams::default().cap_n,
             "{hog:?}"
         );
+    }
+
+    /// A clone of a run used to lose every support point: `Support::update` kept points while
+    /// `points.len() < points.capacity()`, and a cloned vector has no capacity, so the clone's
+    /// balance saw no support polygon and the two runs parted after the feet touched down.
+    #[test]
+    fn a_cloned_run_keeps_its_support_points_and_steps_like_the_original() {
+        let options = TrackOptions {
+            mode: Mode::Full,
+            balance: Some(BalanceParams::default()),
+            ..TrackOptions::default()
+        };
+        let mut a = crate::test_skeletons::idle_run(options);
+        let mut b = a.clone();
+        for _ in 0..100 {
+            a.step();
+            b.step();
+        }
+        assert_eq!(a.world.state_hash(), b.world.state_hash());
     }
 }
