@@ -3,6 +3,7 @@
 //! A thin shell: argument handling here, one module per command, the work in the libraries.
 //! Every failure prints one line on stderr (`error: FILE:LINE:COLUMN: what`) and exits with 2.
 
+mod bench;
 mod convert;
 mod files;
 mod inspect;
@@ -51,6 +52,9 @@ enum Command {
     },
     /// Build a character from the clip's skeleton and track the clip with PD servos.
     Track(track::TrackArgs),
+    /// Time the full controller stack (full mode, balance, ground contact) on N copies of the
+    /// default character stepped in parallel.
+    Bench(bench::BenchArgs),
 }
 
 fn main() {
@@ -68,6 +72,7 @@ fn main() {
             decimals,
         } => convert::run(&input, skeleton.as_deref(), &output, decimals),
         Command::Track(args) => track::run(&args),
+        Command::Bench(args) => bench::run(&args),
     };
     if let Err(e) = result {
         // One line: the chain of causes, skipping a cause whose text its parent already shows

@@ -59,6 +59,11 @@
 //! [`track::TrackOptions::hand_of_god`] pushes the pelvis toward the desired COM from outside
 //! ([`hand_of_god`]) and [`track::TrackOptions::glue`] holds stance feet where they landed
 //! ([`glue`]); both are off by default and their forces are reported in the metrics.
+//!
+//! # Many characters
+//!
+//! [`crowd::Crowd`] steps independent runs in parallel on a rayon pool, and [`crowd::bench`]
+//! times the full controller stack on the default character (`puppetry bench`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -68,6 +73,7 @@ pub mod balance;
 pub mod body_plan;
 pub mod character;
 pub mod com_target;
+pub mod crowd;
 pub mod glue;
 pub mod hand_of_god;
 pub mod joint_map;

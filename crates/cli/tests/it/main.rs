@@ -408,3 +408,100 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--hog-cap"), "{}", stderr(&o));
 }
+
+#[test]
+fn bench_json_has_the_documented_keys_and_sane_figures() {
+    let o = puppetry(&[
+        os("bench"),
+        os("--seconds"),
+        os("0.05"),
+        os("--characters"),
+        os("3"),
+        os("--threads"),
+        os("2"),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
+    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "bodies",
+            "characters",
+            "dof",
+            "dt",
+            "peak_rss_mb",
+            "real_time_characters",
+            "steps_per_s",
+            "threads",
+            "us_per_step"
+        ]
+    );
+    let num = |k: &str| {
+        v[k].as_f64()
+            .unwrap_or_else(|| panic!("{k} is a number: {v}"))
+    };
+    // The idle character: 20 bodies, a free root and ball joints.
+    assert_eq!((num("bodies"), num("dof")), (20.0, 63.0), "{v}");
+    assert_eq!(
+        (num("characters"), num("threads"), num("dt")),
+        (3.0, 2.0, 0.001)
+    );
+    let (rate, us) = (num("steps_per_s"), num("us_per_step"));
+    assert!(rate > 0.0 && rate.is_finite(), "{v}");
+    assert!(
+        (rate * us - 1e6).abs() < 1e-3 * 1e6,
+        "µs per step is 1/rate: {v}"
+    );
+    let real_time = num("real_time_characters");
+    assert!((real_time - rate * 3.0 * 0.001).abs() < 1e-9 * rate, "{v}");
+    #[cfg(target_os = "linux")]
+    {
+        let rss = num("peak_rss_mb");
+        assert!(rss > 1.0 && rss < 10_000.0, "{v}");
+    }
+
+    // The text form says the same in words.
+    let o = puppetry(&[os("bench"), os("--seconds"), os("0.01")]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("steps/s per character"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bench_bad_arguments_are_one_line_and_exit_2() {
+    let dir = temp_dir("bench-bad");
+    let bad = write(&dir, "bad.bvh", "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0\n");
+    for (args, what) in [
+        (vec![os("--threads"), os("0")], "--threads"),
+        (vec![os("--characters"), os("0")], "--characters"),
+        (vec![os("--dt"), os("0")], "--dt"),
+        (vec![os("--seconds=-1")], "--seconds"),
+        (vec![os("--seconds"), os("NaN")], "--seconds"),
+        (vec![os("--clip"), bad.as_os_str()], "bad.bvh:5:1"),
+        (
+            vec![os("--clip"), dir.join("missing.bvh").as_os_str()],
+            "missing.bvh",
+        ),
+    ] {
+        let mut all = vec![os("bench")];
+        all.extend(args);
+        let o = puppetry(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}");
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{all:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(what),
+            "{all:?}: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
