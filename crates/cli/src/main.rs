@@ -5,6 +5,7 @@
 
 mod bench;
 mod convert;
+mod export_mjcf;
 mod files;
 mod inspect;
 mod track;
@@ -55,6 +56,9 @@ enum Command {
     /// Time the full controller stack (full mode, balance, ground contact) on N copies of the
     /// default character stepped in parallel.
     Bench(bench::BenchArgs),
+    /// Export a character (built from a clip or skeleton, or the default one) with its
+    /// tracking servos as MuJoCo MJCF, with the ground plane and contact.
+    ExportMjcf(export_mjcf::ExportMjcfArgs),
 }
 
 fn main() {
@@ -73,6 +77,7 @@ fn main() {
         } => convert::run(&input, skeleton.as_deref(), &output, decimals),
         Command::Track(args) => track::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::ExportMjcf(args) => export_mjcf::run(&args),
     };
     if let Err(e) = result {
         // One line: the chain of causes, skipping a cause whose text its parent already shows

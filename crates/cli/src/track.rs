@@ -87,6 +87,24 @@ pub enum AssistArg {
     Both,
 }
 
+/// Servo gains from `--stiffness` and `--damping` (critical damping for the stiffness when
+/// only it is given).
+pub fn gains(stiffness: Option<f64>, damping: Option<f64>) -> anyhow::Result<TrackingParams> {
+    let mut tracking = TrackingParams::default();
+    if let Some(k) = stiffness {
+        tracking.stiffness = k;
+        tracking.damping = 2.0 * k.max(0.0).sqrt();
+    }
+    if let Some(b) = damping {
+        tracking.damping = b;
+    }
+    let gain_ok = |x: f64| x >= 0.0 && x.is_finite();
+    if !gain_ok(tracking.stiffness) || !gain_ok(tracking.damping) {
+        bail!("--stiffness and --damping must be non-negative numbers");
+    }
+    Ok(tracking)
+}
+
 /// Runs `puppetry track`.
 pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     if !(args.dt > 0.0 && args.dt.is_finite() && args.dt <= 0.1) {
@@ -111,18 +129,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             .collect();
         crate::files::check_output(out, &inputs)?;
     }
-    let mut tracking = TrackingParams::default();
-    if let Some(k) = args.stiffness {
-        tracking.stiffness = k;
-        tracking.damping = 2.0 * k.max(0.0).sqrt();
-    }
-    if let Some(b) = args.damping {
-        tracking.damping = b;
-    }
-    let gain_ok = |x: f64| x >= 0.0 && x.is_finite();
-    if !gain_ok(tracking.stiffness) || !gain_ok(tracking.damping) {
-        bail!("--stiffness and --damping must be non-negative numbers");
-    }
+    let mut tracking = gains(args.stiffness, args.damping)?;
     tracking.stable_pd = args.stable_pd;
     let mode = match args.mode {
         ModeArg::UpperBody => Mode::UpperBody,

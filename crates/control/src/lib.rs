@@ -63,7 +63,8 @@
 //! # Many characters
 //!
 //! [`crowd::Crowd`] steps independent runs in parallel on a rayon pool, and [`crowd::bench`]
-//! times the full controller stack on the default character (`puppetry bench`).
+//! times the full controller stack on the default character (`puppetry bench`); [`mjcf`]
+//! writes a character with its servos for MuJoCo (`puppetry export-mjcf`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -77,6 +78,7 @@ pub mod crowd;
 pub mod glue;
 pub mod hand_of_god;
 pub mod joint_map;
+pub mod mjcf;
 pub mod reference;
 pub mod support;
 pub mod track;

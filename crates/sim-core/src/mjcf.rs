@@ -38,6 +38,16 @@ impl Default for MjcfOptions {
     }
 }
 
+/// Gains of one degree of freedom's servo in [`export_with_servos`]: `τ = kp (ctrl − q) − kv q̇`,
+/// a MuJoCo `<position>` actuator for `kp` and joint damping for `kv`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Servo {
+    /// Stiffness, N·m/rad.
+    pub kp: f64,
+    /// Damping, N·m·s/rad.
+    pub kv: f64,
+}
+
 /// Why a model cannot be exported.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum MjcfError {
@@ -52,6 +62,17 @@ pub enum MjcfError {
         /// Given length.
         got: usize,
     },
+    /// The servo list does not have one entry per degree of freedom.
+    #[error("{got} servos given, the model has {expected} degrees of freedom")]
+    BadServos {
+        /// Expected length (`nv`).
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+    /// A servo gain is negative or not finite.
+    #[error("servo {0}: gains must be finite and non-negative")]
+    BadGain(usize),
 }
 
 /// The one rotation between the worlds: MuJoCo's Z-up from Puppetry's Y-up (+90° about X,
@@ -85,6 +106,53 @@ fn body_name(model: &Model, i: usize) -> String {
 
 /// Writes `<mujoco>` for `model`, with free-joint bodies placed at configuration `q`.
 pub fn export(model: &Model, q: &[f64], options: &MjcfOptions) -> Result<String, MjcfError> {
+    write_model(model, q, options, None)
+}
+
+/// Writes `<mujoco>` for `model` posed at `q`, with a PD servo holding that pose on every
+/// degree of freedom but the free joints' (`servos` has `nv` entries; those of free joints are
+/// ignored; a servo with `kp = 0` gets no actuator).
+///
+/// The pose becomes MuJoCo's reference configuration: every body is placed at its pose in `q`
+/// (not only free-joint bodies), so `qpos0` is `q`, hinge angles start at zero, and the servos
+/// hold the pose with `ctrl = 0`. MuJoCo's `<position>` actuators act on scalar joints only, so
+/// a ball joint is written as three hinges about the body's x, y and z axes in that order
+/// (`j_NAME_x`, `_y`, `_z`), each with its servo. Near the pose this is the same joint (the
+/// ball's angular velocity is in the body frame, as the hinges' axes are); the gimbal differs
+/// only at large deflections (singular at 90° about y). `options.actuators` is ignored.
+///
+/// The servo's damping `kv` is written as joint damping (added to the passive damping), not as
+/// the actuator's `kv`: MuJoCo's Euler integrator treats joint damping implicitly and actuator
+/// damping explicitly, and Puppetry's servos damp implicitly (explicit damping at `b'·I` is
+/// unstable on light bodies between heavy ones, whose coupled modes have far less inertia
+/// than `I`), so joint damping is the same servo.
+pub fn export_with_servos(
+    model: &Model,
+    q: &[f64],
+    options: &MjcfOptions,
+    servos: &[Servo],
+) -> Result<String, MjcfError> {
+    if servos.len() != model.nv() {
+        return Err(MjcfError::BadServos {
+            expected: model.nv(),
+            got: servos.len(),
+        });
+    }
+    let bad = |x: f64| !(x.is_finite() && x >= 0.0);
+    if let Some(k) = servos.iter().position(|s| bad(s.kp) || bad(s.kv)) {
+        return Err(MjcfError::BadGain(k));
+    }
+    write_model(model, q, options, Some(servos))
+}
+
+const HINGE_AXES: [(&str, DVec3); 3] = [("x", DVec3::X), ("y", DVec3::Y), ("z", DVec3::Z)];
+
+fn write_model(
+    model: &Model,
+    q: &[f64],
+    options: &MjcfOptions,
+    servos: Option<&[Servo]>,
+) -> Result<String, MjcfError> {
     if q.len() != model.nq() {
         return Err(MjcfError::BadQ {
             expected: model.nq(),
@@ -110,7 +178,7 @@ pub fn export(model: &Model, q: &[f64], options: &MjcfOptions) -> Result<String,
     for shape in model.shapes().iter().filter(|sh| sh.body == BodyId::WORLD) {
         write_geom(&mut s, 2, shape, z, model, options);
     }
-    write_children(&mut s, model, q, 0, 2, options)?;
+    write_children(&mut s, model, q, 0, 2, options, servos)?;
     let _ = writeln!(s, "  </worldbody>");
     if options.contact && !model.contact.self_collision {
         let _ = writeln!(s, "  <contact>");
@@ -129,7 +197,33 @@ pub fn export(model: &Model, q: &[f64], options: &MjcfOptions) -> Result<String,
         }
         let _ = writeln!(s, "  </contact>");
     }
-    if options.actuators {
+    if let Some(servos) = servos {
+        let _ = writeln!(s, "  <actuator>");
+        for (i, b) in model.bodies().iter().enumerate().skip(1) {
+            let name = body_name(model, i);
+            let ov = b.v_offset;
+            let dofs: Vec<String> = match b.joint {
+                JointKind::Ball => HINGE_AXES
+                    .iter()
+                    .map(|(a, _)| format!("j_{name}_{a}"))
+                    .collect(),
+                JointKind::Hinge { .. } => vec![format!("j_{name}")],
+                JointKind::Free | JointKind::Fixed => Vec::new(),
+            };
+            for (k, joint) in dofs.iter().enumerate() {
+                // The damping is the joint's (see `export_with_servos`).
+                let kp = servos[ov + k].kp;
+                if kp == 0.0 {
+                    continue;
+                }
+                let _ = writeln!(
+                    s,
+                    "    <position name=\"servo_{joint}\" joint=\"{joint}\" kp=\"{kp}\"/>"
+                );
+            }
+        }
+        let _ = writeln!(s, "  </actuator>");
+    } else if options.actuators {
         let _ = writeln!(s, "  <actuator>");
         for (i, b) in model.bodies().iter().enumerate().skip(1) {
             if let JointKind::Hinge { .. } = b.joint {
@@ -153,7 +247,9 @@ fn write_children(
     parent: usize,
     depth: usize,
     options: &MjcfOptions,
+    servos: Option<&[Servo]>,
 ) -> Result<(), MjcfError> {
+    let posed = servos.is_some();
     let pad = "  ".repeat(depth);
     for (i, b) in model.bodies().iter().enumerate().skip(1) {
         if b.parent.index() != parent {
@@ -161,11 +257,11 @@ fn write_children(
         }
         // A free joint's MuJoCo pose is the body's whole world pose; others sit at the joint.
         let mut pose = b.parent_from_joint;
-        if b.joint == JointKind::Free {
-            if parent != 0 {
-                return Err(MjcfError::FreeJointNotRoot(i));
-            }
-            pose = pose * joint_transform(&b.joint, &q[b.q_offset..b.q_offset + 7]);
+        if b.joint == JointKind::Free && parent != 0 {
+            return Err(MjcfError::FreeJointNotRoot(i));
+        }
+        if b.joint == JointKind::Free || posed {
+            pose = pose * joint_transform(&b.joint, &q[b.q_offset..b.q_offset + b.nq()]);
         }
         if parent == 0 {
             pose = Transform::from_rotation(zup_from_yup()) * pose;
@@ -178,9 +274,20 @@ fn write_children(
             quat(pose.rotation)
         );
         let damping = if options.damping { b.damping } else { 0.0 };
+        let servo_damping = |k: usize| servos.map_or(0.0, |sv| sv[k].kv);
         match b.joint {
             JointKind::Free => {
                 let _ = writeln!(s, "{pad}  <freejoint name=\"j_{name}\"/>");
+            }
+            JointKind::Ball if posed => {
+                for (k, (a, axis)) in HINGE_AXES.into_iter().enumerate() {
+                    let damping = damping + servo_damping(b.v_offset + k);
+                    let _ = writeln!(
+                        s,
+                        "{pad}  <joint name=\"j_{name}_{a}\" type=\"hinge\" axis=\"{}\" damping=\"{damping}\"/>",
+                        v3(axis)
+                    );
+                }
             }
             JointKind::Ball => {
                 let _ = writeln!(
@@ -189,6 +296,7 @@ fn write_children(
                 );
             }
             JointKind::Hinge { axis } => {
+                let damping = damping + servo_damping(b.v_offset);
                 let _ = writeln!(
                     s,
                     "{pad}  <joint name=\"j_{name}\" type=\"hinge\" axis=\"{}\" damping=\"{damping}\"/>",
@@ -213,7 +321,7 @@ fn write_children(
         for shape in model.shapes().iter().filter(|sh| sh.body.index() == i) {
             write_geom(s, depth + 1, shape, Transform::IDENTITY, model, options);
         }
-        write_children(s, model, q, i, depth + 1, options)?;
+        write_children(s, model, q, i, depth + 1, options, servos)?;
         let _ = writeln!(s, "{pad}</body>");
     }
     Ok(())
@@ -331,6 +439,60 @@ mod tests {
         assert_eq!(xml.matches("<exclude ").count(), 91);
         assert_eq!(xml.matches("<motor ").count(), 4);
         assert!(xml.contains("damping=\"0.5\""));
+    }
+
+    #[test]
+    fn servos_pose_the_bodies_split_balls_into_hinges_and_add_position_actuators() {
+        let scene = scenes::ragdoll(1.0).unwrap();
+        let (model, nv) = (&scene.model, scene.model.nv());
+        let mut q = scene.q0.clone();
+        // Bend the first hinge: its body's placement carries the angle.
+        let (hinge, body) = model
+            .bodies()
+            .iter()
+            .enumerate()
+            .find(|(_, b)| matches!(b.joint, JointKind::Hinge { .. }))
+            .unwrap();
+        q[body.q_offset] = 0.3;
+        let servos: Vec<Servo> = (0..nv)
+            .map(|k| Servo {
+                kp: 10.0 + k as f64,
+                kv: 1.0,
+            })
+            .collect();
+        let xml = export_with_servos(model, &q, &MjcfOptions::default(), &servos).unwrap();
+        assert_eq!(xml.matches("type=\"ball\"").count(), 0);
+        // 10 balls as 3 hinges each, 4 hinges; the free root has no servo.
+        assert_eq!(xml.matches("type=\"hinge\"").count(), 34);
+        assert_eq!(xml.matches("<position ").count(), 34);
+        assert_eq!(xml.matches("<freejoint").count(), 1);
+        let k = body.v_offset;
+        assert!(xml.contains(&format!("kp=\"{}\"", 10.0 + k as f64)));
+        // The servo's damping is the joint's (passive damping is off in these options).
+        assert_eq!(xml.matches("damping=\"1\"").count(), 34);
+        let oq = body.q_offset;
+        let placed = body.parent_from_joint * joint_transform(&body.joint, &q[oq..oq + 1]);
+        let line = format!(
+            "<body name=\"{}\" pos=\"{}\" quat=\"{}\">",
+            body_name(model, hinge),
+            v3(placed.translation),
+            quat(placed.rotation)
+        );
+        assert!(xml.contains(&line), "{line}");
+        // Zero gains leave the servo out; bad lists are errors.
+        let none = vec![Servo::default(); nv];
+        let xml = export_with_servos(model, &q, &MjcfOptions::default(), &none).unwrap();
+        assert_eq!(xml.matches("<position ").count(), 0);
+        assert!(matches!(
+            export_with_servos(model, &q, &MjcfOptions::default(), &servos[1..]),
+            Err(MjcfError::BadServos { .. })
+        ));
+        let mut bad = servos.clone();
+        bad[7].kv = f64::NAN;
+        assert_eq!(
+            export_with_servos(model, &q, &MjcfOptions::default(), &bad),
+            Err(MjcfError::BadGain(7))
+        );
     }
 
     #[test]

@@ -505,3 +505,110 @@ fn bench_bad_arguments_are_one_line_and_exit_2() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Checks that `xml` is a sequence of balanced elements (a rough well-formedness check: tags
+/// open and close in order; attribute values hold no `<` or `>`) and returns the count of each
+/// element name.
+fn element_counts(xml: &str) -> std::collections::BTreeMap<String, usize> {
+    let mut open: Vec<String> = Vec::new();
+    let mut counts = std::collections::BTreeMap::new();
+    let mut rest = xml;
+    while let Some(start) = rest.find('<') {
+        let end = rest[start..]
+            .find('>')
+            .unwrap_or_else(|| panic!("unclosed tag at {start}"));
+        let tag = &rest[start + 1..start + end];
+        rest = &rest[start + end + 1..];
+        if tag.starts_with("!--") {
+            continue;
+        }
+        if let Some(name) = tag.strip_prefix('/') {
+            assert_eq!(open.pop().as_deref(), Some(name), "closing {name}");
+            continue;
+        }
+        assert_eq!(tag.matches('"').count() % 2, 0, "quotes of <{tag}>");
+        let name: String = tag.split_whitespace().next().unwrap_or("").into();
+        *counts
+            .entry(name.trim_end_matches('/').to_string())
+            .or_insert(0) += 1;
+        if !tag.ends_with('/') {
+            open.push(name);
+        }
+    }
+    assert!(open.is_empty(), "unclosed elements {open:?}");
+    counts
+}
+
+#[test]
+fn export_mjcf_writes_well_formed_mjcf_atomically_and_never_over_its_input() {
+    let dir = temp_dir("mjcf");
+    let out = dir.join("idle.xml");
+    let o = puppetry(&[
+        os("export-mjcf"),
+        os("-o"),
+        out.as_os_str(),
+        os("--dt"),
+        os("0.0041666"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let xml = std::fs::read_to_string(&out).unwrap_or_default();
+    let counts = element_counts(&xml);
+    let n = |name: &str| counts.get(name).copied().unwrap_or(0);
+    assert_eq!((n("mujoco"), n("worldbody"), n("freejoint")), (1, 1, 1));
+    // The idle character: 20 bodies, 63 DoF = a free root and 57 joint DoF, each with a servo.
+    assert_eq!(
+        (n("body"), n("joint"), n("position")),
+        (20, 57, 57),
+        "{counts:?}"
+    );
+    assert!(xml.contains("type=\"plane\"") && xml.contains("timestep=\"0.0041666\""));
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .map(|d| d.flatten().map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert_eq!(leftovers.len(), 1, "no temporary file left: {leftovers:?}");
+
+    // From a clip: the same skeleton gives the same structure; the input is never the output.
+    let clip = write(
+        &dir,
+        "idle.bvh",
+        &std::fs::read_to_string(idle_clip()).unwrap_or_default(),
+    );
+    let o = puppetry(&[
+        os("export-mjcf"),
+        clip.as_os_str(),
+        os("-o"),
+        dir.join("from_clip.xml").as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let from_clip = std::fs::read_to_string(dir.join("from_clip.xml")).unwrap_or_default();
+    assert_eq!(element_counts(&from_clip), counts);
+    let before = std::fs::read(&clip).unwrap_or_default();
+    let o = puppetry(&[
+        os("export-mjcf"),
+        clip.as_os_str(),
+        os("-o"),
+        clip.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("refusing to overwrite the input"), "{err}");
+    assert_eq!(std::fs::read(&clip).unwrap_or_default(), before);
+
+    // Bad arguments: one line, exit 2, nothing written.
+    let missing = dir.join("missing.bvh");
+    for args in [
+        vec![os("--dt"), os("0")],
+        vec![os("--stiffness=-1")],
+        vec![missing.as_os_str()],
+    ] {
+        let target = dir.join("bad.xml");
+        let mut all = vec![os("export-mjcf"), os("-o"), target.as_os_str()];
+        all.extend(args);
+        let o = puppetry(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}");
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+        assert!(!target.exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
