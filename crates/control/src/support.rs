@@ -217,6 +217,7 @@ impl Support {
             v.reserve(n);
         }
         for v in std::iter::once(&mut self.hull).chain(&mut self.foot_hulls) {
+            v.clear();
             v.reserve(n + 1);
         }
         self.foot_force = [0.0; 2];

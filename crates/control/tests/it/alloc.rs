@@ -1,0 +1,77 @@
+//! `TrackRun::step` with the full controller stack allocates nothing after warm-up.
+
+use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
+use std::alloc::System;
+
+use control::crowd::{default_animation, full_stack_options};
+use control::track::TrackRun;
+
+#[global_allocator]
+static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+/// The allocator counts every thread, so the measurement runs in a child process of this test
+/// binary with a single test thread.
+#[test]
+fn track_step_allocates_nothing() {
+    let exe = std::env::current_exe().unwrap_or_else(|e| panic!("{e}"));
+    let out = std::process::Command::new(exe)
+        .args([
+            "alloc::measure_track_step_allocations",
+            "--exact",
+            "--test-threads=1",
+            "--nocapture",
+        ])
+        .env(CHILD, "1")
+        .output()
+        .unwrap_or_else(|e| panic!("{e}"));
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{text}");
+    assert!(
+        out.status.success() && text.contains("1 passed"),
+        "child failed: {text}"
+    );
+}
+
+const CHILD: &str = "CONTROL_ALLOC_CHILD";
+
+#[test]
+fn measure_track_step_allocations() {
+    if std::env::var_os(CHILD).is_none() {
+        return; // Only meaningful alone in a child process (see above).
+    }
+    let anim = default_animation();
+    let mut run = TrackRun::new(&anim.skeleton, &anim.clip, full_stack_options(1e-3))
+        .unwrap_or_else(|e| panic!("{e}"));
+    // Warm-up: the feet touch down and the balance term sees its support polygon.
+    for _ in 0..200 {
+        run.step();
+    }
+    // A cloned run (as a crowd makes) gets its buffers' capacity back in its first step.
+    let mut run = run.clone();
+    run.step();
+    // Three rounds of 200 steps; the fewest allocations of a round is reported (a stray
+    // allocation by the harness's own threads lands in one round at most).
+    let mut fewest = u64::MAX;
+    for _ in 0..3 {
+        let region = Region::new(GLOBAL);
+        for _ in 0..200 {
+            run.step();
+        }
+        let stats = region.change();
+        println!("allocations during 200 steps: {stats:?}");
+        fewest = fewest.min((stats.allocations + stats.reallocations) as u64);
+    }
+    let m = run.metrics();
+    assert!(!m.fell && !m.non_finite, "{m:?}");
+    assert!(
+        run.world.contacts().len() >= 4,
+        "standing on the ground: {} contacts",
+        run.world.contacts().len()
+    );
+    let balance = run.balance.as_ref().map(|b| b.support.hull().len());
+    assert!(
+        balance.is_some_and(|n| n >= 3),
+        "a support polygon: {balance:?}"
+    );
+    assert_eq!(fewest, 0, "TrackRun::step allocates");
+}

@@ -1,0 +1,3 @@
+//! Integration tests of control (one binary; see STYLE.md).
+
+mod alloc;
