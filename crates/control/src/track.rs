@@ -471,7 +471,7 @@ impl TrackRun {
         self.character
             .write_q(model, &self.targets.pose, &mut self.ref_q);
         // Same model, same length: cannot fail.
-        let _ = self.ghost.set_q(&self.ref_q);
+        let _ = self.ghost.set_q_at_rest(&self.ref_q);
         a.com_sq += (self.world.com() - self.ghost.com()).length_squared();
 
         // Falling: a low pelvis for 0.25 s, or head or trunk on the ground where the

@@ -57,9 +57,17 @@ pub fn mass_matrix(model: &Model, ws: &mut Workspace, mass_matrix: &mut [f64]) {
 pub fn mass_matrix_diagonal(model: &Model, ws: &mut Workspace, out: &mut [f64]) {
     composite_inertias(model, ws);
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
+        let ic = &ws.composite_inertia[i];
         for k in body.v_offset..body.v_offset + body.nv() {
-            let s = model.axes()[k];
-            out[k] = s.dot(ws.composite_inertia[i].mul_motion(s));
+            // A unit axis e_j (ball and free joints) picks the diagonal entry j of I^c; the
+            // product by zeros and ones below gives the same number.
+            out[k] = match model.unit_axes()[k] {
+                Some(j) => ic.column(j as usize).get(j as usize),
+                None => {
+                    let s = model.axes()[k];
+                    s.dot(ic.mul_motion(s))
+                }
+            };
         }
     }
 }

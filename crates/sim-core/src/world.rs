@@ -195,6 +195,28 @@ impl World {
         Ok(())
     }
 
+    /// Sets the configuration `q` (`nq`; quaternions are normalised) with every velocity zero
+    /// and recomputes the kinematics, without stepping: the same as [`World::set_q`] then
+    /// [`World::set_v`] with zeros, but only the pose pass runs (the velocity pass of a world
+    /// at rest is all zeros). For worlds that only show a pose, such as a reference "ghost".
+    pub fn set_q_at_rest(&mut self, q: &[f64]) -> Result<(), WorldError> {
+        check_len("q", self.model.nq(), q)?;
+        self.state.q.copy_from_slice(q);
+        normalize_quaternions(&self.model, &mut self.state.q);
+        self.state.v.iter_mut().for_each(|x| *x = 0.0);
+        kinematics::update_poses(&self.model, &self.state.q, &mut self.ws);
+        self.ws
+            .body_velocity
+            .iter_mut()
+            .for_each(|m| *m = Motion::ZERO);
+        self.ws
+            .bias_acceleration
+            .iter_mut()
+            .for_each(|m| *m = Motion::ZERO);
+        self.ws.kinematics_valid = true;
+        Ok(())
+    }
+
     /// Sets the velocities `v` (`nv`) and recomputes the kinematics.
     pub fn set_v(&mut self, v: &[f64]) -> Result<(), WorldError> {
         check_len("v", self.model.nv(), v)?;
@@ -423,5 +445,34 @@ pub fn normalize_quaternions(model: &Model, q: &mut [f64]) {
         };
         let r = kinematics::read_quat(q, at);
         kinematics::write_quat(q, at, r);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenes;
+
+    #[test]
+    fn set_q_at_rest_is_set_q_with_zero_velocities() {
+        let scene = scenes::ragdoll(1.0).expect("ragdoll builds");
+        let mut moving = scene.world();
+        let mut q = moving.state().q.clone();
+        for (i, x) in q.iter_mut().enumerate().skip(7) {
+            *x += 0.3 * ((i as f64) * 1.7).sin();
+        }
+        let v: Vec<f64> = (0..moving.model().nv()).map(|k| 0.1 * k as f64).collect();
+        moving.set_v(&v).expect("v fits");
+        let mut rest = moving.clone();
+        rest.set_q_at_rest(&q).expect("q fits");
+        moving.set_q(&q).expect("q fits");
+        moving.set_v(&vec![0.0; v.len()]).expect("v fits");
+        assert_eq!(rest.state().q, moving.state().q);
+        assert_eq!(rest.state().v, moving.state().v);
+        let (a, b) = (rest.workspace(), moving.workspace());
+        assert_eq!(a.world_from_body, b.world_from_body);
+        assert_eq!(a.body_velocity, b.body_velocity);
+        assert_eq!(a.bias_acceleration, b.bias_acceleration);
+        assert_eq!(rest.com(), moving.com());
+        assert!(rest.set_q_at_rest(&q[1..]).is_err());
     }
 }
