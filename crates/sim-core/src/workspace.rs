@@ -17,6 +17,9 @@ pub struct Workspace {
     pub world_from_body_x: Vec<SpatialTransform>,
     /// `nb`: world-from-body transform of each body.
     pub world_from_body: Vec<Transform>,
+    /// Centre of mass of these poses, world frame, m: filled on first use by `World::com`
+    /// (controllers ask for it several times a step), emptied by every pose update.
+    pub(crate) com: std::sync::OnceLock<glam::DVec3>,
     // --- kinematics.rs: velocities ---
     /// `nb`: spatial velocity of each body in body coordinates.
     pub body_velocity: Vec<Motion>,
@@ -79,6 +82,7 @@ impl Workspace {
             parent_from_body: vec![SpatialTransform::default(); nb],
             world_from_body_x: vec![SpatialTransform::default(); nb],
             world_from_body: vec![Transform::IDENTITY; nb],
+            com: std::sync::OnceLock::new(),
             body_velocity: vec![Motion::ZERO; nb],
             bias_acceleration: vec![Motion::ZERO; nb],
             kinematics_valid: false,

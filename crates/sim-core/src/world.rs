@@ -340,7 +340,11 @@ impl World {
 
     /// Centre of mass, world frame, m.
     pub fn com(&self) -> DVec3 {
-        com::center_of_mass(&self.model, &self.ws)
+        // Computed once per pose (see `Workspace::com`).
+        *self
+            .ws
+            .com
+            .get_or_init(|| com::center_of_mass(&self.model, &self.ws))
     }
 
     /// Velocity of the centre of mass, world frame, m/s.
@@ -474,5 +478,30 @@ mod tests {
         assert_eq!(a.bias_acceleration, b.bias_acceleration);
         assert_eq!(rest.com(), moving.com());
         assert!(rest.set_q_at_rest(&q[1..]).is_err());
+    }
+
+    #[test]
+    fn the_cached_com_follows_every_pose_update() {
+        let scene = scenes::ragdoll(1.0).expect("ragdoll builds");
+        let mut world = scene.world();
+        let direct = |w: &super::World| crate::com::center_of_mass(w.model(), w.workspace());
+        let before = world.com();
+        assert_eq!(before, direct(&world));
+        let mut q = world.state().q.clone();
+        q[1] += 0.5;
+        world.set_q(&q).expect("q fits");
+        assert_eq!(world.com(), direct(&world));
+        assert!((world.com() - before).y > 0.4);
+        world.step(1e-3);
+        assert_eq!(world.com(), direct(&world));
+        let moved = world.state().clone();
+        world
+            .set_state(scene.world().state().clone())
+            .expect("same model");
+        assert_eq!(world.com(), before);
+        world.set_state(moved).expect("same model");
+        assert_eq!(world.com(), direct(&world));
+        world.set_q_at_rest(&q).expect("q fits");
+        assert_eq!(world.com(), direct(&world));
     }
 }
