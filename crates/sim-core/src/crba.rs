@@ -34,7 +34,7 @@ impl Rigid {
     /// The same inertia in the parent's coordinates (`parent_from_body`: rotation `E`,
     /// origin `p`): `h' = E h + m p`, `Ī' = E Ī Eᵀ − ([E h]×[p]× + [p]×[E h]×) − m [p]×[p]×`
     /// (the parallel-axis theorem written without the centre of mass, so `m = 0` is fine).
-    fn to_parent(&self, x: &SpatialTransform) -> Rigid {
+    fn in_parent(&self, x: &SpatialTransform) -> Rigid {
         let (e, p) = (x.rot, x.pos);
         let eh = e * self.h;
         // [a]×[b]× = b aᵀ − (a·b) 1.
@@ -79,7 +79,7 @@ fn composite_inertias(model: &Model, ws: &mut Workspace) {
     for i in (1..bodies.len()).rev() {
         let p = bodies[i].parent.index();
         if p != 0 {
-            let child = Rigid::of(&ws.composite_inertia[i]).to_parent(&ws.parent_from_body[i]);
+            let child = Rigid::of(&ws.composite_inertia[i]).in_parent(&ws.parent_from_body[i]);
             let mut sum = Rigid::of(&ws.composite_inertia[p]);
             sum.add(&child);
             ws.composite_inertia[p] = sum.spatial();
@@ -168,7 +168,11 @@ mod tests {
         }
         for i in 1..model.body_count() {
             let (a, b) = (&ws.composite_inertia[i], &want[i]);
-            let largest = |m: DMat3| m.to_cols_array().iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+            let largest = |m: DMat3| {
+                m.to_cols_array()
+                    .iter()
+                    .fold(0.0_f64, |a, x| a.max(x.abs()))
+            };
             let scale = largest(b.ang_ang).max(largest(b.lin_lin));
             for (x, y) in [
                 (a.ang_ang, b.ang_ang),
