@@ -121,13 +121,17 @@ pub fn add_servo_forces(
             continue;
         }
         let mut e = [0.0; 6];
-        let nq = body.nq();
-        position_error(
-            &body.joint,
-            &q[oq..oq + nq],
-            &pd.q_target[oq..oq + nq],
-            &mut e,
-        );
+        // A damping-only servo (kp = 0, as the tracker's explicit mode sets) multiplies the
+        // position error by zero: skip the quaternion logarithm.
+        if (o..o + n).any(|k| pd.kp[k] != 0.0) {
+            let nq = body.nq();
+            position_error(
+                &body.joint,
+                &q[oq..oq + nq],
+                &pd.q_target[oq..oq + nq],
+                &mut e,
+            );
+        }
         for k in 0..n {
             let (kp, kd) = (pd.kp[o + k], pd.kd[o + k]);
             joint_force[o + k] +=
