@@ -3,7 +3,9 @@
 //! A thin shell: argument handling here, one module per command, the work in the libraries.
 //! Every failure prints one line on stderr (`error: FILE:LINE:COLUMN: what`) and exits with 2.
 
+mod bench;
 mod convert;
+mod export_mjcf;
 mod files;
 mod inspect;
 mod solve_markers;
@@ -55,6 +57,12 @@ enum Command {
     /// Solve optical marker trajectories (C3D or TRC) to a BVH clip: marker springs pull
     /// landmarks of a damped skeleton (Zordan & Horst 2003).
     SolveMarkers(solve_markers::SolveMarkersArgs),
+    /// Time the full controller stack (full mode, balance, ground contact) on N copies of the
+    /// default character stepped in parallel.
+    Bench(bench::BenchArgs),
+    /// Export a character (built from a clip or skeleton, or the default one) with its
+    /// tracking servos as MuJoCo MJCF, with the ground plane and contact.
+    ExportMjcf(export_mjcf::ExportMjcfArgs),
 }
 
 fn main() {
@@ -73,6 +81,8 @@ fn main() {
         } => convert::run(&input, skeleton.as_deref(), &output, decimals),
         Command::Track(args) => track::run(&args),
         Command::SolveMarkers(args) => solve_markers::run(&args),
+        Command::Bench(args) => bench::run(&args),
+        Command::ExportMjcf(args) => export_mjcf::run(&args),
     };
     if let Err(e) = result {
         // One line: the chain of causes, skipping a cause whose text its parent already shows

@@ -71,6 +71,12 @@
 //! trajectories ([`mocap::markers`]) onto a character with marker springs and resistive joint
 //! damping (Zordan & Horst 2003), optionally with foot plants, on the subject's skeleton or
 //! another for retargeting.
+//!
+//! # Many characters
+//!
+//! [`crowd::Crowd`] steps independent runs in parallel on a rayon pool, and [`crowd::bench`]
+//! times the full controller stack on the default character (`puppetry bench`); [`mjcf`]
+//! writes a character with its servos for MuJoCo (`puppetry export-mjcf`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -81,6 +87,7 @@ pub mod body_plan;
 pub mod character;
 pub mod com_shift;
 pub mod com_target;
+pub mod crowd;
 pub mod glue;
 pub mod hand_of_god;
 pub mod joint_map;
@@ -88,6 +95,7 @@ pub mod marker_fit;
 pub mod marker_set;
 pub mod marker_solve;
 pub mod marker_springs;
+pub mod mjcf;
 pub mod reference;
 pub mod stance_gains;
 pub mod support;

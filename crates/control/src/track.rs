@@ -194,7 +194,9 @@ pub struct StepReport {
     pub joint_rms_deg: f64,
 }
 
-/// A character tracking a clip in its own world (ground plane at y = 0).
+/// A character tracking a clip in its own world (ground plane at y = 0). A clone is an
+/// independent run from the same state (see [`crate::crowd`]).
+#[derive(Clone)]
 pub struct TrackRun {
     /// The simulated world.
     pub world: World,
@@ -762,7 +764,7 @@ impl TrackRun {
         self.character
             .write_q(model, &self.targets.pose, &mut self.ref_q);
         // Same model, same length: cannot fail.
-        let _ = self.ghost.set_q(&self.ref_q);
+        let _ = self.ghost.set_q_at_rest(&self.ref_q);
         a.com_sq += (self.world.com() - self.ghost.com()).length_squared();
 
         // Falling: a low pelvis for 0.25 s, or head or trunk on the ground where the
@@ -1126,5 +1128,24 @@ mod tests {
         limp.run_for(Some(3.0), |_| {});
         let l = limp.metrics();
         assert!(l.fell && l.marker_mean_n == 0.0, "{l:?}");
+    }
+
+    /// A clone of a run used to lose every support point: `Support::update` kept points while
+    /// `points.len() < points.capacity()`, and a cloned vector has no capacity, so the clone's
+    /// balance saw no support polygon and the two runs parted after the feet touched down.
+    #[test]
+    fn a_cloned_run_keeps_its_support_points_and_steps_like_the_original() {
+        let options = TrackOptions {
+            mode: Mode::Full,
+            balance: Some(BalanceParams::default()),
+            ..TrackOptions::default()
+        };
+        let mut a = crate::test_skeletons::idle_run(options);
+        let mut b = a.clone();
+        for _ in 0..100 {
+            a.step();
+            b.step();
+        }
+        assert_eq!(a.world.state_hash(), b.world.state_hash());
     }
 }

@@ -195,6 +195,28 @@ impl World {
         Ok(())
     }
 
+    /// Sets the configuration `q` (`nq`; quaternions are normalised) with every velocity zero
+    /// and recomputes the kinematics, without stepping: the same as [`World::set_q`] then
+    /// [`World::set_v`] with zeros, but only the pose pass runs (the velocity pass of a world
+    /// at rest is all zeros). For worlds that only show a pose, such as a reference "ghost".
+    pub fn set_q_at_rest(&mut self, q: &[f64]) -> Result<(), WorldError> {
+        check_len("q", self.model.nq(), q)?;
+        self.state.q.copy_from_slice(q);
+        normalize_quaternions(&self.model, &mut self.state.q);
+        self.state.v.iter_mut().for_each(|x| *x = 0.0);
+        kinematics::update_poses(&self.model, &self.state.q, &mut self.ws);
+        self.ws
+            .body_velocity
+            .iter_mut()
+            .for_each(|m| *m = Motion::ZERO);
+        self.ws
+            .bias_acceleration
+            .iter_mut()
+            .for_each(|m| *m = Motion::ZERO);
+        self.ws.kinematics_valid = true;
+        Ok(())
+    }
+
     /// Sets the velocities `v` (`nv`) and recomputes the kinematics.
     pub fn set_v(&mut self, v: &[f64]) -> Result<(), WorldError> {
         check_len("v", self.model.nv(), v)?;
@@ -318,7 +340,11 @@ impl World {
 
     /// Centre of mass, world frame, m.
     pub fn com(&self) -> DVec3 {
-        com::center_of_mass(&self.model, &self.ws)
+        // Computed once per pose (see `Workspace::com`).
+        *self
+            .ws
+            .com
+            .get_or_init(|| com::center_of_mass(&self.model, &self.ws))
     }
 
     /// Velocity of the centre of mass, world frame, m/s.
@@ -423,5 +449,59 @@ pub fn normalize_quaternions(model: &Model, q: &mut [f64]) {
         };
         let r = kinematics::read_quat(q, at);
         kinematics::write_quat(q, at, r);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenes;
+
+    #[test]
+    fn set_q_at_rest_is_set_q_with_zero_velocities() {
+        let scene = scenes::ragdoll(1.0).expect("ragdoll builds");
+        let mut moving = scene.world();
+        let mut q = moving.state().q.clone();
+        for (i, x) in q.iter_mut().enumerate().skip(7) {
+            *x += 0.3 * ((i as f64) * 1.7).sin();
+        }
+        let v: Vec<f64> = (0..moving.model().nv()).map(|k| 0.1 * k as f64).collect();
+        moving.set_v(&v).expect("v fits");
+        let mut rest = moving.clone();
+        rest.set_q_at_rest(&q).expect("q fits");
+        moving.set_q(&q).expect("q fits");
+        moving.set_v(&vec![0.0; v.len()]).expect("v fits");
+        assert_eq!(rest.state().q, moving.state().q);
+        assert_eq!(rest.state().v, moving.state().v);
+        let (a, b) = (rest.workspace(), moving.workspace());
+        assert_eq!(a.world_from_body, b.world_from_body);
+        assert_eq!(a.body_velocity, b.body_velocity);
+        assert_eq!(a.bias_acceleration, b.bias_acceleration);
+        assert_eq!(rest.com(), moving.com());
+        assert!(rest.set_q_at_rest(&q[1..]).is_err());
+    }
+
+    #[test]
+    fn the_cached_com_follows_every_pose_update() {
+        let scene = scenes::ragdoll(1.0).expect("ragdoll builds");
+        let mut world = scene.world();
+        let direct = |w: &super::World| crate::com::center_of_mass(w.model(), w.workspace());
+        let before = world.com();
+        assert_eq!(before, direct(&world));
+        let mut q = world.state().q.clone();
+        q[1] += 0.5;
+        world.set_q(&q).expect("q fits");
+        assert_eq!(world.com(), direct(&world));
+        assert!((world.com() - before).y > 0.4);
+        world.step(1e-3);
+        assert_eq!(world.com(), direct(&world));
+        let moved = world.state().clone();
+        world
+            .set_state(scene.world().state().clone())
+            .expect("same model");
+        assert_eq!(world.com(), before);
+        world.set_state(moved).expect("same model");
+        assert_eq!(world.com(), direct(&world));
+        world.set_q_at_rest(&q).expect("q fits");
+        assert_eq!(world.com(), direct(&world));
     }
 }

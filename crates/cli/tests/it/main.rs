@@ -754,3 +754,207 @@ fn solve_markers_on_its_own_skeleton_calibrated_on_a_tpose_frame_fits_exactly() 
         "error: --tpose-frames: frame 30 is past the last frame (29)"
     );
 }
+
+#[test]
+fn bench_json_has_the_documented_keys_and_sane_figures() {
+    let o = puppetry(&[
+        os("bench"),
+        os("--seconds"),
+        os("0.05"),
+        os("--characters"),
+        os("3"),
+        os("--threads"),
+        os("2"),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
+    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "bodies",
+            "characters",
+            "dof",
+            "dt",
+            "peak_rss_mb",
+            "real_time_characters",
+            "steps_per_s",
+            "threads",
+            "us_per_step"
+        ]
+    );
+    let num = |k: &str| {
+        v[k].as_f64()
+            .unwrap_or_else(|| panic!("{k} is a number: {v}"))
+    };
+    // The idle character: 20 bodies, a free root and ball joints.
+    assert_eq!((num("bodies"), num("dof")), (20.0, 63.0), "{v}");
+    assert_eq!(
+        (num("characters"), num("threads"), num("dt")),
+        (3.0, 2.0, 0.001)
+    );
+    let (rate, us) = (num("steps_per_s"), num("us_per_step"));
+    assert!(rate > 0.0 && rate.is_finite(), "{v}");
+    assert!(
+        (rate * us - 1e6).abs() < 1e-3 * 1e6,
+        "µs per step is 1/rate: {v}"
+    );
+    let real_time = num("real_time_characters");
+    assert!((real_time - rate * 3.0 * 0.001).abs() < 1e-9 * rate, "{v}");
+    #[cfg(target_os = "linux")]
+    {
+        let rss = num("peak_rss_mb");
+        assert!(rss > 1.0 && rss < 10_000.0, "{v}");
+    }
+
+    // The text form says the same in words.
+    let o = puppetry(&[os("bench"), os("--seconds"), os("0.01")]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("steps/s per character"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bench_bad_arguments_are_one_line_and_exit_2() {
+    let dir = temp_dir("bench-bad");
+    let bad = write(&dir, "bad.bvh", "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0\n");
+    for (args, what) in [
+        (vec![os("--threads"), os("0")], "--threads"),
+        (vec![os("--characters"), os("0")], "--characters"),
+        (vec![os("--dt"), os("0")], "--dt"),
+        (vec![os("--seconds=-1")], "--seconds"),
+        (vec![os("--seconds"), os("NaN")], "--seconds"),
+        (vec![os("--clip"), bad.as_os_str()], "bad.bvh:5:1"),
+        (
+            vec![os("--clip"), dir.join("missing.bvh").as_os_str()],
+            "missing.bvh",
+        ),
+    ] {
+        let mut all = vec![os("bench")];
+        all.extend(args);
+        let o = puppetry(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}");
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{all:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(what),
+            "{all:?}: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Checks that `xml` is a sequence of balanced elements (a rough well-formedness check: tags
+/// open and close in order; attribute values hold no `<` or `>`) and returns the count of each
+/// element name.
+fn element_counts(xml: &str) -> std::collections::BTreeMap<String, usize> {
+    let mut open: Vec<String> = Vec::new();
+    let mut counts = std::collections::BTreeMap::new();
+    let mut rest = xml;
+    while let Some(start) = rest.find('<') {
+        let end = rest[start..]
+            .find('>')
+            .unwrap_or_else(|| panic!("unclosed tag at {start}"));
+        let tag = &rest[start + 1..start + end];
+        rest = &rest[start + end + 1..];
+        if tag.starts_with("!--") {
+            continue;
+        }
+        if let Some(name) = tag.strip_prefix('/') {
+            assert_eq!(open.pop().as_deref(), Some(name), "closing {name}");
+            continue;
+        }
+        assert_eq!(tag.matches('"').count() % 2, 0, "quotes of <{tag}>");
+        let name: String = tag.split_whitespace().next().unwrap_or("").into();
+        *counts
+            .entry(name.trim_end_matches('/').to_string())
+            .or_insert(0) += 1;
+        if !tag.ends_with('/') {
+            open.push(name);
+        }
+    }
+    assert!(open.is_empty(), "unclosed elements {open:?}");
+    counts
+}
+
+#[test]
+fn export_mjcf_writes_well_formed_mjcf_atomically_and_never_over_its_input() {
+    let dir = temp_dir("mjcf");
+    let out = dir.join("idle.xml");
+    let o = puppetry(&[
+        os("export-mjcf"),
+        os("-o"),
+        out.as_os_str(),
+        os("--dt"),
+        os("0.0041666"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let xml = std::fs::read_to_string(&out).unwrap_or_default();
+    let counts = element_counts(&xml);
+    let n = |name: &str| counts.get(name).copied().unwrap_or(0);
+    assert_eq!((n("mujoco"), n("worldbody"), n("freejoint")), (1, 1, 1));
+    // The idle character: 20 bodies, 63 DoF = a free root and 57 joint DoF, each with a servo.
+    assert_eq!(
+        (n("body"), n("joint"), n("position")),
+        (20, 57, 57),
+        "{counts:?}"
+    );
+    assert!(xml.contains("type=\"plane\"") && xml.contains("timestep=\"0.0041666\""));
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .map(|d| d.flatten().map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert_eq!(leftovers.len(), 1, "no temporary file left: {leftovers:?}");
+
+    // From a clip: the same skeleton gives the same structure; the input is never the output.
+    let clip = write(
+        &dir,
+        "idle.bvh",
+        &std::fs::read_to_string(idle_clip()).unwrap_or_default(),
+    );
+    let o = puppetry(&[
+        os("export-mjcf"),
+        clip.as_os_str(),
+        os("-o"),
+        dir.join("from_clip.xml").as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let from_clip = std::fs::read_to_string(dir.join("from_clip.xml")).unwrap_or_default();
+    assert_eq!(element_counts(&from_clip), counts);
+    let before = std::fs::read(&clip).unwrap_or_default();
+    let o = puppetry(&[
+        os("export-mjcf"),
+        clip.as_os_str(),
+        os("-o"),
+        clip.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("refusing to overwrite the input"), "{err}");
+    assert_eq!(std::fs::read(&clip).unwrap_or_default(), before);
+
+    // Bad arguments: one line, exit 2, nothing written.
+    let missing = dir.join("missing.bvh");
+    for args in [
+        vec![os("--dt"), os("0")],
+        vec![os("--stiffness=-1")],
+        vec![missing.as_os_str()],
+    ] {
+        let target = dir.join("bad.xml");
+        let mut all = vec![os("export-mjcf"), os("-o"), target.as_os_str()];
+        all.extend(args);
+        let o = puppetry(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}");
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+        assert!(!target.exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
