@@ -210,17 +210,17 @@ pub struct TrackRun {
     pub dynamic: Vec<bool>,
     /// Per body: gain multiplier applied on top of the groups (1 = full).
     pub gain_scale: Vec<f64>,
-    /// The balance term's state, present when [`TrackOptions::balance`] was set at
-    /// construction (it runs while `options.balance` is `Some`).
+    /// The balance term's state, present once [`TrackOptions::balance`] has been set (at
+    /// construction or before a step; it runs while `options.balance` is `Some`).
     pub balance: Option<Balance>,
-    /// The hand of God's state, present when [`TrackOptions::hand_of_god`] was set at
-    /// construction (it runs while `options.hand_of_god` is `Some`).
+    /// The hand of God's state, present once [`TrackOptions::hand_of_god`] has been set (it
+    /// runs while `options.hand_of_god` is `Some`).
     pub hand_of_god: Option<HandOfGod>,
-    /// The foot glue's state, present when [`TrackOptions::glue`] was set at construction
-    /// (it runs while `options.glue` is `Some`).
+    /// The foot glue's state, present once [`TrackOptions::glue`] has been set (it runs
+    /// while `options.glue` is `Some`).
     pub glue: Option<FootGlue>,
-    /// The marker springs' state, present when [`TrackOptions::markers`] was set at
-    /// construction (they run while `options.markers` is `Some`).
+    /// The marker springs' state, present once [`TrackOptions::markers`] has been set (they
+    /// run while `options.markers` is `Some`).
     pub markers: Option<MarkerSprings>,
     /// Stance inertias of the leg joints ([`crate::stance_gains`]), updated every step while
     /// [`TrackOptions::stance_gains`] is on.
@@ -239,6 +239,8 @@ pub struct TrackRun {
     /// Per foot (left, right): plan index, sole up in the foot frame, height of the
     /// reference ankle when the foot stands flat (m).
     feet: [Option<(usize, DVec3, f64)>; 2],
+    /// The glue's floors: per foot, the flat-stance ankle height and sole height, m.
+    floors: ([f64; 2], [f64; 2]),
     last: StepReport,
 }
 
@@ -437,6 +439,7 @@ impl TrackRun {
             glue
         });
         let markers = options.markers.map(|_| MarkerSprings::new(&character));
+        let floors = (foot_floor, sole_floor);
         let plan_feet = crate::support::foot_bodies(&character);
         let feet = [0, 1].map(|side| {
             let b = plan_feet[side]?;
@@ -472,6 +475,7 @@ impl TrackRun {
             ground_offset,
             repairs,
             feet,
+            floors,
             last: StepReport::default(),
             targets,
             dynamic,
@@ -521,6 +525,7 @@ impl TrackRun {
     /// applies the servos, steps the world, and accumulates the metrics of the state it started
     /// from.
     pub fn step(&mut self) {
+        self.ensure_states();
         let t = self.world.state().t;
         let dt = self.options.dt;
         self.reference.sample(&self.character, t, &mut self.targets);
@@ -641,6 +646,25 @@ impl TrackRun {
             joint_rms_deg: self.last.joint_rms_deg,
         };
         self.world.step(dt);
+    }
+
+    /// Creates the state of every term switched on in `options` since construction (the
+    /// viewer turns them on live).
+    fn ensure_states(&mut self) {
+        if self.options.balance.is_some() && self.balance.is_none() {
+            self.balance = Some(Balance::new(&self.world, &self.character));
+        }
+        if self.options.hand_of_god.is_some() && self.hand_of_god.is_none() {
+            self.hand_of_god = Some(HandOfGod::default());
+        }
+        if self.options.glue.is_some() && self.glue.is_none() {
+            let mut glue = FootGlue::new(&self.world, &self.character, self.floors.0);
+            glue.sole_floor = self.floors.1;
+            self.glue = Some(glue);
+        }
+        if self.options.markers.is_some() && self.markers.is_none() {
+            self.markers = Some(MarkerSprings::new(&self.character));
+        }
     }
 
     /// What the last step did: the normalised COM of the reference and the simulation,
@@ -988,6 +1012,25 @@ mod tests {
         let lowest = foot_lowest(&run.character, &run.world);
         assert!(lowest.abs() < 1e-9, "{lowest}");
         assert!(run.ground_offset() < -1.0, "{}", run.ground_offset());
+    }
+
+    #[test]
+    fn terms_switched_on_between_steps_start_running() {
+        let mut run = crate::test_skeletons::idle_run(TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        });
+        run.step();
+        assert!(run.balance.is_none() && run.hand_of_god.is_none() && run.glue.is_none());
+        run.options.balance = Some(BalanceParams::default());
+        run.options.hand_of_god = Some(HandOfGodParams::default());
+        run.options.glue = Some(GlueParams::default());
+        for _ in 0..100 {
+            run.step();
+        }
+        assert!(run.balance.is_some() && run.hand_of_god.is_some() && run.glue.is_some());
+        assert!(run.last_step().balance_nm > 0.0, "{:?}", run.last_step());
+        assert!(run.metrics().assist_mean_n > 0.0);
     }
 
     #[test]

@@ -11,9 +11,14 @@
 
 mod camera;
 
+use control::balance::BalanceParams;
+use control::glue::GlueParams;
+use control::hand_of_god::HandOfGodParams;
+use control::marker_springs::MarkerParams;
 use control::track::{Mode, TrackOptions, TrackRun};
 use eframe::egui;
 use glam::DVec3;
+use image::ImageEncoder;
 use sim_core::{ShapeKind, Transform, World};
 
 pub use camera::Camera;
@@ -40,19 +45,49 @@ pub struct App {
     pub time_scale: f64,
     /// Draw the reference pose as a ghost.
     pub show_ghost: bool,
+    /// Wall time per frame to use instead of the measured one (screenshots: a fixed number of
+    /// frames then shows a fixed amount of simulated time), s.
+    pub fixed_frame_dt: Option<f64>,
+    /// The hand of God's cap while it is switched off, to restore it, N.
+    hog_cap: f64,
     accumulator: f64,
     step_once: bool,
 }
 
-/// The default scene: a character tracking the project's idle clip, waist up.
+/// The default scene: a character tracking the project's idle clip, whole body simulated,
+/// standing on its own legs with the virtual-actuator balance.
 pub fn default_scene() -> anyhow::Result<TrackRun> {
     let anim = mocap::parse_bvh(IDLE_BVH, &mocap::BvhOptions::default())
         .map_err(|e| anyhow::anyhow!("assets/idle.bvh:{e}"))?;
-    let options = TrackOptions {
-        mode: Mode::UpperBody,
+    Ok(TrackRun::new(
+        &anim.skeleton,
+        &anim.clip,
+        scene_options(Mode::Full),
+    )?)
+}
+
+/// A scene tracking the clip at `path` (BVH, ASF/AMC with `skeleton` or its CMU-named ASF,
+/// glTF), in `mode`, with balance in full mode.
+pub fn clip_scene(
+    path: &std::path::Path,
+    skeleton: Option<&std::path::Path>,
+    mode: Mode,
+) -> anyhow::Result<TrackRun> {
+    let anim = mocap::load_any(path, skeleton)?.animation;
+    if anim.clip.num_frames() == 0 {
+        anyhow::bail!("{}: the clip has no frames to play", path.display());
+    }
+    TrackRun::new(&anim.skeleton, &anim.clip, scene_options(mode))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}
+
+/// The viewer's options for a scene in `mode`: balance on in full mode.
+fn scene_options(mode: Mode) -> TrackOptions {
+    TrackOptions {
+        mode,
+        balance: (mode == Mode::Full).then(BalanceParams::default),
         ..TrackOptions::default()
-    };
-    Ok(TrackRun::new(&anim.skeleton, &anim.clip, options)?)
+    }
 }
 
 impl App {
@@ -64,6 +99,8 @@ impl App {
             paused: false,
             time_scale: 1.0,
             show_ghost: true,
+            fixed_frame_dt: None,
+            hog_cap: HandOfGodParams::default().cap_n,
             accumulator: 0.0,
             step_once: false,
         }
@@ -93,7 +130,9 @@ impl App {
 
     /// Draws one frame of the UI into `ui` (the window's root) and advances the simulation.
     pub fn show(&mut self, ui: &mut egui::Ui) {
-        let frame_dt = ui.input(|i| f64::from(i.stable_dt));
+        let frame_dt = self
+            .fixed_frame_dt
+            .unwrap_or_else(|| ui.input(|i| f64::from(i.stable_dt)));
         self.advance(frame_dt);
         egui::Panel::right("controls").show(ui, |ui| self.controls(ui));
         egui::CentralPanel::default().show(ui, |ui| self.view(ui));
@@ -144,6 +183,9 @@ impl App {
         } else {
             ui.label(text);
         }
+        ui.checkbox(&mut self.run.options.stance_gains, "stance-leg gains");
+        ui.separator();
+        self.assists(ui);
         ui.separator();
         ui.checkbox(&mut self.show_ghost, "reference ghost");
         let m = self.run.metrics();
@@ -152,6 +194,52 @@ impl App {
             m.joint_rms_deg, m.upper_joint_rms_deg
         ));
         ui.label(format!("fell: {}", m.fell));
+    }
+
+    /// Balance and assist switches; each applies on the next step.
+    fn assists(&mut self, ui: &mut egui::Ui) {
+        let full = self.run.options.mode == Mode::Full;
+        ui.label(format!(
+            "Balance and assists ({} mode)",
+            self.run.options.mode.name()
+        ));
+        let o = &mut self.run.options;
+        toggle(
+            ui,
+            &mut o.balance,
+            "virtual balance",
+            BalanceParams::default,
+        );
+        toggle(ui, &mut o.hand_of_god, "hand of God", || HandOfGodParams {
+            cap_n: self.hog_cap,
+            ..HandOfGodParams::default()
+        });
+        if let Some(h) = o.hand_of_god.as_mut() {
+            ui.add(egui::Slider::new(&mut h.cap_n, 0.0..=1000.0).text("cap (N)"));
+            self.hog_cap = h.cap_n;
+            ui.checkbox(&mut h.upright, "upright torque");
+        }
+        toggle(ui, &mut o.glue, "foot glue", GlueParams::default);
+        toggle(ui, &mut o.markers, "marker springs", MarkerParams::default);
+        ui.checkbox(&mut o.joint_tracking, "joint tracking");
+        if !full {
+            ui.label("(balance and glue act on stance feet: full mode)");
+        }
+        let m = self.run.metrics();
+        let step = *self.run.last_step();
+        ui.label(format!(
+            "assist now {:.0} N, mean {:.1} N ({:.1} % of weight)",
+            step.assist_n,
+            m.assist_mean_n,
+            100.0 * m.assist_mean_n / m.body_weight_n.max(1e-9)
+        ));
+        ui.label(format!("balance torque {:.0} N·m", step.balance_nm));
+        if step.support_margin.is_finite() {
+            ui.label(format!(
+                "support margin {:.1} cm",
+                100.0 * step.support_margin
+            ));
+        }
     }
 
     fn view(&mut self, ui: &mut egui::Ui) {
@@ -173,6 +261,49 @@ impl App {
             draw_world(&painter, &self.camera, rect, self.run.ghost(), true);
         }
         draw_world(&painter, &self.camera, rect, &self.run.world, false);
+    }
+}
+
+/// Refuses a screenshot path that would go into a missing folder or replace something that is
+/// not a PNG file (checked before the window opens).
+pub fn check_screenshot_path(path: &std::path::Path) -> anyhow::Result<()> {
+    let png = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !png {
+        anyhow::bail!("{}: the screenshot must be a .png file", path.display());
+    }
+    if path.is_dir() {
+        anyhow::bail!("{}: is a directory", path.display());
+    }
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    if !parent.is_dir() {
+        anyhow::bail!("{}: no such folder for the screenshot", parent.display());
+    }
+    Ok(())
+}
+
+/// Writes `image` (egui's RGBA pixels) to `path` as PNG, atomically (a temporary file beside
+/// it, then a rename).
+pub fn save_png(path: &std::path::Path, image: &egui::ColorImage) -> anyhow::Result<()> {
+    let [w, h] = image.size;
+    let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+    let mut bytes = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut bytes)
+        .write_image(&rgba, w as u32, h as u32, image::ExtendedColorType::Rgba8)
+        .map_err(|e| anyhow::anyhow!("{}: cannot encode the screenshot: {e}", path.display()))?;
+    mocap::write_atomically(path, &bytes)?;
+    Ok(())
+}
+
+/// A checkbox that switches an optional term on (with `make`) or off.
+fn toggle<T>(ui: &mut egui::Ui, value: &mut Option<T>, label: &str, make: impl FnOnce() -> T) {
+    let mut on = value.is_some();
+    if ui.checkbox(&mut on, label).changed() {
+        *value = on.then(make);
     }
 }
 
@@ -327,6 +458,18 @@ mod tests {
         assert_eq!(app.advance(0.5), 0, "paused: time stops");
         app.step_once = true;
         assert_eq!(app.advance(0.5), 1, "single step while paused");
+    }
+
+    #[test]
+    fn the_default_scene_stands_on_its_own_legs_with_balance() {
+        let mut app = App::new(default_scene().expect("the idle clip loads"));
+        assert_eq!(app.run.options.mode, Mode::Full);
+        assert!(app.run.options.balance.is_some());
+        for _ in 0..180 {
+            app.advance(1.0 / 60.0);
+        }
+        let m = app.run.metrics();
+        assert!(m.sim_seconds > 2.8 && !m.fell && !m.non_finite, "{m:?}");
     }
 
     #[test]
