@@ -11,6 +11,13 @@ use control::track::{Mode, TrackMetrics, TrackOptions, TrackRun};
 /// Body speed above which a run counts as exploded, m/s.
 const MAX_SPEED: f64 = 50.0;
 
+/// The acrobatic clip, run with the upright torque.
+const ACROBATIC: &str = "Cartwheel";
+/// The issue's bar for every other clip with both assists: joint RMS, degrees…
+const ACCEPT_RMS_DEG: f64 = 6.0;
+/// …and mean assist force as a share of the body weight.
+const ACCEPT_ASSIST_SHARE: f64 = 0.10;
+
 /// In-place clips that must stand on balance alone (the issue names these, among others).
 const IN_PLACE: [&str; 2] = [
     "bvh-games105/idle.bvh",
@@ -22,11 +29,14 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
     let Some(dir) = puppetry_tests::corpus_or_skip("balance_full_mode") else {
         return;
     };
-    let run = |anim: &mocap::Animation, assists: bool| -> TrackMetrics {
+    let run = |anim: &mocap::Animation, assists: bool, upright: bool| -> TrackMetrics {
         let options = TrackOptions {
             mode: Mode::Full,
             balance: Some(BalanceParams::default()),
-            hand_of_god: assists.then(HandOfGodParams::default),
+            hand_of_god: assists.then_some(HandOfGodParams {
+                upright,
+                ..HandOfGodParams::default()
+            }),
             glue: assists.then(GlueParams::default),
             ..TrackOptions::default()
         };
@@ -39,7 +49,7 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         "clip", "s", "fall", "RMS°", "fall+as", "RMS°", "assist"
     );
     let (mut up_balance, mut up_assisted, mut total) = (0.0, 0.0, 0.0);
-    let (mut clips, mut whole) = (0, 0);
+    let (mut clips, mut whole, mut meeting) = (0, 0, 0);
     for path in puppetry_tests::corpus_files(&dir, &["bvh", "amc"]) {
         let anim = mocap::load_any(&path, None)
             .expect("corpus loads")
@@ -49,7 +59,10 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
             .unwrap_or(&path)
             .display()
             .to_string();
-        let [alone, assisted] = [false, true].map(|a| run(&anim, a));
+        // The acrobatic clip gets the upright torque on top of the assists (the issue allows
+        // it there); its row is reported whatever it shows.
+        let acrobatic = name.contains(ACROBATIC);
+        let [alone, assisted] = [false, true].map(|a| run(&anim, a, a && acrobatic));
         for m in [&alone, &assisted] {
             assert!(
                 !m.non_finite && m.max_body_speed < MAX_SPEED,
@@ -60,14 +73,26 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
             m.fall_time_s
                 .map_or_else(|| "-".to_string(), |t| format!("{t:.2}"))
         };
+        let share = assisted.assist_mean_n / assisted.body_weight_n;
+        let meets = !assisted.fell
+            && assisted.joint_rms_deg <= ACCEPT_RMS_DEG
+            && share <= ACCEPT_ASSIST_SHARE;
+        meeting += usize::from(meets && !acrobatic);
         eprintln!(
-            "{name:<58} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}%",
+            "{name:<58} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% {}",
             alone.sim_seconds,
             fall(&alone),
             alone.joint_rms_deg,
             fall(&assisted),
             assisted.joint_rms_deg,
-            100.0 * assisted.assist_mean_n / assisted.body_weight_n
+            100.0 * share,
+            if acrobatic {
+                "(upright torque)"
+            } else if meets {
+                "meets"
+            } else {
+                ""
+            }
         );
         if IN_PLACE.contains(&name.as_str()) {
             assert!(!alone.fell, "{name} stands on balance alone: {alone:?}");
@@ -80,7 +105,10 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
     }
     eprintln!(
         "{clips} clips, {total:.1} s: standing {up_balance:.1} s on balance alone, \
-         {up_assisted:.1} s with both assists; {whole} clips stand to the end with the assists"
+         {up_assisted:.1} s with both assists; {whole} clips stand to the end with the assists; \
+         {meeting} of the non-acrobatic clips meet the issue's bar (no fall, joint RMS ≤ \
+         {ACCEPT_RMS_DEG}°, mean assist ≤ {:.0} % of the weight)",
+        100.0 * ACCEPT_ASSIST_SHARE
     );
     assert!(clips > 0, "the corpus has clips");
     assert!(
