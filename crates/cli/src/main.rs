@@ -8,6 +8,7 @@ mod convert;
 mod export_mjcf;
 mod files;
 mod inspect;
+mod scenario;
 mod solve_markers;
 mod track;
 
@@ -54,6 +55,8 @@ enum Command {
     },
     /// Build a character from the clip's skeleton and track the clip with PD servos.
     Track(track::TrackArgs),
+    /// Push the idle character, or throw a ball at it, and report how it reacts.
+    Scenario(scenario::ScenarioArgs),
     /// Solve optical marker trajectories (C3D or TRC) to a BVH clip: marker springs pull
     /// landmarks of a damped skeleton (Zordan & Horst 2003).
     SolveMarkers(solve_markers::SolveMarkersArgs),
@@ -80,6 +83,7 @@ fn main() {
             decimals,
         } => convert::run(&input, skeleton.as_deref(), &output, decimals),
         Command::Track(args) => track::run(&args),
+        Command::Scenario(args) => scenario::run(&args),
         Command::SolveMarkers(args) => solve_markers::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::ExportMjcf(args) => export_mjcf::run(&args),

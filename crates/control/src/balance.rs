@@ -195,17 +195,18 @@ impl Balance {
             self.normalized_sq.1 += 1;
         }
         let desired = self.target.desired;
-        let desired_rate = self.rate.update(desired, dt, world.com_velocity());
+        let bodies = self.support.bodies;
+        let desired_rate = self.rate.update(desired, dt, bodies.com_velocity(world));
         self.force = com_force(
             params,
-            world.model().total_mass(),
-            desired - world.com(),
-            desired_rate - world.com_velocity(),
+            bodies.mass(world),
+            desired - bodies.com(world),
+            desired_rate - bodies.com_velocity(world),
         );
         let force = self.force;
         match &params.shift {
             Some(shift) => {
-                let error = desired - world.com();
+                let error = desired - bodies.com(world);
                 self.shift.update(world, &self.support, shift, error, dt);
             }
             None => self.shift.update(
@@ -242,7 +243,7 @@ impl Balance {
         }
         let (model, ws) = (world.model(), world.workspace());
         let nv = model.nv();
-        let com = world.com();
+        let com = s.bodies.com(world);
         for side in 0..2 {
             let (Some(foot), true) = (s.feet[side], s.stance[side]) else {
                 continue;

@@ -55,6 +55,66 @@ pub struct Character {
     pub first_body: BodyId,
 }
 
+/// A contiguous range of sim-core bodies: one character's. Its centre of mass, velocity and
+/// mass leave out everything else in the world (props, other characters); for a world that
+/// holds only the character they are the world's own (cached) figures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BodySet {
+    /// First body.
+    pub first: BodyId,
+    /// Number of bodies.
+    pub count: usize,
+}
+
+impl BodySet {
+    fn whole_world(&self, world: &World) -> bool {
+        self.first.index() == 1 && self.count + 1 == world.model().body_count()
+    }
+
+    fn bodies<'a>(&self, world: &'a World) -> impl Iterator<Item = (BodyId, &'a sim_core::Body)> {
+        let first = self.first.index();
+        world.model().bodies()[first..first + self.count]
+            .iter()
+            .enumerate()
+            .map(move |(i, b)| (BodyId((first + i) as u32), b))
+    }
+
+    /// Mass of the set, kg.
+    pub fn mass(&self, world: &World) -> f64 {
+        if self.whole_world(world) {
+            return world.model().total_mass();
+        }
+        self.bodies(world).map(|(_, b)| b.mass).sum()
+    }
+
+    /// Centre of mass of the set, world frame, m.
+    pub fn com(&self, world: &World) -> DVec3 {
+        if self.whole_world(world) {
+            return world.com();
+        }
+        let (mut m, mut sum) = (0.0, DVec3::ZERO);
+        for (id, b) in self.bodies(world) {
+            m += b.mass;
+            sum += b.mass * world.world_from_body(id).transform_point(b.com);
+        }
+        if m > 0.0 { sum / m } else { DVec3::ZERO }
+    }
+
+    /// Velocity of the set's centre of mass, world frame, m/s.
+    pub fn com_velocity(&self, world: &World) -> DVec3 {
+        if self.whole_world(world) {
+            return world.com_velocity();
+        }
+        let (mut m, mut sum) = (0.0, DVec3::ZERO);
+        for (id, b) in self.bodies(world) {
+            let c = world.world_from_body(id).transform_point(b.com);
+            m += b.mass;
+            sum += b.mass * world.point_velocity(id, c);
+        }
+        if m > 0.0 { sum / m } else { DVec3::ZERO }
+    }
+}
+
 fn shape_kind(shape: &PlannedShape) -> (ShapeKind, Transform) {
     match *shape {
         PlannedShape::Capsule { a, b, radius } => {
@@ -151,6 +211,14 @@ impl Character {
         builder.add_shape(ShapeDef::new(BodyId::WORLD, ShapeKind::Plane))?;
         let character = Character::add_to(&mut builder, skeleton, params)?;
         Ok((builder.build()?, character))
+    }
+
+    /// The character's bodies, for its own centre of mass in a world shared with props.
+    pub fn bodies(&self) -> BodySet {
+        BodySet {
+            first: self.first_body,
+            count: self.body_count(),
+        }
     }
 
     /// Number of bodies.

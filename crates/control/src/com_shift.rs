@@ -146,7 +146,7 @@ impl ComShift {
         }
         let (model, ws) = (world.model(), world.workspace());
         let nv = model.nv();
-        let com = world.com();
+        let com = support.bodies.com(world);
         let b = [0.0, 0.0, 0.0, -self.commanded.x, -self.commanded.z];
         let lambda2 = params.damping_m * params.damping_m;
         for side in 0..2 {

@@ -158,11 +158,12 @@ impl ComTarget {
     /// Computes the target from `reference` (a world posed at the reference) and `world` (the
     /// simulation), both holding `character`.
     pub fn compute(reference: &World, world: &World, character: &Character) -> ComTarget {
-        let ref_com = reference.com();
+        let bodies = character.bodies();
+        let ref_com = bodies.com(reference);
         let ref_frame = feet_frame(reference, character);
         let sim_frame = feet_frame(world, character);
         let ref_sp = ref_frame.and_then(|f| f.normalize(ground_point(ref_com)));
-        let sim_sp = sim_frame.and_then(|f| f.normalize(ground_point(world.com())));
+        let sim_sp = sim_frame.and_then(|f| f.normalize(ground_point(bodies.com(world))));
         let desired = match (ref_frame, sim_frame) {
             (Some(from), Some(to)) => {
                 let g = to.carry(&from, ground_point(ref_com));

@@ -156,7 +156,7 @@ impl FootGlue {
     ) {
         self.support.update(world);
         let desired = ComTarget::compute(reference, world, character).desired;
-        let off = (desired - world.com()) * DVec3::new(1.0, 0.0, 1.0);
+        let off = (desired - self.support.bodies.com(world)) * DVec3::new(1.0, 0.0, 1.0);
         // NaN counts as lost.
         let lost = off.length().is_nan() || off.length() > params.lost_m;
         for side in 0..2 {

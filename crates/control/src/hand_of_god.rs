@@ -157,7 +157,7 @@ impl HandOfGod {
                 let left = 1.0 - *since / params.ramp_down_s.max(dt).max(1e-9);
                 if left > 0.0 {
                     let f = *f0 * left;
-                    let com = world.com();
+                    let com = character.bodies().com(world);
                     if world.apply_force(pelvis, com, f).is_ok() {
                         self.force = f;
                     }
@@ -170,13 +170,14 @@ impl HandOfGod {
         let desired = ComTarget::compute(reference, world, character).desired;
         // The first step takes the reference COM's own velocity as the target's rate (a
         // character that starts walking must not be braked, nor the assist cut off, at once).
-        let desired_rate = self.rate.update(desired, dt, world.com_velocity());
-        let com = world.com();
+        let bodies = character.bodies();
+        let desired_rate = self.rate.update(desired, dt, bodies.com_velocity(world));
+        let com = bodies.com(world);
         let (force, beyond) = assist_force(
             params,
-            world.model().total_mass(),
+            bodies.mass(world),
             desired - com,
-            desired_rate - world.com_velocity(),
+            desired_rate - bodies.com_velocity(world),
         );
         self.beyond_s = if beyond { self.beyond_s + dt } else { 0.0 };
         if !force.is_finite() || self.beyond_s > params.cutoff_window_s {

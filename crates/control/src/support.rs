@@ -12,6 +12,7 @@ use sim_core::{BodyId, World};
 
 use crate::Character;
 use crate::anatomy::{Part, Side};
+use crate::character::BodySet;
 
 /// Default stance threshold: a foot carrying more normal force than this is in stance, N
 /// (about 3 % of a 70 kg body weight; light grazing touches stay below it).
@@ -167,6 +168,8 @@ pub fn foot_bodies(character: &Character) -> [Option<usize>; 2] {
 /// [`Support::update`] allocates nothing.
 #[derive(Clone, Debug)]
 pub struct Support {
+    /// The character's bodies (its centre of mass is the one measured against the polygon).
+    pub bodies: BodySet,
     /// The sim-core body of each foot (left, right), if the character has it.
     pub feet: [Option<BodyId>; 2],
     /// Normal force carried by each foot's ground contacts, N.
@@ -193,6 +196,7 @@ impl Support {
         let feet = foot_bodies(character).map(|f| f.map(|b| character.body_id(b)));
         let capacity = world.model().contact.capacity;
         Support {
+            bodies: character.bodies(),
             feet,
             foot_force: [0.0; 2],
             foot_cop: [DVec3::ZERO; 2],
@@ -279,9 +283,9 @@ impl Support {
         signed_distance(&self.hull, p)
     }
 
-    /// Signed distance of the world's centre of mass, projected on the ground, m.
+    /// Signed distance of the character's centre of mass, projected on the ground, m.
     pub fn com_margin(&self, world: &World) -> f64 {
-        self.signed_distance(ground_point(world.com()))
+        self.signed_distance(ground_point(self.bodies.com(world)))
     }
 }
 

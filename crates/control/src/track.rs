@@ -3,7 +3,7 @@
 
 use glam::{DQuat, DVec2, DVec3};
 use mocap::{Clip, CurveError, CurveOptions, MotionCurve, Skeleton};
-use sim_core::World;
+use sim_core::{BodyId, World};
 
 use crate::anatomy::{Group, Part};
 use crate::balance::{Balance, BalanceParams};
@@ -13,6 +13,7 @@ use crate::glue::{FootGlue, GlueParams};
 use crate::hand_of_god::{HandOfGod, HandOfGodParams};
 use crate::joint_map::BodyPose;
 use crate::marker_springs::{MarkerParams, MarkerSprings};
+use crate::reactions::{Event, PARK_X_M, PropDef, Push, ReactionParams, Reactions};
 use crate::reference::{BodyTargets, Reference};
 use crate::stance_gains::StanceGains;
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
@@ -80,6 +81,11 @@ pub struct TrackOptions {
     /// gains (no stiffness, no damping, the stance legs included) and everything else runs:
     /// with [`TrackOptions::markers`] the springs alone drive the character.
     pub joint_tracking: bool,
+    /// Impacts, the gain scheduler and losing balance ([`crate::reactions`]).
+    pub reactions: ReactionParams,
+    /// Props in the character's world (balls, parked until launched with
+    /// [`TrackRun::launch`]).
+    pub props: Vec<PropDef>,
 }
 
 impl Default for TrackOptions {
@@ -101,6 +107,8 @@ impl Default for TrackOptions {
             flat_feet: true,
             markers: None,
             joint_tracking: true,
+            reactions: ReactionParams::default(),
+            props: Vec::new(),
         }
     }
 }
@@ -241,6 +249,17 @@ pub struct TrackRun {
     feet: [Option<(usize, DVec3, f64)>; 2],
     /// The glue's floors: per foot, the flat-stance ankle height and sole height, m.
     floors: ([f64; 2], [f64; 2]),
+    /// Impact windows, the scheduler and the balance watch ([`crate::reactions`]).
+    pub reactions: Reactions,
+    /// The sim-core bodies of the props, in [`TrackOptions::props`] order.
+    props: Vec<BodyId>,
+    /// Pushes not yet over.
+    pushes: Vec<Push>,
+    /// Events of the last step.
+    events: Vec<Event>,
+    /// Per body: the gain multiplier the servos got in the last step (user scale ×
+    /// scheduler × limp).
+    effective_scale: Vec<f64>,
     last: StepReport,
 }
 
@@ -292,7 +311,7 @@ impl TrackRun {
         if !(options.dt > 0.0 && options.dt.is_finite()) {
             return Err(TrackError::BadStep(options.dt));
         }
-        let (model, character) = Character::standalone(skeleton, &options.character)?;
+        let (model, character) = build(skeleton, &options.character, &options.props)?;
         let mut ghost = World::new(model.clone());
         // Soles flat on the ground where the clip stands on them (the foot bone of many
         // skeletons points down or sideways): rebuild the feet with their stance "up".
@@ -300,7 +319,7 @@ impl TrackRun {
             if options.character.plan.sole_up.iter().all(Option::is_none) {
                 let mut params = options.character.clone();
                 params.plan.sole_up = sole_directions(&character, &mut ghost, clip);
-                let (model, character) = Character::standalone(skeleton, &params)?;
+                let (model, character) = build(skeleton, &params, &options.props)?;
                 ghost = World::new(model.clone());
                 (model, character, params.plan.sole_up)
             } else {
@@ -410,6 +429,13 @@ impl TrackRun {
         reference.sample(&character, 0.0, &mut targets);
         let mut q = world.state().q.clone();
         character.write_q(world.model(), &targets.pose, &mut q);
+        let props: Vec<BodyId> = (0..options.props.len())
+            .map(|i| BodyId((character.first_body.index() + n + i) as u32))
+            .collect();
+        for (i, &id) in props.iter().enumerate() {
+            let o = world.model().body(id).q_offset;
+            q[o..o + 3].copy_from_slice(&park_position(i, options.props[i].radius_m).to_array());
+        }
         let mut v = vec![0.0; world.model().nv()];
         character.write_v(world.model(), &targets, &mut v);
         // Both have the model's sizes; the pose is finite.
@@ -423,6 +449,7 @@ impl TrackRun {
             })
             .collect();
         let tracker = Tracker::new(&world);
+        let reactions = Reactions::new(&character);
         let stance = StanceGains::new(&world, &character);
         let balance = options.balance.map(|_| Balance::new(&world, &character));
         let hand_of_god = options.hand_of_god.map(|_| HandOfGod::default());
@@ -476,6 +503,11 @@ impl TrackRun {
             repairs,
             feet,
             floors,
+            reactions,
+            props,
+            pushes: Vec::new(),
+            events: Vec::new(),
+            effective_scale: vec![1.0; n],
             last: StepReport::default(),
             targets,
             dynamic,
@@ -565,6 +597,46 @@ impl TrackRun {
             self.stance.update(&self.world, &self.character, dt);
             self.measure_feet();
         }
+        // Reactions: impacts of the last step's contacts and this step's pushes, the
+        // scheduler, and the balance watch.
+        self.events.clear();
+        let plan_feet = crate::support::foot_bodies(&self.character);
+        self.reactions.update_impacts(
+            &self.world,
+            &self.character,
+            &self.pushes,
+            plan_feet,
+            &self.options.reactions,
+            t,
+            dt,
+            &mut self.events,
+        );
+        let mut limp = 1.0;
+        if let (Some(params), true) = (self.options.reactions.lose_balance, full) {
+            let margin = self.stance.support.com_margin(&self.world);
+            let v = self.character.bodies().com_velocity(&self.world);
+            let was = self.reactions.lost;
+            limp = self
+                .reactions
+                .update_balance(&params, margin, v, t, dt, &mut self.events);
+            if self.reactions.lost && !was {
+                // Beyond recovery: the assists and the balance let go.
+                self.options.hand_of_god = None;
+                self.options.glue = None;
+                self.options.balance = None;
+                self.options.markers = None;
+            }
+        }
+        if self.acc.fall_time.is_some() && !self.reactions.fallen {
+            self.reactions.fallen = true;
+            self.events.push(Event::Fallen { t });
+        }
+        for (b, e) in self.effective_scale.iter_mut().enumerate() {
+            *e = self.gain_scale[b] * self.reactions.scale[b];
+        }
+        // Going limp lowers the stiffness only: the damping stays, so the body comes to rest.
+        let mut tracking = self.options.tracking;
+        tracking.stiffness *= limp;
         // The balance term's COM shift of the last step moves the stance legs' targets.
         match (&self.balance, &self.options.balance) {
             (Some(b), Some(_)) => self.tracker.target_offset.copy_from_slice(b.shift.offset()),
@@ -590,11 +662,11 @@ impl TrackRun {
             &self.character,
             &self.targets,
             if self.options.joint_tracking {
-                &self.options.tracking
+                &tracking
             } else {
                 &off
             },
-            &self.gain_scale,
+            &self.effective_scale,
             &self.dynamic,
         );
         // The ghost was posed at the reference of time t by `measure`.
@@ -645,7 +717,80 @@ impl TrackRun {
             balance_nm,
             joint_rms_deg: self.last.joint_rms_deg,
         };
+        for p in &self.pushes {
+            if p.active(t) && p.body < self.character.body_count() {
+                let id = self.character.body_id(p.body);
+                let point = self.world.world_from_body(id).transform_point(p.point);
+                let ok = self.world.apply_force(id, point, p.force);
+                debug_assert!(ok.is_ok(), "pushes are checked finite");
+            }
+        }
+        self.pushes.retain(|p| t + dt < p.start_s + p.duration_s);
         self.world.step(dt);
+    }
+
+    /// Pushes a body: `push.force` (N, world frame) at `push.point` (body frame) from
+    /// `push.start_s` for `push.duration_s`. A push on a body the character lacks, or with a
+    /// non-finite force, is refused.
+    pub fn push(&mut self, push: Push) -> Result<(), ReactionError> {
+        let finite = push.force.is_finite()
+            && push.point.is_finite()
+            && push.start_s.is_finite()
+            && push.duration_s.is_finite();
+        if push.body >= self.character.body_count() || !finite {
+            return Err(ReactionError::BadPush);
+        }
+        self.pushes.push(push);
+        Ok(())
+    }
+
+    /// Launches prop `i` from `position` (m) with `velocity` (m/s), world frame, not spinning.
+    pub fn launch(
+        &mut self,
+        i: usize,
+        position: DVec3,
+        velocity: DVec3,
+    ) -> Result<(), ReactionError> {
+        let id = *self.props.get(i).ok_or(ReactionError::NoProp(i))?;
+        if !(position.is_finite() && velocity.is_finite()) {
+            return Err(ReactionError::BadLaunch);
+        }
+        let body = self.world.model().body(id);
+        let (qo, vo) = (body.q_offset, body.v_offset);
+        let state = self.world.state_mut();
+        state.q[qo..qo + 7]
+            .copy_from_slice(&[position.x, position.y, position.z, 1.0, 0.0, 0.0, 0.0]);
+        // Free joint velocity: angular then linear, body axes (= world at identity).
+        state.v[vo..vo + 6].copy_from_slice(&[0.0, 0.0, 0.0, velocity.x, velocity.y, velocity.z]);
+        self.world.update_kinematics();
+        Ok(())
+    }
+
+    /// Parks prop `i` far away at rest (removes it from the scene).
+    pub fn park(&mut self, i: usize) -> Result<(), ReactionError> {
+        let radius = self
+            .options
+            .props
+            .get(i)
+            .ok_or(ReactionError::NoProp(i))?
+            .radius_m;
+        self.launch(i, park_position(i, radius), DVec3::ZERO)
+    }
+
+    /// The sim-core body of prop `i`.
+    pub fn prop_body(&self, i: usize) -> Option<BodyId> {
+        self.props.get(i).copied()
+    }
+
+    /// Events of the last step (impacts, losing balance, the fall, recovery).
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Per body: the gain multiplier the servos got in the last step (the user's
+    /// [`TrackRun::gain_scale`] × the scheduler × going limp).
+    pub fn effective_gain_scale(&self) -> &[f64] {
+        &self.effective_scale
     }
 
     /// Creates the state of every term switched on in `options` since construction (the
@@ -789,7 +934,8 @@ impl TrackRun {
             .write_q(model, &self.targets.pose, &mut self.ref_q);
         // Same model, same length: cannot fail.
         let _ = self.ghost.set_q_at_rest(&self.ref_q);
-        a.com_sq += (self.world.com() - self.ghost.com()).length_squared();
+        let bodies = self.character.bodies();
+        a.com_sq += (bodies.com(&self.world) - bodies.com(&self.ghost)).length_squared();
 
         // Falling: a low pelvis for 0.25 s, or head or trunk on the ground where the
         // reference's are not.
@@ -850,7 +996,8 @@ impl TrackRun {
                 a.assist_sum / a.steps as f64
             },
             assist_max_n: a.assist_max,
-            body_weight_n: self.world.model().total_mass() * self.world.model().gravity.length(),
+            body_weight_n: self.character.bodies().mass(&self.world)
+                * self.world.model().gravity.length(),
             balance_mean_nm: mean(a.balance_sum),
             glue_torque_mean_nm: mean(a.glue_torque_sum),
             foot_slide_m: a.foot_slide,
@@ -875,6 +1022,48 @@ impl TrackRun {
             .map
             .to_mocap(&self.sim_pose, rotations, translations);
     }
+}
+
+/// Why a push or a launch was refused.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ReactionError {
+    /// The push names a body the character lacks, or is not finite.
+    #[error("a push needs a body of the character and finite numbers")]
+    BadPush,
+    /// The launch is not finite.
+    #[error("a launch needs a finite position and velocity")]
+    BadLaunch,
+    /// There is no such prop.
+    #[error("no prop {0}")]
+    NoProp(usize),
+}
+
+/// Where prop `i` of radius `r` (m) waits, resting on the ground far from the character, m.
+fn park_position(i: usize, r: f64) -> DVec3 {
+    DVec3::new(PARK_X_M + 2.0 * i as f64, r, 0.0)
+}
+
+/// The character's model with the ground plane and the props.
+fn build(
+    skeleton: &Skeleton,
+    params: &crate::character::CharacterParams,
+    props: &[PropDef],
+) -> Result<(sim_core::Model, Character), CharacterError> {
+    use sim_core::{BodyDef, ModelBuilder, ShapeDef, ShapeKind};
+    let mut builder = ModelBuilder::new();
+    builder.add_shape(ShapeDef::new(BodyId::WORLD, ShapeKind::Plane))?;
+    let character = Character::add_to(&mut builder, skeleton, params)?;
+    for (i, p) in props.iter().enumerate() {
+        let (m, r) = (p.mass_kg, p.radius_m);
+        let body = builder.add_body(BodyDef {
+            name: format!("prop{i}"),
+            mass: m,
+            inertia: glam::DMat3::from_diagonal(DVec3::splat(0.4 * m * r * r)),
+            ..BodyDef::default()
+        })?;
+        builder.add_shape(ShapeDef::new(body, ShapeKind::Sphere { radius: r }))?;
+    }
+    Ok((builder.build()?, character))
 }
 
 /// A pelvis below half the reference's height for this long counts as a fall, s.

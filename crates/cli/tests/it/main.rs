@@ -958,3 +958,49 @@ fn export_mjcf_writes_well_formed_mjcf_atomically_and_never_over_its_input() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn scenario_push_and_impact_print_the_documented_keys() {
+    for args in [
+        vec![
+            "scenario",
+            "push",
+            "--force",
+            "60",
+            "--direction",
+            "left",
+            "--json",
+        ],
+        vec![
+            "scenario", "impact", "--mass", "1", "--speed", "8", "--json",
+        ],
+    ] {
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
+        let o = puppetry(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        let mut keys: Vec<&str> = v
+            .as_object()
+            .map(|o| o.keys().map(String::as_str).collect())
+            .unwrap_or_default();
+        keys.sort_unstable();
+        assert_eq!(
+            keys,
+            [
+                "events",
+                "fell",
+                "impacts",
+                "max_deflection_deg",
+                "recovery_s"
+            ],
+            "{v}"
+        );
+        assert_eq!(v["fell"], false, "{v}");
+        assert!(v["impacts"].as_u64().unwrap_or(0) >= 1, "{v}");
+        assert_eq!(v["events"][0]["event"], "impact", "{v}");
+    }
+    let o = puppetry(&[os("scenario"), os("impact"), os("--mass=0")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+}
