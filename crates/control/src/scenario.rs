@@ -303,6 +303,30 @@ mod tests {
     }
 
     #[test]
+    fn glued_feet_hold_the_simbicon_push_from_the_front_and_the_back() {
+        // 350 N for 0.2 s on the chest (SIMBICON's test). Side pushes still topple the
+        // character: the glue's corners are 9 cm apart across the foot (see the closing note).
+        for dir in [Direction::Front, Direction::Back] {
+            let r = push(
+                &Setup {
+                    scheduler: None,
+                    glue: true,
+                },
+                350.0,
+                0.2,
+                dir,
+            )
+            .expect("runs");
+            eprintln!(
+                "{dir:?}: fell {} tilt {:.1}° recovery {:?}",
+                r.fell, r.max_deflection_deg, r.recovery_s
+            );
+            assert!(!r.fell && !r.non_finite, "{dir:?}: {r:?}");
+            assert!(r.recovery_s.is_some_and(|s| s <= 1.0), "{dir:?}: {r:?}");
+        }
+    }
+
+    #[test]
     fn a_hard_push_loses_the_balance_then_the_character_falls_and_comes_to_rest() {
         let r = push(
             &Setup {

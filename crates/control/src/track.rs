@@ -613,7 +613,18 @@ impl TrackRun {
         );
         let mut limp = 1.0;
         if let (Some(params), true) = (self.options.reactions.lose_balance, full) {
-            let margin = self.stance.support.com_margin(&self.world);
+            // A glued foot holds the body beyond its support polygon: while the glue holds
+            // (it lets go by itself when the COM is lost), the support counts as the glue's.
+            let glued = self.options.glue.is_some()
+                && self
+                    .glue
+                    .as_ref()
+                    .is_some_and(|g| g.anchor.iter().any(Option::is_some));
+            let margin = if glued {
+                0.0
+            } else {
+                self.stance.support.com_margin(&self.world)
+            };
             let v = self.character.bodies().com_velocity(&self.world);
             let was = self.reactions.lost;
             limp = self
