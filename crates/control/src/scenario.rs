@@ -102,7 +102,7 @@ pub fn idle_run(setup: &Setup, props: Vec<PropDef>) -> Result<TrackRun, TrackErr
 }
 
 /// The character's forward and left directions on the ground (unit), from its hips.
-fn facing(run: &TrackRun) -> (DVec3, DVec3) {
+pub fn facing(run: &TrackRun) -> (DVec3, DVec3) {
     let c = &run.character;
     let at = |side| {
         c.body_with_part(Part::Thigh(side))
@@ -193,6 +193,22 @@ pub fn impact(
             debug_assert!(ok.is_ok());
         }
     }))
+}
+
+/// Throws prop 0 of `run` at the body with `part` from `distance` m in front of it at
+/// `speed_m_s`, aimed for gravity; `false` without such a prop or body.
+pub fn throw_ball(run: &mut TrackRun, part: Part, distance: f64, speed_m_s: f64) -> bool {
+    let Some(body) = run.character.body_with_part(part) else {
+        return false;
+    };
+    let (fwd, _) = facing(run);
+    let id = run.character.body_id(body);
+    let com = run.world.model().body(id).com;
+    let aim = run.world.world_from_body(id).transform_point(com);
+    let flight = distance / speed_m_s.max(0.1);
+    let from = aim + fwd * distance;
+    let v = (aim - from) / flight - 0.5 * run.world.model().gravity * flight;
+    run.launch(0, from, v).is_ok()
 }
 
 /// Runs `run` for [`SCENARIO_S`], calling `act` before every step, and measures the report.

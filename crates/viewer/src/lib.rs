@@ -15,6 +15,7 @@ use control::balance::BalanceParams;
 use control::glue::GlueParams;
 use control::hand_of_god::HandOfGodParams;
 use control::marker_springs::MarkerParams;
+use control::reactions::SchedulerParams;
 use control::track::{Mode, TrackOptions, TrackRun};
 use eframe::egui;
 use glam::DVec3;
@@ -50,6 +51,8 @@ pub struct App {
     pub fixed_frame_dt: Option<f64>,
     /// The hand of God's cap while it is switched off, to restore it, N.
     hog_cap: f64,
+    /// The last few events, as shown.
+    events: Vec<String>,
     accumulator: f64,
     step_once: bool,
 }
@@ -81,13 +84,20 @@ pub fn clip_scene(
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
-/// The viewer's options for a scene in `mode`: balance on in full mode.
+/// The viewer's options for a scene in `mode`: balance on in full mode, the balance watch on,
+/// and one ball to throw.
 fn scene_options(mode: Mode) -> TrackOptions {
-    TrackOptions {
+    let mut options = TrackOptions {
         mode,
         balance: (mode == Mode::Full).then(BalanceParams::default),
+        props: vec![control::reactions::PropDef {
+            mass_kg: 1.0,
+            radius_m: 0.06,
+        }],
         ..TrackOptions::default()
-    }
+    };
+    options.reactions.lose_balance = Some(control::reactions::LoseBalanceParams::default());
+    options
 }
 
 impl App {
@@ -101,6 +111,7 @@ impl App {
             show_ghost: true,
             fixed_frame_dt: None,
             hog_cap: HandOfGodParams::default().cap_n,
+            events: Vec::new(),
             accumulator: 0.0,
             step_once: false,
         }
@@ -113,7 +124,7 @@ impl App {
         if self.paused {
             self.accumulator = 0.0;
             if std::mem::take(&mut self.step_once) {
-                self.run.step();
+                self.step();
                 return 1;
             }
             return 0;
@@ -121,11 +132,27 @@ impl App {
         self.accumulator += (frame_dt * self.time_scale).min(MAX_SIM_PER_FRAME_S);
         let mut steps = 0;
         while self.accumulator >= dt {
-            self.run.step();
+            self.step();
             self.accumulator -= dt;
             steps += 1;
         }
         steps
+    }
+
+    /// One step of the run, keeping its events for the panel.
+    fn step(&mut self) {
+        self.run.step();
+        for e in self.run.events() {
+            self.events
+                .push(format!("{} at {:.2} s", e.name(), e.time()));
+        }
+        let skip = self.events.len().saturating_sub(4);
+        self.events.drain(..skip);
+    }
+
+    /// The last few events, newest last.
+    pub fn recent_events(&self) -> &[String] {
+        &self.events
     }
 
     /// Draws one frame of the UI into `ui` (the window's root) and advances the simulation.
@@ -187,6 +214,8 @@ impl App {
         ui.separator();
         self.assists(ui);
         ui.separator();
+        self.pokes(ui);
+        ui.separator();
         ui.checkbox(&mut self.show_ghost, "reference ghost");
         let m = self.run.metrics();
         ui.label(format!(
@@ -194,6 +223,62 @@ impl App {
             m.joint_rms_deg, m.upper_joint_rms_deg
         ));
         ui.label(format!("fell: {}", m.fell));
+    }
+
+    /// Pokes: the SIMBICON push on the chest and a ball at the head; the scheduler switch; the
+    /// last events.
+    fn pokes(&mut self, ui: &mut egui::Ui) {
+        ui.label("Pokes");
+        ui.horizontal(|ui| {
+            if ui.button("Push 350 N × 0.2 s").clicked() {
+                self.push_chest(350.0, 0.2);
+            }
+            if ui.button("Throw ball").clicked() {
+                control::scenario::throw_ball(
+                    &mut self.run,
+                    control::anatomy::Part::Head,
+                    1.5,
+                    8.0,
+                );
+            }
+        });
+        let r = &mut self.run.options.reactions;
+        toggle(
+            ui,
+            &mut r.scheduler,
+            "gain scheduler",
+            SchedulerParams::default,
+        );
+        if let Some(s) = r.scheduler.as_mut() {
+            ui.add(egui::Slider::new(&mut s.min_gain, 0.0..=1.0).text("min gain"));
+            ui.add(egui::Slider::new(&mut s.falloff, 0.0..=1.0).text("falloff"));
+            ui.add(egui::Slider::new(&mut s.recovery_s, 0.05..=3.0).text("recovery (s)"));
+        }
+        for e in &self.events {
+            ui.label(e);
+        }
+    }
+
+    /// Pushes the chest from the front with `force_n` for `duration_s`.
+    pub fn push_chest(&mut self, force_n: f64, duration_s: f64) {
+        let c = &self.run.character;
+        let Some(chest) = c
+            .body_with_part(control::anatomy::Part::Chest)
+            .or_else(|| c.body_with_part(control::anatomy::Part::Spine))
+        else {
+            return;
+        };
+        let point = self.run.world.model().body(c.body_id(chest)).com;
+        let (fwd, _) = control::scenario::facing(&self.run);
+        let t = self.run.time();
+        let ok = self.run.push(control::reactions::Push {
+            body: chest,
+            point,
+            force: -force_n * fwd,
+            start_s: t,
+            duration_s,
+        });
+        debug_assert!(ok.is_ok());
     }
 
     /// Balance and assist switches; each applies on the next step.
@@ -255,7 +340,9 @@ impl App {
         }
         let rect = response.rect;
         painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(32, 34, 38));
-        self.camera.target = self.run.world.com() * DVec3::new(1.0, 0.0, 1.0) + DVec3::Y * 0.9;
+        self.camera.target = self.run.character.bodies().com(&self.run.world)
+            * DVec3::new(1.0, 0.0, 1.0)
+            + DVec3::Y * 0.9;
         draw_grid(&painter, &self.camera, rect);
         if self.show_ghost {
             draw_world(&painter, &self.camera, rect, self.run.ghost(), true);
@@ -470,6 +557,31 @@ mod tests {
         }
         let m = app.run.metrics();
         assert!(m.sim_seconds > 2.8 && !m.fell && !m.non_finite, "{m:?}");
+    }
+
+    #[test]
+    fn the_push_button_pushes_the_chest_in_the_library() {
+        let mut app = App::new(default_scene().expect("the idle clip loads"));
+        for _ in 0..30 {
+            app.advance(1.0 / 60.0);
+        }
+        let before = app.run.character.bodies().com_velocity(&app.run.world);
+        app.push_chest(350.0, 0.2);
+        for _ in 0..6 {
+            app.advance(1.0 / 60.0);
+        }
+        let after = app.run.character.bodies().com_velocity(&app.run.world);
+        let (fwd, _) = control::scenario::facing(&app.run);
+        assert!(
+            (after - before).dot(-fwd) > 0.1,
+            "pushed backward: {before} -> {after}"
+        );
+        assert!(
+            app.recent_events().iter().any(|e| e.starts_with("impact")),
+            "{:?}",
+            app.recent_events()
+        );
+        assert!(!app.run.metrics().non_finite);
     }
 
     #[test]
