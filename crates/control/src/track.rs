@@ -255,6 +255,10 @@ pub struct TrackRun {
     props: Vec<BodyId>,
     /// Pushes not yet over.
     pushes: Vec<Push>,
+    /// Per body: the blend of a switch back to kinematic, while it runs.
+    blends: Vec<Option<Blend>>,
+    /// Per body: the joint torques held over from a switch to dynamic (start time, N·m).
+    feedforward: Vec<Option<(f64, [f64; 3])>>,
     /// Events of the last step.
     events: Vec<Event>,
     /// Per body: the gain multiplier the servos got in the last step (user scale ×
@@ -506,6 +510,8 @@ impl TrackRun {
             reactions,
             props,
             pushes: Vec::new(),
+            blends: vec![None; n],
+            feedforward: vec![None; n],
             events: Vec::new(),
             effective_scale: vec![1.0; n],
             last: StepReport::default(),
@@ -581,6 +587,31 @@ impl TrackRun {
                     continue;
                 }
                 let s = self.slices[b];
+                let joint = self.world.model().body(self.character.body_id(b)).joint;
+                // A body switched back to kinematic eases from where the physics left it onto
+                // the reference: q = q_ref ⊕ e(t) with e a cubic Hermite from (Δq, Δv) at the
+                // switch to (0, 0) after the blend window, so the velocity does not jump.
+                if let Some(blend) = self.blends[b] {
+                    let u = ((t - blend.start) / HYBRID_BLEND_S).clamp(0.0, 1.0);
+                    if u >= 1.0 {
+                        self.blends[b] = None;
+                    } else {
+                        let w = HYBRID_BLEND_S;
+                        let (h00, h10) = (
+                            2.0 * u.powi(3) - 3.0 * u * u + 1.0,
+                            u.powi(3) - 2.0 * u * u + u,
+                        );
+                        let (d00, d10) = ((6.0 * u * u - 6.0 * u) / w, 3.0 * u * u - 4.0 * u + 1.0);
+                        let (a00, a10) = ((12.0 * u - 6.0) / (w * w), (6.0 * u - 4.0) / w);
+                        let mut e = [0.0; 3];
+                        for k in 0..s.nv.min(3) {
+                            e[k] = h00 * blend.dq[k] + h10 * w * blend.dv[k];
+                            self.ref_v[s.v + k] += d00 * blend.dq[k] + d10 * blend.dv[k];
+                            self.qacc[s.v + k] += a00 * blend.dq[k] + a10 * blend.dv[k];
+                        }
+                        offset_joint(&joint, &mut self.ref_q[s.q..s.q + s.nq], &e);
+                    }
+                }
                 let state = self.world.state_mut();
                 state.q[s.q..s.q + s.nq].copy_from_slice(&self.ref_q[s.q..s.q + s.nq]);
                 state.v[s.v..s.v + s.nv].copy_from_slice(&self.ref_v[s.v..s.v + s.nv]);
@@ -680,6 +711,21 @@ impl TrackRun {
             &self.effective_scale,
             &self.dynamic,
         );
+        for b in 0..self.character.body_count() {
+            let Some((start, ff)) = self.feedforward[b] else {
+                continue;
+            };
+            let u = (t - start) / HYBRID_BLEND_S;
+            if u >= 1.0 || !self.dynamic[b] {
+                self.feedforward[b] = None;
+                continue;
+            }
+            let s = self.slices[b];
+            let fade = 1.0 - u * u * (3.0 - 2.0 * u);
+            for k in 0..s.nv.min(3) {
+                self.world.tau_mut()[s.v + k] += fade * ff[k];
+            }
+        }
         // The ghost was posed at the reference of time t by `measure`.
         let mut balance_nm = 0.0;
         let target = match (&mut self.balance, &self.options.balance) {
@@ -738,6 +784,84 @@ impl TrackRun {
         }
         self.pushes.retain(|p| t + dt < p.start_s + p.duration_s);
         self.world.step(dt);
+    }
+
+    /// Switches the subtree rooted at plan body `body` (not the root) to simulated
+    /// (`dynamic`) or played from the mocap. Going dynamic starts from the kinematic pose and
+    /// velocity (the state already holds them); going kinematic blends from where the physics
+    /// left each joint onto the reference over [`HYBRID_BLEND_S`], position and velocity
+    /// continuous. Returns `false` for the root or a body the character lacks.
+    pub fn set_dynamic(&mut self, body: usize, dynamic: bool) -> bool {
+        let n = self.character.body_count();
+        if body == 0 || body >= n {
+            return false;
+        }
+        let t = self.world.state().t;
+        let model = self.world.model();
+        self.character
+            .write_q(model, &self.targets.pose, &mut self.ref_q);
+        self.character
+            .write_v(model, &self.targets, &mut self.ref_v);
+        // Going dynamic: the torques the joints were exerting (inverse dynamics of the
+        // reference accelerations at this state) carry on and fade over the blend window, so
+        // the servos take the load over gradually instead of the limb sagging at once.
+        if dynamic {
+            self.character
+                .write_qacc(model, &self.targets, &mut self.qacc);
+            let mut tau = vec![0.0; model.nv()];
+            self.world.inverse_dynamics(&self.qacc, &mut tau);
+            for b in 0..n {
+                let mut p = Some(b);
+                while let Some(i) = p.filter(|&i| i != body) {
+                    p = self.character.plan.bodies[i].parent;
+                }
+                if p != Some(body) || self.dynamic[b] {
+                    continue;
+                }
+                let s = self.slices[b];
+                let mut ff = [0.0; 3];
+                for k in 0..s.nv.min(3) {
+                    ff[k] = tau[s.v + k];
+                }
+                self.feedforward[b] = Some((t, ff));
+            }
+        }
+        for b in 0..n {
+            let mut p = Some(b);
+            while let Some(i) = p.filter(|&i| i != body) {
+                p = self.character.plan.bodies[i].parent;
+            }
+            if p != Some(body) || self.dynamic[b] == dynamic {
+                continue;
+            }
+            self.dynamic[b] = dynamic;
+            if dynamic {
+                self.blends[b] = None;
+                continue;
+            }
+            self.feedforward[b] = None;
+            let s = self.slices[b];
+            let joint = self.world.model().body(self.character.body_id(b)).joint;
+            let state = self.world.state();
+            let mut dq = [0.0; 6];
+            sim_core::pd::position_error(
+                &joint,
+                &self.ref_q[s.q..s.q + s.nq],
+                &state.q[s.q..s.q + s.nq],
+                &mut dq,
+            );
+            let mut blend = Blend {
+                start: t,
+                dq: [0.0; 3],
+                dv: [0.0; 3],
+            };
+            for k in 0..s.nv.min(3) {
+                blend.dq[k] = dq[k];
+                blend.dv[k] = state.v[s.v + k] - self.ref_v[s.v + k];
+            }
+            self.blends[b] = Some(blend);
+        }
+        true
     }
 
     /// Pushes a body: `push.force` (N, world frame) at `push.point` (body frame) from
@@ -1035,6 +1159,33 @@ impl TrackRun {
     }
 }
 
+/// Length of the blend from the simulated pose onto the mocap when a body goes back to
+/// kinematic, s.
+pub const HYBRID_BLEND_S: f64 = 0.3;
+
+/// A switch back to kinematic: when, and the offset (rotation vector, body axes) and velocity
+/// difference from the reference it started with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Blend {
+    start: f64,
+    dq: [f64; 3],
+    dv: [f64; 3],
+}
+
+/// Moves the joint coordinates `q` by `e` (velocity coordinates: a body-axis rotation vector
+/// for a ball joint, an angle for a hinge).
+fn offset_joint(joint: &sim_core::JointKind, q: &mut [f64], e: &[f64; 3]) {
+    match joint {
+        sim_core::JointKind::Ball => {
+            let r = DQuat::from_xyzw(q[1], q[2], q[3], q[0]);
+            let r = (r * sim_core::spatial::quat_exp(DVec3::from_array(*e))).normalize();
+            q.copy_from_slice(&[r.w, r.x, r.y, r.z]);
+        }
+        sim_core::JointKind::Hinge { .. } => q[0] += e[0],
+        _ => {}
+    }
+}
+
 /// Why a push or a launch was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ReactionError {
@@ -1231,6 +1382,79 @@ mod tests {
         assert!(run.balance.is_some() && run.hand_of_god.is_some() && run.glue.is_some());
         assert!(run.last_step().balance_nm > 0.0, "{:?}", run.last_step());
         assert!(run.metrics().assist_mean_n > 0.0);
+    }
+
+    #[test]
+    fn switching_the_right_arm_kinematic_dynamic_kinematic_makes_no_velocity_jump() {
+        let mut run = crate::test_skeletons::idle_run(TrackOptions::default());
+        let arm = run
+            .character
+            .body_with_part(Part::UpperArm(crate::anatomy::Side::Right))
+            .expect("a right arm");
+        // The arm's subtree and its velocity coordinates.
+        let dofs: Vec<usize> = (0..run.character.body_count())
+            .filter(|&b| {
+                let mut p = Some(b);
+                while let Some(i) = p.filter(|&i| i != arm) {
+                    p = run.character.plan.bodies[i].parent;
+                }
+                p == Some(arm)
+            })
+            .flat_map(|b| {
+                let s = run.slices[b];
+                s.v..s.v + s.nv
+            })
+            .collect();
+        assert!(run.set_dynamic(arm, false) && !run.dynamic[arm]);
+        assert!(!run.set_dynamic(0, true), "the root is not switchable");
+        let dt = run.options.dt;
+        let mut last_v: Option<Vec<f64>> = None;
+        let mut last_ref: Option<Vec<f64>> = None;
+        // Per window around a switch: the largest step-to-step change of the arm's joint
+        // velocities, simulated and in the clip.
+        let (mut sim_jump, mut clip_jump) = ([0.0f64; 2], [0.0f64; 2]);
+        let steps = (3.0 / dt) as usize;
+        for i in 0..steps {
+            let t = i as f64 * dt;
+            if i == (1.0 / dt) as usize {
+                assert!(run.set_dynamic(arm, true));
+            }
+            if i == (2.0 / dt) as usize {
+                assert!(run.set_dynamic(arm, false));
+            }
+            run.step();
+            let v: Vec<f64> = dofs.iter().map(|&k| run.world.state().v[k]).collect();
+            let mut rv = vec![0.0; run.world.model().nv()];
+            run.character
+                .write_v(run.world.model(), run.targets(), &mut rv);
+            let r: Vec<f64> = dofs.iter().map(|&k| rv[k]).collect();
+            for (w, at) in [1.0, 2.0].into_iter().enumerate() {
+                if (t - at).abs() <= 0.15 {
+                    if let (Some(lv), Some(lr)) = (&last_v, &last_ref) {
+                        for k in 0..v.len() {
+                            sim_jump[w] = sim_jump[w].max((v[k] - lv[k]).abs());
+                            clip_jump[w] = clip_jump[w].max((r[k] - lr[k]).abs());
+                        }
+                    }
+                }
+            }
+            last_v = Some(v);
+            last_ref = Some(r);
+        }
+        eprintln!(
+            "largest joint velocity change per step around the switches: simulated {sim_jump:?} rad/s, clip {clip_jump:?} rad/s"
+        );
+        assert!(!run.metrics().non_finite);
+        // The idle clip's arms barely move (a few 1e-5 rad/s per step), so the bound is the
+        // clip's own change or 1e-3 rad/s per step (1 rad/s² of acceleration), whichever is
+        // larger; without the held torques the switch to dynamic sagged by 0.025 rad/s in a
+        // step, without the blend the switch back jumped by the whole tracking error.
+        for w in 0..2 {
+            assert!(
+                sim_jump[w] <= clip_jump[w].max(1e-3),
+                "{sim_jump:?} vs {clip_jump:?}"
+            );
+        }
     }
 
     #[test]

@@ -373,6 +373,18 @@ impl World {
         crba::mass_matrix_diagonal(&self.model, &mut self.ws, out);
     }
 
+    /// Joint forces `tau` (`nv`) that give the joint accelerations `qacc` (`nv`) at the
+    /// current state, under gravity, without contact or external forces (RNEA). Panics-free:
+    /// slices shorter than `nv` leave `tau` untouched.
+    pub fn inverse_dynamics(&mut self, qacc: &[f64], tau: &mut [f64]) {
+        let nv = self.model.nv();
+        if qacc.len() < nv || tau.len() < nv {
+            return;
+        }
+        self.update_kinematics();
+        crate::rnea::inverse_dynamics(&self.model, &mut self.ws, qacc, tau);
+    }
+
     /// Joint-space inertia matrix at the current pose, row-major `nv × nv` (allocates).
     pub fn mass_matrix(&mut self) -> Vec<f64> {
         let nv = self.model.nv();
