@@ -1221,6 +1221,10 @@ fn build(
             name: format!("prop{i}"),
             mass: m,
             inertia: glam::DMat3::from_diagonal(DVec3::splat(0.4 * m * r * r)),
+            // A little (implicit) damping on the free joint: an undamped ball rolling among
+            // the feet spun itself up on the explicit contact springs until it went NaN
+            // (found by the random-impact test); 0.02 N·s/m is 0.16 N of drag at 8 m/s.
+            damping: 0.02,
             ..BodyDef::default()
         })?;
         builder.add_shape(ShapeDef::new(body, ShapeKind::Sphere { radius: r }))?;

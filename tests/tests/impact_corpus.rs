@@ -1,0 +1,110 @@
+//! Random impacts (issue 6): seeded balls thrown at a character tracking a corpus clip, in
+//! full mode with balance, the gain scheduler and the balance watch. No run may produce NaN or
+//! explode, and every run must end either recovered (balanced, every scheduled gain back) or
+//! fallen (lost its balance and down), never stuck in between.
+
+use control::balance::BalanceParams;
+use control::reactions::{LoseBalanceParams, PropDef, SchedulerParams};
+use control::track::{Mode, TrackOptions, TrackRun};
+use glam::DVec3;
+
+/// A small deterministic generator (SplitMix64).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        (z ^ (z >> 31)) as f64 / u64::MAX as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+#[test]
+fn ten_seeded_random_impacts_end_recovered_or_fallen_never_in_between() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("impact_corpus") else {
+        return;
+    };
+    let path = dir.join("bvh-games105/idle.bvh");
+    let anim = mocap::load_any(&path, None)
+        .expect("corpus idle loads")
+        .animation;
+    let mut rng = Rng(0x5eed_0006);
+    let (mut recovered, mut fallen) = (0, 0);
+    for run_index in 0..10 {
+        let mass = rng.range(0.5, 3.0);
+        let speed = rng.range(2.0, 12.0);
+        let mut options = TrackOptions {
+            mode: Mode::Full,
+            balance: Some(BalanceParams::default()),
+            props: vec![PropDef {
+                mass_kg: mass,
+                radius_m: 0.06,
+            }],
+            ..TrackOptions::default()
+        };
+        options.reactions.scheduler = Some(SchedulerParams::default());
+        options.reactions.lose_balance = Some(LoseBalanceParams::default());
+        let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
+        let seconds = run.reference.duration_s().min(3.3);
+        let steps = (seconds / run.options.dt) as usize;
+        let target = (rng.next() * run.character.body_count() as f64) as usize;
+        let target = target.min(run.character.body_count() - 1);
+        let angle = rng.range(0.0, std::f64::consts::TAU);
+        let lift = rng.range(-0.3, 0.3);
+        let mut events = Vec::new();
+        let mut max_speed: f64 = 0.0;
+        for i in 0..steps {
+            if i == 1000 {
+                let id = run.character.body_id(target);
+                let aim = run.world.world_from_body(id).translation;
+                let from_dir = DVec3::new(angle.cos(), lift, angle.sin()).normalize();
+                run.launch(0, aim + 0.8 * from_dir, -speed * from_dir)
+                    .expect("a prop");
+            }
+            run.step();
+            events.extend(run.events().iter().map(|e| e.name()));
+            for b in 0..run.character.body_count() {
+                let v = run
+                    .world
+                    .body_velocity(run.character.body_id(b))
+                    .linear
+                    .length();
+                max_speed = max_speed.max(v);
+            }
+        }
+        let m = run.metrics();
+        let back = run
+            .effective_gain_scale()
+            .iter()
+            .all(|&g| (g - 1.0).abs() < 1e-9);
+        let lost = run.reactions.lost;
+        eprintln!(
+            "run {run_index}: {mass:.2} kg at {speed:.1} m/s on {:?}: impacts {}, lost {lost}, \
+             fell {}, gains back {back}, joint RMS {:.2}°, max body speed {max_speed:.1} m/s",
+            run.character.plan.bodies[target].part,
+            events.iter().filter(|e| **e == "impact").count(),
+            m.fell,
+            m.joint_rms_deg
+        );
+        assert!(!m.non_finite && max_speed < 50.0, "run {run_index}: {m:?}");
+        if lost || m.fell {
+            assert!(
+                m.fell && lost,
+                "run {run_index}: lost {lost} but fell {}",
+                m.fell
+            );
+            fallen += 1;
+        } else {
+            assert!(back, "run {run_index}: standing but gains not back");
+            recovered += 1;
+        }
+    }
+    eprintln!("{recovered} recovered, {fallen} fallen");
+    assert_eq!(recovered + fallen, 10);
+}
