@@ -14,8 +14,10 @@
 //!
 //! with `M`, `C`, `I_C` the whole body's mass, COM and inertia about its COM, `p` the joint
 //! position and `a` the unit world axis of the degree of freedom; `I_subtree` is the same sum
-//! over the subtree's bodies. Both legs in double stance share the load and so the stiffness;
-//! as a foot unloads, its share (low-pass filtered over [`SHARE_TIME_CONSTANT_S`]) goes to zero
+//! over the subtree's bodies. Each step sums the bodies once into subtree composites (mass,
+//! first moment, inertia about the world origin; parallel-axis sums are linear), so a
+//! complement is the whole body minus one composite. Both legs in double stance share the load
+//! and so the stiffness; as a foot unloads, its share (low-pass filtered over [`SHARE_TIME_CONSTANT_S`]) goes to zero
 //! and its joints fall back to the swing gains. Since `k / I` stays `k'`, the servo keeps the
 //! natural frequency of every other joint: one pair of numbers still tunes the whole body.
 //!
@@ -45,11 +47,8 @@ pub struct StanceGains {
     extra: Vec<f64>,
     /// Per leg: plan indices of the leg bodies, foot first, up to and excluding the root.
     legs: [Vec<usize>; 2],
-    /// Per plan body: its subtree (itself and its descendants), plan indices.
-    subtree: Vec<Vec<usize>>,
-    /// Per plan body, scratch: world COM and world inertia about it.
-    com: Vec<DVec3>,
-    inertia: Vec<DMat3>,
+    /// Per plan body, scratch: the body with its subtree (itself and its descendants).
+    composite: Vec<Rigid>,
 }
 
 impl StanceGains {
@@ -66,23 +65,12 @@ impl StanceGains {
             }
             chain
         });
-        let mut subtree: Vec<Vec<usize>> = (0..n).map(|b| vec![b]).collect();
-        // Parents come before children in a plan: walk each body up to the root.
-        for b in 0..n {
-            let mut p = character.plan.bodies[b].parent;
-            while let Some(i) = p {
-                subtree[i].push(b);
-                p = character.plan.bodies[i].parent;
-            }
-        }
         StanceGains {
             support,
             share: [0.0; 2],
             extra: vec![0.0; world.model().nv()],
             legs,
-            subtree,
-            com: vec![DVec3::ZERO; n],
-            inertia: vec![DMat3::ZERO; n],
+            composite: vec![Rigid::default(); n],
         }
     }
 
@@ -121,29 +109,31 @@ impl StanceGains {
             return;
         }
 
-        // World COM and inertia of every body, and the whole body's.
+        // Every subtree's mass, first moment and inertia about the world origin, children
+        // added to their parents (a plan lists parents first). The complement of a joint's
+        // subtree is then the whole body minus the subtree: the three sums are linear.
         let model = world.model();
-        let (mut mass, mut moment) = (0.0, DVec3::ZERO);
         for b in 0..character.body_count() {
             let id = character.body_id(b);
             let body = model.body(id);
             let x = world.world_from_body(id);
             let r = DMat3::from_quat(x.rotation);
-            self.com[b] = x.transform_point(body.com);
-            self.inertia[b] = r * body.inertia * r.transpose();
-            mass += body.mass;
-            moment += body.mass * self.com[b];
+            let c = x.transform_point(body.com);
+            self.composite[b] = Rigid {
+                m: body.mass,
+                h: body.mass * c,
+                i_o: r * body.inertia * r.transpose() + body.mass * parallel_axis(c),
+            };
         }
-        if mass <= 0.0 {
+        for b in (1..character.body_count()).rev() {
+            if let Some(p) = character.plan.bodies[b].parent {
+                let child = self.composite[b];
+                self.composite[p].add(&child, 1.0);
+            }
+        }
+        let whole = self.composite[0];
+        if whole.m <= 0.0 {
             return;
-        }
-        let c = moment / mass;
-        let mut i_c = DMat3::ZERO;
-        for b in 0..character.body_count() {
-            let d = self.com[b] - c;
-            let m = model.body(character.body_id(b)).mass;
-            i_c += self.inertia[b]
-                + m * (DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d));
         }
 
         for side in 0..2 {
@@ -155,33 +145,52 @@ impl StanceGains {
                 let id = character.body_id(j);
                 let body = model.body(id);
                 let x = world.world_from_body(id);
-                let p = x.translation;
+                let mut rest = whole;
+                rest.add(&self.composite[j], -1.0);
+                // The complement's inertia about the joint position `p`.
+                let i_p = rest.about(x.translation);
                 for k in body.v_offset..body.v_offset + body.nv() {
                     let axis = model.axes()[k];
                     if axis.linear != DVec3::ZERO || axis.angular == DVec3::ZERO {
                         continue;
                     }
                     let a = (x.rotation * axis.angular).normalize();
-                    let line = |m: f64, com: DVec3, inertia: &DMat3| {
-                        let r = com - p;
-                        a.dot(*inertia * a) + m * r.cross(a).length_squared()
-                    };
-                    let total = line(mass, c, &i_c);
-                    let below: f64 = self.subtree[j]
-                        .iter()
-                        .map(|&b| {
-                            line(
-                                model.body(character.body_id(b)).mass,
-                                self.com[b],
-                                &self.inertia[b],
-                            )
-                        })
-                        .sum();
-                    self.extra[k] = share * (total - below).max(0.0);
+                    self.extra[k] = share * a.dot(i_p * a).max(0.0);
                 }
             }
         }
     }
+}
+
+/// A rigid inertia in world coordinates by mass `m` (kg), first moment `h = m c` (kg·m) and
+/// inertia about the world origin `i_o` (kg·m²); sums of these are the inertias of unions.
+#[derive(Clone, Copy, Debug, Default)]
+struct Rigid {
+    m: f64,
+    h: DVec3,
+    i_o: DMat3,
+}
+
+impl Rigid {
+    /// `self += sign · o`.
+    fn add(&mut self, o: &Rigid, sign: f64) {
+        self.m += sign * o.m;
+        self.h += sign * o.h;
+        self.i_o += sign * o.i_o;
+    }
+
+    /// Inertia about the point `p`, kg·m²: `I_p = I_o + m (|p|² 1 − p pᵀ) − 2 (h·p) 1 + h pᵀ
+    /// + p hᵀ` (the parallel-axis theorem written without the centre of mass: expand
+    /// `Σ m (|r − p|² 1 − (r − p)(r − p)ᵀ)`).
+    fn about(&self, p: DVec3) -> DMat3 {
+        self.i_o + self.m * parallel_axis(p) + outer(self.h, p) + outer(p, self.h)
+            - DMat3::from_diagonal(DVec3::splat(2.0 * self.h.dot(p)))
+    }
+}
+
+/// `|d|² 1 − d dᵀ`: the inertia of a unit point mass at `d`, m².
+fn parallel_axis(d: DVec3) -> DMat3 {
+    DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d)
 }
 
 fn outer(a: DVec3, b: DVec3) -> DMat3 {
