@@ -186,8 +186,28 @@ impl Balance {
         params: &BalanceParams,
         dt: f64,
     ) {
-        self.support.stance_force_n = params.stance_force_n;
-        self.support.update(world);
+        self.apply_with_support(world, reference, character, params, dt, None);
+    }
+
+    /// [`Balance::apply`], taking this step's support polygon from `support` (updated from the
+    /// same contacts, as [`crate::stance_gains::StanceGains::support`] is earlier in a step) instead of
+    /// recomputing it, when its stance threshold is the one `params` asks for.
+    pub fn apply_with_support(
+        &mut self,
+        world: &mut World,
+        reference: &World,
+        character: &Character,
+        params: &BalanceParams,
+        dt: f64,
+        support: Option<&Support>,
+    ) {
+        match support {
+            Some(s) if s.stance_force_n == params.stance_force_n => self.support.copy_from(s),
+            _ => {
+                self.support.stance_force_n = params.stance_force_n;
+                self.support.update(world);
+            }
+        }
         self.target = ComTarget::compute(reference, world, character);
         if let (Some(r), Some(s)) = (self.target.reference, self.target.simulated) {
             let d = r - s;
@@ -195,12 +215,14 @@ impl Balance {
             self.normalized_sq.1 += 1;
         }
         let desired = self.target.desired;
-        let desired_rate = self.rate.update(desired, dt, world.com_velocity());
+        // One pass over the bodies for the COM velocity, used twice.
+        let com_velocity = world.com_velocity();
+        let desired_rate = self.rate.update(desired, dt, com_velocity);
         self.force = com_force(
             params,
             world.model().total_mass(),
             desired - world.com(),
-            desired_rate - world.com_velocity(),
+            desired_rate - com_velocity,
         );
         let force = self.force;
         match &params.shift {

@@ -170,13 +170,15 @@ impl HandOfGod {
         let desired = ComTarget::compute(reference, world, character).desired;
         // The first step takes the reference COM's own velocity as the target's rate (a
         // character that starts walking must not be braked, nor the assist cut off, at once).
-        let desired_rate = self.rate.update(desired, dt, world.com_velocity());
+        // One pass over the bodies for the COM velocity, used twice.
+        let com_velocity = world.com_velocity();
+        let desired_rate = self.rate.update(desired, dt, com_velocity);
         let com = world.com();
         let (force, beyond) = assist_force(
             params,
             world.model().total_mass(),
             desired - com,
-            desired_rate - world.com_velocity(),
+            desired_rate - com_velocity,
         );
         self.beyond_s = if beyond { self.beyond_s + dt } else { 0.0 };
         if !force.is_finite() || self.beyond_s > params.cutoff_window_s {

@@ -206,6 +206,23 @@ impl Support {
         }
     }
 
+    /// Makes `self` a copy of `other` (another `Support` of the same character and model, e.g.
+    /// one already updated this step) without allocating once both are sized.
+    pub fn copy_from(&mut self, other: &Support) {
+        self.feet = other.feet;
+        self.foot_force = other.foot_force;
+        self.foot_cop = other.foot_cop;
+        self.stance = other.stance;
+        self.stance_force_n = other.stance_force_n;
+        self.capacity = other.capacity;
+        self.points.clone_from(&other.points);
+        self.hull.clone_from(&other.hull);
+        for side in 0..2 {
+            self.foot_points[side].clone_from(&other.foot_points[side]);
+            self.foot_hulls[side].clone_from(&other.foot_hulls[side]);
+        }
+    }
+
     /// Recomputes stance and the support polygon from `world.contacts()` (the last step's).
     pub fn update(&mut self, world: &World) {
         self.points.clear();

@@ -601,7 +601,16 @@ impl TrackRun {
         let mut balance_nm = 0.0;
         let target = match (&mut self.balance, &self.options.balance) {
             (Some(balance), Some(params)) => {
-                balance.apply(&mut self.world, &self.ghost, &self.character, params, dt);
+                // Full mode updated the stance gains' support from the same contacts.
+                let support = full.then_some(&self.stance.support);
+                balance.apply_with_support(
+                    &mut self.world,
+                    &self.ghost,
+                    &self.character,
+                    params,
+                    dt,
+                    support,
+                );
                 balance_nm = balance.torque().iter().map(|t| t * t).sum::<f64>().sqrt();
                 balance.target
             }
