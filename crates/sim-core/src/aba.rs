@@ -5,9 +5,25 @@
 //! The joint-space diagonal `armature` is added to each `D = Sᵀ U`; it is how implicit joint
 //! damping and stable PD enter (see `integrate.rs`).
 
+use glam::{DMat3, DVec3};
+
 use crate::model::Model;
-use crate::spatial::{Force, Motion};
+use crate::spatial::{Force, Motion, SpatialInertia, transpose_mul};
 use crate::workspace::Workspace;
+
+/// The unit axes of a ball joint: angular x, y, z.
+const BALL: &[Option<u8>] = &[Some(0), Some(1), Some(2)];
+
+/// A 3×3 block as the top-left of the `D⁻¹` storage, `[k][l]` = row k, column l.
+fn block3(m: &DMat3) -> [[f64; 6]; 6] {
+    let mut d = [[0.0; 6]; 6];
+    for (l, col) in m.to_cols_array_2d().iter().enumerate() {
+        for (k, x) in col.iter().enumerate() {
+            d[k][l] = *x;
+        }
+    }
+    d
+}
 
 /// Forward (hybrid) dynamics. Reads from `ws` the current kinematics, `external_force`
 /// (world coordinates), `joint_force` (τ) and `armature`; writes `qacc` and, for joints
@@ -47,6 +63,7 @@ pub fn forward_dynamics(
         let c = ws.bias_acceleration[i];
         let mut IA = ws.articulated_inertia[i];
         let mut pA = ws.bias_force[i];
+        let unit = &model.unit_axes()[o..o + n];
         if kinematic.get(i).copied().unwrap_or(false) {
             // Prescribed motion: the body is rigidly driven, so its full inertia is passed on.
             let mut a_j = c;
@@ -54,13 +71,38 @@ pub fn forward_dynamics(
                 a_j += s.scale(*qdd);
             }
             pA += IA.mul_motion(a_j);
+        } else if unit == BALL {
+            // A ball joint, S = [1; 0]: with IA = [A B; Bᵀ C], U = IA S = [A; Bᵀ] and
+            // D = A + armature, so IA − U D⁻¹ Uᵀ = [A − A D⁻¹A, B − A D⁻¹B; ·, C − Bᵀ D⁻¹B] and
+            // U D⁻¹ u = [A y; Bᵀ y] with y = D⁻¹ u: five 3×3 products instead of the loops.
+            let (A, B, C) = (IA.ang_ang, IA.ang_lin, IA.lin_lin);
+            let arm = &ws.armature[o..o + 3];
+            let D_inv = (A + DMat3::from_diagonal(DVec3::new(arm[0], arm[1], arm[2]))).inverse();
+            let tau = &ws.joint_force[o..o + 3];
+            let u = DVec3::new(tau[0], tau[1], tau[2]) - pA.angular;
+            for k in 0..3 {
+                ws.u_cols[o + k] = IA.column(k);
+                ws.u[o + k] = u[k];
+            }
+            ws.d_inv[i] = block3(&D_inv);
+            if p == 0 {
+                continue;
+            }
+            let (DA, DB) = (D_inv * A, D_inv * B);
+            let y = D_inv * u;
+            IA = SpatialInertia {
+                ang_ang: A - A * DA,
+                ang_lin: B - A * DB,
+                lin_lin: C - B.transpose() * DB,
+            };
+            pA += IA.mul_motion(c);
+            pA += Force::new(A * y, transpose_mul(&B, y));
         } else {
             let U = &mut ws.u_cols[o..o + n];
             let u = &mut ws.u[o..o + n];
             let (tau, armature) = (&ws.joint_force[o..o + n], &ws.armature[o..o + n]);
             // Unit axes (ball and free joints) pick columns and components instead of
             // multiplying by zeros and ones; the results are identical.
-            let unit = &model.unit_axes()[o..o + n];
             for k in 0..n {
                 U[k] = match unit[k] {
                     Some(j) => IA.column(j as usize),
@@ -111,7 +153,7 @@ pub fn forward_dynamics(
         }
     }
     // Pass 3: accelerations, root to leaves. The world accelerates at −g (gravity trick).
-    ws.body_acceleration[0] = Motion::new(glam::DVec3::ZERO, -model.gravity);
+    ws.body_acceleration[0] = Motion::new(DVec3::ZERO, -model.gravity);
     for i in 1..nb {
         let body = &bodies[i];
         let (o, p) = (body.v_offset, body.parent.index());
