@@ -4,7 +4,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::model::Model;
-use crate::spatial::{SpatialInertia, SpatialTransform, skew};
+use crate::spatial::{SpatialInertia, SpatialTransform, rotate_symmetric, skew};
 use crate::workspace::Workspace;
 
 /// A rigid-body inertia by its parameters: mass `m` (kg), first moment `h = m c` (kg·m) and
@@ -43,7 +43,7 @@ impl Rigid {
         Rigid {
             m: self.m,
             h: eh + p * self.m,
-            i_bar: e * self.i_bar * e.transpose()
+            i_bar: rotate_symmetric(&e, &self.i_bar)
                 - skew_skew(eh, p)
                 - skew_skew(p, eh)
                 - skew_skew(p, p) * self.m,

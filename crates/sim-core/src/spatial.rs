@@ -294,6 +294,28 @@ pub fn transpose_mul(m: &DMat3, v: DVec3) -> DVec3 {
     DVec3::new(m.x_axis.dot(v), m.y_axis.dot(v), m.z_axis.dot(v))
 }
 
+/// `E M Eᵀ` for a symmetric `M`: the upper triangle from `E M`, mirrored.
+#[inline]
+pub(crate) fn rotate_symmetric(e: &DMat3, m: &DMat3) -> DMat3 {
+    let em = *e * *m;
+    // Row r of E M dotted with row s of E.
+    let (r0, r1, r2) = (em.row(0), em.row(1), em.row(2));
+    let (e0, e1, e2) = (e.row(0), e.row(1), e.row(2));
+    let (xx, xy, xz) = (r0.dot(e0), r0.dot(e1), r0.dot(e2));
+    let (yy, yz, zz) = (r1.dot(e1), r1.dot(e2), r2.dot(e2));
+    DMat3::from_cols(
+        DVec3::new(xx, xy, xz),
+        DVec3::new(xy, yy, yz),
+        DVec3::new(xz, yz, zz),
+    )
+}
+
+/// `[p]× M`: the columns `p × M_j`.
+#[inline]
+fn cross_columns(p: DVec3, m: &DMat3) -> DMat3 {
+    DMat3::from_cols(p.cross(m.x_axis), p.cross(m.y_axis), p.cross(m.z_axis))
+}
+
 /// Outer product `a bᵀ`.
 #[inline]
 pub fn outer(a: DVec3, b: DVec3) -> DMat3 {
@@ -462,16 +484,19 @@ impl SpatialTransform {
     #[inline]
     pub fn apply_inertia(&self, i: &SpatialInertia) -> SpatialInertia {
         let e = self.rot;
-        let et = e.transpose();
-        let a = e * i.ang_ang * et;
-        let b = e * i.ang_lin * et;
-        let c = e * i.lin_lin * et;
-        // Shift to a's origin: with rx = [pos]×, A' = A − B rx + rx Bᵀ − rx C rx (and rx Bᵀ = −(B rx)ᵀ), B' = B + rx C.
-        let rx = skew(self.pos);
-        let rxc = rx * c;
-        let b_rx = b * rx;
+        let a = rotate_symmetric(&e, &i.ang_ang);
+        let b = e * i.ang_lin * e.transpose();
+        let c = rotate_symmetric(&e, &i.lin_lin);
+        // Shift to a's origin: with rx = [pos]×, A' = A − B rx + rx Bᵀ − rx C rx (and
+        // rx Bᵀ = −(B rx)ᵀ), B' = B + rx C. Products with rx are cross products: rx M has the
+        // columns pos × M_j, and M rx = −(rx Mᵀ)ᵀ.
+        let p = self.pos;
+        let rxc = cross_columns(p, &c);
+        let b_rx = -cross_columns(p, &b.transpose()).transpose();
+        // rx C rx is symmetric; rx (rx C)ᵀ = rx C rxᵀ = −rx C rx.
+        let rxc_rx = -cross_columns(p, &rxc.transpose());
         SpatialInertia {
-            ang_ang: a - b_rx - b_rx.transpose() - rxc * rx,
+            ang_ang: a - b_rx - b_rx.transpose() - rxc_rx,
             ang_lin: b + rxc,
             lin_lin: c,
         }

@@ -3,7 +3,7 @@
 use sim_core::scenes;
 
 /// Pinned FNV-1a state hash after 500 steps of the dropped ragdoll.
-const GOLDEN_HASH: u64 = 0xae1a_08f1_3ddd_824f;
+const GOLDEN_HASH: u64 = 0x201d_8868_57a1_bee6;
 
 fn run() -> u64 {
     let scene = scenes::ragdoll(0.3).unwrap();
