@@ -14,10 +14,10 @@
 //!
 //! with `M`, `C`, `I_C` the whole body's mass, COM and inertia about its COM, `p` the joint
 //! position and `a` the unit world axis of the degree of freedom; `I_subtree` is the same sum
-//! over the subtree's bodies. Each step sums the bodies once into subtree composites (mass,
-//! first moment, inertia about the world origin; parallel-axis sums are linear), so a
-//! complement is the whole body minus one composite. Both legs in double stance share the load
-//! and so the stiffness; as a foot unloads, its share (low-pass filtered over [`SHARE_TIME_CONSTANT_S`]) goes to zero
+//! over the subtree's bodies. Both sums are sim-core's composite inertias (one pass a step,
+//! shared with the tracker's inertia diagonal): the complement is the root's composite minus
+//! the joint body's, in world coordinates. Both legs in double stance share the load and so
+//! the stiffness; as a foot unloads, its share (low-pass filtered over [`SHARE_TIME_CONSTANT_S`]) goes to zero
 //! and its joints fall back to the swing gains. Since `k / I` stays `k'`, the servo keeps the
 //! natural frequency of every other joint: one pair of numbers still tunes the whole body.
 //!
@@ -26,8 +26,8 @@
 //! the servos of joints with a stance inertia into sim-core's implicit servo (stable PD), which
 //! is stable at any gain.
 
-use glam::{DMat3, DVec3};
-use sim_core::World;
+use glam::DVec3;
+use sim_core::{Motion, World};
 
 use crate::Character;
 use crate::support::Support;
@@ -47,15 +47,12 @@ pub struct StanceGains {
     extra: Vec<f64>,
     /// Per leg: plan indices of the leg bodies, foot first, up to and excluding the root.
     legs: [Vec<usize>; 2],
-    /// Per plan body, scratch: the body with its subtree (itself and its descendants).
-    composite: Vec<Rigid>,
 }
 
 impl StanceGains {
     /// Stance gains for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> StanceGains {
         let support = Support::new(world, character);
-        let n = character.body_count();
         let legs = [0, 1].map(|side| {
             let mut chain = Vec::new();
             let mut b = support.feet[side].and_then(|f| character.plan_index(f));
@@ -70,7 +67,6 @@ impl StanceGains {
             share: [0.0; 2],
             extra: vec![0.0; world.model().nv()],
             legs,
-            composite: vec![Rigid::default(); n],
         }
     }
 
@@ -81,7 +77,7 @@ impl StanceGains {
 
     /// Recomputes the load shares from the last step's contacts and the stance inertias of the
     /// leg joints at the current pose; `dt` is the step, s.
-    pub fn update(&mut self, world: &World, character: &Character, dt: f64) {
+    pub fn update(&mut self, world: &mut World, character: &Character, dt: f64) {
         self.support.update(world);
         let s = &self.support;
         let load: f64 = (0..2)
@@ -109,33 +105,18 @@ impl StanceGains {
             return;
         }
 
-        // Every subtree's mass, first moment and inertia about the world origin, children
-        // added to their parents (a plan lists parents first). The complement of a joint's
-        // subtree is then the whole body minus the subtree: the three sums are linear.
-        let model = world.model();
-        for b in 0..character.body_count() {
-            let id = character.body_id(b);
-            let body = model.body(id);
-            let x = world.world_from_body(id);
-            let r = DMat3::from_quat(x.rotation);
-            let c = x.transform_point(body.com);
-            self.composite[b] = Rigid {
-                m: body.mass,
-                h: body.mass * c,
-                i_o: r * body.inertia * r.transpose() + body.mass * parallel_axis(c),
-            };
-        }
-        for b in (1..character.body_count()).rev() {
-            if let Some(p) = character.plan.bodies[b].parent {
-                let child = self.composite[b];
-                self.composite[p].add(&child, 1.0);
-            }
-        }
-        let whole = self.composite[0];
-        if whole.m <= 0.0 {
+        // sim-core's composite inertias (each body with its subtree, in its own coordinates;
+        // one pass a step, shared with the tracker's inertia diagonal). About a leg joint's
+        // axis line, the whole body is the root's composite and the subtree the joint body's;
+        // the complement is their difference.
+        world.composite_inertias();
+        let (model, ws) = (world.model(), world.workspace());
+        let root = character.body_id(0).index();
+        let (whole, world_from_root) = (&ws.composite_inertia[root], ws.world_from_body[root]);
+        if whole.lin_lin.x_axis.x <= 0.0 {
             return;
         }
-
+        let root_from_world = world_from_root.inverse();
         for side in 0..2 {
             let share = self.share[side];
             if share == 0.0 {
@@ -144,57 +125,26 @@ impl StanceGains {
             for &j in &self.legs[side] {
                 let id = character.body_id(j);
                 let body = model.body(id);
-                let x = world.world_from_body(id);
-                let mut rest = whole;
-                rest.add(&self.composite[j], -1.0);
-                // The complement's inertia about the joint position `p`.
-                let i_p = rest.about(x.translation);
+                let below = &ws.composite_inertia[id.index()];
+                // The joint body's frame in root coordinates: its origin is the joint position.
+                let root_from_body = root_from_world * ws.world_from_body[id.index()];
+                let p = root_from_body.translation;
                 for k in body.v_offset..body.v_offset + body.nv() {
                     let axis = model.axes()[k];
                     if axis.linear != DVec3::ZERO || axis.angular == DVec3::ZERO {
                         continue;
                     }
-                    let a = (x.rotation * axis.angular).normalize();
-                    self.extra[k] = share * a.dot(i_p * a).max(0.0);
+                    // Turning about the line through `p` along `a` (root coordinates) is the
+                    // spatial motion (a, p × a): the root origin moves at ω × (0 − p).
+                    let a = (root_from_body.rotation * axis.angular).normalize();
+                    let s = Motion::new(a, p.cross(a));
+                    let total = s.dot(whole.mul_motion(s));
+                    let own = axis.dot(below.mul_motion(axis));
+                    self.extra[k] = share * (total - own).max(0.0);
                 }
             }
         }
     }
-}
-
-/// A rigid inertia in world coordinates by mass `m` (kg), first moment `h = m c` (kg·m) and
-/// inertia about the world origin `i_o` (kg·m²); sums of these are the inertias of unions.
-#[derive(Clone, Copy, Debug, Default)]
-struct Rigid {
-    m: f64,
-    h: DVec3,
-    i_o: DMat3,
-}
-
-impl Rigid {
-    /// `self += sign · o`.
-    fn add(&mut self, o: &Rigid, sign: f64) {
-        self.m += sign * o.m;
-        self.h += sign * o.h;
-        self.i_o += sign * o.i_o;
-    }
-
-    /// Inertia about the point `p`, kg·m²: `I_p = I_o + m (|p|² 1 − p pᵀ) − 2 (h·p) 1 + h pᵀ
-    /// + p hᵀ` (the parallel-axis theorem written without the centre of mass: expand
-    /// `Σ m (|r − p|² 1 − (r − p)(r − p)ᵀ)`).
-    fn about(&self, p: DVec3) -> DMat3 {
-        self.i_o + self.m * parallel_axis(p) + outer(self.h, p) + outer(p, self.h)
-            - DMat3::from_diagonal(DVec3::splat(2.0 * self.h.dot(p)))
-    }
-}
-
-/// `|d|² 1 − d dᵀ`: the inertia of a unit point mass at `d`, m².
-fn parallel_axis(d: DVec3) -> DMat3 {
-    DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d)
-}
-
-fn outer(a: DVec3, b: DVec3) -> DMat3 {
-    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
 }
 
 #[cfg(test)]
@@ -214,7 +164,7 @@ mod tests {
         }
         let mut gains = StanceGains::new(&run.world, &run.character);
         for _ in 0..100 {
-            gains.update(&run.world, &run.character, run.options.dt);
+            gains.update(&mut run.world, &run.character, run.options.dt);
         }
         let shares = gains.share;
         assert!(
@@ -248,7 +198,7 @@ mod tests {
             .expect("same size");
         run.world.step(run.options.dt);
         for _ in 0..200 {
-            gains.update(&run.world, &run.character, run.options.dt);
+            gains.update(&mut run.world, &run.character, run.options.dt);
         }
         assert!(gains.share.iter().all(|&s| s < 1e-3), "{:?}", gains.share);
         assert!(gains.extra_inertia().iter().all(|&x| x == 0.0));

@@ -562,7 +562,7 @@ impl TrackRun {
         }
         let full = self.options.mode == Mode::Full;
         if full {
-            self.stance.update(&self.world, &self.character, dt);
+            self.stance.update(&mut self.world, &self.character, dt);
             self.measure_feet();
         }
         // The balance term's COM shift of the last step moves the stance legs' targets.

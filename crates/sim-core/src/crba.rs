@@ -73,7 +73,12 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
 /// Composite inertias `I^c_i` (each body with its whole subtree, in body coordinates) into
 /// `ws.composite_inertia`: the backward pass of CRBA (Featherstone 2008, §6.2), on rigid-body
 /// parameters (see [`Rigid`]; every body inertia of a model is rigid, and so is each sum).
-fn composite_inertias(model: &Model, ws: &mut Workspace) {
+/// Done once per pose: a second call before the next pose update returns at once.
+pub fn composite_inertias(model: &Model, ws: &mut Workspace) {
+    if ws.composites_valid {
+        return;
+    }
+    ws.composites_valid = true;
     let bodies = model.bodies();
     ws.composite_inertia[1..].copy_from_slice(&model.inertias()[1..]);
     for i in (1..bodies.len()).rev() {

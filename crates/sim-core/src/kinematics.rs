@@ -35,6 +35,7 @@ pub fn joint_transform(kind: &JointKind, q: &[f64]) -> Transform {
 /// Body poses from `q`: fills `parent_from_body`, `world_from_body` and `world_from_body_x`.
 pub fn update_poses(model: &Model, q: &[f64], ws: &mut Workspace) {
     ws.com = std::sync::OnceLock::new();
+    ws.composites_valid = false;
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
         let qi = &q[body.q_offset..body.q_offset + body.nq()];
         let parent_from_body = body.parent_from_joint * joint_transform(&body.joint, qi);

@@ -68,8 +68,11 @@ pub struct Workspace {
     // --- rnea.rs / crba.rs (analysis passes, not used by the step) ---
     /// `nb`: body forces of RNEA, or composite inertias' products in CRBA.
     pub body_force: Vec<Force>,
-    /// `nb`: composite-rigid-body inertias.
+    /// `nb`: composite-rigid-body inertias (each body with its subtree, body coordinates).
     pub composite_inertia: Vec<SpatialInertia>,
+    /// Whether `composite_inertia` matches the poses (cleared by every pose update; the
+    /// stance gains and the tracker's inertia diagonal share one pass a step).
+    pub(crate) composites_valid: bool,
 }
 
 impl Workspace {
@@ -86,6 +89,7 @@ impl Workspace {
             body_velocity: vec![Motion::ZERO; nb],
             bias_acceleration: vec![Motion::ZERO; nb],
             kinematics_valid: false,
+            composites_valid: false,
             contacts: Vec::with_capacity(nc),
             next_anchors: ContactAnchors::with_capacity(nc),
             contacts_dropped: 0,

@@ -11,7 +11,7 @@ use crate::kinematics;
 use crate::model::{BodyId, Model};
 use crate::momentum;
 use crate::pd::{self, DofStability, EXPLICIT_PD_OMEGA_DT_LIMIT, PdTargets};
-use crate::spatial::{Force, Motion, Transform};
+use crate::spatial::{Force, Motion, SpatialInertia, Transform};
 use crate::state::State;
 use crate::workspace::Workspace;
 
@@ -371,6 +371,14 @@ impl World {
     /// `out`): each degree of freedom's subtree inertia about its axis. Allocation-free, O(n).
     pub fn joint_inertia_diagonal(&mut self, out: &mut [f64]) {
         crba::mass_matrix_diagonal(&self.model, &mut self.ws, out);
+    }
+
+    /// Composite inertia of each body with its subtree at the current pose, body coordinates
+    /// (`nb` entries, the world's unused), kg·m² / kg·m / kg. Computed once per pose and shared
+    /// with [`World::joint_inertia_diagonal`]; allocation-free.
+    pub fn composite_inertias(&mut self) -> &[SpatialInertia] {
+        crba::composite_inertias(&self.model, &mut self.ws);
+        &self.ws.composite_inertia
     }
 
     /// Joint-space inertia matrix at the current pose, row-major `nv × nv` (allocates).
