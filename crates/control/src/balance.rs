@@ -190,8 +190,8 @@ impl Balance {
     }
 
     /// [`Balance::apply`], taking this step's support polygon from `support` (updated from the
-    /// same contacts, as [`crate::stance_gains::StanceGains::support`] is earlier in a step) instead of
-    /// recomputing it, when its stance threshold is the one `params` asks for.
+    /// same contacts, as [`crate::stance_gains::StanceGains::support`] is earlier in a step)
+    /// instead of recomputing it, when its stance threshold is the one `params` asks for.
     pub fn apply_with_support(
         &mut self,
         world: &mut World,

@@ -16,9 +16,9 @@
 //! position and `a` the unit world axis of the degree of freedom; `I_subtree` is the same sum
 //! over the subtree's bodies. Both sums are sim-core's composite inertias (one pass a step,
 //! shared with the tracker's inertia diagonal): the complement is the root's composite minus
-//! the joint body's, in world coordinates. Both legs in double stance share the load and so
-//! the stiffness; as a foot unloads, its share (low-pass filtered over [`SHARE_TIME_CONSTANT_S`]) goes to zero
-//! and its joints fall back to the swing gains. Since `k / I` stays `k'`, the servo keeps the
+//! the joint body's, about the joint's axis line. Both legs in double stance share the load
+//! and so the stiffness; as a foot unloads, its share (low-pass filtered over
+//! [`SHARE_TIME_CONSTANT_S`]) goes to zero and its joints fall back to the swing gains. Since `k / I` stays `k'`, the servo keeps the
 //! natural frequency of every other joint: one pair of numbers still tunes the whole body.
 //!
 //! A stance gain is far above what the foot alone can take with explicit stiffness at a 1 ms
