@@ -186,8 +186,28 @@ impl Balance {
         params: &BalanceParams,
         dt: f64,
     ) {
-        self.support.stance_force_n = params.stance_force_n;
-        self.support.update(world);
+        self.apply_with_support(world, reference, character, params, dt, None);
+    }
+
+    /// [`Balance::apply`], taking this step's support polygon from `support` (updated from the
+    /// same contacts, as [`crate::stance_gains::StanceGains::support`] is earlier in a step)
+    /// instead of recomputing it, when its stance threshold is the one `params` asks for.
+    pub fn apply_with_support(
+        &mut self,
+        world: &mut World,
+        reference: &World,
+        character: &Character,
+        params: &BalanceParams,
+        dt: f64,
+        support: Option<&Support>,
+    ) {
+        match support {
+            Some(s) if s.stance_force_n == params.stance_force_n => self.support.copy_from(s),
+            _ => {
+                self.support.stance_force_n = params.stance_force_n;
+                self.support.update(world);
+            }
+        }
         self.target = ComTarget::compute(reference, world, character);
         if let (Some(r), Some(s)) = (self.target.reference, self.target.simulated) {
             let d = r - s;
@@ -196,12 +216,14 @@ impl Balance {
         }
         let desired = self.target.desired;
         let bodies = self.support.bodies;
-        let desired_rate = self.rate.update(desired, dt, bodies.com_velocity(world));
+        // One pass over the bodies for the COM velocity, used twice.
+        let com_velocity = bodies.com_velocity(world);
+        let desired_rate = self.rate.update(desired, dt, com_velocity);
         self.force = com_force(
             params,
             bodies.mass(world),
             desired - bodies.com(world),
-            desired_rate - bodies.com_velocity(world),
+            desired_rate - com_velocity,
         );
         let force = self.force;
         match &params.shift {

@@ -171,13 +171,15 @@ impl HandOfGod {
         // The first step takes the reference COM's own velocity as the target's rate (a
         // character that starts walking must not be braked, nor the assist cut off, at once).
         let bodies = character.bodies();
-        let desired_rate = self.rate.update(desired, dt, bodies.com_velocity(world));
+        // One pass over the bodies for the COM velocity, used twice.
+        let com_velocity = bodies.com_velocity(world);
+        let desired_rate = self.rate.update(desired, dt, com_velocity);
         let com = bodies.com(world);
         let (force, beyond) = assist_force(
             params,
             bodies.mass(world),
             desired - com,
-            desired_rate - bodies.com_velocity(world),
+            desired_rate - com_velocity,
         );
         self.beyond_s = if beyond { self.beyond_s + dt } else { 0.0 };
         if !force.is_finite() || self.beyond_s > params.cutoff_window_s {

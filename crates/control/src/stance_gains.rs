@@ -14,9 +14,11 @@
 //!
 //! with `M`, `C`, `I_C` the whole body's mass, COM and inertia about its COM, `p` the joint
 //! position and `a` the unit world axis of the degree of freedom; `I_subtree` is the same sum
-//! over the subtree's bodies. Both legs in double stance share the load and so the stiffness;
-//! as a foot unloads, its share (low-pass filtered over [`SHARE_TIME_CONSTANT_S`]) goes to zero
-//! and its joints fall back to the swing gains. Since `k / I` stays `k'`, the servo keeps the
+//! over the subtree's bodies. Both sums are sim-core's composite inertias (one pass a step,
+//! shared with the tracker's inertia diagonal): the complement is the root's composite minus
+//! the joint body's, about the joint's axis line. Both legs in double stance share the load
+//! and so the stiffness; as a foot unloads, its share (low-pass filtered over
+//! [`SHARE_TIME_CONSTANT_S`]) goes to zero and its joints fall back to the swing gains. Since `k / I` stays `k'`, the servo keeps the
 //! natural frequency of every other joint: one pair of numbers still tunes the whole body.
 //!
 //! A stance gain is far above what the foot alone can take with explicit stiffness at a 1 ms
@@ -24,8 +26,8 @@
 //! the servos of joints with a stance inertia into sim-core's implicit servo (stable PD), which
 //! is stable at any gain.
 
-use glam::{DMat3, DVec3};
-use sim_core::World;
+use glam::DVec3;
+use sim_core::{Motion, World};
 
 use crate::Character;
 use crate::support::Support;
@@ -45,18 +47,12 @@ pub struct StanceGains {
     extra: Vec<f64>,
     /// Per leg: plan indices of the leg bodies, foot first, up to and excluding the root.
     legs: [Vec<usize>; 2],
-    /// Per plan body: its subtree (itself and its descendants), plan indices.
-    subtree: Vec<Vec<usize>>,
-    /// Per plan body, scratch: world COM and world inertia about it.
-    com: Vec<DVec3>,
-    inertia: Vec<DMat3>,
 }
 
 impl StanceGains {
     /// Stance gains for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> StanceGains {
         let support = Support::new(world, character);
-        let n = character.body_count();
         let legs = [0, 1].map(|side| {
             let mut chain = Vec::new();
             let mut b = support.feet[side].and_then(|f| character.plan_index(f));
@@ -66,23 +62,11 @@ impl StanceGains {
             }
             chain
         });
-        let mut subtree: Vec<Vec<usize>> = (0..n).map(|b| vec![b]).collect();
-        // Parents come before children in a plan: walk each body up to the root.
-        for b in 0..n {
-            let mut p = character.plan.bodies[b].parent;
-            while let Some(i) = p {
-                subtree[i].push(b);
-                p = character.plan.bodies[i].parent;
-            }
-        }
         StanceGains {
             support,
             share: [0.0; 2],
             extra: vec![0.0; world.model().nv()],
             legs,
-            subtree,
-            com: vec![DVec3::ZERO; n],
-            inertia: vec![DMat3::ZERO; n],
         }
     }
 
@@ -93,7 +77,7 @@ impl StanceGains {
 
     /// Recomputes the load shares from the last step's contacts and the stance inertias of the
     /// leg joints at the current pose; `dt` is the step, s.
-    pub fn update(&mut self, world: &World, character: &Character, dt: f64) {
+    pub fn update(&mut self, world: &mut World, character: &Character, dt: f64) {
         self.support.update(world);
         let s = &self.support;
         let load: f64 = (0..2)
@@ -121,31 +105,18 @@ impl StanceGains {
             return;
         }
 
-        // World COM and inertia of every body, and the whole body's.
-        let model = world.model();
-        let (mut mass, mut moment) = (0.0, DVec3::ZERO);
-        for b in 0..character.body_count() {
-            let id = character.body_id(b);
-            let body = model.body(id);
-            let x = world.world_from_body(id);
-            let r = DMat3::from_quat(x.rotation);
-            self.com[b] = x.transform_point(body.com);
-            self.inertia[b] = r * body.inertia * r.transpose();
-            mass += body.mass;
-            moment += body.mass * self.com[b];
-        }
-        if mass <= 0.0 {
+        // sim-core's composite inertias (each body with its subtree, in its own coordinates;
+        // one pass a step, shared with the tracker's inertia diagonal). About a leg joint's
+        // axis line, the whole body is the root's composite and the subtree the joint body's;
+        // the complement is their difference.
+        world.composite_inertias();
+        let (model, ws) = (world.model(), world.workspace());
+        let root = character.body_id(0).index();
+        let (whole, world_from_root) = (&ws.composite_inertia[root], ws.world_from_body[root]);
+        if whole.lin_lin.x_axis.x <= 0.0 {
             return;
         }
-        let c = moment / mass;
-        let mut i_c = DMat3::ZERO;
-        for b in 0..character.body_count() {
-            let d = self.com[b] - c;
-            let m = model.body(character.body_id(b)).mass;
-            i_c += self.inertia[b]
-                + m * (DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d));
-        }
-
+        let root_from_world = world_from_root.inverse();
         for side in 0..2 {
             let share = self.share[side];
             if share == 0.0 {
@@ -154,38 +125,26 @@ impl StanceGains {
             for &j in &self.legs[side] {
                 let id = character.body_id(j);
                 let body = model.body(id);
-                let x = world.world_from_body(id);
-                let p = x.translation;
+                let below = &ws.composite_inertia[id.index()];
+                // The joint body's frame in root coordinates: its origin is the joint position.
+                let root_from_body = root_from_world * ws.world_from_body[id.index()];
+                let p = root_from_body.translation;
                 for k in body.v_offset..body.v_offset + body.nv() {
                     let axis = model.axes()[k];
                     if axis.linear != DVec3::ZERO || axis.angular == DVec3::ZERO {
                         continue;
                     }
-                    let a = (x.rotation * axis.angular).normalize();
-                    let line = |m: f64, com: DVec3, inertia: &DMat3| {
-                        let r = com - p;
-                        a.dot(*inertia * a) + m * r.cross(a).length_squared()
-                    };
-                    let total = line(mass, c, &i_c);
-                    let below: f64 = self.subtree[j]
-                        .iter()
-                        .map(|&b| {
-                            line(
-                                model.body(character.body_id(b)).mass,
-                                self.com[b],
-                                &self.inertia[b],
-                            )
-                        })
-                        .sum();
-                    self.extra[k] = share * (total - below).max(0.0);
+                    // Turning about the line through `p` along `a` (root coordinates) is the
+                    // spatial motion (a, p × a): the root origin moves at ω × (0 − p).
+                    let a = (root_from_body.rotation * axis.angular).normalize();
+                    let s = Motion::new(a, p.cross(a));
+                    let total = s.dot(whole.mul_motion(s));
+                    let own = axis.dot(below.mul_motion(axis));
+                    self.extra[k] = share * (total - own).max(0.0);
                 }
             }
         }
     }
-}
-
-fn outer(a: DVec3, b: DVec3) -> DMat3 {
-    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
 }
 
 #[cfg(test)]
@@ -205,7 +164,7 @@ mod tests {
         }
         let mut gains = StanceGains::new(&run.world, &run.character);
         for _ in 0..100 {
-            gains.update(&run.world, &run.character, run.options.dt);
+            gains.update(&mut run.world, &run.character, run.options.dt);
         }
         let shares = gains.share;
         assert!(
@@ -239,7 +198,7 @@ mod tests {
             .expect("same size");
         run.world.step(run.options.dt);
         for _ in 0..200 {
-            gains.update(&run.world, &run.character, run.options.dt);
+            gains.update(&mut run.world, &run.character, run.options.dt);
         }
         assert!(gains.share.iter().all(|&s| s < 1e-3), "{:?}", gains.share);
         assert!(gains.extra_inertia().iter().all(|&x| x == 0.0));

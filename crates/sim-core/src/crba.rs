@@ -4,7 +4,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::model::Model;
-use crate::spatial::{SpatialInertia, SpatialTransform, skew};
+use crate::spatial::{SpatialInertia, SpatialTransform, rotate_symmetric, skew};
 use crate::workspace::Workspace;
 
 /// A rigid-body inertia by its parameters: mass `m` (kg), first moment `h = m c` (kg·m) and
@@ -43,7 +43,7 @@ impl Rigid {
         Rigid {
             m: self.m,
             h: eh + p * self.m,
-            i_bar: e * self.i_bar * e.transpose()
+            i_bar: rotate_symmetric(&e, &self.i_bar)
                 - skew_skew(eh, p)
                 - skew_skew(p, eh)
                 - skew_skew(p, p) * self.m,
@@ -73,7 +73,12 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
 /// Composite inertias `I^c_i` (each body with its whole subtree, in body coordinates) into
 /// `ws.composite_inertia`: the backward pass of CRBA (Featherstone 2008, §6.2), on rigid-body
 /// parameters (see [`Rigid`]; every body inertia of a model is rigid, and so is each sum).
-fn composite_inertias(model: &Model, ws: &mut Workspace) {
+/// Done once per pose: a second call before the next pose update returns at once.
+pub fn composite_inertias(model: &Model, ws: &mut Workspace) {
+    if ws.composites_valid {
+        return;
+    }
+    ws.composites_valid = true;
     let bodies = model.bodies();
     ws.composite_inertia[1..].copy_from_slice(&model.inertias()[1..]);
     for i in (1..bodies.len()).rev() {
