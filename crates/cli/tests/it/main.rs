@@ -1,5 +1,7 @@
 //! The `puppetry` binary, run on small files in a temporary folder.
 
+mod bad_input;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
