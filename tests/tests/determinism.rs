@@ -1,0 +1,109 @@
+//! Determinism (issue 10): the same inputs replay to the bit-identical state hash, run after run
+//! and on 1 or 2 threads.
+//!
+//! The run is the full controller stack with every assist on (full mode, virtual balance, hand
+//! of God and foot glue) so that every term that reads or writes state is in the hash.
+
+use control::crowd::{Crowd, full_stack_options};
+use control::glue::GlueParams;
+use control::hand_of_god::HandOfGodParams;
+use control::track::{TrackOptions, TrackRun};
+
+/// Simulated seconds per run.
+const SECONDS: f64 = 3.0;
+/// Runs compared.
+const REPEATS: usize = 5;
+
+fn options() -> TrackOptions {
+    TrackOptions {
+        hand_of_god: Some(HandOfGodParams::default()),
+        glue: Some(GlueParams::default()),
+        ..full_stack_options(1e-3)
+    }
+}
+
+fn idle() -> mocap::Animation {
+    control::crowd::default_animation()
+}
+
+/// A corpus walk (moves the feet, so glue lets go and lands again), when the corpus is there.
+fn corpus_walk(test: &str) -> Option<mocap::Animation> {
+    let dir = puppetry_tests::corpus_or_skip(test)?;
+    let path = dir.join("bvh-games105/walk_forward.bvh");
+    let loaded = mocap::load_any(&path, None).unwrap_or_else(|e| panic!("{e}"));
+    Some(loaded.animation)
+}
+
+/// State hash after `SECONDS` of tracking `anim`, and the metrics' finiteness.
+fn hash_after(anim: &mocap::Animation, options: &TrackOptions) -> u64 {
+    let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options.clone())
+        .unwrap_or_else(|e| panic!("{e}"));
+    run.run_for(Some(SECONDS), |_| {});
+    assert!(!run.metrics().non_finite, "the run went non-finite");
+    run.world.state_hash()
+}
+
+fn assert_repeats(label: &str, anim: &mocap::Animation) {
+    let options = options();
+    let hashes: Vec<u64> = (0..REPEATS).map(|_| hash_after(anim, &options)).collect();
+    eprintln!("{label}: {:016x} ({REPEATS} runs)", hashes[0]);
+    assert!(
+        hashes.iter().all(|&h| h == hashes[0]),
+        "{label}: state hashes differ across {REPEATS} identical runs: {hashes:016x?}"
+    );
+}
+
+#[test]
+fn idle_full_stack_replays_to_the_same_state_hash_five_times() {
+    assert_repeats("idle", &idle());
+}
+
+#[test]
+fn corpus_walk_full_stack_replays_to_the_same_state_hash_five_times() {
+    let Some(walk) =
+        corpus_walk("corpus_walk_full_stack_replays_to_the_same_state_hash_five_times")
+    else {
+        return;
+    };
+    assert_repeats("walk_forward", &walk);
+}
+
+/// Per-character hashes of a crowd of distinct characters stepped on `threads` threads.
+fn crowd_hashes(anims: &[mocap::Animation], threads: usize) -> Vec<u64> {
+    let options = options();
+    let first = &anims[0];
+    let mut crowd = Crowd::new(&first.skeleton, &first.clip, options.clone(), 1, threads)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(crowd.threads(), threads);
+    // Distinct characters: other clips, and the idle clip at other gains, so that a mix-up of
+    // characters between threads would show in the hashes.
+    for (i, anim) in anims.iter().enumerate().skip(1) {
+        let mut o = options.clone();
+        o.tracking.stiffness *= 1.0 + 0.1 * i as f64;
+        let run = TrackRun::new(&anim.skeleton, &anim.clip, o).unwrap_or_else(|e| panic!("{e}"));
+        crowd.runs.push(run);
+    }
+    crowd.advance((SECONDS / 1e-3).round() as u64);
+    crowd.runs.iter().map(|r| r.world.state_hash()).collect()
+}
+
+#[test]
+fn crowd_gives_the_same_per_character_hashes_on_one_and_two_threads() {
+    let mut anims = vec![idle(), idle(), idle()];
+    if let Some(walk) =
+        corpus_walk("crowd_gives_the_same_per_character_hashes_on_one_and_two_threads")
+    {
+        anims.push(walk);
+    }
+    let one = crowd_hashes(&anims, 1);
+    let two = crowd_hashes(&anims, 2);
+    eprintln!("1 thread: {one:016x?}\n2 threads: {two:016x?}");
+    assert_eq!(
+        one, two,
+        "per-character hashes differ between 1 and 2 threads"
+    );
+    // The characters differ, so equal hashes are not all the same number.
+    assert!(one[0] != one[1], "the characters were meant to differ");
+    // And a character in the crowd ends where the same run on its own ends.
+    assert_eq!(one[0], hash_after(&anims[0], &options()));
+}
