@@ -131,6 +131,43 @@ pub fn load_with(
     })
 }
 
+/// gltf-json 1.4's validation indexes `accessors` with a primitive's POSITION attribute before
+/// checking the index (a panic on `"POSITION": 1` with no accessors; found by fuzzing), so that
+/// index is checked here first.
+fn check_position_accessors(root: &::gltf::json::Root) -> Result<(), ParseError> {
+    use ::gltf::json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = Checked::Valid(::gltf::json::mesh::Semantic::Positions);
+            if let Some(index) = primitive.attributes.get(&position)
+                && index.value() >= root.accessors.len()
+            {
+                return Err(invalid(format!(
+                    "meshes[{m}].primitives[{p}].attributes.POSITION: expected an accessor index \
+                     below {}, found {}",
+                    root.accessors.len(),
+                    index.value()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The gltf crate's own validation (what `Gltf::from_slice` runs).
+fn validate(root: &::gltf::json::Root) -> Result<(), ParseError> {
+    use ::gltf::json::validation::Validate;
+    let mut errors = Vec::new();
+    root.validate(root, ::gltf::json::Path::new, &mut |path, error| {
+        errors.push((path(), error))
+    });
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(map_gltf_error(::gltf::Error::Validation(errors)))
+    }
+}
+
 fn map_gltf_error(e: ::gltf::Error) -> ParseError {
     match e {
         ::gltf::Error::Deserialize(e) => {
@@ -177,8 +214,10 @@ fn read_with(
     }
     // The gltf crate parses JSON and GLB and validates most indices; what it leaves unchecked
     // (animation targets, enum strings) is checked here, reading the raw JSON model only.
-    let gltf = ::gltf::Gltf::from_slice(bytes).map_err(map_gltf_error)?;
+    let gltf = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(map_gltf_error)?;
     let root = gltf.as_json();
+    check_position_accessors(root)?;
+    validate(root)?;
     let buffers = load_buffers(root, gltf.blob.as_deref(), external)?;
     let hierarchy = Hierarchy::new(root)?;
 

@@ -270,7 +270,19 @@ fn read_parameters(
                 .iter()
                 .map(|&d| d as usize)
                 .collect();
-            let count: usize = dims.iter().product();
+            // Up to 255 dimensions of up to 255 each: the product can overflow, and any count
+            // beyond the file's length cannot be there (found by fuzzing).
+            let count = dims
+                .iter()
+                .try_fold(1usize, |n, &d| n.checked_mul(d))
+                .filter(|&n| n <= b.data.len())
+                .ok_or_else(|| {
+                    err(
+                        body + 1,
+                        "parameter dimensions whose product fits in the file",
+                        format!("{dims:?}"),
+                    )
+                })?;
             let data_at = body + 2 + ndims;
             let value = match kind {
                 -1 => Value::Chars {

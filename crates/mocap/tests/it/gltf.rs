@@ -756,3 +756,25 @@ fn cubic_spline_tangents_are_scaled_by_the_key_spacing() {
     );
     assert!((anim.clip.translation(8, 1) - DVec3::Y).length() < 1e-7);
 }
+
+/// Found by `scripts/fuzz.sh` (target `gltf`): gltf-json 1.4's validation indexed `accessors`
+/// with a primitive's POSITION attribute before checking it, and panicked on an index past the
+/// end. The reader now checks it first and says which attribute is out of range.
+#[test]
+fn gltf_position_accessor_out_of_range_is_an_error_not_a_panic() {
+    let doc = json!({
+        "asset": { "version": "2.0" },
+        "meshes": [ { "primitives": [ { "attributes": { "POSITION": 1 } } ] } ],
+    });
+    let bytes = serde_json::to_vec(&doc).unwrap_or_default();
+    let e = read(&bytes, &ReadOptions::default()).expect_err("an out-of-range accessor");
+    assert_eq!((e.line, e.column), (1, 1));
+    assert_eq!(
+        e.kind,
+        ParseErrorKind::Invalid(
+            "meshes[0].primitives[0].attributes.POSITION: expected an accessor index below 0, \
+             found 1"
+                .into()
+        )
+    );
+}

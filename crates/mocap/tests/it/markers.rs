@@ -268,3 +268,32 @@ fn trc_truncated_anywhere_is_an_error_not_a_panic() {
         }
     }
 }
+
+/// Found by `scripts/fuzz.sh` (target `c3d`): a parameter of 255 dimensions of 255 each made
+/// the element count overflow `usize` (a panic with overflow checks, a wrapped count without).
+/// A count that cannot fit in the file is now an error at the dimension count.
+#[test]
+fn c3d_parameter_dimensions_overflowing_the_count_are_an_error_not_a_panic() {
+    let mut bytes = c3d_bytes(Proc::Intel, -0.1, &["LFHD"], &sample_frames()[..1]);
+    // The POINT group record takes bytes 516..526; USED's body (type, dimension count,
+    // dimensions) starts at 534.
+    let body = 534;
+    assert_eq!(&bytes[528..532], b"USED");
+    bytes[body + 1] = 255;
+    for d in &mut bytes[body + 2..body + 2 + 255] {
+        *d = 255;
+    }
+    let e = parse_c3d(&bytes).expect_err("overflowing dimensions");
+    assert_eq!(e.offset, body as u64 + 1);
+    assert_eq!(
+        e.expected,
+        "parameter dimensions whose product fits in the file"
+    );
+    // No overflow, but four billion integers in a file of a few hundred bytes: the same error.
+    bytes[body + 1] = 4;
+    let e = parse_c3d(&bytes).expect_err("dimensions past the file");
+    assert_eq!(
+        (e.offset, e.found.as_str()),
+        (body as u64 + 1, "[255, 255, 255, 255]")
+    );
+}
