@@ -6,7 +6,11 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     if let Ok(anim) = mocap::parse_bvh_bytes(data, &mocap::BvhOptions::default()) {
         // What a user does next with a clip: write it back out.
-        let _ = mocap::write_bvh(&anim.skeleton, &anim.clip, &mocap::BvhWriteOptions::default());
+        let _ = mocap::write_bvh(
+            &anim.skeleton,
+            &anim.clip,
+            &mocap::BvhWriteOptions::default(),
+        );
     }
     let lenient = mocap::BvhOptions {
         lenient: true,
