@@ -244,7 +244,9 @@ fn read_parameters(
 ) -> Result<HashMap<(String, String), Value>, BinaryError> {
     let blocks = b.u8(param_start + 2, "the parameter section header")? as usize;
     let end = param_start + blocks.max(1) * 512;
-    let mut groups: HashMap<i8, String> = HashMap::new();
+    // Keyed by the group number, the record id's magnitude (a group's id is negative; -128 has
+    // no positive counterpart, and negating it overflowed: found by fuzzing).
+    let mut groups: HashMap<u8, String> = HashMap::new();
     let mut pending: Vec<(i8, String, Value)> = Vec::new();
     let mut at = param_start + 4;
     while at + 2 <= end.min(b.data.len()) {
@@ -261,7 +263,7 @@ fn read_parameters(
         let next = b.i16(next_at, "a parameter record offset")?;
         let body = next_at + 2;
         if id < 0 {
-            groups.insert(-id, name);
+            groups.insert(id.unsigned_abs(), name);
         } else {
             let kind = b.i8(body, "a parameter type")?;
             let ndims = b.u8(body + 1, "a parameter dimension count")? as usize;
@@ -322,7 +324,7 @@ fn read_parameters(
     }
     let mut out = HashMap::new();
     for (id, name, value) in pending {
-        if let Some(group) = groups.get(&id) {
+        if let Some(group) = groups.get(&id.unsigned_abs()) {
             out.insert((group.clone(), name), value);
         }
     }

@@ -297,3 +297,18 @@ fn c3d_parameter_dimensions_overflowing_the_count_are_an_error_not_a_panic() {
         (body as u64 + 1, "[255, 255, 255, 255]")
     );
 }
+
+/// Found by `scripts/fuzz.sh` (target `c3d`): a group record with id -128 was negated to find
+/// its group number, which overflows `i8`. Groups are now keyed by the id's magnitude; group
+/// 128 can hold no parameter (their ids stop at 127), so the POINT parameters are orphans and
+/// the reader falls back on the header (default labels). The panic needs overflow checks:
+/// `cargo test` without `--release`, or the fuzz build.
+#[test]
+fn c3d_group_id_minus_128_does_not_panic() {
+    let mut bytes = c3d_bytes(Proc::Intel, -0.1, &["LFHD"], &sample_frames()[..1]);
+    assert_eq!((&bytes[518..523], bytes[517]), (&b"POINT"[..], 0xff));
+    bytes[517] = 0x80;
+    let data = parse_c3d(&bytes).unwrap_or_else(|e| panic!("the header suffices: {e}"));
+    assert_eq!(data.names, ["M001"]);
+    assert_eq!(data.frames.len(), 1);
+}
