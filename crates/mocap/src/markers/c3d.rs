@@ -29,6 +29,9 @@ enum Value {
     Floats(Vec<f64>),
 }
 
+/// Most points a file can declare (POINT:USED is a 16-bit word).
+const MAX_POINTS: usize = 65_535;
+
 /// Bounds-checked reads at absolute offsets.
 struct Bytes<'a> {
     data: &'a [u8],
@@ -139,6 +142,15 @@ pub fn parse_c3d(data: &[u8]) -> Result<MarkerData, BinaryError> {
     };
 
     let points = number("USED").map_or(header_points, |n| n.max(0.0) as usize);
+    // POINT:USED is a 16-bit word; a float USED of billions made the reader allocate that many
+    // labels (found by fuzzing).
+    if points > MAX_POINTS {
+        return Err(err(
+            2,
+            format!("a point count of at most {MAX_POINTS}"),
+            points.to_string(),
+        ));
+    }
     let scale = number("SCALE").unwrap_or(header_scale);
     let rate = number("RATE").unwrap_or(header_rate);
     let data_start = number("DATA_START")
@@ -193,6 +205,14 @@ pub fn parse_c3d(data: &[u8]) -> Result<MarkerData, BinaryError> {
     let float = scale < 0.0;
     let word = if float { 4 } else { 2 };
     let frame_bytes = (points * 4 + analog_per_frame) * word;
+    // Frames of nothing would be read without end from a huge LONG_FRAMES.
+    if frame_bytes == 0 && frames > 0 {
+        return Err(err(
+            2,
+            "at least one point or analog channel per frame",
+            "none",
+        ));
+    }
     let start = (data_start - 1) * 512;
     let mut out = Vec::with_capacity(frames.min(data.len() / frame_bytes.max(1) + 1));
     for f in 0..frames {

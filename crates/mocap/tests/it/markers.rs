@@ -312,3 +312,17 @@ fn c3d_group_id_minus_128_does_not_panic() {
     assert_eq!(data.names, ["M001"]);
     assert_eq!(data.frames.len(), 1);
 }
+
+/// Found by `scripts/fuzz.sh` (target `c3d`, an out-of-memory): a header or parameter section
+/// declaring billions of points, or frames of no points and no analog channels (read without
+/// end from a huge LONG_FRAMES), made the reader allocate until it ran out of memory. Both are
+/// errors now.
+#[test]
+fn c3d_frames_without_points_or_analog_are_an_error_not_an_endless_read() {
+    let bytes = c3d_bytes(Proc::Intel, -0.1, &[], &[vec![]]);
+    let e = parse_c3d(&bytes).expect_err("frames of nothing");
+    assert_eq!(
+        (e.offset, e.expected.as_str()),
+        (2, "at least one point or analog channel per frame")
+    );
+}
