@@ -29,6 +29,9 @@ enum Value {
     Floats(Vec<f64>),
 }
 
+/// Most points a file can declare (POINT:USED is a 16-bit word).
+const MAX_POINTS: usize = 65_535;
+
 /// Bounds-checked reads at absolute offsets.
 struct Bytes<'a> {
     data: &'a [u8],
@@ -139,6 +142,15 @@ pub fn parse_c3d(data: &[u8]) -> Result<MarkerData, BinaryError> {
     };
 
     let points = number("USED").map_or(header_points, |n| n.max(0.0) as usize);
+    // POINT:USED is a 16-bit word; a float USED of billions made the reader allocate that many
+    // labels (found by fuzzing).
+    if points > MAX_POINTS {
+        return Err(err(
+            2,
+            format!("a point count of at most {MAX_POINTS}"),
+            points.to_string(),
+        ));
+    }
     let scale = number("SCALE").unwrap_or(header_scale);
     let rate = number("RATE").unwrap_or(header_rate);
     let data_start = number("DATA_START")
@@ -193,6 +205,14 @@ pub fn parse_c3d(data: &[u8]) -> Result<MarkerData, BinaryError> {
     let float = scale < 0.0;
     let word = if float { 4 } else { 2 };
     let frame_bytes = (points * 4 + analog_per_frame) * word;
+    // Frames of nothing would be read without end from a huge LONG_FRAMES.
+    if frame_bytes == 0 && frames > 0 {
+        return Err(err(
+            2,
+            "at least one point or analog channel per frame",
+            "none",
+        ));
+    }
     let start = (data_start - 1) * 512;
     let mut out = Vec::with_capacity(frames.min(data.len() / frame_bytes.max(1) + 1));
     for f in 0..frames {
@@ -244,7 +264,9 @@ fn read_parameters(
 ) -> Result<HashMap<(String, String), Value>, BinaryError> {
     let blocks = b.u8(param_start + 2, "the parameter section header")? as usize;
     let end = param_start + blocks.max(1) * 512;
-    let mut groups: HashMap<i8, String> = HashMap::new();
+    // Keyed by the group number, the record id's magnitude (a group's id is negative; -128 has
+    // no positive counterpart, and negating it overflowed: found by fuzzing).
+    let mut groups: HashMap<u8, String> = HashMap::new();
     let mut pending: Vec<(i8, String, Value)> = Vec::new();
     let mut at = param_start + 4;
     while at + 2 <= end.min(b.data.len()) {
@@ -261,7 +283,7 @@ fn read_parameters(
         let next = b.i16(next_at, "a parameter record offset")?;
         let body = next_at + 2;
         if id < 0 {
-            groups.insert(-id, name);
+            groups.insert(id.unsigned_abs(), name);
         } else {
             let kind = b.i8(body, "a parameter type")?;
             let ndims = b.u8(body + 1, "a parameter dimension count")? as usize;
@@ -270,7 +292,19 @@ fn read_parameters(
                 .iter()
                 .map(|&d| d as usize)
                 .collect();
-            let count: usize = dims.iter().product();
+            // Up to 255 dimensions of up to 255 each: the product can overflow, and any count
+            // beyond the file's length cannot be there (found by fuzzing).
+            let count = dims
+                .iter()
+                .try_fold(1usize, |n, &d| n.checked_mul(d))
+                .filter(|&n| n <= b.data.len())
+                .ok_or_else(|| {
+                    err(
+                        body + 1,
+                        "parameter dimensions whose product fits in the file",
+                        format!("{dims:?}"),
+                    )
+                })?;
             let data_at = body + 2 + ndims;
             let value = match kind {
                 -1 => Value::Chars {
@@ -310,7 +344,7 @@ fn read_parameters(
     }
     let mut out = HashMap::new();
     for (id, name, value) in pending {
-        if let Some(group) = groups.get(&id) {
+        if let Some(group) = groups.get(&id.unsigned_abs()) {
             out.insert((group.clone(), name), value);
         }
     }

@@ -268,3 +268,61 @@ fn trc_truncated_anywhere_is_an_error_not_a_panic() {
         }
     }
 }
+
+/// Found by `scripts/fuzz.sh` (target `c3d`): a parameter of 255 dimensions of 255 each made
+/// the element count overflow `usize` (a panic with overflow checks, a wrapped count without).
+/// A count that cannot fit in the file is now an error at the dimension count.
+#[test]
+fn c3d_parameter_dimensions_overflowing_the_count_are_an_error_not_a_panic() {
+    let mut bytes = c3d_bytes(Proc::Intel, -0.1, &["LFHD"], &sample_frames()[..1]);
+    // The POINT group record takes bytes 516..526; USED's body (type, dimension count,
+    // dimensions) starts at 534.
+    let body = 534;
+    assert_eq!(&bytes[528..532], b"USED");
+    bytes[body + 1] = 255;
+    for d in &mut bytes[body + 2..body + 2 + 255] {
+        *d = 255;
+    }
+    let e = parse_c3d(&bytes).expect_err("overflowing dimensions");
+    assert_eq!(e.offset, body as u64 + 1);
+    assert_eq!(
+        e.expected,
+        "parameter dimensions whose product fits in the file"
+    );
+    // No overflow, but four billion integers in a file of a few hundred bytes: the same error.
+    bytes[body + 1] = 4;
+    let e = parse_c3d(&bytes).expect_err("dimensions past the file");
+    assert_eq!(
+        (e.offset, e.found.as_str()),
+        (body as u64 + 1, "[255, 255, 255, 255]")
+    );
+}
+
+/// Found by `scripts/fuzz.sh` (target `c3d`): a group record with id -128 was negated to find
+/// its group number, which overflows `i8`. Groups are now keyed by the id's magnitude; group
+/// 128 can hold no parameter (their ids stop at 127), so the POINT parameters are orphans and
+/// the reader falls back on the header (default labels). The panic needs overflow checks:
+/// `cargo test` without `--release`, or the fuzz build.
+#[test]
+fn c3d_group_id_minus_128_does_not_panic() {
+    let mut bytes = c3d_bytes(Proc::Intel, -0.1, &["LFHD"], &sample_frames()[..1]);
+    assert_eq!((&bytes[518..523], bytes[517]), (&b"POINT"[..], 0xff));
+    bytes[517] = 0x80;
+    let data = parse_c3d(&bytes).unwrap_or_else(|e| panic!("the header suffices: {e}"));
+    assert_eq!(data.names, ["M001"]);
+    assert_eq!(data.frames.len(), 1);
+}
+
+/// Found by `scripts/fuzz.sh` (target `c3d`, an out-of-memory): a header or parameter section
+/// declaring billions of points, or frames of no points and no analog channels (read without
+/// end from a huge LONG_FRAMES), made the reader allocate until it ran out of memory. Both are
+/// errors now.
+#[test]
+fn c3d_frames_without_points_or_analog_are_an_error_not_an_endless_read() {
+    let bytes = c3d_bytes(Proc::Intel, -0.1, &[], &[vec![]]);
+    let e = parse_c3d(&bytes).expect_err("frames of nothing");
+    assert_eq!(
+        (e.offset, e.expected.as_str()),
+        (2, "at least one point or analog channel per frame")
+    );
+}
