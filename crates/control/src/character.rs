@@ -221,6 +221,22 @@ impl Character {
         }
     }
 
+    /// Whether plan body `b` is `root` or below it.
+    pub fn in_subtree(&self, b: usize, root: usize) -> bool {
+        let mut p = Some(b);
+        while let Some(i) = p.filter(|&i| i != root) {
+            p = self.plan.bodies[i].parent;
+        }
+        p == Some(root)
+    }
+
+    /// The chest body (the spine's when there is no chest, the root when neither), plan index.
+    pub fn chest(&self) -> usize {
+        self.body_with_part(crate::anatomy::Part::Chest)
+            .or_else(|| self.body_with_part(crate::anatomy::Part::Spine))
+            .unwrap_or(0)
+    }
+
     /// Number of bodies.
     pub fn body_count(&self) -> usize {
         self.plan.bodies.len()

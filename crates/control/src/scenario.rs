@@ -124,11 +124,7 @@ pub fn push(
     direction: Direction,
 ) -> Result<Report, TrackError> {
     let mut run = idle_run(setup, Vec::new())?;
-    let chest = run
-        .character
-        .body_with_part(Part::Chest)
-        .or_else(|| run.character.body_with_part(Part::Spine))
-        .unwrap_or(0);
+    let chest = run.character.chest();
     let point = run.world.model().body(run.character.body_id(chest)).com;
     let mut pushed = false;
     Ok(drive(&mut run, |run| {
@@ -174,23 +170,14 @@ pub fn impact(
         Target::Chest => Part::Chest,
         Target::Arm => Part::Forearm(Side::Right),
     };
-    let body = run.character.body_with_part(part).unwrap_or(0);
     let distance = 1.5;
     let flight = distance / speed_m_s.max(0.1);
     let mut thrown = false;
     Ok(drive(&mut run, |run| {
         if !thrown && run.time() + 1e-9 >= ACT_AT_S - flight {
             thrown = true;
-            let (fwd, _) = facing(run);
-            let id = run.character.body_id(body);
-            let com = run.world.model().body(id).com;
-            let aim = run.world.world_from_body(id).transform_point(com);
-            let from = aim + fwd * distance;
-            let g = run.world.model().gravity;
-            // Straight-line speed along the way, less the drop gravity adds over the flight.
-            let v = (aim - from) / flight - 0.5 * g * flight;
-            let ok = run.launch(0, from, v);
-            debug_assert!(ok.is_ok());
+            let ok = throw_ball(run, part, distance, speed_m_s);
+            debug_assert!(ok);
         }
     }))
 }
@@ -215,11 +202,7 @@ pub fn throw_ball(run: &mut TrackRun, part: Part, distance: f64, speed_m_s: f64)
 fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
     let dt = run.options.dt;
     let steps = (SCENARIO_S / dt).round() as usize;
-    let chest = run
-        .character
-        .body_with_part(Part::Chest)
-        .or_else(|| run.character.body_with_part(Part::Spine))
-        .unwrap_or(0);
+    let chest = run.character.chest();
     let (mut base_sum, mut base_n) = (0.0, 0u32);
     let mut max_tilt: f64 = 0.0;
     let mut last_above: Option<f64> = None;

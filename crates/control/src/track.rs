@@ -820,11 +820,7 @@ impl TrackRun {
             let mut tau = vec![0.0; model.nv()];
             self.world.inverse_dynamics(&self.qacc, &mut tau);
             for b in 0..n {
-                let mut p = Some(b);
-                while let Some(i) = p.filter(|&i| i != body) {
-                    p = self.character.plan.bodies[i].parent;
-                }
-                if p != Some(body) || self.dynamic[b] {
+                if !self.character.in_subtree(b, body) || self.dynamic[b] {
                     continue;
                 }
                 let s = self.slices[b];
@@ -836,11 +832,7 @@ impl TrackRun {
             }
         }
         for b in 0..n {
-            let mut p = Some(b);
-            while let Some(i) = p.filter(|&i| i != body) {
-                p = self.character.plan.bodies[i].parent;
-            }
-            if p != Some(body) || self.dynamic[b] == dynamic {
+            if !self.character.in_subtree(b, body) || self.dynamic[b] == dynamic {
                 continue;
             }
             self.dynamic[b] = dynamic;
@@ -1406,13 +1398,7 @@ mod tests {
             .expect("a right arm");
         // The arm's subtree and its velocity coordinates.
         let dofs: Vec<usize> = (0..run.character.body_count())
-            .filter(|&b| {
-                let mut p = Some(b);
-                while let Some(i) = p.filter(|&i| i != arm) {
-                    p = run.character.plan.bodies[i].parent;
-                }
-                p == Some(arm)
-            })
+            .filter(|&b| run.character.in_subtree(b, arm))
             .flat_map(|b| {
                 let s = run.slices[b];
                 s.v..s.v + s.nv
@@ -1442,8 +1428,10 @@ mod tests {
                 .write_v(run.world.model(), run.targets(), &mut rv);
             let r: Vec<f64> = dofs.iter().map(|&k| rv[k]).collect();
             for (w, at) in [1.0, 2.0].into_iter().enumerate() {
-                if (t - at).abs() <= 0.15 {
-                    if let (Some(lv), Some(lr)) = (&last_v, &last_ref) {
+                if (t - at).abs() <= 0.15
+                    && let (Some(lv), Some(lr)) = (&last_v, &last_ref)
+                {
+                    {
                         for k in 0..v.len() {
                             sim_jump[w] = sim_jump[w].max((v[k] - lv[k]).abs());
                             clip_jump[w] = clip_jump[w].max((r[k] - lr[k]).abs());

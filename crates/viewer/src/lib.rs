@@ -262,12 +262,7 @@ impl App {
     /// Pushes the chest from the front with `force_n` for `duration_s`.
     pub fn push_chest(&mut self, force_n: f64, duration_s: f64) {
         let c = &self.run.character;
-        let Some(chest) = c
-            .body_with_part(control::anatomy::Part::Chest)
-            .or_else(|| c.body_with_part(control::anatomy::Part::Spine))
-        else {
-            return;
-        };
+        let chest = c.chest();
         let point = self.run.world.model().body(c.body_id(chest)).com;
         let (fwd, _) = control::scenario::facing(&self.run);
         let t = self.run.time();
