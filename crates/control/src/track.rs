@@ -1431,11 +1431,9 @@ mod tests {
                 if (t - at).abs() <= 0.15
                     && let (Some(lv), Some(lr)) = (&last_v, &last_ref)
                 {
-                    {
-                        for k in 0..v.len() {
-                            sim_jump[w] = sim_jump[w].max((v[k] - lv[k]).abs());
-                            clip_jump[w] = clip_jump[w].max((r[k] - lr[k]).abs());
-                        }
+                    for k in 0..v.len() {
+                        sim_jump[w] = sim_jump[w].max((v[k] - lv[k]).abs());
+                        clip_jump[w] = clip_jump[w].max((r[k] - lr[k]).abs());
                     }
                 }
             }
