@@ -139,17 +139,11 @@ impl Balance {
     /// A balance term for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> Balance {
         let support = Support::new(world, character);
-        let legs = [0, 1].map(|side| {
-            let mut chain = Vec::new();
-            let mut b = support.feet[side].and_then(|f| character.plan_index(f));
-            while let Some(i) = b.filter(|&i| i != 0) {
-                chain.push(character.body_id(i));
-                b = character.plan.bodies[i].parent;
-            }
-            chain
-        });
+        let legs = character
+            .leg_chains()
+            .map(|chain| chain.into_iter().map(|i| character.body_id(i)).collect());
         let nv = world.model().nv();
-        let shift = ComShift::new(world, character, &support);
+        let shift = ComShift::new(world, character);
         Balance {
             shift,
             support,

@@ -221,6 +221,20 @@ impl Character {
         }
     }
 
+    /// Per leg (left, right): the plan bodies from the foot up to, not including, the root
+    /// (foot, shin, thigh for a usual plan); empty for a missing foot.
+    pub fn leg_chains(&self) -> [Vec<usize>; 2] {
+        crate::support::foot_bodies(self).map(|foot| {
+            let mut chain = Vec::new();
+            let mut b = foot;
+            while let Some(i) = b.filter(|&i| i != 0) {
+                chain.push(i);
+                b = self.plan.bodies[i].parent;
+            }
+            chain
+        })
+    }
+
     /// Whether plan body `b` is `root` or below it.
     pub fn in_subtree(&self, b: usize, root: usize) -> bool {
         let mut p = Some(b);

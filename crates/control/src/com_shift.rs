@@ -83,17 +83,11 @@ pub struct ComShift {
 }
 
 impl ComShift {
-    /// A COM shift for `character` in worlds of `world`'s model; `support` gives the feet.
-    pub fn new(world: &World, character: &Character, support: &Support) -> ComShift {
-        let legs = [0, 1].map(|side| {
-            let mut chain = Vec::new();
-            let mut b = support.feet[side].and_then(|f| character.plan_index(f));
-            while let Some(i) = b.filter(|&i| i != 0) {
-                chain.push(character.body_id(i));
-                b = character.plan.bodies[i].parent;
-            }
-            chain
-        });
+    /// A COM shift for `character` in worlds of `world`'s model.
+    pub fn new(world: &World, character: &Character) -> ComShift {
+        let legs = character
+            .leg_chains()
+            .map(|chain| chain.into_iter().map(|i| character.body_id(i)).collect());
         let nv = world.model().nv();
         ComShift {
             shift: DVec3::ZERO,

@@ -53,15 +53,7 @@ impl StanceGains {
     /// Stance gains for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> StanceGains {
         let support = Support::new(world, character);
-        let legs = [0, 1].map(|side| {
-            let mut chain = Vec::new();
-            let mut b = support.feet[side].and_then(|f| character.plan_index(f));
-            while let Some(i) = b.filter(|&i| i != 0) {
-                chain.push(i);
-                b = character.plan.bodies[i].parent;
-            }
-            chain
-        });
+        let legs = character.leg_chains();
         StanceGains {
             support,
             share: [0.0; 2],
