@@ -10,6 +10,7 @@ mod files;
 mod inspect;
 mod scenario;
 mod solve_markers;
+mod stress;
 mod track;
 
 use std::path::PathBuf;
@@ -66,6 +67,10 @@ enum Command {
     /// Export a character (built from a clip or skeleton, or the default one) with its
     /// tracking servos as MuJoCo MJCF, with the ground plane and contact.
     ExportMjcf(export_mjcf::ExportMjcfArgs),
+    /// Run seeded stress episodes: clips tracked with random settings, pokes up to 3000 N and
+    /// ball impacts, every step checked for NaN, runaway speeds and energy, health resets
+    /// counted.
+    Stress(stress::StressArgs),
 }
 
 fn main() {
@@ -87,6 +92,7 @@ fn main() {
         Command::SolveMarkers(args) => solve_markers::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::ExportMjcf(args) => export_mjcf::run(&args),
+        Command::Stress(args) => stress::run(&args),
     };
     if let Err(e) = result {
         // One line: the chain of causes, skipping a cause whose text its parent already shows

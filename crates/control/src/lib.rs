@@ -98,11 +98,14 @@ pub mod marker_springs;
 pub mod mjcf;
 pub mod reactions;
 pub mod reference;
+pub mod rng;
 pub mod scenario;
 pub mod stance_gains;
+pub mod stress;
 pub mod support;
 pub mod track;
 pub mod tracking;
+pub mod tuning;
 
 #[cfg(test)]
 mod test_skeletons;

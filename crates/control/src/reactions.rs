@@ -216,16 +216,38 @@ pub enum Event {
         /// Simulated time, s.
         t: f64,
     },
+    /// The health check tripped after a step and the character was reset to the reference
+    /// ([`crate::track::TrackOptions::health`]).
+    HealthReset {
+        /// Simulated time (after the step), s.
+        t: f64,
+        /// What was wrong.
+        issue: sim_core::HealthIssue,
+        /// Whether the reset switched the servos from explicit to stable PD.
+        stable_pd: bool,
+    },
+    /// A prop broke the health check (non-finite, or far too fast) and was parked.
+    PropParked {
+        /// Simulated time (after the step), s.
+        t: f64,
+        /// Which prop.
+        prop: usize,
+        /// What was wrong.
+        issue: sim_core::HealthIssue,
+    },
 }
 
 impl Event {
-    /// A short name: `impact`, `lose_balance`, `fallen`, `recovered`.
+    /// A short name: `impact`, `lose_balance`, `fallen`, `recovered`, `health_reset`,
+    /// `prop_parked`.
     pub fn name(&self) -> &'static str {
         match self {
             Event::Impact { .. } => "impact",
             Event::LoseBalance { .. } => "lose_balance",
             Event::Fallen { .. } => "fallen",
             Event::Recovered { .. } => "recovered",
+            Event::HealthReset { .. } => "health_reset",
+            Event::PropParked { .. } => "prop_parked",
         }
     }
 
@@ -235,7 +257,9 @@ impl Event {
             Event::Impact { t, .. }
             | Event::LoseBalance { t }
             | Event::Fallen { t }
-            | Event::Recovered { t } => t,
+            | Event::Recovered { t }
+            | Event::HealthReset { t, .. }
+            | Event::PropParked { t, .. } => t,
         }
     }
 }

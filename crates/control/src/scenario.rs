@@ -189,13 +189,30 @@ pub fn throw_ball(run: &mut TrackRun, part: Part, distance: f64, speed_m_s: f64)
         return false;
     };
     let (fwd, _) = facing(run);
+    throw_at(run, 0, body, fwd, distance, speed_m_s)
+}
+
+/// Throws prop `prop` of `run` at the centre of mass of plan body `body` from `distance` m
+/// away along the unit direction `from` at `speed_m_s`, aimed for gravity; `false` without
+/// such a prop or body, or for non-finite numbers.
+pub fn throw_at(
+    run: &mut TrackRun,
+    prop: usize,
+    body: usize,
+    from: DVec3,
+    distance: f64,
+    speed_m_s: f64,
+) -> bool {
+    if body >= run.character.body_count() {
+        return false;
+    }
     let id = run.character.body_id(body);
     let com = run.world.model().body(id).com;
     let aim = run.world.world_from_body(id).transform_point(com);
     let flight = distance / speed_m_s.max(0.1);
-    let from = aim + fwd * distance;
-    let v = (aim - from) / flight - 0.5 * run.world.model().gravity * flight;
-    run.launch(0, from, v).is_ok()
+    let start = aim + from * distance;
+    let v = (aim - start) / flight - 0.5 * run.world.model().gravity * flight;
+    run.launch(prop, start, v).is_ok()
 }
 
 /// Runs `run` for [`SCENARIO_S`], calling `act` before every step, and measures the report.

@@ -3,7 +3,7 @@
 
 use glam::{DQuat, DVec2, DVec3};
 use mocap::{Clip, CurveError, CurveOptions, MotionCurve, Skeleton};
-use sim_core::{BodyId, World};
+use sim_core::{BodyId, HealthLimits, World};
 
 use crate::anatomy::{Group, Part};
 use crate::balance::{Balance, BalanceParams};
@@ -86,6 +86,16 @@ pub struct TrackOptions {
     /// Props in the character's world (balls, parked until launched with
     /// [`TrackRun::launch`]).
     pub props: Vec<PropDef>,
+    /// The health check after every step ([`World::health_of`] on the character's bodies):
+    /// when the state breaks these limits (NaN, a runaway body, an energy blow-up), the run
+    /// resets the character to the reference pose and velocity of that time, parks the props,
+    /// restarts the controllers' internal state, switches the servos to stable PD if they were
+    /// explicit, and reports [`Event::HealthReset`] instead of going on with garbage. A prop
+    /// that goes non-finite or flies off at more than twice the speed limits is parked
+    /// ([`Event::PropParked`]).
+    /// On by default; `None` lets a blow-up run on (it shows in
+    /// [`TrackMetrics::non_finite`]).
+    pub health: Option<HealthLimits>,
 }
 
 impl Default for TrackOptions {
@@ -109,6 +119,7 @@ impl Default for TrackOptions {
             joint_tracking: true,
             reactions: ReactionParams::default(),
             props: Vec::new(),
+            health: Some(HealthLimits::default()),
         }
     }
 }
@@ -179,6 +190,9 @@ pub struct TrackMetrics {
     /// Mean over steps of the summed marker spring force magnitudes, N (also counted in
     /// `assist_mean_n`); 0 without markers.
     pub marker_mean_n: f64,
+    /// Times the health check tripped and the character was reset to the reference
+    /// ([`TrackOptions::health`]).
+    pub health_resets: u32,
 }
 
 /// What the last step did, for traces and plots ([`TrackRun::last_step`]).
@@ -265,6 +279,18 @@ pub struct TrackRun {
     /// scheduler × limp).
     effective_scale: Vec<f64>,
     last: StepReport,
+    /// The assists and balance that losing balance switched off, given back by a health
+    /// reset.
+    released: Option<Released>,
+}
+
+/// What [`TrackRun`] switched off when the character lost its balance.
+#[derive(Clone, Debug)]
+struct Released {
+    hand_of_god: Option<HandOfGodParams>,
+    glue: Option<GlueParams>,
+    balance: Option<BalanceParams>,
+    markers: Option<MarkerParams>,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -288,6 +314,7 @@ struct Accumulators {
     stance_start: [Option<DVec2>; 2],
     foot_slide: f64,
     marker_sum: f64,
+    health_resets: u32,
 }
 
 fn is_upper(part: Part) -> bool {
@@ -515,6 +542,7 @@ impl TrackRun {
             events: Vec::new(),
             effective_scale: vec![1.0; n],
             last: StepReport::default(),
+            released: None,
             targets,
             dynamic,
             gain_scale: vec![1.0; n],
@@ -550,12 +578,14 @@ impl TrackRun {
         &self.ghost
     }
 
-    /// `ω·dt` of the servos and whether it is too high for explicit PD at this step.
+    /// `ω·dt` of the servos and whether the gains are unstable for explicit PD at this step
+    /// (the run then uses stable PD; see [`crate::tracking::explicit_unstable`]).
     pub fn stability(&self) -> (f64, bool) {
-        let w = omega_dt(&self.options.tracking, self.options.dt);
+        let t = &self.options.tracking;
+        let w = omega_dt(t, self.options.dt);
         (
             w,
-            !self.options.tracking.stable_pd && w > crate::tracking::EXPLICIT_OMEGA_DT_LIMIT,
+            !t.stable_pd && crate::tracking::explicit_unstable(t, self.options.dt),
         )
     }
 
@@ -663,10 +693,12 @@ impl TrackRun {
                 .update_balance(&params, margin, v, t, dt, &mut self.events);
             if self.reactions.lost && !was {
                 // Beyond recovery: the assists and the balance let go.
-                self.options.hand_of_god = None;
-                self.options.glue = None;
-                self.options.balance = None;
-                self.options.markers = None;
+                self.released = Some(Released {
+                    hand_of_god: self.options.hand_of_god.take(),
+                    glue: self.options.glue.take(),
+                    balance: self.options.balance.take(),
+                    markers: self.options.markers.take(),
+                });
             }
         }
         if self.acc.fall_time.is_some() && !self.reactions.fallen {
@@ -678,6 +710,8 @@ impl TrackRun {
         }
         // Going limp lowers the stiffness only: the damping stays, so the body comes to rest.
         let mut tracking = self.options.tracking;
+        // Explicit stiffness only where it is stable at this step.
+        tracking.stable_pd |= crate::tracking::explicit_unstable(&tracking, dt);
         tracking.stiffness *= limp;
         // The balance term's COM shift of the last step moves the stance legs' targets.
         match (&self.balance, &self.options.balance) {
@@ -694,6 +728,7 @@ impl TrackRun {
                 .iter_mut()
                 .for_each(|x| *x = 0.0);
         }
+        // Joint tracking off keeps the damping floor (toward the reference velocity).
         let off = TrackingParams {
             stiffness: 0.0,
             damping: 0.0,
@@ -793,6 +828,83 @@ impl TrackRun {
         }
         self.pushes.retain(|p| t + dt < p.start_s + p.duration_s);
         self.world.step(dt);
+        if let Some(limits) = self.options.health {
+            self.check_health(&limits);
+        }
+    }
+
+    /// The health check of [`TrackOptions::health`]: the character against `limits`, each
+    /// prop against twice the speed limits (a ball struck by a limb can leave at twice the
+    /// limb's speed) and for non-finite state. A prop out of bounds is parked.
+    fn check_health(&mut self, limits: &HealthLimits) {
+        let t = self.world.state().t;
+        let first = self.character.first_body.index();
+        let bodies = first..first + self.character.body_count();
+        if let Err(issue) = self.world.health_of(bodies, limits) {
+            self.reset_to_reference();
+            self.acc.health_resets += 1;
+            // Explicit stiffness is the usual culprit (a light body between heavy ones has a
+            // coupled mode far faster than its own servo): the servos go implicit.
+            let stable_pd = !self.options.tracking.stable_pd;
+            self.options.tracking.stable_pd = true;
+            self.events.push(Event::HealthReset {
+                t,
+                issue,
+                stable_pd,
+            });
+            return;
+        }
+        let props = HealthLimits {
+            max_speed_m_s: 2.0 * limits.max_speed_m_s,
+            max_angular_speed_rad_s: 2.0 * limits.max_angular_speed_rad_s,
+            max_kinetic_energy_j_per_kg: f64::INFINITY,
+        };
+        for prop in 0..self.props.len() {
+            let i = self.props[prop].index();
+            if let Err(issue) = self.world.health_of(i..i + 1, &props) {
+                let ok = self.park(prop);
+                debug_assert!(ok.is_ok());
+                self.events.push(Event::PropParked { t, prop, issue });
+            }
+        }
+    }
+
+    /// Puts the character back on the reference at the current time (pose and velocity, as a
+    /// new run starts), parks the props, drops contact memory, restarts the balance, assist,
+    /// stance and reaction states and gives back what losing balance switched off. Pushes
+    /// acting now are dropped (they are the likely cause); later ones stay, and so do the
+    /// kinematic/dynamic choices and gain scales, which are the user's.
+    fn reset_to_reference(&mut self) {
+        let t = self.world.state().t;
+        self.pushes.retain(|p| p.start_s > t);
+        self.reference.sample(&self.character, t, &mut self.targets);
+        let model = self.world.model();
+        let mut state = sim_core::State::new(model);
+        state.t = t;
+        self.character
+            .write_q(model, &self.targets.pose, &mut state.q);
+        self.character.write_v(model, &self.targets, &mut state.v);
+        for (i, &id) in self.props.iter().enumerate() {
+            let o = model.body(id).q_offset;
+            state.q[o..o + 3]
+                .copy_from_slice(&park_position(i, self.options.props[i].radius_m).to_array());
+        }
+        // The state has the model's sizes.
+        let ok = self.world.set_state(state);
+        debug_assert!(ok.is_ok());
+        if let Some(r) = self.released.take() {
+            self.options.hand_of_god = r.hand_of_god;
+            self.options.glue = r.glue;
+            self.options.balance = r.balance;
+            self.options.markers = r.markers;
+        }
+        self.stance = StanceGains::new(&self.world, &self.character);
+        (self.balance, self.hand_of_god, self.glue, self.markers) = (None, None, None, None);
+        self.ensure_states();
+        self.reactions = Reactions::new(&self.character);
+        self.blends.iter_mut().for_each(|b| *b = None);
+        self.feedforward.iter_mut().for_each(|f| *f = None);
+        self.acc.low_since = None;
     }
 
     /// Switches the subtree rooted at plan body `body` (not the root) to simulated
@@ -824,9 +936,11 @@ impl TrackRun {
                     continue;
                 }
                 let s = self.slices[b];
+                // The passive joint damping starts acting too: the held torque covers it.
+                let damping = self.world.model().body(self.character.body_id(b)).damping;
                 let mut ff = [0.0; 3];
                 for k in 0..s.nv.min(3) {
-                    ff[k] = tau[s.v + k];
+                    ff[k] = tau[s.v + k] + damping * self.world.state().v[s.v + k];
                 }
                 self.feedforward[b] = Some((t, ff));
             }
@@ -1138,6 +1252,7 @@ impl TrackRun {
             glue_torque_mean_nm: mean(a.glue_torque_sum),
             foot_slide_m: a.foot_slide,
             marker_mean_n: mean(a.marker_sum),
+            health_resets: a.health_resets,
         }
     }
 
@@ -1368,6 +1483,78 @@ mod tests {
         let lowest = foot_lowest(&run.character, &run.world);
         assert!(lowest.abs() < 1e-9, "{lowest}");
         assert!(run.ground_offset() < -1.0, "{}", run.ground_offset());
+    }
+
+    #[test]
+    fn a_blown_up_state_is_reset_to_the_reference_and_reported() {
+        let mut run = crate::test_skeletons::idle_run(crate::crowd::full_stack_options(1e-3));
+        for _ in 0..300 {
+            run.step();
+        }
+        assert_eq!(run.metrics().health_resets, 0);
+        // A runaway hand: 80 m/s of joint velocity on its last degree of freedom.
+        let hand = run
+            .character
+            .body_with_part(Part::Hand(crate::anatomy::Side::Right))
+            .expect("idle has hands");
+        let v = run.world.model().body(run.character.body_id(hand)).v_offset;
+        run.world.state_mut().v[v] = 8e4;
+        run.world.update_kinematics();
+        run.step();
+        let resets: Vec<&Event> = run
+            .events()
+            .iter()
+            .filter(|e| matches!(e, Event::HealthReset { .. }))
+            .collect();
+        assert_eq!(resets.len(), 1, "{:?}", run.events());
+        assert_eq!(run.metrics().health_resets, 1);
+        // Back on the reference: every joint within a degree of it, and it goes on standing.
+        let t = run.time();
+        let mut targets = BodyTargets::new(run.character.body_count());
+        run.reference.sample(&run.character, t, &mut targets);
+        let mut pose = BodyPose::identity(run.character.body_count());
+        let model = run.world.model();
+        run.character.read_q(model, &run.world.state().q, &mut pose);
+        for b in 1..run.character.body_count() {
+            let err = pose.rotations[b].angle_between(targets.pose.rotations[b]);
+            assert!(err < 1f64.to_radians(), "body {b}: {err} rad");
+        }
+        run.run_for(Some(1.0), |_| {});
+        let m = run.metrics();
+        assert!(!m.fell && !m.non_finite && m.health_resets == 1, "{m:?}");
+    }
+
+    #[test]
+    fn the_fuzzers_long_forearm_stays_finite() {
+        // The fuzzer's find: a 1.5 m right forearm made full mode with balance go non-finite
+        // within about 10 ms, with explicit servos and no damping floor. With the floor it
+        // runs on its own; without it the health check keeps it finite.
+        let text = include_str!("../../../assets/idle.bvh").replacen(
+            "OFFSET -25.0000 0.0000 0.0000",
+            "OFFSET -150.0000 0.0000 0.0000",
+            1,
+        );
+        let anim = mocap::parse_bvh(&text, &mocap::BvhOptions::default()).expect("parses");
+        let run_with = |health: Option<HealthLimits>, min_damping: f64| {
+            let mut options = TrackOptions {
+                health,
+                ..crate::crowd::full_stack_options(1e-3)
+            };
+            options.tracking.min_damping = min_damping;
+            let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
+            run.run_for(Some(0.5), |_| {});
+            (run.metrics(), run.world.health(&HealthLimits::default()))
+        };
+        let (plain, _) = run_with(None, crate::tracking::MIN_DAMPING);
+        assert!(!plain.non_finite, "{plain:?}");
+        let (off, _) = run_with(None, 0.0);
+        assert!(
+            off.non_finite,
+            "undamped and unchecked it blows up: {off:?}"
+        );
+        let (on, health) = run_with(Some(HealthLimits::default()), 0.0);
+        assert!(!on.non_finite && on.health_resets > 0, "{on:?}");
+        assert_eq!(health, Ok(()));
     }
 
     #[test]

@@ -72,9 +72,21 @@ pub struct TrackingParams {
     pub damping: f64,
     /// Per-group multipliers of both gains.
     pub groups: GroupGains,
-    /// Treat the servos implicitly (stable PD) instead of as explicit torques.
+    /// Treat the servos implicitly (stable PD) instead of as explicit torques. A tracking
+    /// run uses stable PD anyway when explicit stiffness would be unstable at its step
+    /// ([`explicit_unstable`]).
     pub stable_pd: bool,
+    /// Damping every simulated joint gets on top of `b'·I` (toward the reference velocity,
+    /// implicit), N·m·s/rad. It matters only for light distal bodies: a hand about the wrist
+    /// has ~0.002 kg·m², so 0.5 is a 4 ms time constant, while the hips' is 1000 times
+    /// longer. It keeps a barely damped or scheduled-down hand, clavicle or foot from
+    /// whipping up to hundreds of rad/s against penalty contacts (the stress harness found
+    /// those with `b'` near zero); it is scaled by neither the groups nor the scheduler.
+    pub min_damping: f64,
 }
+
+/// Default [`TrackingParams::min_damping`], N·m·s/rad.
+pub const MIN_DAMPING: f64 = 0.5;
 
 impl Default for TrackingParams {
     /// A 12 Hz servo, critically damped: `k' = (2π·12)² ≈ 5685 s⁻²`, `b' = 2√k' ≈ 151 s⁻¹`
@@ -86,6 +98,7 @@ impl Default for TrackingParams {
             damping: 2.0 * w,
             groups: GroupGains::default(),
             stable_pd: false,
+            min_damping: MIN_DAMPING,
         }
     }
 }
@@ -167,6 +180,7 @@ impl Tracker {
             let scale = params.groups.of(character.plan.bodies[b].part.group())
                 * gain_scale.get(b).copied().unwrap_or(1.0);
             let on = dynamic.get(b).copied().unwrap_or(true) && !matches!(joint, JointKind::Fixed);
+            let floor = if on { params.min_damping.max(0.0) } else { 0.0 };
             if params.stable_pd {
                 let pd = world.pd_mut();
                 pd.q_target_mut()[oq..oq + joint.nq()]
@@ -179,7 +193,7 @@ impl Tracker {
                         0.0
                     };
                     pd.kp_mut()[k] = params.stiffness * i;
-                    pd.kd_mut()[k] = params.damping * i;
+                    pd.kd_mut()[k] = params.damping * i + floor;
                 }
                 continue;
             }
@@ -196,14 +210,14 @@ impl Tracker {
                 for k in ov..ov + nv {
                     let i = (self.inertia[k] + self.stance_inertia[k]) * scale;
                     pd.kp_mut()[k] = params.stiffness * i;
-                    pd.kd_mut()[k] = params.damping * i;
+                    pd.kd_mut()[k] = params.damping * i + floor;
                 }
                 continue;
             }
             for k in ov..ov + nv {
                 let i = if on { self.inertia[k] * scale } else { 0.0 };
                 pd.kp_mut()[k] = 0.0;
-                pd.kd_mut()[k] = params.damping * i;
+                pd.kd_mut()[k] = params.damping * i + floor;
             }
             if !on {
                 continue;
@@ -221,6 +235,17 @@ impl Tracker {
             }
         }
     }
+}
+
+/// Whether explicit stiffness would be unstable at step `dt`: `ω·dt` above
+/// [`EXPLICIT_OMEGA_DT_LIMIT`], or too little damping for the fast coupled modes. A light body
+/// between two heavy ones (a clavicle twisting against the upper arm) has a mode whose inertia
+/// is thousands of times below `M_kk`; explicit stiffness `k'·M_kk` on it is stable only
+/// through the implicit damping `b'·M_kk`, and for such a mode semi-implicit Euler needs
+/// `k'·dt < 2·b'` whatever its inertia. Half of that is kept as margin: explicit stiffness
+/// needs `k'·dt ≤ b'`.
+pub fn explicit_unstable(params: &TrackingParams, dt: f64) -> bool {
+    omega_dt(params, dt) > EXPLICIT_OMEGA_DT_LIMIT || params.stiffness * dt > params.damping
 }
 
 /// Natural frequency of the servos, rad/s, and `ω·dt` for a step: explicit PD needs it well

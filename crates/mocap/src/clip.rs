@@ -57,6 +57,19 @@ impl Clip {
         self.num_frames().saturating_sub(1) as f64 * self.frame_time_s
     }
 
+    /// The frames `frames` (clamped to the clip) as a clip of their own, starting at time 0.
+    pub fn sub_clip(&self, frames: std::ops::Range<usize>) -> Clip {
+        let end = frames.end.min(self.num_frames());
+        let start = frames.start.min(end);
+        let (a, b) = (start * self.num_joints, end * self.num_joints);
+        Clip {
+            frame_time_s: self.frame_time_s,
+            num_joints: self.num_joints,
+            rotations: self.rotations[a..b].to_vec(),
+            translations: self.translations[a..b].to_vec(),
+        }
+    }
+
     /// Local rotations of every joint at `frame`.
     pub fn frame_rotations(&self, frame: usize) -> &[DQuat] {
         &self.rotations[frame * self.num_joints..(frame + 1) * self.num_joints]
@@ -149,5 +162,20 @@ mod tests {
         );
         assert_eq!(c.num_frames(), 2);
         assert!((c.duration_s() - 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_sub_clip_keeps_its_frames_and_clamps_its_range() {
+        let s = two_bone();
+        let mut c = Clip::rest(&s, 5, 0.1);
+        for f in 0..5 {
+            c.translations[f * 2].x = f as f64;
+        }
+        let sub = c.sub_clip(1..3);
+        assert_eq!((sub.num_frames(), sub.num_joints), (2, 2));
+        assert_eq!(sub.translation(0, 0).x, 1.0);
+        assert_eq!(sub.translation(1, 0).x, 2.0);
+        assert_eq!(c.sub_clip(3..99).num_frames(), 2);
+        assert_eq!(c.sub_clip(7..9).num_frames(), 0);
     }
 }

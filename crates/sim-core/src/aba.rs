@@ -209,10 +209,9 @@ pub(crate) fn invert_spd(m: &mut [[f64; 6]; 6], n: usize) {
                 [m[0][1], m[1][1], m[2][1]],
                 [m[0][2], m[1][2], m[2][2]],
             ]);
-            debug_assert!(
-                a.determinant() > 0.0,
-                "joint-space inertia block not positive definite"
-            );
+            // A block that is not positive definite (a degenerate or already non-finite
+            // state) gives a non-finite or runaway inverse, which `World::health` reports:
+            // bad input must not panic, even in a debug build.
             let inv = a.inverse().to_cols_array_2d();
             for (i, col) in inv.iter().enumerate() {
                 for (j, x) in col.iter().enumerate() {
@@ -230,7 +229,7 @@ pub(crate) fn invert_spd(m: &mut [[f64; 6]; 6], n: usize) {
         for k in 0..j {
             d -= l[j][k] * l[j][k];
         }
-        debug_assert!(d > 0.0, "joint-space inertia block not positive definite");
+        // d ≤ 0 (not positive definite) makes the factor NaN or infinite: see above.
         let d = d.sqrt();
         l[j][j] = d;
         for i in j + 1..n {

@@ -32,6 +32,7 @@
 //! | [`pd`] | stable PD servos, implicit damping, stability report |
 //! | [`contact`] | penalty contact with anchored friction |
 //! | [`world`] | `World`: inputs, `step`, queries |
+//! | [`health`] | the health check: non-finite state, runaway speeds and energy |
 //! | [`mjcf`] | MJCF export for cross-checks against MuJoCo |
 //! | [`scenes`] | test scenes shared by tests, benchmarks and the viewer |
 //!
@@ -91,6 +92,7 @@ pub mod builder;
 pub mod com;
 pub mod contact;
 pub mod crba;
+pub mod health;
 pub mod jacobian;
 pub mod kinematics;
 pub mod mjcf;
@@ -107,6 +109,7 @@ pub mod world;
 
 pub use builder::ModelBuilder;
 pub use contact::Contact;
+pub use health::{HealthIssue, HealthLimits};
 pub use model::{Body, BodyDef, BodyId, ContactParams, JointKind, Model, ModelError, ShapePair};
 pub use pd::{DofStability, PdTargets};
 pub use shape::{CollisionFilter, Shape, ShapeDef, ShapeKind};

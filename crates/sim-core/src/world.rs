@@ -7,6 +7,7 @@ use crate::aba;
 use crate::com;
 use crate::contact::{self, Contact};
 use crate::crba;
+use crate::health::{HealthIssue, HealthLimits};
 use crate::kinematics;
 use crate::model::{BodyId, Model};
 use crate::momentum;
@@ -355,6 +356,70 @@ impl World {
     /// Kinetic plus gravitational potential energy, J (potential zero at the world origin).
     pub fn energy(&self) -> f64 {
         com::kinetic_energy(&self.model, &self.ws) + com::potential_energy(&self.model, &self.ws)
+    }
+
+    /// The health check: the first way the state (and the kinematics computed from it) breaks
+    /// `limits`, or `Ok` (see [`crate::health`]). Allocation-free, O(bodies + dofs).
+    pub fn health(&self, limits: &HealthLimits) -> Result<(), HealthIssue> {
+        self.health_of(1..self.model.body_count(), limits)
+    }
+
+    /// [`World::health`] of the bodies with indices in `bodies` only (one character among
+    /// props, say): their coordinates, speeds and their kinetic energy over their mass.
+    pub fn health_of(
+        &self,
+        bodies: std::ops::Range<usize>,
+        limits: &HealthLimits,
+    ) -> Result<(), HealthIssue> {
+        let bodies = bodies.start.max(1)..bodies.end.min(self.model.body_count());
+        let (max_v2, max_w2) = (
+            limits.max_speed_m_s * limits.max_speed_m_s,
+            limits.max_angular_speed_rad_s * limits.max_angular_speed_rad_s,
+        );
+        let (mut energy, mut mass) = (0.0, 0.0);
+        for i in bodies.clone() {
+            let b = &self.model.bodies()[i];
+            let (q, v) = (&self.state.q, &self.state.v);
+            let (nq, nv) = (b.nq(), b.nv());
+            for (velocity, values, at) in [(false, q, b.q_offset), (true, v, b.v_offset)] {
+                let n = if velocity { nv } else { nq };
+                if let Some(k) = values[at..at + n].iter().position(|x| !x.is_finite()) {
+                    return Err(HealthIssue::NonFinite {
+                        velocity,
+                        index: at + k,
+                    });
+                }
+            }
+        }
+        for i in bodies {
+            let b = &self.model.bodies()[i];
+            let v = self.ws.body_velocity[i];
+            let w2 = v.angular.length_squared();
+            if w2 > max_w2 {
+                let rad_s = w2.sqrt();
+                return Err(HealthIssue::Spin {
+                    body: BodyId(i as u32),
+                    rad_s,
+                });
+            }
+            let c2 = (v.linear + v.angular.cross(b.com)).length_squared();
+            if c2 > max_v2 {
+                let m_s = c2.sqrt();
+                return Err(HealthIssue::Speed {
+                    body: BodyId(i as u32),
+                    m_s,
+                });
+            }
+            energy += 0.5 * v.dot(self.model.inertias()[i].mul_motion(v));
+            mass += b.mass;
+        }
+        if mass > 0.0 {
+            let j_per_kg = energy / mass;
+            if !(j_per_kg <= limits.max_kinetic_energy_j_per_kg) {
+                return Err(HealthIssue::Energy { j_per_kg });
+            }
+        }
+        Ok(())
     }
 
     /// Total spatial momentum, world frame about the world origin.

@@ -17,6 +17,7 @@ use control::hand_of_god::HandOfGodParams;
 use control::marker_springs::MarkerParams;
 use control::reactions::SchedulerParams;
 use control::track::{Mode, TrackOptions, TrackRun};
+use control::tuning;
 use eframe::egui;
 use glam::DVec3;
 use image::ImageEncoder;
@@ -181,31 +182,19 @@ impl App {
                 self.step_once = true;
             }
         });
-        ui.add(
-            egui::Slider::new(&mut self.time_scale, 0.05..=2.0)
-                .text("time scale")
-                .logarithmic(true),
-        );
+        ui.add(log_slider(&mut self.time_scale, tuning::TIME_SCALE).text("time scale"));
         ui.separator();
         ui.label("Tracking (k = k'·I, b = b'·I)");
         let t = &mut self.run.options.tracking;
-        ui.add(
-            egui::Slider::new(&mut t.stiffness, 0.0..=20000.0)
-                .text("k' (1/s²)")
-                .logarithmic(true),
-        );
-        ui.add(
-            egui::Slider::new(&mut t.damping, 0.0..=500.0)
-                .text("b' (1/s)")
-                .logarithmic(true),
-        );
+        ui.add(log_slider(&mut t.stiffness, tuning::STIFFNESS).text("k' (1/s²)"));
+        ui.add(log_slider(&mut t.damping, tuning::DAMPING).text("b' (1/s)"));
         ui.checkbox(&mut t.stable_pd, "stable PD");
         let (omega_dt, flagged) = self.run.stability();
         let text = format!("ω·dt = {omega_dt:.3}");
         if flagged {
             ui.colored_label(
                 egui::Color32::from_rgb(230, 80, 60),
-                format!("{text}: too stiff for explicit PD"),
+                format!("{text}: too stiff for explicit PD, stable PD used"),
             );
         } else {
             ui.label(text);
@@ -250,9 +239,10 @@ impl App {
             SchedulerParams::default,
         );
         if let Some(s) = r.scheduler.as_mut() {
-            ui.add(egui::Slider::new(&mut s.min_gain, 0.0..=1.0).text("min gain"));
-            ui.add(egui::Slider::new(&mut s.falloff, 0.0..=1.0).text("falloff"));
-            ui.add(egui::Slider::new(&mut s.recovery_s, 0.05..=3.0).text("recovery (s)"));
+            let r = |x, range: tuning::Range| egui::Slider::new(x, range.inclusive());
+            ui.add(r(&mut s.min_gain, tuning::SCHEDULER_MIN_GAIN).text("min gain"));
+            ui.add(r(&mut s.falloff, tuning::SCHEDULER_FALLOFF).text("falloff"));
+            ui.add(r(&mut s.recovery_s, tuning::SCHEDULER_RECOVERY_S).text("recovery (s)"));
         }
         for e in &self.events {
             ui.label(e);
@@ -295,7 +285,10 @@ impl App {
             ..HandOfGodParams::default()
         });
         if let Some(h) = o.hand_of_god.as_mut() {
-            ui.add(egui::Slider::new(&mut h.cap_n, 0.0..=1000.0).text("cap (N)"));
+            ui.add(
+                egui::Slider::new(&mut h.cap_n, tuning::HAND_OF_GOD_CAP_N.inclusive())
+                    .text("cap (N)"),
+            );
             self.hog_cap = h.cap_n;
             ui.checkbox(&mut h.upright, "upright torque");
         }
@@ -379,6 +372,15 @@ pub fn save_png(path: &std::path::Path, image: &egui::ColorImage) -> anyhow::Res
         .map_err(|e| anyhow::anyhow!("{}: cannot encode the screenshot: {e}", path.display()))?;
     mocap::write_atomically(path, &bytes)?;
     Ok(())
+}
+
+/// A logarithmic slider over a range of [`tuning`].
+fn log_slider(value: &mut f64, range: tuning::Range) -> egui::Slider<'_> {
+    let slider = egui::Slider::new(value, range.inclusive()).logarithmic(true);
+    match range.smallest_positive {
+        Some(lo) => slider.smallest_positive(lo),
+        None => slider,
+    }
 }
 
 /// A checkbox that switches an optional term on (with `make`) or off.

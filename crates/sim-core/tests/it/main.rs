@@ -6,6 +6,7 @@ mod conservation;
 mod contacts;
 mod determinism;
 mod dynamics;
+mod health;
 mod jacobians;
 mod ragdoll;
 mod servo;
