@@ -139,7 +139,7 @@ impl Default for BenchOptions {
 
 /// Steps simulated between two hand-backs to the caller, as a game loop at 60 Hz would (the
 /// pool's fork and join happen once per batch).
-const BATCH_S: f64 = 1.0 / 60.0;
+pub(crate) const BATCH_S: f64 = 1.0 / 60.0;
 
 /// What `puppetry bench` measured.
 #[derive(Clone, Debug, PartialEq)]

@@ -91,6 +91,7 @@ pub mod crowd;
 pub mod glue;
 pub mod hand_of_god;
 pub mod joint_map;
+pub mod lod;
 pub mod marker_fit;
 pub mod marker_set;
 pub mod marker_solve;

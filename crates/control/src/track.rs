@@ -259,6 +259,10 @@ pub struct TrackRun {
     blends: Vec<Option<Blend>>,
     /// Per body: the joint torques held over from a switch to dynamic (start time, N·m).
     feedforward: Vec<Option<(f64, [f64; 3])>>,
+    /// Whether the whole character sleeps ([`TrackRun::sleep`]): steps only advance time.
+    asleep: bool,
+    /// Inverse-dynamics scratch (`nv`), N·m.
+    tau: Vec<f64>,
     /// Events of the last step.
     events: Vec<Event>,
     /// Per body: the gain multiplier the servos got in the last step (user scale ×
@@ -512,6 +516,8 @@ impl TrackRun {
             pushes: Vec::new(),
             blends: vec![None; n],
             feedforward: vec![None; n],
+            asleep: false,
+            tau: vec![0.0; nv],
             events: Vec::new(),
             effective_scale: vec![1.0; n],
             last: StepReport::default(),
@@ -562,10 +568,20 @@ impl TrackRun {
     /// Advances one step of `options.dt`: samples the reference, plays kinematic bodies,
     /// applies the servos, steps the world, and accumulates the metrics of the state it started
     /// from.
+    ///
+    /// A sleeping run ([`TrackRun::sleep`]) only advances its clock, unless a push is due: a
+    /// push wakes it ([`TrackRun::wake`]) and the step is simulated.
     pub fn step(&mut self) {
-        self.ensure_states();
         let t = self.world.state().t;
         let dt = self.options.dt;
+        if self.asleep {
+            if !self.pushes.iter().any(|p| p.active(t)) {
+                self.world.state_mut().t = t + dt;
+                return;
+            }
+            self.wake();
+        }
+        self.ensure_states();
         self.reference.sample(&self.character, t, &mut self.targets);
         self.measure(t);
         if self.options.mode == Mode::Full && self.options.flat_feet {
@@ -575,43 +591,12 @@ impl TrackRun {
         // Kinematic bodies follow the reference exactly: their coordinates are set to it and
         // their accelerations prescribed (hybrid dynamics).
         if self.dynamic.iter().any(|d| !d) {
-            let model = self.world.model();
-            self.character
-                .write_q(model, &self.targets.pose, &mut self.ref_q);
-            self.character
-                .write_v(model, &self.targets, &mut self.ref_v);
-            self.character
-                .write_qacc(model, &self.targets, &mut self.qacc);
+            self.kinematic_targets(t);
             for b in 0..self.character.body_count() {
                 if self.dynamic[b] {
                     continue;
                 }
                 let s = self.slices[b];
-                let joint = self.world.model().body(self.character.body_id(b)).joint;
-                // A body switched back to kinematic eases from where the physics left it onto
-                // the reference: q = q_ref ⊕ e(t) with e a cubic Hermite from (Δq, Δv) at the
-                // switch to (0, 0) after the blend window, so the velocity does not jump.
-                if let Some(blend) = self.blends[b] {
-                    let u = ((t - blend.start) / HYBRID_BLEND_S).clamp(0.0, 1.0);
-                    if u >= 1.0 {
-                        self.blends[b] = None;
-                    } else {
-                        let w = HYBRID_BLEND_S;
-                        let (h00, h10) = (
-                            2.0 * u.powi(3) - 3.0 * u * u + 1.0,
-                            u.powi(3) - 2.0 * u * u + u,
-                        );
-                        let (d00, d10) = ((6.0 * u * u - 6.0 * u) / w, 3.0 * u * u - 4.0 * u + 1.0);
-                        let (a00, a10) = ((12.0 * u - 6.0) / (w * w), (6.0 * u - 4.0) / w);
-                        let mut e = [0.0; 3];
-                        for k in 0..s.nv.min(3) {
-                            e[k] = h00 * blend.dq[k] + h10 * w * blend.dv[k];
-                            self.ref_v[s.v + k] += d00 * blend.dq[k] + d10 * blend.dv[k];
-                            self.qacc[s.v + k] += a00 * blend.dq[k] + a10 * blend.dv[k];
-                        }
-                        offset_joint(&joint, &mut self.ref_q[s.q..s.q + s.nq], &e);
-                    }
-                }
                 let state = self.world.state_mut();
                 state.q[s.q..s.q + s.nq].copy_from_slice(&self.ref_q[s.q..s.q + s.nq]);
                 state.v[s.v..s.v + s.nv].copy_from_slice(&self.ref_v[s.v..s.v + s.nv]);
@@ -799,10 +784,12 @@ impl TrackRun {
     /// (`dynamic`) or played from the mocap. Going dynamic starts from the kinematic pose and
     /// velocity (the state already holds them); going kinematic blends from where the physics
     /// left each joint onto the reference over [`HYBRID_BLEND_S`], position and velocity
-    /// continuous. Returns `false` for the root or a body the character lacks.
+    /// continuous. Returns `false` for the root, a body the character lacks, or while the run
+    /// sleeps (the whole character, root included, switches with [`TrackRun::sleep`] and
+    /// [`TrackRun::wake`]).
     pub fn set_dynamic(&mut self, body: usize, dynamic: bool) -> bool {
         let n = self.character.body_count();
-        if body == 0 || body >= n {
+        if body == 0 || body >= n || self.asleep {
             return false;
         }
         let t = self.world.state().t;
@@ -817,18 +804,11 @@ impl TrackRun {
         if dynamic {
             self.character
                 .write_qacc(model, &self.targets, &mut self.qacc);
-            let mut tau = vec![0.0; model.nv()];
-            self.world.inverse_dynamics(&self.qacc, &mut tau);
+            self.world.inverse_dynamics(&self.qacc, &mut self.tau);
             for b in 0..n {
-                if !self.character.in_subtree(b, body) || self.dynamic[b] {
-                    continue;
+                if self.character.in_subtree(b, body) && !self.dynamic[b] {
+                    self.hold_torques(b, t);
                 }
-                let s = self.slices[b];
-                let mut ff = [0.0; 3];
-                for k in 0..s.nv.min(3) {
-                    ff[k] = tau[s.v + k];
-                }
-                self.feedforward[b] = Some((t, ff));
             }
         }
         for b in 0..n {
@@ -841,27 +821,179 @@ impl TrackRun {
                 continue;
             }
             self.feedforward[b] = None;
-            let s = self.slices[b];
-            let joint = self.world.model().body(self.character.body_id(b)).joint;
-            let state = self.world.state();
-            let mut dq = [0.0; 6];
-            sim_core::pd::position_error(
-                &joint,
-                &self.ref_q[s.q..s.q + s.nq],
-                &state.q[s.q..s.q + s.nq],
-                &mut dq,
-            );
-            let mut blend = Blend {
-                start: t,
-                dq: [0.0; 3],
-                dv: [0.0; 3],
-            };
-            for k in 0..s.nv.min(3) {
-                blend.dq[k] = dq[k];
-                blend.dv[k] = state.v[s.v + k] - self.ref_v[s.v + k];
-            }
-            self.blends[b] = Some(blend);
+            self.blends[b] = Some(self.blend_from_state(b, t));
         }
+        true
+    }
+
+    /// Holds the torques of `self.tau` on body `b`'s joint from `t`, fading over
+    /// [`HYBRID_BLEND_S`].
+    fn hold_torques(&mut self, b: usize, t: f64) {
+        let s = self.slices[b];
+        let mut ff = [0.0; 3];
+        for k in 0..s.nv.min(3) {
+            ff[k] = self.tau[s.v + k];
+        }
+        self.feedforward[b] = Some((t, ff));
+    }
+
+    /// The blend of body `b` from its simulated state onto the reference in `ref_q`, `ref_v`,
+    /// starting at `t`.
+    fn blend_from_state(&self, b: usize, t: f64) -> Blend {
+        let s = self.slices[b];
+        let joint = self.world.model().body(self.character.body_id(b)).joint;
+        let state = self.world.state();
+        let mut dq = [0.0; 6];
+        sim_core::pd::position_error(
+            &joint,
+            &self.ref_q[s.q..s.q + s.nq],
+            &state.q[s.q..s.q + s.nq],
+            &mut dq,
+        );
+        let mut blend = Blend {
+            start: t,
+            dq: [0.0; 6],
+            dv: [0.0; 6],
+        };
+        for k in 0..s.nv {
+            blend.dq[k] = dq[k];
+            blend.dv[k] = state.v[s.v + k] - self.ref_v[s.v + k];
+        }
+        blend
+    }
+
+    /// Fills `ref_q`, `ref_v` and `qacc` for the kinematic bodies at time `t` from the targets
+    /// (sampled at `t`) and the blends of bodies switched back, ending blends that are over.
+    fn kinematic_targets(&mut self, t: f64) {
+        let model = self.world.model();
+        self.character
+            .write_q(model, &self.targets.pose, &mut self.ref_q);
+        self.character
+            .write_v(model, &self.targets, &mut self.ref_v);
+        self.character
+            .write_qacc(model, &self.targets, &mut self.qacc);
+        for b in 0..self.character.body_count() {
+            if self.dynamic[b] {
+                continue;
+            }
+            let Some(blend) = self.blends[b] else {
+                continue;
+            };
+            let s = self.slices[b];
+            // A body switched back to kinematic eases from where the physics left it onto
+            // the reference: q = q_ref ⊕ e(t) with e a cubic Hermite from (Δq, Δv) at the
+            // switch to (0, 0) after the blend window, so the velocity does not jump.
+            let u = ((t - blend.start) / HYBRID_BLEND_S).clamp(0.0, 1.0);
+            if u >= 1.0 {
+                self.blends[b] = None;
+                continue;
+            }
+            let w = HYBRID_BLEND_S;
+            let (h00, h10) = (
+                2.0 * u.powi(3) - 3.0 * u * u + 1.0,
+                u.powi(3) - 2.0 * u * u + u,
+            );
+            let (d00, d10) = ((6.0 * u * u - 6.0 * u) / w, 3.0 * u * u - 4.0 * u + 1.0);
+            let (a00, a10) = ((12.0 * u - 6.0) / (w * w), (6.0 * u - 4.0) / w);
+            let mut e = [0.0; 6];
+            for k in 0..s.nv {
+                e[k] = h00 * blend.dq[k] + h10 * w * blend.dv[k];
+                self.ref_v[s.v + k] += d00 * blend.dq[k] + d10 * blend.dv[k];
+                self.qacc[s.v + k] += a00 * blend.dq[k] + a10 * blend.dv[k];
+            }
+            let joint = self.world.model().body(self.character.body_id(b)).joint;
+            offset_joint(&joint, &mut self.ref_q[s.q..s.q + s.nq], &e);
+        }
+    }
+
+    /// Puts the whole character, root included, to sleep: from now on it plays the reference
+    /// kinematically and [`TrackRun::step`] only advances the clock (no dynamics, contact or
+    /// controllers: a sleeping character costs almost nothing). The pose eases from where the
+    /// physics left it onto the reference over [`HYBRID_BLEND_S`] (a cubic Hermite per joint,
+    /// position and velocity continuous); [`TrackRun::sleeping_pose`] evaluates it when
+    /// something needs it. The metrics count the simulated steps only. Returns `false` if the
+    /// run already sleeps.
+    pub fn sleep(&mut self) -> bool {
+        if self.asleep {
+            return false;
+        }
+        let t = self.world.state().t;
+        self.reference.sample(&self.character, t, &mut self.targets);
+        let model = self.world.model();
+        self.character
+            .write_q(model, &self.targets.pose, &mut self.ref_q);
+        self.character
+            .write_v(model, &self.targets, &mut self.ref_v);
+        for b in 0..self.character.body_count() {
+            self.feedforward[b] = None;
+            if self.dynamic[b] || self.blends[b].is_none() {
+                // A kinematic body without a blend is on the reference already: its blend
+                // starts from zero.
+                self.blends[b] = Some(self.blend_from_state(b, t));
+            }
+            self.dynamic[b] = false;
+        }
+        self.asleep = true;
+        true
+    }
+
+    /// Whether the run sleeps ([`TrackRun::sleep`]).
+    pub fn is_asleep(&self) -> bool {
+        self.asleep
+    }
+
+    /// Writes the pose and velocity of a sleeping character at the current time (the
+    /// reference, eased from where the physics left it) into the world's state and updates its
+    /// kinematics, so the world's poses can be drawn or queried; does nothing for a run that
+    /// is awake (its state is current). Costs one reference sample and one kinematics pass.
+    pub fn sleeping_pose(&mut self) {
+        if !self.asleep {
+            return;
+        }
+        let t = self.world.state().t;
+        self.reference.sample(&self.character, t, &mut self.targets);
+        self.kinematic_targets(t);
+        let state = self.world.state_mut();
+        for s in &self.slices {
+            state.q[s.q..s.q + s.nq].copy_from_slice(&self.ref_q[s.q..s.q + s.nq]);
+            state.v[s.v..s.v + s.nv].copy_from_slice(&self.ref_v[s.v..s.v + s.nv]);
+        }
+        self.world.update_kinematics();
+    }
+
+    /// Wakes a sleeping character: the simulation starts from its kinematic pose and velocity
+    /// at the current time (so nothing jumps), the joints it drives per [`TrackOptions::mode`]
+    /// become simulated, and each of them holds the torques it was exerting (the inverse
+    /// dynamics of the kinematic accelerations), fading over [`HYBRID_BLEND_S`] while the
+    /// servos take the load over. Contacts restart without friction memory. Returns `false`
+    /// if the run was awake.
+    pub fn wake(&mut self) -> bool {
+        if !self.asleep {
+            return false;
+        }
+        self.sleeping_pose();
+        self.asleep = false;
+        let t = self.world.state().t;
+        self.world.state_mut().anchors.clear();
+        self.world.update_kinematics();
+        self.world.inverse_dynamics(&self.qacc, &mut self.tau);
+        for b in 0..self.character.body_count() {
+            let dynamic = match self.options.mode {
+                Mode::Full => true,
+                Mode::UpperBody => {
+                    b != 0 && self.character.plan.bodies[b].part.group() != Group::Legs
+                }
+            };
+            self.dynamic[b] = dynamic;
+            if dynamic {
+                self.blends[b] = None;
+                if b != 0 {
+                    self.hold_torques(b, t);
+                }
+            }
+        }
+        // The fall watch restarts: the time asleep was not low.
+        self.acc.low_since = None;
         true
     }
 
@@ -1169,17 +1301,26 @@ pub const HYBRID_BLEND_S: f64 = 0.3;
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Blend {
     start: f64,
-    dq: [f64; 3],
-    dv: [f64; 3],
+    dq: [f64; 6],
+    dv: [f64; 6],
 }
 
 /// Moves the joint coordinates `q` by `e` (velocity coordinates: a body-axis rotation vector
-/// for a ball joint, an angle for a hinge).
-fn offset_joint(joint: &sim_core::JointKind, q: &mut [f64], e: &[f64; 3]) {
+/// for a ball joint, an angle for a hinge; for a free joint a body-axis rotation vector and a
+/// body-axis translation, as [`sim_core::pd::position_error`] measures them).
+fn offset_joint(joint: &sim_core::JointKind, q: &mut [f64], e: &[f64; 6]) {
     match joint {
+        sim_core::JointKind::Free => {
+            let r = DQuat::from_xyzw(q[4], q[5], q[6], q[3]);
+            let p = r * DVec3::new(e[3], e[4], e[5]);
+            let r = (r * sim_core::spatial::quat_exp(DVec3::new(e[0], e[1], e[2]))).normalize();
+            let position = DVec3::new(q[0], q[1], q[2]) + p;
+            q[..3].copy_from_slice(&position.to_array());
+            q[3..].copy_from_slice(&[r.w, r.x, r.y, r.z]);
+        }
         sim_core::JointKind::Ball => {
             let r = DQuat::from_xyzw(q[1], q[2], q[3], q[0]);
-            let r = (r * sim_core::spatial::quat_exp(DVec3::from_array(*e))).normalize();
+            let r = (r * sim_core::spatial::quat_exp(DVec3::new(e[0], e[1], e[2]))).normalize();
             q.copy_from_slice(&[r.w, r.x, r.y, r.z]);
         }
         sim_core::JointKind::Hinge { .. } => q[0] += e[0],
@@ -1594,6 +1735,56 @@ mod tests {
         limp.run_for(Some(3.0), |_| {});
         let l = limp.metrics();
         assert!(l.fell && l.marker_mean_n == 0.0, "{l:?}");
+    }
+
+    #[test]
+    fn a_free_joint_offset_undoes_its_position_error() {
+        let joint = sim_core::JointKind::Free;
+        let r = DQuat::from_euler(glam::EulerRot::YXZ, 0.4, -0.2, 0.1);
+        let reference = [0.1, 0.9, -0.3, r.w, r.x, r.y, r.z];
+        let s = (r * DQuat::from_rotation_z(0.05)).normalize();
+        let simulated = [0.12, 0.88, -0.27, s.w, s.x, s.y, s.z];
+        let mut e = [0.0; 6];
+        sim_core::pd::position_error(&joint, &reference, &simulated, &mut e);
+        let mut q = reference;
+        offset_joint(&joint, &mut q, &e);
+        for k in 0..7 {
+            assert!(
+                (q[k] - simulated[k]).abs() < 1e-12,
+                "{q:?} vs {simulated:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_sleeping_run_only_ticks_and_wakes_from_its_kinematic_pose_and_velocity() {
+        let mut run = crate::test_skeletons::idle_run(TrackOptions {
+            mode: Mode::Full,
+            balance: Some(BalanceParams::default()),
+            ..TrackOptions::default()
+        });
+        for _ in 0..200 {
+            run.step();
+        }
+        assert!(run.sleep() && !run.sleep() && run.is_asleep());
+        assert!(run.dynamic.iter().all(|d| !d), "root included");
+        assert!(!run.set_dynamic(1, true), "not body by body while asleep");
+        let (q, steps) = (run.world.state().q.clone(), run.metrics().steps);
+        for _ in 0..100 {
+            run.step();
+        }
+        assert_eq!(run.world.state().q, q, "no simulation while asleep");
+        assert_eq!(run.metrics().steps, steps);
+        assert!((run.time() - 0.3).abs() < 1e-9);
+        run.sleeping_pose();
+        let (q, v) = (run.world.state().q.clone(), run.world.state().v.clone());
+        assert!(run.wake() && !run.wake() && !run.is_asleep());
+        assert_eq!((&run.world.state().q, &run.world.state().v), (&q, &v));
+        assert!(run.dynamic.iter().all(|d| *d));
+        for _ in 0..500 {
+            run.step();
+        }
+        assert!(!run.metrics().fell, "{:?}", run.metrics());
     }
 
     /// A clone of a run used to lose every support point: `Support::update` kept points while
