@@ -825,6 +825,91 @@ fn bench_json_has_the_documented_keys_and_sane_figures() {
 }
 
 #[test]
+fn bench_lod_json_adds_the_level_of_detail_figures_to_the_documented_keys() {
+    let o = puppetry(&[
+        os("bench"),
+        os("--lod"),
+        os("--touch-rate"),
+        os("4"),
+        os("--seed"),
+        os("3"),
+        os("--seconds"),
+        os("0.3"),
+        os("--baseline-seconds"),
+        os("0.05"),
+        os("--characters"),
+        os("3"),
+        os("--threads"),
+        os("2"),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
+    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "baseline_seconds",
+            "bodies",
+            "characters",
+            "dof",
+            "dt",
+            "fell",
+            "full_real_time_characters",
+            "full_steps_per_s",
+            "full_us_per_step",
+            "lod",
+            "peak_rss_mb",
+            "real_time_characters",
+            "seed",
+            "simulated_fraction",
+            "sleeps",
+            "speedup_over_full",
+            "steps_per_s",
+            "threads",
+            "throws",
+            "touch_rate",
+            "us_per_step",
+            "wakes"
+        ]
+    );
+    let num = |k: &str| {
+        v[k].as_f64()
+            .unwrap_or_else(|| panic!("{k} is a number: {v}"))
+    };
+    assert_eq!(v["lod"], serde_json::Value::Bool(true), "{v}");
+    // The character's own degrees of freedom, not the ball's.
+    assert_eq!((num("bodies"), num("dof")), (20.0, 63.0), "{v}");
+    assert_eq!(
+        (num("touch_rate"), num("seed"), num("baseline_seconds")),
+        (4.0, 3.0, 0.05)
+    );
+    let fraction = num("simulated_fraction");
+    assert!((0.0..=1.0).contains(&fraction), "{v}");
+    let (rate, full) = (num("steps_per_s"), num("full_steps_per_s"));
+    assert!(rate > 0.0 && full > 0.0, "{v}");
+    assert!(
+        (num("speedup_over_full") - rate / full).abs() < 1e-9 * rate / full,
+        "{v}"
+    );
+    assert!((num("real_time_characters") - rate * 3.0 * 0.001).abs() < 1e-9 * rate);
+    assert!((num("full_real_time_characters") - full * 3.0 * 0.001).abs() < 1e-9 * full);
+    assert!(num("wakes") <= num("throws"), "{v}");
+
+    let o = puppetry(&[os("bench"), os("--lod"), os("--seconds"), os("0.02")]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("speed-up over simulating everyone"),
+        "{text}"
+    );
+}
+
+#[test]
 fn bench_bad_arguments_are_one_line_and_exit_2() {
     let dir = temp_dir("bench-bad");
     let bad = write(&dir, "bad.bvh", "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0\n");
@@ -834,6 +919,28 @@ fn bench_bad_arguments_are_one_line_and_exit_2() {
         (vec![os("--dt"), os("0")], "--dt"),
         (vec![os("--seconds=-1")], "--seconds"),
         (vec![os("--seconds"), os("NaN")], "--seconds"),
+        (
+            vec![os("--touch-rate"), os("1")],
+            "--touch-rate needs --lod",
+        ),
+        (vec![os("--seed"), os("1")], "--seed needs --lod"),
+        (
+            vec![os("--baseline-seconds"), os("1")],
+            "--baseline-seconds needs --lod",
+        ),
+        (vec![os("--lod"), os("--touch-rate=-1")], "--touch-rate"),
+        (
+            vec![os("--lod"), os("--touch-rate"), os("NaN")],
+            "--touch-rate",
+        ),
+        (
+            vec![os("--lod"), os("--touch-rate"), os("inf")],
+            "--touch-rate",
+        ),
+        (
+            vec![os("--lod"), os("--baseline-seconds=-1")],
+            "--baseline-seconds",
+        ),
         (vec![os("--clip"), bad.as_os_str()], "bad.bvh:5:1"),
         (
             vec![os("--clip"), dir.join("missing.bvh").as_os_str()],
