@@ -91,7 +91,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(r) = args.touch_rate
-        && !(r >= 0.0 && r <= MAX_TOUCH_RATE)
+        && !(0.0..=MAX_TOUCH_RATE).contains(&r)
     {
         bail!("--touch-rate must be between 0 and {MAX_TOUCH_RATE} per second, got {r}");
     }
