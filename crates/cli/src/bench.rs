@@ -31,7 +31,7 @@ pub struct BenchArgs {
     pub json: bool,
     /// Level of detail: characters sleep (play the clip kinematically) until a ball thrown at
     /// them comes near, and go back to sleep once settled; reports the speed-up over
-    /// simulating everyone in the same scene, measured first in the same run.
+    /// simulating everyone in the same scene, measured in the same run (interleaved).
     #[arg(long)]
     pub lod: bool,
     /// With --lod: balls thrown at each character per second, on average [default: 0.1].
@@ -224,7 +224,7 @@ fn run_lod(
              {} sleep(s), {:.1} % of the character-steps simulated\n\
              {:.0} steps/s per character ({:.2} µs per step of the crowd)\n\
              {:.1} characters in real time at this dt on {} thread(s)\n\
-             everyone simulated ({} steps first): {:.0} steps/s, {:.1} characters in real time\n\
+             everyone simulated ({} steps, interleaved): {:.0} steps/s, {:.1} characters in real time\n\
              speed-up over simulating everyone: {:.2}×\n\
              peak memory {}",
             l.characters,

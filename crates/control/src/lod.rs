@@ -600,7 +600,8 @@ pub struct LodBenchOptions {
     pub bench: BenchOptions,
     /// The scene.
     pub lod: LodParams,
-    /// Simulated seconds of the baseline (everyone simulated, same scene), run first.
+    /// Simulated seconds of the baseline (everyone simulated, same scene), interleaved with
+    /// the level-of-detail run.
     pub baseline_seconds: f64,
 }
 
@@ -623,64 +624,84 @@ pub struct LodBenchReport {
     pub throws: u64,
 }
 
-/// Times the full controller stack ([`full_stack_options`]) with level of detail: first the
-/// baseline (everyone simulated, same throws) for `baseline_seconds`, then the
-/// level-of-detail crowd for `bench.seconds`, on the same threads.
+/// Times the full controller stack ([`full_stack_options`]) with level of detail for
+/// `bench.seconds`, and the baseline (the same scene, same throws, everyone simulated) for
+/// `baseline_seconds`, on the same threads. The baseline's batches are interleaved evenly with
+/// the level-of-detail run's, so both see the same machine load and the speed-up compares like
+/// with like on a shared machine.
 pub fn bench_lod(
     skeleton: &Skeleton,
     clip: &Clip,
     options: &LodBenchOptions,
 ) -> Result<LodBenchReport, CrowdError> {
     let o = &options.bench;
+    let track = full_stack_options(o.dt);
     let full_params = LodParams {
         sleeping: false,
         ..options.lod
     };
-    let full = timed(skeleton, clip, o, full_params, options.baseline_seconds)?;
-    let lod = timed(skeleton, clip, o, options.lod, o.seconds)?;
-    let sum = |f: fn(&LodStats) -> u64| lod.1.characters.iter().map(|c| f(&c.stats)).sum();
+    let mut full = LodCrowd::new(
+        skeleton,
+        clip,
+        track.clone(),
+        full_params,
+        o.characters,
+        o.threads,
+    )?;
+    let mut lod = LodCrowd::new(skeleton, clip, track, options.lod, o.characters, o.threads)?;
+    let steps = |seconds: f64| (seconds / o.dt).round().max(0.0) as u64;
+    let (lod_steps, full_steps) = (steps(o.seconds), steps(options.baseline_seconds));
+    let batch = ((BATCH_S / o.dt).round() as u64).max(1);
+    let (lod_batches, full_batches) = (lod_steps.div_ceil(batch), full_steps.div_ceil(batch));
+    let (mut lod_done, mut full_done) = (0, 0);
+    let (mut lod_wall, mut full_wall) = (0.0, 0.0);
+    for i in 0..lod_batches.max(1) {
+        // Baseline batches due by the end of this one: ⌈(i + 1) · full / lod⌉ in all.
+        let due = ((i + 1) * full_batches).div_ceil(lod_batches.max(1));
+        while full_done < full_steps && full_done.div_ceil(batch) < due {
+            let n = batch.min(full_steps - full_done);
+            let started = Instant::now();
+            full.advance(n);
+            full_wall += started.elapsed().as_secs_f64();
+            full_done += n;
+        }
+        if lod_done < lod_steps {
+            let n = batch.min(lod_steps - lod_done);
+            let started = Instant::now();
+            lod.advance(n);
+            lod_wall += started.elapsed().as_secs_f64();
+            lod_done += n;
+        }
+    }
+    let sum = |f: fn(&LodStats) -> u64| lod.characters.iter().map(|c| f(&c.stats)).sum();
+    let (lod_report, full_report) = (
+        report(&lod, o, lod_steps, lod_wall),
+        report(&full, o, full_steps, full_wall),
+    );
     Ok(LodBenchReport {
-        speedup_over_full: if full.0.steps_per_s > 0.0 {
-            lod.0.steps_per_s / full.0.steps_per_s
+        speedup_over_full: if full_report.steps_per_s > 0.0 {
+            lod_report.steps_per_s / full_report.steps_per_s
         } else {
             0.0
         },
-        simulated_fraction: lod.1.simulated_fraction(),
+        simulated_fraction: lod.simulated_fraction(),
         wakes: sum(|s| u64::from(s.wakes)),
         sleeps: sum(|s| u64::from(s.sleeps)),
         throws: sum(|s| u64::from(s.throws)),
-        full: full.0,
-        lod: lod.0,
+        full: full_report,
+        lod: lod_report,
     })
 }
 
-/// Builds a [`LodCrowd`] with `params`, steps it for `seconds` in 60 Hz batches and reports.
-fn timed(
-    skeleton: &Skeleton,
-    clip: &Clip,
-    o: &BenchOptions,
-    params: LodParams,
-    seconds: f64,
-) -> Result<(BenchReport, LodCrowd), CrowdError> {
-    let track = full_stack_options(o.dt);
-    let mut crowd = LodCrowd::new(skeleton, clip, track, params, o.characters, o.threads)?;
-    let steps = (seconds / o.dt).round().max(0.0) as u64;
-    let batch = ((BATCH_S / o.dt).round() as u64).max(1);
-    let started = Instant::now();
-    let mut done = 0;
-    while done < steps {
-        let n = batch.min(steps - done);
-        crowd.advance(n);
-        done += n;
-    }
-    let wall_s = started.elapsed().as_secs_f64();
+/// The figures of `crowd` after `steps` steps in `wall_s` seconds.
+fn report(crowd: &LodCrowd, o: &BenchOptions, steps: u64, wall_s: f64) -> BenchReport {
     let first = &crowd.characters[0].run;
     let steps_per_s = if wall_s > 0.0 {
         steps as f64 / wall_s
     } else {
         0.0
     };
-    let report = BenchReport {
+    BenchReport {
         // The character's own, without the ball's free joint.
         dof: (0..first.character.body_count())
             .map(|b| first.world.model().body(first.character.body_id(b)).nv())
@@ -703,8 +724,7 @@ fn timed(
             .iter()
             .filter(|c| c.run.metrics().fell)
             .count(),
-    };
-    Ok((report, crowd))
+    }
 }
 
 #[cfg(test)]
