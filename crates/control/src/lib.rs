@@ -75,7 +75,10 @@
 //! # Many characters
 //!
 //! [`crowd::Crowd`] steps independent runs in parallel on a rayon pool, and [`crowd::bench`]
-//! times the full controller stack on the default character (`puppetry bench`); [`mjcf`]
+//! times the full controller stack on the default character (`puppetry bench`);
+//! [`lod::LodCrowd`] adds level of detail: characters nothing touches sleep (play the mocap
+//! kinematically, at almost no cost) and are simulated from a touch until they settle
+//! (`puppetry bench --lod`). [`mjcf`]
 //! writes a character with its servos for MuJoCo (`puppetry export-mjcf`).
 
 #![forbid(unsafe_code)]
