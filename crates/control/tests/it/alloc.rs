@@ -75,3 +75,79 @@ fn measure_track_step_allocations() {
     );
     assert_eq!(fewest, 0, "TrackRun::step allocates");
 }
+
+/// The level-of-detail crowd's steps, through sleeping, waking on a ball, simulating and
+/// settling back to sleep, allocate nothing either (run in a child process as above).
+#[test]
+fn lod_crowd_steps_allocate_nothing() {
+    let exe = std::env::current_exe().unwrap_or_else(|e| panic!("{e}"));
+    let out = std::process::Command::new(exe)
+        .args([
+            "alloc::measure_lod_crowd_allocations",
+            "--exact",
+            "--test-threads=1",
+            "--nocapture",
+        ])
+        .env(CHILD, "1")
+        .output()
+        .unwrap_or_else(|e| panic!("{e}"));
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{text}");
+    assert!(
+        out.status.success() && text.contains("1 passed"),
+        "child failed: {text}"
+    );
+}
+
+#[test]
+fn measure_lod_crowd_allocations() {
+    use control::lod::{LodCrowd, LodParams};
+    if std::env::var_os(CHILD).is_none() {
+        return; // Only meaningful alone in a child process (see above).
+    }
+    let anim = default_animation();
+    let params = LodParams {
+        touch_rate_per_s: 1.0,
+        seed: 5,
+        ..LodParams::default()
+    };
+    let mut crowd = LodCrowd::new(
+        &anim.skeleton,
+        &anim.clip,
+        full_stack_options(1e-3),
+        params,
+        2,
+        1,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    // Warm-up: the pool's threads start, and each character wakes and steps once.
+    crowd.advance(1);
+    for c in &mut crowd.characters {
+        c.run.wake();
+        c.run.step();
+        c.run.sleep();
+    }
+    // Rounds of 3 s; the clean ones must include a wake and a sleep.
+    let mut clean_with_both = 0;
+    for _ in 0..4 {
+        let before: Vec<_> = crowd.characters.iter().map(|c| c.stats).collect();
+        let region = Region::new(GLOBAL);
+        crowd.advance(3000);
+        let stats = region.change();
+        let (wakes, sleeps) = crowd
+            .characters
+            .iter()
+            .zip(&before)
+            .fold((0, 0), |(w, s), (c, b)| {
+                (w + c.stats.wakes - b.wakes, s + c.stats.sleeps - b.sleeps)
+            });
+        let allocations = stats.allocations + stats.reallocations;
+        println!(
+            "3 s of 2 characters: {wakes} wake(s), {sleeps} sleep(s), {allocations} allocations"
+        );
+        if allocations == 0 && wakes > 0 && sleeps > 0 {
+            clean_with_both += 1;
+        }
+    }
+    assert!(clean_with_both >= 1, "the level-of-detail crowd allocates");
+}
