@@ -13,6 +13,9 @@
 //! position and velocity, one step before it can touch. A push wakes a character too (see
 //! [`TrackRun::step`]).
 //!
+//! The characters of a crowd live in worlds of their own (as in [`crate::crowd::Crowd`]), so
+//! they do not touch one another: balls and pushes are what touches them.
+//!
 //! A character has settled when, for [`SettleParams::calm_s`]: no ball is in play, only its
 //! feet touch anything (the ground), the gain scheduler has recovered, and the joint angle
 //! RMS, the root position error and the velocity RMS against the reference are under their
@@ -474,7 +477,8 @@ pub enum LodError {
 pub struct LodCrowd {
     /// The characters.
     pub characters: Vec<LodCharacter>,
-    /// The scene's parameters; may be edited between steps.
+    /// The scene's parameters; may be edited between steps (turning sleeping off leaves
+    /// sleeping characters asleep until something wakes them).
     pub params: LodParams,
     bounds: Bounds,
     pool: rayon::ThreadPool,
@@ -731,6 +735,7 @@ fn report(crowd: &LodCrowd, o: &BenchOptions, steps: u64, wall_s: f64) -> BenchR
 mod tests {
     use super::*;
     use crate::crowd::default_animation;
+    use crate::track::HYBRID_BLEND_S;
 
     fn crowd(params: LodParams, characters: usize, threads: usize) -> LodCrowd {
         let anim = default_animation();
@@ -824,12 +829,27 @@ mod tests {
         let ball = crowd.characters[1].run.prop_body(0);
         let (mut woke_at, mut hit_at) = (None, None);
         let mut largest_rms: f64 = 0.0;
+        // The same character from the moment it woke, with the ball taken away.
+        let mut twin: Option<TrackRun> = None;
+        let mut apart: f64 = 0.0;
         for _ in 0..600 {
             crowd.advance(1);
             let c = &crowd.characters[1];
             if !c.run.is_asleep() {
                 woke_at.get_or_insert(c.run.time());
                 largest_rms = largest_rms.max(c.run.last_step().joint_rms_deg);
+                let twin = twin.get_or_insert_with(|| {
+                    let mut t = c.run.clone();
+                    t.park(0).expect("a ball");
+                    t
+                });
+                if twin.time() < c.run.time() {
+                    twin.step();
+                }
+                let chest = c.run.character.body_id(c.run.character.chest());
+                let d = c.run.world.world_from_body(chest).translation
+                    - twin.world.world_from_body(chest).translation;
+                apart = apart.max(d.length());
             }
             for e in c.run.events() {
                 if let crate::reactions::Event::Impact { t, other, .. } = e
@@ -841,13 +861,13 @@ mod tests {
         }
         let (woke_at, hit_at) = (woke_at.expect("it woke"), hit_at.expect("the ball hit it"));
         eprintln!(
-            "woke at {woke_at:.3} s, hit at {hit_at:.3} s; joint RMS up to {largest_rms:.2}°"
+            "woke at {woke_at:.3} s, hit at {hit_at:.3} s; joint RMS up to {largest_rms:.2}°, \
+             chest up to {apart:.3} m from where it would have been"
         );
         assert!(woke_at < hit_at, "awake before the touch");
         assert!(hit_at - woke_at < 0.2, "not long before it");
-        // Standing undisturbed the idle character keeps under 0.2° just after waking; the hit
-        // moves it.
-        assert!(largest_rms > 0.2, "{largest_rms}");
+        // The hit moves it: the chest leaves the unhit twin's by centimetres.
+        assert!(apart > 0.01, "{apart}");
         assert_eq!(crowd.characters[1].stats.wakes, 1);
         for i in [0, 2] {
             let c = &crowd.characters[i];
@@ -903,6 +923,19 @@ mod tests {
             // difference at once (and the root by its 1–3 cm error).
             assert!(dv < 1e-2, "{dv}");
             assert!(moved < 2e-3, "{moved}");
+            // After the blend window it plays the reference exactly.
+            crowd.advance((HYBRID_BLEND_S / dt) as u64 + 10);
+            let c = &mut crowd.characters[0];
+            assert!(c.run.is_asleep());
+            c.run.sleeping_pose();
+            let mut targets = BodyTargets::new(c.run.character.body_count());
+            let mut reference = c.run.reference.clone();
+            reference.sample(&c.run.character, c.run.time(), &mut targets);
+            let mut q = c.run.world.state().q.clone();
+            c.run
+                .character
+                .write_q(c.run.world.model(), &targets.pose, &mut q);
+            assert_eq!(c.run.world.state().q, q);
             return;
         }
         panic!("it did not settle: {:?}", crowd.characters[0].stats);
