@@ -1787,6 +1787,28 @@ mod tests {
         assert!(!run.metrics().fell, "{:?}", run.metrics());
     }
 
+    #[test]
+    fn upper_body_mode_wakes_with_root_and_legs_kinematic_on_the_mocap() {
+        let mut run = crate::test_skeletons::idle_run(TrackOptions::default());
+        for _ in 0..200 {
+            run.step();
+        }
+        let upper: Vec<bool> = run.dynamic.clone();
+        assert!(run.sleep());
+        for _ in 0..100 {
+            run.step();
+        }
+        assert!(run.wake());
+        assert_eq!(run.dynamic, upper, "the mode's split again");
+        for _ in 0..500 {
+            run.step();
+        }
+        let m = run.metrics();
+        assert!(!m.fell && !m.non_finite, "{m:?}");
+        // The root's blend (a free joint: rotation and translation) ends on the mocap.
+        assert!(m.root_rms_m < 1e-6, "{m:?}");
+    }
+
     /// A clone of a run used to lose every support point: `Support::update` kept points while
     /// `points.len() < points.capacity()`, and a cloned vector has no capacity, so the clone's
     /// balance saw no support polygon and the two runs parted after the feet touched down.
