@@ -761,13 +761,16 @@ mod tests {
     /// Throws character `i`'s ball at its chest from 2 m in front, at 5 m/s.
     fn throw_at_chest(crowd: &mut LodCrowd, i: usize) {
         let c = &mut crowd.characters[i];
-        let was = c.run.is_asleep();
+        assert!(c.run.is_asleep());
         c.run.sleeping_pose();
         let chest = c.run.character.chest();
         let id = c.run.character.body_id(chest);
         let aim = c.run.world.world_from_body(id).translation;
         let (fwd, _) = crate::scenario::facing(&c.run);
-        assert!(was == c.run.is_asleep());
+        assert!(
+            c.run.is_asleep(),
+            "posing a sleeping run on demand does not wake it"
+        );
         let flight = 2.0 / 6.0;
         let from = aim + 2.0 * fwd;
         let g = c.run.world.model().gravity;
