@@ -578,20 +578,31 @@ mod tests {
         let calm = run_episode(&clips, &e, &params).expect("runs");
         assert!(calm.health_resets == 0 && !calm.unrecovered(), "{calm:?}");
         assert!(calm.max_speed_m_s > 5.0, "{calm:?}");
-        // The library's limit at 2 m/s: it resets (and keeps resetting while the push lasts).
+        // The library's limit at 2 m/s: it resets once (dropping the push that did it) and the
+        // character goes on.
         e.options.health = Some(sim_core::HealthLimits {
             max_speed_m_s: 2.0,
             ..sim_core::HealthLimits::default()
         });
         let tripped = run_episode(&clips, &e, &params).expect("runs");
         assert!(
-            tripped.health_resets > 0 && tripped.first_reset.is_some(),
+            tripped.health_resets == 1 && tripped.first_reset.is_some(),
             "{tripped:?}"
         );
+        assert!(!tripped.unrecovered(), "{tripped:?}");
+        // A second push just after the reset trips it again within the window: a reset that
+        // did not hold.
+        let second = Push {
+            start_s: 0.15,
+            ..e.pokes[0]
+        };
+        e.pokes.push(second);
+        let again = run_episode(&clips, &e, &params).expect("runs");
         assert!(
-            tripped.repeated_resets > 0 && tripped.unrecovered(),
-            "{tripped:?}"
+            again.repeated_resets > 0 && again.unrecovered(),
+            "{again:?}"
         );
+        e.pokes.pop();
         // The library's check off and the harness's bound at 2 m/s: an explosion it missed.
         e.options.health = None;
         let strict = StressParams {
