@@ -1113,3 +1113,93 @@ fn scenario_push_and_impact_print_the_documented_keys() {
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
 }
+
+#[test]
+fn stress_json_has_the_documented_keys_and_is_the_same_on_two_threads() {
+    let clip = idle_clip();
+    let run = |threads: &str| {
+        let o = puppetry(&[
+            os("stress"),
+            clip.as_os_str(),
+            os("--episodes"),
+            os("4"),
+            os("--seconds"),
+            os("0.3"),
+            os("--seed"),
+            os("5"),
+            os("--threads"),
+            os(threads),
+            os("--json"),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+        assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
+        let v: serde_json::Value =
+            serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+        v
+    };
+    let one = run("1");
+    let obj = one
+        .as_object()
+        .unwrap_or_else(|| panic!("an object: {one}"));
+    for key in [
+        "episodes",
+        "steps",
+        "non_finite",
+        "unrecovered",
+        "episodes_with_resets",
+        "reset_rate",
+        "health_resets",
+        "falls",
+        "max_speed_m_s",
+        "max_kinetic_energy_j_per_kg",
+        "wall_s",
+        "notable",
+    ] {
+        assert!(obj.contains_key(key), "{key} in {one}");
+    }
+    assert_eq!(one["episodes"], 4);
+    assert_eq!(one["steps"], 4 * 300);
+    assert_eq!(one["unrecovered"], 0);
+    let two = run("2");
+    for key in [
+        "steps",
+        "health_resets",
+        "falls",
+        "max_speed_m_s",
+        "notable",
+    ] {
+        assert_eq!(one[key], two[key], "{key}");
+    }
+}
+
+#[test]
+fn stress_bad_input_is_one_line_and_exit_2() {
+    let dir = temp_dir("stress_bad");
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).expect("folder");
+    let missing = dir.join("missing.bvh");
+    let cases: Vec<(Vec<&std::ffi::OsStr>, &str)> = vec![
+        (vec![os("stress"), os("--episodes"), os("0")], "--episodes"),
+        (vec![os("stress"), os("--threads"), os("0")], "--threads"),
+        (vec![os("stress"), os("--seconds=-1")], "--seconds"),
+        (
+            vec![os("stress"), os("--seconds"), os("-1")],
+            "unexpected argument '-1'",
+        ),
+        (vec![os("stress"), os("--no-such-flag")], "--no-such-flag"),
+        (vec![os("stress"), os("--seconds"), os("nan")], "--seconds"),
+        (vec![os("stress"), missing.as_os_str()], "missing.bvh"),
+        (vec![os("stress"), empty.as_os_str()], "no .bvh or .amc"),
+    ];
+    for (args, needle) in cases {
+        let o = puppetry(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(needle),
+            "{args:?}: {err}"
+        );
+    }
+}
