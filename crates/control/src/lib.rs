@@ -85,6 +85,8 @@ pub mod anatomy;
 pub mod balance;
 pub mod body_plan;
 pub mod character;
+pub mod clip_keys;
+pub mod clip_library;
 pub mod com_shift;
 pub mod com_target;
 pub mod crowd;
