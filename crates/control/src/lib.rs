@@ -92,6 +92,7 @@ pub mod com_target;
 pub mod crowd;
 pub mod glue;
 pub mod hand_of_god;
+pub mod ik;
 pub mod joint_map;
 pub mod marker_fit;
 pub mod marker_set;
