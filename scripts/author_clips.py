@@ -5,7 +5,12 @@ Each clip is a list of keyframes per joint (time in seconds, Euler angles in deg
 joint's channel order Z X Y, and for the root a position in centimetres). Between keys the
 script interpolates with a periodic Catmull-Rom spline, so every clip loops without a seam,
 and writes a BVH at 60 frames per second. The skeleton is a generic 1.75 m humanoid with
-Mixamo-style names. Run from the repository root:
+Mixamo-style names.
+
+The boxing clips (assets/clips/: guard, jab, cross) key their arms by where the fist goes: a
+fist point in the world (cm) and a pole the elbow bends toward, solved by an analytic two-bone
+IK into Euler keys. Each punch gets a .keys file beside it (effector, start, hit and end times;
+the format is described in crates/control/src/clip_keys.rs). Run from the repository root:
 
     python3 scripts/author_clips.py
 
@@ -14,6 +19,8 @@ The clips are licensed with the project (MIT OR Apache-2.0).
 
 import math
 import os
+
+import numpy as np
 
 FPS = 60
 
@@ -173,11 +180,226 @@ def idle():
     return d, keys
 
 
+# --- Rotations: BVH "Zrotation Xrotation Yrotation" is R = Rz Rx Ry (degrees). ---
+
+
+def rot_x(a):
+    c, s_ = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s_], [0, s_, c]])
+
+
+def rot_y(a):
+    c, s_ = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s_], [0, 1, 0], [-s_, 0, c]])
+
+
+def rot_z(a):
+    c, s_ = math.cos(a), math.sin(a)
+    return np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]])
+
+
+def from_zxy(zxy):
+    z, x, y = (math.radians(v) for v in zxy)
+    return rot_z(z) @ rot_x(x) @ rot_y(y)
+
+
+def to_zxy(r):
+    """Inverse of from_zxy: R = Rz(a) Rx(b) Ry(c) has R[2,1] = sin b."""
+    b = math.asin(max(-1.0, min(1.0, r[2, 1])))
+    a = math.atan2(-r[0, 1], r[1, 1])
+    c = math.atan2(-r[2, 0], r[2, 2])
+    return tuple(math.degrees(v) for v in (a, b, c))
+
+
+def axis_angle(axis, angle):
+    k = np.asarray(axis, dtype=float)
+    k = k / np.linalg.norm(k)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
+
+
+def world_frames(pose):
+    """World position (cm) and orientation of every joint for pose: joint -> zxy (and the Hips
+    -> (px, py, pz, z, x, y))."""
+    pos, ori = {}, {}
+    for name, parent, off in SKELETON:
+        v = pose.get(name)
+        if name == "Hips":
+            v = v or (0.0, 95.0, 0.0, 0.0, 0.0, 0.0)
+            pos[name] = np.array(v[:3], dtype=float)
+            ori[name] = from_zxy(v[3:])
+        else:
+            r = from_zxy(v or (0.0, 0.0, 0.0))
+            pos[name] = pos[parent] + ori[parent] @ np.array(off, dtype=float)
+            ori[name] = ori[parent] @ r
+    return pos, ori
+
+
+# Arms: upper arm 28 cm; forearm 25 cm plus half the 18 cm hand to the fist point (the hand keeps
+# the forearm's line, so the fist rides 34 cm from the elbow).
+UPPER_CM = 28.0
+LOWER_CM = 25.0 + 9.0
+
+
+def arm_keys(pose, side, fist, pole):
+    """Euler keys (upper arm, forearm) putting the fist point of `side` at `fist` (world cm),
+    the elbow bent toward `pole` (a world direction), given the torso of `pose`."""
+    s_ = "Left" if side == "l" else "Right"
+    pos, ori = world_frames(pose)
+    shoulder = pos[s_ + "Arm"]
+    parent = ori[s_ + "Shoulder"]
+    reach = np.asarray(fist, dtype=float) - shoulder
+    d = np.linalg.norm(reach)
+    d = min(d, 0.995 * (UPPER_CM + LOWER_CM))
+    k = reach / np.linalg.norm(reach)
+    # Law of cosines: the elbow's distance along k and off it.
+    a = (UPPER_CM**2 - LOWER_CM**2 + d * d) / (2 * d)
+    h = math.sqrt(max(UPPER_CM**2 - a * a, 0.0))
+    p = np.asarray(pole, dtype=float)
+    p = p - k * (p @ k)
+    p = p / np.linalg.norm(p)
+    elbow = shoulder + k * a + p * h
+    fist_pt = shoulder + k * d
+    u = (elbow - shoulder) / UPPER_CM
+    f = (fist_pt - elbow) / np.linalg.norm(fist_pt - elbow)
+    # Rest frame: the bone along +X (left) or -X (right); the elbow flexes forward about -Y
+    # (left) or +Y (right), the mirror image.
+    rest_axis = np.array([1.0, 0, 0]) if side == "l" else np.array([-1.0, 0, 0])
+    rest_bend = np.array([0, -1.0, 0]) if side == "l" else np.array([0, 1.0, 0])
+    n = np.cross(u, f)
+    beta = math.atan2(np.linalg.norm(n), u @ f)
+    if np.linalg.norm(n) < 1e-9:
+        n = np.cross(u, p)
+    n = n / np.linalg.norm(n)
+    local = np.column_stack([rest_axis, rest_bend, np.cross(rest_axis, rest_bend)])
+    world = np.column_stack([u, n, np.cross(u, n)])
+    upper_world = world @ local.T
+    upper_local = parent.T @ upper_world
+    fore_local = axis_angle(rest_bend, beta)
+    return to_zxy(upper_local), to_zxy(fore_local)
+
+
+# Boxing stance, orthodox: the torso turned 20 degrees to the right (left shoulder leading), the
+# legs and hips of the idle clip's first key, so the feet stay where idle has them.
+STANCE_LEGS = {
+    "LeftUpLeg": (0.0, -4.0, 0.0),
+    "RightUpLeg": (0.0, -4.0, 0.0),
+    "LeftLeg": (0.0, 8.0, 0.0),
+    "RightLeg": (0.0, 8.0, 0.0),
+    "LeftFoot": (0.0, -4.0, 0.0),
+    "RightFoot": (0.0, -4.0, 0.0),
+}
+HIPS = (0.0, 93.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def torso(turn_deg, lean_deg, hips=HIPS):
+    """Torso keys: `turn_deg` about Y (negative: to the right) and `lean_deg` forward, spread over
+    the spine; the neck turns back so the head keeps facing the target, the chin tucked."""
+    pose = {"Hips": hips}
+    pose.update(STANCE_LEGS)
+    pose["Spine"] = (0.0, 0.4 * lean_deg, 0.4 * turn_deg)
+    pose["Spine1"] = (0.0, 0.35 * lean_deg, 0.35 * turn_deg)
+    pose["Spine2"] = (0.0, 0.25 * lean_deg, 0.25 * turn_deg)
+    pose["Neck"] = (0.0, -0.6 * lean_deg + 4.0, -0.8 * turn_deg)
+    pose["Head"] = (0.0, -0.4 * lean_deg + 4.0, -0.2 * turn_deg)
+    return pose
+
+
+# Fist points (world cm, the character at the origin facing +Z) and elbow poles.
+GUARD_L = ((9.0, 146.0, 24.0), (0.3, -1.0, 0.0))
+GUARD_R = ((-9.0, 145.0, 16.0), (-0.3, -1.0, 0.0))
+GUARD_TURN, GUARD_LEAN = -20.0, 4.0
+
+
+def pose_with_fists(turn, lean, left, right, hips=HIPS):
+    pose = torso(turn, lean, hips)
+    pose["LeftArm"], pose["LeftForeArm"] = arm_keys(pose, "l", *left)
+    pose["RightArm"], pose["RightForeArm"] = arm_keys(pose, "r", *right)
+    # The hands keep the forearm's line; the fist is a bone, not fingers.
+    pose["LeftHand"] = (0.0, 0.0, 0.0)
+    pose["RightHand"] = (0.0, 0.0, 0.0)
+    return pose
+
+
+def clip_from_poses(timed_poses):
+    """Keys per joint from (time, pose) pairs, every joint keyed at every time, Euler angles
+    unwrapped so no key jumps by a full turn."""
+    keys = {}
+    for t, pose in timed_poses:
+        for name, v in pose.items():
+            v = tuple(float(x) for x in v)
+            seq = keys.setdefault(name, [])
+            if seq:
+                prev = seq[-1][1]
+                start = 3 if name == "Hips" else 0
+                v = tuple(
+                    x if i < start else x + 360.0 * round((prev[i] - x) / 360.0)
+                    for i, x in enumerate(v)
+                )
+            seq.append((t, v))
+    return keys
+
+
+def guard():
+    """Boxing guard: the stance with both fists up, a small bounce. 2 s loop."""
+    d = 2.0
+    low = (0.0, 92.4, 0.0, 0.0, 0.0, 0.0)
+    up = pose_with_fists(GUARD_TURN, GUARD_LEAN, GUARD_L, GUARD_R)
+    down = pose_with_fists(GUARD_TURN, GUARD_LEAN + 1.0, GUARD_L, GUARD_R, hips=low)
+    down["LeftLeg"] = down["RightLeg"] = (0.0, 10.0, 0.0)
+    down["LeftUpLeg"] = down["RightUpLeg"] = (0.0, -5.0, 0.0)
+    down["LeftFoot"] = down["RightFoot"] = (0.0, -5.0, 0.0)
+    return d, clip_from_poses([(0.0, up), (0.5, down), (1.0, up), (1.5, down)])
+
+
+# Punch timing (s): from the guard at 0, chamber until START, the fist on the target at HIT,
+# held until HOLD, back in guard at END, then guard until the clip loops at 1 s.
+PUNCH_S = 1.0
+START, HIT, HOLD, END = 0.12, 0.32, 0.37, 0.65
+
+
+def punch(side, target, turn, lean, pole):
+    g = pose_with_fists(GUARD_TURN, GUARD_LEAN, GUARD_L, GUARD_R)
+    if side == "l":
+        hit = pose_with_fists(turn, lean, (target, pole), GUARD_R)
+    else:
+        hit = pose_with_fists(turn, lean, GUARD_L, (target, pole))
+    timed = [(0.0, g), (START, g), (HIT, hit), (HOLD, hit), (END, g), (0.85, g)]
+    return PUNCH_S, clip_from_poses(timed)
+
+
+def jab():
+    """Lead (left) straight: the torso turns a further 10 degrees and leans, the left fist goes
+    straight out to head height in front."""
+    return punch("l", (4.0, 150.0, 78.0), -30.0, 8.0, (0.6, -1.0, 0.0))
+
+
+def cross():
+    """Rear (right) straight: the torso turns through 45 degrees to the left, the right fist goes
+    out to head height in front."""
+    return punch("r", (-2.0, 150.0, 76.0), 25.0, 10.0, (-0.6, -1.0, 0.0))
+
+
+def write_keys(path, effector):
+    with open(path, "w", newline="\n") as fh:
+        fh.write(f"# Key times of {os.path.basename(path)[:-5]}.bvh, written by scripts/author_clips.py\n")
+        fh.write(f"effector {effector}\nstart {START:.4f}\nhit {HIT:.4f}\nend {END:.4f}\n")
+
+
 def main():
     root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "assets")
     d, keys = idle()
     write_bvh(os.path.join(root, "idle.bvh"), d, keys)
     print("wrote assets/idle.bvh")
+    clips = os.path.join(root, "clips")
+    os.makedirs(clips, exist_ok=True)
+    for name, make, effector in (("guard", guard, None), ("jab", jab, "hand.l"), ("cross", cross, "hand.r")):
+        d, keys = make()
+        write_bvh(os.path.join(clips, name + ".bvh"), d, keys)
+        print(f"wrote assets/clips/{name}.bvh")
+        if effector:
+            write_keys(os.path.join(clips, name + ".keys"), effector)
+            print(f"wrote assets/clips/{name}.keys")
 
 
 if __name__ == "__main__":

@@ -1,3 +1,4 @@
 //! Integration tests of control (one binary; see STYLE.md).
 
 mod alloc;
+mod clips;
