@@ -103,6 +103,7 @@ pub mod reactions;
 pub mod reference;
 pub mod scenario;
 pub mod stance_gains;
+pub mod state_machine;
 pub mod support;
 pub mod track;
 pub mod tracking;

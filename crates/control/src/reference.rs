@@ -17,6 +17,7 @@ use sim_core::{JointKind, Model};
 
 use crate::Character;
 use crate::joint_map::BodyPose;
+use crate::state_machine::StateMachine;
 
 /// Reference state of a character's bodies at one instant, in sim-core's joint conventions.
 #[derive(Clone, Debug, PartialEq)]
@@ -47,12 +48,21 @@ impl BodyTargets {
     }
 }
 
-/// A character's reference: the fitted curve and scratch space, evaluated allocation-free.
+/// A character's reference: one fitted clip, or a state machine chaining clips, and scratch
+/// space, evaluated allocation-free.
 #[derive(Clone, Debug)]
 pub struct Reference {
-    /// The fitted motion.
-    pub curve: MotionCurve,
+    source: Source,
     scratch: Pose,
+}
+
+/// Where the reference's mocap pose comes from.
+#[derive(Clone, Debug)]
+enum Source {
+    /// One clip, played once.
+    Curve(MotionCurve),
+    /// Clips chained by a state machine, played without end.
+    Machine(Box<StateMachine>),
 }
 
 /// Angular velocity and acceleration of a chain relative to its base, in the base frame, and
@@ -74,12 +84,53 @@ impl Reference {
     /// A reference following `curve`.
     pub fn new(curve: MotionCurve) -> Reference {
         let scratch = curve.new_pose();
-        Reference { curve, scratch }
+        Reference {
+            source: Source::Curve(curve),
+            scratch,
+        }
     }
 
-    /// Duration of the reference, s.
+    /// A reference played by a state machine: each [`Reference::sample`] advances the machine
+    /// to the sample's time, so sample at non-decreasing times (as a run does).
+    pub fn from_machine(machine: StateMachine) -> Reference {
+        let scratch = Pose::new(machine.num_joints());
+        Reference {
+            source: Source::Machine(Box::new(machine)),
+            scratch,
+        }
+    }
+
+    /// The clip's curve, for a reference of one clip.
+    pub fn curve(&self) -> Option<&MotionCurve> {
+        match &self.source {
+            Source::Curve(c) => Some(c),
+            Source::Machine(_) => None,
+        }
+    }
+
+    /// The state machine, for a reference played by one.
+    pub fn machine(&self) -> Option<&StateMachine> {
+        match &self.source {
+            Source::Machine(m) => Some(m),
+            Source::Curve(_) => None,
+        }
+    }
+
+    /// The state machine, to send it commands.
+    pub fn machine_mut(&mut self) -> Option<&mut StateMachine> {
+        match &mut self.source {
+            Source::Machine(m) => Some(m),
+            Source::Curve(_) => None,
+        }
+    }
+
+    /// Duration of the reference, s: the clip's, or infinite for a state machine (give
+    /// [`crate::track::TrackRun::run_for`] a time).
     pub fn duration_s(&self) -> f64 {
-        self.curve.duration_s()
+        match &self.source {
+            Source::Curve(c) => c.duration_s(),
+            Source::Machine(_) => f64::INFINITY,
+        }
     }
 
     /// The mocap-joint pose at the last [`Reference::sample`].
@@ -89,7 +140,13 @@ impl Reference {
 
     /// Evaluates the reference of `character` at `t` seconds into `out`.
     pub fn sample(&mut self, character: &Character, t: f64, out: &mut BodyTargets) {
-        self.curve.evaluate_into(t, &mut self.scratch);
+        match &mut self.source {
+            Source::Curve(c) => c.evaluate_into(t, &mut self.scratch),
+            Source::Machine(m) => {
+                m.advance(t);
+                m.evaluate_into(t, &mut self.scratch);
+            }
+        }
         let pose = &self.scratch;
         character
             .map

@@ -16,6 +16,7 @@ use crate::marker_springs::{MarkerParams, MarkerSprings};
 use crate::reactions::{Event, PARK_X_M, PropDef, Push, ReactionParams, Reactions};
 use crate::reference::{BodyTargets, Reference};
 use crate::stance_gains::StanceGains;
+use crate::state_machine::StateMachine;
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
 
 /// Which joints the physics drives.
@@ -525,6 +526,46 @@ impl TrackRun {
         })
     }
 
+    /// A clip on this run's skeleton fitted as the run's own was (capture glitches spread out,
+    /// [`TrackOptions::smoothing`]), for a state machine's states. It is not grounded: the
+    /// machine gets the run's ground offset in [`TrackRun::play`].
+    pub fn fit_clip(&self, clip: &Clip) -> Result<MotionCurve, TrackError> {
+        let joints = self.reference_joints();
+        if clip.num_joints != joints {
+            return Err(TrackError::Mismatch {
+                clip: clip.num_joints,
+                skeleton: joints,
+            });
+        }
+        let mut clip = clip.clone();
+        if let Some(max) = self.options.max_joint_speed {
+            mocap::repair::limit_rotation_speed(&mut clip, max);
+        }
+        Ok(MotionCurve::fit(&clip, &self.options.smoothing)?)
+    }
+
+    /// Plays `machine` from now on instead of the current reference: it restarts in its
+    /// current state at the run's time, its clips raised by the run's ground offset (so clips
+    /// on the skeleton of the clip the run was made with stand where it stood), and it receives
+    /// the run's events (impacts, losing balance) after every step.
+    pub fn play(&mut self, mut machine: StateMachine) -> Result<(), TrackError> {
+        let joints = self.reference_joints();
+        if machine.num_joints() != joints {
+            return Err(TrackError::Mismatch {
+                clip: machine.num_joints(),
+                skeleton: joints,
+            });
+        }
+        machine.set_ground_offset(self.ground_offset);
+        machine.restart(machine.current(), self.time());
+        self.reference = Reference::from_machine(machine);
+        Ok(())
+    }
+
+    fn reference_joints(&self) -> usize {
+        self.reference.joint_pose().len()
+    }
+
     /// Vertical shift applied to the clip to put its lowest foot point on the ground, m.
     pub fn ground_offset(&self) -> f64 {
         self.ground_offset
@@ -792,6 +833,9 @@ impl TrackRun {
             }
         }
         self.pushes.retain(|p| t + dt < p.start_s + p.duration_s);
+        if let Some(machine) = self.reference.machine_mut() {
+            machine.notify(&self.events);
+        }
         self.world.step(dt);
     }
 
@@ -1005,9 +1049,12 @@ impl TrackRun {
         }
     }
 
-    /// Runs until `seconds` of simulated time have passed (or the reference ends when `None`).
+    /// Runs until `seconds` of simulated time have passed (or the reference ends when `None`;
+    /// a state machine never ends, so `None` runs nothing).
     pub fn run_for(&mut self, seconds: Option<f64>, mut progress: impl FnMut(f64)) {
         let end = seconds.unwrap_or_else(|| self.reference.duration_s());
+        // A state machine has no end: without a time, nothing runs.
+        let end = if end.is_finite() { end } else { 0.0 };
         let steps = (end / self.options.dt).round().max(0.0) as u64;
         let every = (steps / 100).max(1);
         for i in 0..steps {
