@@ -368,16 +368,20 @@ def punch(side, target, turn, lean, pole):
     return PUNCH_S, clip_from_poses(timed)
 
 
+# The punches do not lean the torso: with an 8-10 degree lean the simulated character (full
+# body, balance on) lost its COM over the toes at the hit and fell backward on the recoil.
+
+
 def jab():
-    """Lead (left) straight: the torso turns a further 10 degrees and leans, the left fist goes
-    straight out to head height in front."""
-    return punch("l", (4.0, 150.0, 78.0), -30.0, 8.0, (0.6, -1.0, 0.0))
+    """Lead (left) straight: the torso turns a further 10 degrees, the left fist goes straight
+    out to head height in front."""
+    return punch("l", (4.0, 150.0, 78.0), -30.0, 0.0, (0.6, -1.0, 0.0))
 
 
 def cross():
     """Rear (right) straight: the torso turns through 45 degrees to the left, the right fist goes
     out to head height in front."""
-    return punch("r", (-2.0, 150.0, 76.0), 25.0, 10.0, (-0.6, -1.0, 0.0))
+    return punch("r", (-2.0, 150.0, 76.0), 25.0, 0.0, (-0.6, -1.0, 0.0))
 
 
 def write_keys(path, effector):

@@ -2,3 +2,4 @@
 
 mod alloc;
 mod clips;
+mod continuous_play;

@@ -1,0 +1,144 @@
+//! Issue 7's acceptance test: continuous play on one full-body character with balance: idle,
+//! then random punches from a boxing guard, then idle again, for 60 s, without falling, and
+//! with no reference discontinuity at the transitions (the reference joint speeds and their
+//! step-to-step changes stay within the clips' own).
+
+use std::path::Path;
+
+use control::clip_library::ClipLibrary;
+use control::crowd::{default_animation, full_stack_options};
+use control::state_machine::{MachineBuilder, Play, StateMachine, Trigger};
+use control::track::TrackRun;
+use mocap::{MotionCurve, Pose};
+
+const DT: f64 = 1e-3;
+const SECONDS: f64 = 60.0;
+
+fn library() -> ClipLibrary {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/clips");
+    ClipLibrary::load_dir(&dir).expect("the shipped clips load")
+}
+
+/// The boxing machine on `run`'s character, and the fitted curves (idle, guard, jab, cross).
+fn boxing(run: &TrackRun, lib: &ClipLibrary) -> (StateMachine, Vec<MotionCurve>) {
+    let idle_clip = default_animation().clip;
+    let fit = |c: &mocap::Clip| run.fit_clip(c).expect("fits");
+    let curves = vec![
+        fit(&idle_clip),
+        fit(&lib.get("guard").expect("guard").clip),
+        fit(&lib.get("jab").expect("jab").clip),
+        fit(&lib.get("cross").expect("cross").clip),
+    ];
+    let mut b = MachineBuilder::new();
+    let idle = b.state("idle", curves[0].clone(), Play::Loop);
+    let guard = b.state("guard", curves[1].clone(), Play::Loop);
+    let jab = b.state("jab", curves[2].clone(), Play::Once);
+    let cross = b.state("cross", curves[3].clone(), Play::Once);
+    b.transition(idle, guard, Trigger::Command("fight".into()), 0.6);
+    b.transition(guard, idle, Trigger::Command("rest".into()), 0.6);
+    b.transition(guard, jab, Trigger::Command("jab".into()), 0.1);
+    b.transition(guard, cross, Trigger::Command("cross".into()), 0.1);
+    b.transition(jab, guard, Trigger::EndOfClip, 0.2);
+    b.transition(cross, guard, Trigger::EndOfClip, 0.2);
+    (b.build(idle).expect("builds"), curves)
+}
+
+/// Largest joint angular speed and largest change of it between consecutive poses.
+fn track_speeds(prev: Option<&Pose>, p: &Pose, top: &mut f64, jump: &mut f64) {
+    for j in 0..p.len() {
+        *top = top.max(p.angular_velocities[j].length());
+        if let Some(q) = prev {
+            *jump = jump.max((p.angular_velocities[j] - q.angular_velocities[j]).length());
+        }
+    }
+}
+
+#[test]
+fn sixty_seconds_of_idle_random_punches_and_idle_without_falling_or_reference_jumps() {
+    let anim = default_animation();
+    let mut run =
+        TrackRun::new(&anim.skeleton, &anim.clip, full_stack_options(DT)).expect("idle builds");
+    let lib = library();
+    let (machine, curves) = boxing(&run, &lib);
+    run.play(machine).expect("same skeleton");
+
+    // The clips' own speeds, sampled at the run's step.
+    let (mut clip_top, mut clip_jump) = (0.0f64, 0.0f64);
+    for c in &curves {
+        let mut prev: Option<Pose> = None;
+        for k in 0..=(c.duration_s() / DT) as usize {
+            let p = c.evaluate(k as f64 * DT);
+            track_speeds(prev.as_ref(), &p, &mut clip_top, &mut clip_jump);
+            prev = Some(p);
+        }
+    }
+
+    // Idle for 5 s, guard up, a punch every 0.8–2 s (random, seeded), guard down at 50 s.
+    let mut seed: u64 = 0x5eed_cafe;
+    let mut random = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut next_punch = 7.0;
+    let (mut fought, mut rested) = (false, false);
+    let (mut punches, mut top, mut jump) = (0, 0.0f64, 0.0f64);
+    // The pose itself: the largest joint rotation and root move in one step.
+    let (mut turn, mut root_move) = (0.0f64, 0.0f64);
+    let mut prev: Option<Pose> = None;
+    let steps = (SECONDS / DT) as usize;
+    for _ in 0..steps {
+        let t = run.time();
+        let machine = run.reference.machine_mut().expect("a machine");
+        if !fought && t >= 5.0 {
+            fought = machine.command("fight");
+        }
+        if fought && !rested && t >= 50.0 {
+            rested = machine.command("rest");
+        }
+        if fought && !rested && t >= next_punch && t < 49.0 {
+            let which = if random() < 0.5 { "jab" } else { "cross" };
+            // Refused while the last punch is still out: tried again next step.
+            if machine.command(which) {
+                punches += 1;
+                next_punch = t + 0.8 + 1.2 * random();
+            }
+        }
+        run.step();
+        let p = run.reference.joint_pose();
+        track_speeds(prev.as_ref(), p, &mut top, &mut jump);
+        if let Some(q) = &prev {
+            for j in 0..p.len() {
+                turn = turn.max(p.rotations[j].angle_between(q.rotations[j]));
+            }
+            root_move = root_move.max((p.translations[0] - q.translations[0]).length());
+        }
+        prev = Some(p.clone());
+    }
+    let m = run.metrics();
+    let machine = run.reference.machine().expect("a machine");
+    eprintln!(
+        "{punches} punches, {} transitions; fell {} ; joint RMS {:.1}° (upper {:.1}°), COM RMS {:.3} m; \
+         reference peak {top:.2} rad/s (clips {clip_top:.2}), step change {jump:.3} (clips {clip_jump:.3})",
+        machine.transitions_fired(),
+        m.fell,
+        m.joint_rms_deg,
+        m.upper_joint_rms_deg,
+        m.com_rms_m
+    );
+    assert!(fought && rested);
+    assert!(punches >= 20, "{punches} punches");
+    assert_eq!(machine.transitions_fired(), 2 * punches + 2);
+    assert_eq!(machine.state_name(machine.current()), "idle");
+    assert!(!m.non_finite);
+    assert!(!m.fell, "fell at {:?}", m.fall_time_s);
+    assert!(
+        top <= clip_top * 1.02,
+        "reference peak {top} vs the clips' {clip_top}"
+    );
+    assert!(
+        jump <= clip_jump * 1.02,
+        "reference step change {jump} vs the clips' {clip_jump}"
+    );
+}
