@@ -13,14 +13,18 @@ static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 /// binary with a single test thread.
 #[test]
 fn track_step_allocates_nothing() {
+    run_child("alloc::measure_track_step_allocations");
+}
+
+#[test]
+fn track_step_with_a_state_machine_allocates_nothing() {
+    run_child("alloc::measure_machine_step_allocations");
+}
+
+fn run_child(test: &str) {
     let exe = std::env::current_exe().unwrap_or_else(|e| panic!("{e}"));
     let out = std::process::Command::new(exe)
-        .args([
-            "alloc::measure_track_step_allocations",
-            "--exact",
-            "--test-threads=1",
-            "--nocapture",
-        ])
+        .args([test, "--exact", "--test-threads=1", "--nocapture"])
         .env(CHILD, "1")
         .output()
         .unwrap_or_else(|e| panic!("{e}"));
@@ -74,4 +78,45 @@ fn measure_track_step_allocations() {
         "a support polygon: {balance:?}"
     );
     assert_eq!(fewest, 0, "TrackRun::step allocates");
+}
+
+#[test]
+fn measure_machine_step_allocations() {
+    use control::state_machine::{MachineBuilder, Play, Trigger};
+    if std::env::var_os(CHILD).is_none() {
+        return; // Only meaningful alone in a child process (see above).
+    }
+    let anim = default_animation();
+    let mut run = TrackRun::new(&anim.skeleton, &anim.clip, full_stack_options(1e-3))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let curve = run.fit_clip(&anim.clip).unwrap_or_else(|e| panic!("{e}"));
+    let mut b = MachineBuilder::new();
+    let a = b.state("a", curve.clone(), Play::Loop);
+    let c = b.state("c", curve, Play::Once);
+    b.transition(a, c, Trigger::Command("go".into()), 0.1);
+    b.transition(c, a, Trigger::Timer(0.05), 0.1);
+    run.play(b.build(a).unwrap_or_else(|e| panic!("{e}")))
+        .unwrap_or_else(|e| panic!("{e}"));
+    for _ in 0..200 {
+        run.step();
+    }
+    // Rounds of 200 steps, each with a command, two transitions and their blends.
+    let mut fewest = u64::MAX;
+    for _ in 0..3 {
+        let region = Region::new(GLOBAL);
+        let machine = run
+            .reference
+            .machine_mut()
+            .unwrap_or_else(|| panic!("a machine"));
+        assert!(machine.command("go"));
+        for _ in 0..200 {
+            run.step();
+        }
+        let stats = region.change();
+        println!("allocations during 200 steps: {stats:?}");
+        fewest = fewest.min((stats.allocations + stats.reallocations) as u64);
+    }
+    let fired = run.reference.machine().map(|m| m.transitions_fired());
+    assert_eq!(fired, Some(6));
+    assert_eq!(fewest, 0, "TrackRun::step with a state machine allocates");
 }
