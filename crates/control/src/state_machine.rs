@@ -97,6 +97,9 @@ pub enum MachineError {
         /// How many states there are.
         states: usize,
     },
+    /// A state's clip cannot be replaced while it plays ([`StateMachine::set_curve`]).
+    #[error("state '{0}' is playing; its clip can be replaced once it is left")]
+    Playing(String),
     /// A blend window or timer that is negative or not finite.
     #[error("transition {index}: {what} must be a finite number of seconds ≥ 0, got {value}")]
     BadTime {
@@ -241,6 +244,19 @@ pub struct MachineBuilder {
     transitions: Vec<TransitionDef>,
 }
 
+/// Looping: the anchor from one cycle's start to the next's (the clip's travel per cycle).
+fn cycle_anchor(curve: &MotionCurve, play: Play) -> Anchor {
+    if play != Play::Loop {
+        return Anchor::IDENTITY;
+    }
+    let (a, b) = (curve.evaluate(0.0), curve.evaluate(curve.duration_s()));
+    match (a.rotations.first(), b.rotations.first()) {
+        (Some(&ra), Some(&rb)) => Anchor::of_root(rb, b.translations[0])
+            .then(Anchor::of_root(ra, a.translations[0]).inverse()),
+        _ => Anchor::IDENTITY,
+    }
+}
+
 impl MachineBuilder {
     /// An empty machine.
     pub fn new() -> MachineBuilder {
@@ -249,16 +265,7 @@ impl MachineBuilder {
 
     /// Adds a state playing `curve`.
     pub fn state(&mut self, name: &str, curve: MotionCurve, play: Play) -> StateId {
-        let cycle = if play == Play::Loop {
-            let (a, b) = (curve.evaluate(0.0), curve.evaluate(curve.duration_s()));
-            match (a.rotations.first(), b.rotations.first()) {
-                (Some(&ra), Some(&rb)) => Anchor::of_root(rb, b.translations[0])
-                    .then(Anchor::of_root(ra, a.translations[0]).inverse()),
-                _ => Anchor::IDENTITY,
-            }
-        } else {
-            Anchor::IDENTITY
-        };
+        let cycle = cycle_anchor(&curve, play);
         self.states.push(State {
             name: name.to_string(),
             curve,
@@ -397,6 +404,35 @@ impl StateMachine {
     /// The transitions, in the order added.
     pub fn transitions(&self) -> &[TransitionDef] {
         &self.transitions
+    }
+
+    /// Replaces the clip of `state` (an action edited on the fly, [`crate::action`]): takes
+    /// effect the next time the state is entered. Refused for the state being played or
+    /// blended from, an unknown state, or a clip with another joint count.
+    pub fn set_curve(&mut self, state: StateId, curve: MotionCurve) -> Result<(), MachineError> {
+        let n = self.states.len();
+        let Some(s) = self.states.get(state.index()) else {
+            return Err(MachineError::UnknownState {
+                index: 0,
+                state: state.index(),
+                states: n,
+            });
+        };
+        if curve.num_joints() != self.num_joints() {
+            return Err(MachineError::Joints {
+                state: s.name.clone(),
+                expected: self.num_joints(),
+                found: curve.num_joints(),
+            });
+        }
+        let blending_from = self.blend.is_some_and(|b| b.from.state == state);
+        if self.current.state == state || blending_from {
+            return Err(MachineError::Playing(s.name.clone()));
+        }
+        let play = s.play;
+        self.states[state.index()].cycle = cycle_anchor(&curve, play);
+        self.states[state.index()].curve = curve;
+        Ok(())
     }
 
     /// Raises every clip's root by `y` metres (a tracking run's ground offset).
@@ -838,6 +874,48 @@ mod tests {
         let mut pose = Pose::new(m.num_joints());
         m.evaluate_into(f64::NAN, &mut pose);
         assert!(pose.rotations.iter().all(|q| q.is_finite()));
+    }
+
+    #[test]
+    fn a_state_s_clip_is_replaced_only_when_it_is_not_playing() {
+        let mut bx = boxing();
+        let m = &mut bx.machine;
+        let cross = bx.curves[3].clone();
+        assert!(matches!(
+            m.set_curve(bx.idle, cross.clone()),
+            Err(MachineError::Playing(_))
+        ));
+        m.set_curve(bx.jab, cross.clone())
+            .expect("jab is not playing");
+        let s = from_rows(&[("Hips", "", [0.0, 1.0, 0.0])], 1);
+        let one =
+            MotionCurve::fit(&Clip::rest(&s, 3, 0.1), &CurveOptions::default()).expect("fits");
+        assert!(matches!(
+            m.set_curve(bx.jab, one),
+            Err(MachineError::Joints { .. })
+        ));
+        assert!(m.set_curve(StateId(9), cross.clone()).is_err());
+        // The jab state now plays the cross.
+        m.advance(0.1);
+        assert!(m.command("fight"));
+        m.advance(1.0);
+        assert!(m.command("jab"));
+        m.advance(1.0 + 1e-3);
+        assert_eq!(m.current(), bx.jab);
+        let mut p = Pose::new(m.num_joints());
+        m.advance(1.4);
+        m.evaluate_into(1.4, &mut p);
+        let want = cross.evaluate(0.4);
+        for j in 1..p.len() {
+            assert!(
+                p.rotations[j].angle_between(want.rotations[j]) < 1e-6,
+                "joint {j}"
+            );
+        }
+        // Blended from: refused too.
+        m.advance(1.0 + cross.duration_s() - 0.1);
+        assert_eq!(m.current(), bx.guard);
+        assert!(m.set_curve(bx.jab, cross).is_err());
     }
 
     /// Largest joint angular speed and largest change of it in one step of `dt`, over `poses`.
