@@ -547,7 +547,9 @@ impl TrackRun {
     /// Plays `machine` from now on instead of the current reference: it restarts in its
     /// current state at the run's time, its clips raised by the run's ground offset (so clips
     /// on the skeleton of the clip the run was made with stand where it stood), and it receives
-    /// the run's events (impacts, losing balance) after every step.
+    /// the run's events (impacts, losing balance) after every step. The reference switches at
+    /// once: start the machine in a state whose clip is where the run's reference is now (the
+    /// clip the run was built from, at the run's start), or the reference jumps.
     pub fn play(&mut self, mut machine: StateMachine) -> Result<(), TrackError> {
         let joints = self.reference_joints();
         if machine.num_joints() != joints {

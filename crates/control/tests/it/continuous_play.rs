@@ -55,9 +55,32 @@ fn track_speeds(prev: Option<&Pose>, p: &Pose, top: &mut f64, jump: &mut f64) {
 
 #[test]
 fn sixty_seconds_of_idle_random_punches_and_idle_without_falling_or_reference_jumps() {
+    let turned = play_sixty_seconds(full_stack_options(DT));
+    // TODO(heading control): nothing but the feet's friction holds the character's heading; a
+    // few crosses turn it on its feet by several degrees each (21° at most over this run).
+    // Pinned so it gets no worse.
+    assert!(
+        turned < 30.0,
+        "the character turned {turned}° away from the reference"
+    );
+}
+
+#[test]
+fn with_foot_glue_the_character_also_keeps_its_heading() {
+    let mut options = full_stack_options(DT);
+    options.glue = Some(control::glue::GlueParams::default());
+    let turned = play_sixty_seconds(options);
+    assert!(
+        turned < 5.0,
+        "the character turned {turned}° away from the reference"
+    );
+}
+
+/// Plays the script on a character with `options`, checks what both tests check, and returns
+/// how far the simulated pelvis's heading got from the reference's, degrees.
+fn play_sixty_seconds(options: control::track::TrackOptions) -> f64 {
     let anim = default_animation();
-    let mut run =
-        TrackRun::new(&anim.skeleton, &anim.clip, full_stack_options(DT)).expect("idle builds");
+    let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("idle builds");
     let lib = library();
     let (machine, curves) = boxing(&run, &lib);
     run.play(machine).expect("same skeleton");
@@ -86,6 +109,12 @@ fn sixty_seconds_of_idle_random_punches_and_idle_without_falling_or_reference_ju
     let (mut punches, mut top, mut jump) = (0, 0.0f64, 0.0f64);
     // The pose itself: the largest joint rotation and root move in one step.
     let (mut turn, mut root_move) = (0.0f64, 0.0f64);
+    // The simulated pelvis's heading against the reference root's, degrees.
+    let mut turned = 0.0f64;
+    let yaw = |q: glam::DQuat| {
+        let f = q * glam::DVec3::Z;
+        f.x.atan2(f.z).to_degrees()
+    };
     let mut prev: Option<Pose> = None;
     let steps = (SECONDS / DT) as usize;
     for _ in 0..steps {
@@ -114,13 +143,16 @@ fn sixty_seconds_of_idle_random_punches_and_idle_without_falling_or_reference_ju
             }
             root_move = root_move.max((p.translations[0] - q.translations[0]).length());
         }
+        let pelvis = run.world.world_from_body(run.character.body_id(0)).rotation;
+        turned = turned.max((yaw(pelvis) - yaw(p.rotations[0])).abs());
         prev = Some(p.clone());
     }
     let m = run.metrics();
     let machine = run.reference.machine().expect("a machine");
     eprintln!(
         "{punches} punches, {} transitions; fell {} ; joint RMS {:.1}° (upper {:.1}°), COM RMS {:.3} m; \
-         reference peak {top:.2} rad/s (clips {clip_top:.2}), step change {jump:.3} (clips {clip_jump:.3})",
+         reference peak {top:.2} rad/s (clips {clip_top:.2}), step change {jump:.3} (clips {clip_jump:.3}); \
+         pelvis heading off by {turned:.1}° at most",
         machine.transitions_fired(),
         m.fell,
         m.joint_rms_deg,
@@ -141,4 +173,11 @@ fn sixty_seconds_of_idle_random_punches_and_idle_without_falling_or_reference_ju
         jump <= clip_jump * 1.02,
         "reference step change {jump} vs the clips' {clip_jump}"
     );
+    // No cut: no joint turns, and the root does not move, faster than the clips let it.
+    assert!(
+        turn <= clip_top * DT * 1.02,
+        "a joint turned {turn} rad in one step"
+    );
+    assert!(root_move < 1e-3, "the root moved {root_move} m in one step");
+    turned
 }

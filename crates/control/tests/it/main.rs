@@ -1,5 +1,6 @@
 //! Integration tests of control (one binary; see STYLE.md).
 
+mod actions;
 mod alloc;
 mod clips;
 mod continuous_play;
