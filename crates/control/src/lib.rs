@@ -72,6 +72,15 @@
 //! damping (Zordan & Horst 2003), optionally with foot plants, on the subject's skeleton or
 //! another for retargeting.
 //!
+//! # Continuous play and actions
+//!
+//! [`state_machine`] chains clips: states play a clip looping or once, transitions fire on
+//! timers, clip ends, commands, impacts or losing balance and blend over a window with matched
+//! root heading and position; [`track::TrackRun::play`] makes a run follow one. Example actions
+//! come from a [`clip_library`] of clips annotated with key times ([`clip_keys`]); [`action`]
+//! warps, interpolates and speeds them up or down and corrects them with [`ik`] offsets so the
+//! effector reaches a target at the hit.
+
 //! # Many characters
 //!
 //! [`crowd::Crowd`] steps independent runs in parallel on a rayon pool, and [`crowd::bench`]
