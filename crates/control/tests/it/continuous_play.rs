@@ -181,3 +181,57 @@ fn play_sixty_seconds(options: control::track::TrackOptions) -> f64 {
     assert!(root_move < 1e-3, "the root moved {root_move} m in one step");
     turned
 }
+
+#[test]
+fn an_impact_on_the_guard_fires_its_transition_and_the_guard_comes_back() {
+    use control::anatomy::Part;
+    use control::reactions::{Event, PropDef};
+    let lib = library();
+    let guard_clip = &lib.get("guard").expect("guard").clip;
+    let mut options = full_stack_options(DT);
+    options.props = vec![PropDef {
+        mass_kg: 1.0,
+        radius_m: 0.06,
+    }];
+    let mut run = TrackRun::new(&lib.skeleton, guard_clip, options).expect("guard builds");
+    let mut b = MachineBuilder::new();
+    let guard = b.state("guard", run.fit_clip(guard_clip).expect("fits"), Play::Loop);
+    let idle_clip = default_animation().clip;
+    let hit = b.state("hit", run.fit_clip(&idle_clip).expect("fits"), Play::Loop);
+    b.transition(guard, hit, Trigger::Impact, 0.15);
+    b.transition(hit, guard, Trigger::Timer(1.5), 0.5);
+    run.play(b.build(guard).expect("builds")).expect("plays");
+    let (mut impact_at, mut entered) = (None, None);
+    while run.time() < 4.0 {
+        if run.time() >= 1.0 && run.time() < 1.0 + 0.5 * DT {
+            assert!(control::scenario::throw_ball(
+                &mut run,
+                Part::Chest,
+                1.5,
+                8.0
+            ));
+        }
+        run.step();
+        for e in run.events() {
+            if let Event::Impact { t, .. } = e {
+                impact_at.get_or_insert(*t);
+            }
+        }
+        let m = run.reference.machine().expect("a machine");
+        if m.current() == hit {
+            entered.get_or_insert(m.entered_at());
+        }
+    }
+    let impact_at = impact_at.expect("the ball hits");
+    let entered = entered.expect("the impact fires the transition");
+    eprintln!("impact at {impact_at:.3} s, hit state entered at {entered:.3} s");
+    // The step's event reaches the machine after the step; the transition starts at the
+    // event's time.
+    assert!(
+        (entered - impact_at).abs() < 1e-9,
+        "{entered} vs {impact_at}"
+    );
+    let m = run.reference.machine().expect("a machine");
+    assert_eq!(m.current(), guard, "back in guard after the timer");
+    assert!(!run.metrics().fell);
+}
