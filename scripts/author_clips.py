@@ -7,7 +7,7 @@ script interpolates with a periodic Catmull-Rom spline, so every clip loops with
 and writes a BVH at 60 frames per second. The skeleton is a generic 1.75 m humanoid with
 Mixamo-style names.
 
-The boxing clips (assets/clips/: guard, jab, cross) key their arms by where the fist goes: a
+The boxing clips (assets/clips/: guard; jab and cross to the head, jab_body and cross_body) key their arms by where the fist goes: a
 fist point in the world (cm) and a pole the elbow bends toward, solved by an analytic two-bone
 IK into Euler keys. Each punch gets a .keys file beside it (effector, start, hit and end times;
 the format is described in crates/control/src/clip_keys.rs). Run from the repository root:
@@ -384,6 +384,17 @@ def cross():
     return punch("r", (-2.0, 150.0, 76.0), 25.0, 0.0, (-0.6, -1.0, 0.0))
 
 
+def jab_body():
+    """Lead (left) straight to the body: as the jab, the fist 25 cm lower (a second example of
+    the lead hand, for interpolating between head and body height)."""
+    return punch("l", (6.0, 125.0, 72.0), -30.0, 0.0, (0.8, -0.6, 0.0))
+
+
+def cross_body():
+    """Rear (right) straight to the body: as the cross, the fist 25 cm lower."""
+    return punch("r", (-4.0, 125.0, 70.0), 25.0, 0.0, (-0.8, -0.6, 0.0))
+
+
 def write_keys(path, effector):
     with open(path, "w", newline="\n") as fh:
         fh.write(f"# Key times of {os.path.basename(path)[:-5]}.bvh, written by scripts/author_clips.py\n")
@@ -397,7 +408,14 @@ def main():
     print("wrote assets/idle.bvh")
     clips = os.path.join(root, "clips")
     os.makedirs(clips, exist_ok=True)
-    for name, make, effector in (("guard", guard, None), ("jab", jab, "hand.l"), ("cross", cross, "hand.r")):
+    clip_list = (
+        ("guard", guard, None),
+        ("jab", jab, "hand.l"),
+        ("cross", cross, "hand.r"),
+        ("jab_body", jab_body, "hand.l"),
+        ("cross_body", cross_body, "hand.r"),
+    )
+    for name, make, effector in clip_list:
         d, keys = make()
         write_bvh(os.path.join(clips, name + ".bvh"), d, keys)
         print(f"wrote assets/clips/{name}.bvh")

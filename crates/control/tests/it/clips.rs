@@ -32,7 +32,9 @@ fn fist(lib: &ClipLibrary, clip: &mocap::Clip, side: Side, frame: usize) -> DVec
 fn the_library_holds_guard_jab_and_cross_with_their_keys() {
     let lib = library();
     let names: Vec<&str> = lib.clips.iter().map(|c| c.name.as_str()).collect();
-    assert_eq!(names, ["cross", "guard", "jab"]);
+    assert_eq!(names, ["cross", "cross_body", "guard", "jab", "jab_body"]);
+    assert_eq!(lib.examples(Effector::Hand(Side::Left)).count(), 2);
+    assert_eq!(lib.examples(Effector::Hand(Side::Right)).count(), 2);
     assert!(lib.get("guard").expect("guard").keys.is_none());
     let jab = lib.get("jab").and_then(|c| c.keys).expect("jab keys");
     assert_eq!(jab.effector, Effector::Hand(Side::Left));
@@ -50,7 +52,7 @@ fn the_library_holds_guard_jab_and_cross_with_their_keys() {
 #[test]
 fn punches_send_the_fist_forward_at_the_hit_and_back_to_the_guard() {
     let lib = library();
-    for name in ["jab", "cross"] {
+    for name in ["jab", "cross", "jab_body", "cross_body"] {
         let c = lib.get(name).expect("clip");
         let keys = c.keys.expect("keys");
         let side = keys.effector.side();
@@ -66,10 +68,16 @@ fn punches_send_the_fist_forward_at_the_hit_and_back_to_the_guard() {
             (0.4..0.6).contains(&forward),
             "{name}: forward {forward:.3} m"
         );
-        assert!(
-            (hit.y - start.y).abs() < 0.1,
-            "{name}: a straight punch stays level"
-        );
+        // To the head the fist stays level; to the body it drops about 0.25 m.
+        let drop = start.y - hit.y;
+        if name.ends_with("_body") {
+            assert!((0.15..0.35).contains(&drop), "{name}: drops {drop:.3} m");
+        } else {
+            assert!(
+                drop.abs() < 0.1,
+                "{name}: a straight punch stays level ({drop:.3} m)"
+            );
+        }
         assert!(
             (end - start).length() < 0.02,
             "{name}: back in guard, {:.3} m off",
@@ -130,6 +138,56 @@ fn the_feet_stay_planted_and_the_clips_loop_without_a_seam() {
             seam <= largest + 1e-6,
             "{}: seam {seam} vs {largest}",
             c.name
+        );
+    }
+}
+
+#[test]
+fn gamma_between_head_and_body_examples_aims_in_between() {
+    use control::action::{Action, ActionParams, Example};
+    let lib = library();
+    let options = mocap::CurveOptions::default();
+    for (head, body) in [("jab", "jab_body"), ("cross", "cross_body")] {
+        let ex = |name: &str| {
+            let c = lib.get(name).expect("clip");
+            Example::fit(&c.clip, c.keys.expect("keys"), &options).expect("fits")
+        };
+        let (h, b) = (ex(head), ex(body));
+        let side = h.keys.effector.side();
+        let fist_at = |a: &mut Action, u: f64| {
+            let mut p = mocap::Pose::new(lib.skeleton.len());
+            a.pose_into(u, &mut p);
+            let chain = TwoBoneChain::arm(&lib.skeleton, side).expect("arm");
+            let (mut pos, mut ori) = (Vec::new(), Vec::new());
+            world_pose(
+                &lib.skeleton,
+                &p.rotations,
+                &p.translations,
+                &mut pos,
+                &mut ori,
+            );
+            pos[chain.end] + ori[chain.end] * chain.tip
+        };
+        let mut heights = Vec::new();
+        for gamma in [0.0, 0.5, 1.0] {
+            let params = ActionParams {
+                gamma,
+                ..ActionParams::default()
+            };
+            let mut a =
+                Action::new(&lib.skeleton, vec![h.clone(), b.clone()], params).expect("builds");
+            let hit = a.keys()[1];
+            heights.push(fist_at(&mut a, hit).y);
+        }
+        eprintln!("{head}/{body}: fist height at the hit for γ 0, ½, 1: {heights:.3?}");
+        assert!(
+            heights[0] - heights[2] > 0.2,
+            "{head} is higher than {body}"
+        );
+        let mid = 0.5 * (heights[0] + heights[2]);
+        assert!(
+            (heights[1] - mid).abs() < 0.03,
+            "γ = ½ aims between: {heights:?}"
         );
     }
 }

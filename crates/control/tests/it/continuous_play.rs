@@ -1,5 +1,5 @@
 //! Issue 7's acceptance test: continuous play on one full-body character with balance: idle,
-//! then random punches from a boxing guard, then idle again, for 60 s, without falling, and
+//! then random punches (jabs and crosses to the head and body) from a boxing guard, then idle again, for 60 s, without falling, and
 //! with no reference discontinuity at the transitions (the reference joint speeds and their
 //! step-to-step changes stay within the clips' own).
 
@@ -19,27 +19,25 @@ fn library() -> ClipLibrary {
     ClipLibrary::load_dir(&dir).expect("the shipped clips load")
 }
 
-/// The boxing machine on `run`'s character, and the fitted curves (idle, guard, jab, cross).
+/// The punches, each a state entered from the guard by the command of its name.
+const PUNCHES: [&str; 4] = ["jab", "cross", "jab_body", "cross_body"];
+
+/// The boxing machine on `run`'s character, and the fitted curves (idle, guard, punches).
 fn boxing(run: &TrackRun, lib: &ClipLibrary) -> (StateMachine, Vec<MotionCurve>) {
     let idle_clip = default_animation().clip;
     let fit = |c: &mocap::Clip| run.fit_clip(c).expect("fits");
-    let curves = vec![
-        fit(&idle_clip),
-        fit(&lib.get("guard").expect("guard").clip),
-        fit(&lib.get("jab").expect("jab").clip),
-        fit(&lib.get("cross").expect("cross").clip),
-    ];
+    let mut curves = vec![fit(&idle_clip), fit(&lib.get("guard").expect("guard").clip)];
+    curves.extend(PUNCHES.map(|p| fit(&lib.get(p).expect("a punch").clip)));
     let mut b = MachineBuilder::new();
     let idle = b.state("idle", curves[0].clone(), Play::Loop);
     let guard = b.state("guard", curves[1].clone(), Play::Loop);
-    let jab = b.state("jab", curves[2].clone(), Play::Once);
-    let cross = b.state("cross", curves[3].clone(), Play::Once);
     b.transition(idle, guard, Trigger::Command("fight".into()), 0.6);
     b.transition(guard, idle, Trigger::Command("rest".into()), 0.6);
-    b.transition(guard, jab, Trigger::Command("jab".into()), 0.1);
-    b.transition(guard, cross, Trigger::Command("cross".into()), 0.1);
-    b.transition(jab, guard, Trigger::EndOfClip, 0.2);
-    b.transition(cross, guard, Trigger::EndOfClip, 0.2);
+    for (k, name) in PUNCHES.iter().enumerate() {
+        let punch = b.state(name, curves[2 + k].clone(), Play::Once);
+        b.transition(guard, punch, Trigger::Command((*name).into()), 0.1);
+        b.transition(punch, guard, Trigger::EndOfClip, 0.2);
+    }
     (b.build(idle).expect("builds"), curves)
 }
 
@@ -57,7 +55,8 @@ fn track_speeds(prev: Option<&Pose>, p: &Pose, top: &mut f64, jump: &mut f64) {
 fn sixty_seconds_of_idle_random_punches_and_idle_without_falling_or_reference_jumps() {
     let turned = play_sixty_seconds(full_stack_options(DT));
     // TODO(heading control): nothing but the feet's friction holds the character's heading; a
-    // few crosses turn it on its feet by several degrees each (21° at most over this run).
+    // few crosses turn it on its feet by several degrees each (10° over this run, 13–24° with
+    // other seeds).
     // Pinned so it gets no worse.
     assert!(
         turned < 30.0,
@@ -127,7 +126,7 @@ fn play_sixty_seconds(options: control::track::TrackOptions) -> f64 {
             rested = machine.command("rest");
         }
         if fought && !rested && t >= next_punch && t < 49.0 {
-            let which = if random() < 0.5 { "jab" } else { "cross" };
+            let which = PUNCHES[((random() * 4.0) as usize).min(3)];
             // Refused while the last punch is still out: tried again next step.
             if machine.command(which) {
                 punches += 1;
