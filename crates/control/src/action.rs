@@ -103,9 +103,6 @@ pub enum ActionError {
     /// The skeleton has no arm for the effector.
     #[error("the skeleton has no {0} arm chain for the effector")]
     NoArm(&'static str),
-    /// A paddle effector needs the paddle's grip, which the examples do not carry yet.
-    #[error("paddle effectors need the paddle's grip offset, which examples do not carry yet")]
-    Paddle,
     /// A clip could not be fitted.
     #[error(transparent)]
     Curve(#[from] CurveError),
@@ -188,11 +185,13 @@ impl Action {
                     e.curve.num_joints()
                 )));
             }
-            if e.keys.effector != examples[0].keys.effector {
+            if e.keys.effector != examples[0].keys.effector || e.keys.tip != examples[0].keys.tip {
                 return Err(ActionError::Mismatch(format!(
-                    "example {i} uses {}, example 0 {}",
+                    "example {i} uses {} (tip {:?}), example 0 {} (tip {:?})",
                     e.keys.effector.label(),
-                    examples[0].keys.effector.label()
+                    e.keys.tip,
+                    examples[0].keys.effector.label(),
+                    examples[0].keys.tip
                 )));
             }
             if e.keys.end_s > e.curve.duration_s() + 1e-6 {
@@ -231,12 +230,18 @@ impl Action {
             scratch: [pose.clone(), pose],
         };
         if let Some(target) = params.target {
-            let side = match action.examples[0].keys.effector {
-                Effector::Hand(side) => side,
-                Effector::Paddle(_) => return Err(ActionError::Paddle),
-            };
-            let chain = TwoBoneChain::arm(skeleton, side)
-                .ok_or(ActionError::NoArm(action.examples[0].keys.effector.label()))?;
+            let keys = action.examples[0].keys;
+            let mut chain = TwoBoneChain::arm(skeleton, keys.effector.side())
+                .ok_or(ActionError::NoArm(keys.effector.label()))?;
+            match (keys.effector, keys.tip) {
+                (_, Some(tip)) => chain.tip = tip,
+                (Effector::Paddle(_), None) => {
+                    return Err(ActionError::Keys(
+                        "a paddle effector needs the keys' tip (the paddle's face)".into(),
+                    ));
+                }
+                (Effector::Hand(_), None) => {}
+            }
             let mut at_hit = Pose::new(joints);
             action.blended_into(h_out, &mut at_hit);
             let mut solved = at_hit.rotations.clone();
@@ -349,9 +354,15 @@ impl Action {
         }
         let [s, h, e] = self.keys();
         let end = e.min(clip.duration_s());
-        let keys = ClipKeys::new(self.examples[0].keys.effector, s, h, end).ok_or_else(|| {
-            ActionError::Keys(format!("the output keys {s}, {h}, {end} are not ordered"))
-        })?;
+        let first = self.examples[0].keys;
+        let keys = ClipKeys::new(first.effector, s, h, end)
+            .and_then(|k| match first.tip {
+                Some(tip) => k.with_tip(tip),
+                None => Some(k),
+            })
+            .ok_or_else(|| {
+                ActionError::Keys(format!("the output keys {s}, {h}, {end} are not ordered"))
+            })?;
         Ok((clip, keys))
     }
 }
@@ -584,6 +595,32 @@ mod tests {
     }
 
     #[test]
+    fn a_paddle_s_face_reaches_the_target() {
+        let (s, _, mut ex) = jab();
+        // A paddle held in the left hand, its face 0.3 m beyond the hand joint.
+        let tip = DVec3::new(0.3, 0.0, 0.05);
+        ex.keys = ClipKeys::new(Effector::Paddle(Side::Left), 0.12, 0.32, 0.65)
+            .and_then(|k| k.with_tip(tip))
+            .expect("keys");
+        let chain = TwoBoneChain::arm(&s, Side::Left).expect("arm");
+        let face = |p: &Pose| {
+            let (mut pos, mut ori) = (Vec::new(), Vec::new());
+            world_pose(&s, &p.rotations, &p.translations, &mut pos, &mut ori);
+            pos[chain.end] + ori[chain.end] * tip
+        };
+        let target = face(&ex.curve.evaluate(0.32)) + DVec3::new(0.05, 0.1, -0.25);
+        let params = ActionParams {
+            target: Some(target),
+            ..ActionParams::default()
+        };
+        let mut a = Action::new(&s, vec![ex], params).expect("builds");
+        assert!(a.ik_report().is_some_and(|r| r.error_m < 1e-3));
+        let mut p = Pose::new(s.len());
+        a.pose_into(a.keys()[1], &mut p);
+        assert!((face(&p) - target).length() < 1e-3);
+    }
+
+    #[test]
     fn bad_requests_are_errors() {
         let (s, clip, ex) = jab();
         let p = ActionParams::default();
@@ -630,7 +667,7 @@ mod tests {
         };
         assert!(matches!(
             Action::new(&s, vec![paddle], aimed),
-            Err(ActionError::Paddle)
+            Err(ActionError::Keys(_))
         ));
         let long = ClipKeys::new(Effector::Hand(Side::Left), 0.1, 0.3, 5.0).expect("keys");
         assert!(Example::fit(&clip, long, &exact()).is_err());

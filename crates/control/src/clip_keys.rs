@@ -9,14 +9,18 @@
 //! start    0.20       # s from the start of the clip: the action leaves its rest pose
 //! hit      0.45       # s: the effector reaches its target (contact)
 //! end      0.80       # s: the action is back at rest
+//! tip      0.09 0 0   # optional: the effector point in the hand joint's frame, m
 //! ```
 //!
-//! All four entries are required, each once, in any order; times are seconds from the start of
+//! `tip` places the effector: without it a hand's is the middle of the hand bone; a paddle
+//! needs it (the paddle's face, where the hand holds it). The other four entries are required;
+//! each entry comes once, in any order; times are seconds from the start of
 //! the clip with `0 ≤ start < hit < end`, and [`ClipKeys::check_duration`] checks them against
 //! the clip (the end no later than the clip's last frame). Errors carry a 1-based line and
 //! column, what was expected and what was found ([`mocap::ParseError`]); the library loader adds
 //! the file name ([`mocap::LoadError`]).
 
+use glam::DVec3;
 use mocap::ParseError;
 
 use crate::anatomy::Side;
@@ -71,9 +75,14 @@ pub struct ClipKeys {
     pub hit_s: f64,
     /// When the action is back at rest, s.
     pub end_s: f64,
+    /// The effector point in the hand joint's frame, m (`None`: the middle of the hand bone).
+    pub tip: Option<DVec3>,
     /// 1-based line and column of the `end` value, for [`ClipKeys::check_duration`].
     end_at: (usize, usize),
 }
+
+/// A tip farther than this from the hand joint is not a hand-held point, m.
+const MAX_TIP_M: f64 = 3.0;
 
 /// A key time may be later than the clip's duration by this much (a rounded frame time), s.
 const DURATION_SLACK_S: f64 = 1e-6;
@@ -91,7 +100,17 @@ impl ClipKeys {
             start_s,
             hit_s,
             end_s,
+            tip: None,
             end_at: (0, 0),
+        })
+    }
+
+    /// The keys with the effector point `tip` (hand joint frame, m); `None` unless finite and
+    /// within 3 m of the joint.
+    pub fn with_tip(self, tip: DVec3) -> Option<ClipKeys> {
+        (tip.is_finite() && tip.length() <= MAX_TIP_M).then_some(ClipKeys {
+            tip: Some(tip),
+            ..self
         })
     }
 
@@ -105,6 +124,7 @@ impl ClipKeys {
         let mut effector: Option<Effector> = None;
         // Per key (start, hit, end): value and its line:column.
         let mut times: [Option<(f64, usize, usize)>; 3] = [None; 3];
+        let mut tip: Option<DVec3> = None;
         let mut last_line = 1;
         for (i, raw) in split_lines(text).enumerate() {
             let line = i + 1;
@@ -126,12 +146,30 @@ impl ClipKeys {
                 let (column, found) = at(k);
                 ParseError::unexpected(line, column, expected, found)
             };
+            if name == "tip" {
+                if tip.is_some() {
+                    return Err(err(0, "one 'tip' line only"));
+                }
+                let mut xyz = [0.0; 3];
+                for (k, v) in xyz.iter_mut().enumerate() {
+                    *v = tokens
+                        .get(1 + k)
+                        .and_then(|&(_, t)| t.parse::<f64>().ok())
+                        .filter(|x| x.is_finite() && x.abs() <= MAX_TIP_M)
+                        .ok_or_else(|| err(1 + k, "a number of metres (|x| ≤ 3)"))?;
+                }
+                if tokens.len() > 4 {
+                    return Err(err(4, "end of line"));
+                }
+                tip = Some(DVec3::from_array(xyz));
+                continue;
+            }
             let slot = match name {
                 "effector" => None,
                 "start" => Some(0),
                 "hit" => Some(1),
                 "end" => Some(2),
-                _ => return Err(err(0, "'effector', 'start', 'hit' or 'end'")),
+                _ => return Err(err(0, "'effector', 'start', 'hit', 'end' or 'tip'")),
             };
             let value = tokens.get(1).map(|&(_, t)| t);
             match slot {
@@ -166,6 +204,11 @@ impl ClipKeys {
         // A missing entry is reported at the end of the file.
         let missing = |what: &str| ParseError::unexpected(last_line + 1, 1, what, "end of file");
         let effector = effector.ok_or_else(|| missing("an 'effector' line"))?;
+        if matches!(effector, Effector::Paddle(_)) && tip.is_none() {
+            return Err(missing(
+                "a 'tip' line (a paddle's face in the hand's frame)",
+            ));
+        }
         let [start, hit, end] = [("start", 0), ("hit", 1), ("end", 2)]
             .map(|(name, k)| times[k].ok_or_else(|| missing(&format!("a '{name}' line"))));
         let (start, hit, end) = (start?, hit?, end?);
@@ -190,6 +233,7 @@ impl ClipKeys {
             start_s: start.0,
             hit_s: hit.0,
             end_s: end.0,
+            tip,
             end_at: (end.1, end.2),
         })
     }
@@ -210,13 +254,17 @@ impl ClipKeys {
 
     /// Writes the keys in the file format (times to 0.1 ms).
     pub fn to_text(&self) -> String {
-        format!(
+        let mut s = format!(
             "effector {}\nstart {:.4}\nhit {:.4}\nend {:.4}\n",
             self.effector.label(),
             self.start_s,
             self.hit_s,
             self.end_s
-        )
+        );
+        if let Some(t) = self.tip {
+            s.push_str(&format!("tip {:.4} {:.4} {:.4}\n", t.x, t.y, t.z));
+        }
+        s
     }
 }
 
@@ -316,6 +364,36 @@ mod tests {
         assert_eq!((l, c), (1, 7));
         let (l, c, _, _) = found(&ClipKeys::parse("start NaN\n").expect_err("NaN"));
         assert_eq!((l, c), (1, 7));
+    }
+
+    #[test]
+    fn a_tip_places_the_effector_and_a_paddle_needs_one() {
+        let k =
+            ClipKeys::parse("effector paddle.r\nstart 0.1\nhit 0.3\nend 0.6\ntip -0.1 0 0.35\n")
+                .expect("valid");
+        assert_eq!(k.effector, Effector::Paddle(Side::Right));
+        assert_eq!(k.tip, Some(DVec3::new(-0.1, 0.0, 0.35)));
+        assert_eq!(
+            ClipKeys::parse(&k.to_text()).expect("own output").tip,
+            k.tip
+        );
+        let (l, c, e, f) = found(
+            &ClipKeys::parse("effector paddle.l\nstart 0.1\nhit 0.3\nend 0.6\n")
+                .expect_err("no tip"),
+        );
+        assert_eq!((l, c, f.as_str()), (5, 1, "end of file"));
+        assert!(e.contains("'tip'"), "{e}");
+        let (l, c, _, f) = found(&ClipKeys::parse("tip 0 x 0\n").expect_err("bad number"));
+        assert_eq!((l, c, f.as_str()), (1, 7, "'x'"));
+        let (l, c, _, f) = found(&ClipKeys::parse("tip 0 0\n").expect_err("short"));
+        assert_eq!((l, c, f.as_str()), (1, 8, "end of line"));
+        let (l, c, _, _) = found(&ClipKeys::parse("tip 0 0 9\n").expect_err("far"));
+        assert_eq!((l, c), (1, 9));
+        let (l, c, _, f) = found(&ClipKeys::parse("tip 0 0 0 1\n").expect_err("extra"));
+        assert_eq!((l, c, f.as_str()), (1, 11, "'1'"));
+        let hand = ClipKeys::new(Effector::Hand(Side::Left), 0.1, 0.2, 0.3).expect("keys");
+        assert!(hand.with_tip(DVec3::NAN).is_none() && hand.with_tip(DVec3::X * 4.0).is_none());
+        assert_eq!(hand.with_tip(DVec3::X).and_then(|k| k.tip), Some(DVec3::X));
     }
 
     #[test]
