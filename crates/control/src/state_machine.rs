@@ -36,7 +36,10 @@ impl StateId {
 /// How a state plays its clip.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Play {
-    /// From the start, over and over (re-anchored at each cycle); make looping clips periodic.
+    /// From the start, over and over (re-anchored at each cycle), wrapping from the last frame
+    /// to the first: for periodic clips. A clip that is not periodic loops smoothly as a
+    /// [`Play::Once`] state with a transition to itself on [`Trigger::EndOfClip`], which blends
+    /// its end into its start.
     Loop,
     /// Once, then its last pose held still.
     Once,
@@ -100,6 +103,14 @@ pub enum MachineError {
     /// A state's clip cannot be replaced while it plays ([`StateMachine::set_curve`]).
     #[error("state '{0}' is playing; its clip can be replaced once it is left")]
     Playing(String),
+    /// A state asked for (the initial one, or one whose clip is replaced) does not exist.
+    #[error("there is no state {state}: there are {states} states")]
+    NoSuchState {
+        /// The index given.
+        state: usize,
+        /// How many states there are.
+        states: usize,
+    },
     /// A blend window or timer that is negative or not finite.
     #[error("transition {index}: {what} must be a finite number of seconds ≥ 0, got {value}")]
     BadTime {
@@ -303,7 +314,10 @@ impl MachineBuilder {
             states: n,
         };
         if initial.index() >= n {
-            return Err(unknown(0, initial));
+            return Err(MachineError::NoSuchState {
+                state: initial.index(),
+                states: n,
+            });
         }
         for (index, tr) in self.transitions.iter().enumerate() {
             for s in [tr.from, tr.to] {
@@ -412,8 +426,7 @@ impl StateMachine {
     pub fn set_curve(&mut self, state: StateId, curve: MotionCurve) -> Result<(), MachineError> {
         let n = self.states.len();
         let Some(s) = self.states.get(state.index()) else {
-            return Err(MachineError::UnknownState {
-                index: 0,
+            return Err(MachineError::NoSuchState {
                 state: state.index(),
                 states: n,
             });
@@ -782,7 +795,13 @@ mod tests {
         }
         let mut b = MachineBuilder::new();
         b.state("a", idle, Play::Loop);
-        assert!(b.build(StateId(1)).is_err());
+        assert_eq!(
+            b.build(StateId(1)).err(),
+            Some(MachineError::NoSuchState {
+                state: 1,
+                states: 1
+            })
+        );
     }
 
     #[test]
