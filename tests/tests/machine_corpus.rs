@@ -127,11 +127,12 @@ fn idle_walk_loops_and_a_turn_chain_without_jumps_and_travel_on() {
     // Each loop starts where the last one ended: the walk travels on rather than snapping back.
     assert!(walked > 2.0, "walked {walked} m in 4 s of walking");
     // No jump anywhere (a cut would move the root by decimetres, turn the heading by degrees
-    // and change joint rates by tens of rad/s in one step). A blend between unlike poses adds
-    // ṡ·(difference) to the rates: blending the standing idle into a walk already under way,
-    // the root moves up to twice as fast as in the clips (2.2 against 1.4 m/s), and joints up
-    // to 1.5 times; the heading and the change of the joint rates stay within the clips' own.
-    assert!(steps.root <= 2.0 * own.root, "{steps:?} vs {own:?}");
+    // and change joint rates by tens of rad/s in one step). The root's path is blended by
+    // velocity, so it moves no faster than in the clips; the joints' slerp adds ṡ·(difference)
+    // to their rates where unlike poses blend (the standing idle into a walk under way), up to
+    // 1.5 times the clips' peak; the heading and the change of the joint rates stay within
+    // the clips' own.
+    assert!(steps.root <= 1.05 * own.root, "{steps:?} vs {own:?}");
     assert!(steps.heading <= 1.05 * own.heading, "{steps:?} vs {own:?}");
     assert!(steps.rate_change <= own.rate_change, "{steps:?} vs {own:?}");
     assert!(

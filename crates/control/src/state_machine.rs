@@ -8,7 +8,12 @@
 //! continuous where a blend begins and ends. The new clip is re-anchored when its transition
 //! fires: its root's heading (yaw about Y) and horizontal position at its start are matched to
 //! the old clip's at that instant; a looping clip is re-anchored the same way at each cycle, so
-//! a clip that travels keeps travelling. Inside a blend, velocities and accelerations are central
+//! a clip that travels keeps travelling. The root's horizontal path is blended by velocity:
+//! `ṗ = (1 − s) v_a + s v_b`, so the root never moves faster than one of the clips moves it
+//! (a lerp of positions adds `ṡ (p_b − p_a)`, which makes a walk blended into a stand step
+//! back). By parts, `p = (1 − s) p_a + s p_b + ∫ ṡ (p_a − p_b) dt`; the integral is tabulated
+//! when the transition fires ([`ROOT_KNOTS`] knots, corrected trapezoid, cubic Hermite between
+//! knots) and the new clip is shifted by its total, so it carries on from where the blend ends. Inside a blend, velocities and accelerations are central
 //! differences of the blended pose over [`BLEND_FD_S`]; outside, they are the clip curve's own.
 //!
 //! Time is the simulation's: [`StateMachine::advance`] fires the transitions due up to `t`
@@ -129,6 +134,9 @@ pub enum MachineError {
 /// second difference, about `10⁻¹⁶/h²`, stays below 10⁻⁷ rad/s².
 pub const BLEND_FD_S: f64 = 1e-4;
 
+/// Knots of the table of the root's path correction over a blend window (see the module docs).
+pub const ROOT_KNOTS: usize = 64;
+
 /// Most transitions fired by one [`StateMachine::advance`] (a cycle of zero-length states
 /// would otherwise never end).
 const MAX_FIRES_PER_ADVANCE: usize = 64;
@@ -248,6 +256,42 @@ enum Pending {
     },
 }
 
+/// The correction `I(t) = ∫ ṡ (p_a − p_b) dt` of the root's horizontal path over the running
+/// blend, tabulated at [`ROOT_KNOTS`] + 1 knots.
+#[derive(Clone, Debug)]
+struct RootPath {
+    /// Per knot: `I` (m) and its rate `ṡ (p_a − p_b)` (m/s), horizontal.
+    table: [[DVec3; 2]; ROOT_KNOTS + 1],
+    /// `I` at the end of the blend, m (the shift given to the new clip).
+    total: DVec3,
+}
+
+impl RootPath {
+    const ZERO: RootPath = RootPath {
+        table: [[DVec3::ZERO; 2]; ROOT_KNOTS + 1],
+        total: DVec3::ZERO,
+    };
+
+    /// `I` at `u ∈ [0, 1]` of a blend of `window` seconds.
+    fn at(&self, u: f64, window: f64) -> DVec3 {
+        let x = (u.clamp(0.0, 1.0) * ROOT_KNOTS as f64).min(ROOT_KNOTS as f64);
+        let k = (x.floor() as usize).min(ROOT_KNOTS - 1);
+        let th = x - k as f64;
+        let h = window / ROOT_KNOTS as f64;
+        let ([i0, f0], [i1, f1]) = (self.table[k], self.table[k + 1]);
+        let (th2, th3) = (th * th, th * th * th);
+        (2.0 * th3 - 3.0 * th2 + 1.0) * i0
+            + (th3 - 2.0 * th2 + th) * h * f0
+            + (3.0 * th2 - 2.0 * th3) * i1
+            + (th3 - th2) * h * f1
+    }
+}
+
+/// The horizontal part of `v`.
+fn horizontal(v: DVec3) -> DVec3 {
+    DVec3::new(v.x, 0.0, v.z)
+}
+
 /// Builds a [`StateMachine`]: states, then transitions between them.
 #[derive(Clone, Debug, Default)]
 pub struct MachineBuilder {
@@ -349,6 +393,7 @@ impl MachineBuilder {
             last_t: 0.0,
             ground_offset: 0.0,
             fired: 0,
+            root_path: Box::new(RootPath::ZERO),
             scratch: [pose.clone(), pose.clone(), pose.clone(), pose],
         })
     }
@@ -365,6 +410,8 @@ pub struct StateMachine {
     last_t: f64,
     ground_offset: f64,
     fired: u64,
+    /// The root path correction of the running blend.
+    root_path: Box<RootPath>,
     /// Two clips' poses, and the blended pose before and after `t` for the differences.
     scratch: [Pose; 4],
 }
@@ -604,6 +651,10 @@ impl StateMachine {
             start_t: at,
             window_s: window,
         });
+        if window > 0.0 {
+            self.tabulate_root_path(from, at, window);
+            self.current.anchor.shift += self.root_path.total;
+        }
         self.fired += 1;
         // Requests for the old state's transitions are stale now.
         let transitions = &self.transitions;
@@ -616,6 +667,39 @@ impl StateMachine {
                 .iter()
                 .any(|tr| tr.from == to && tr.trigger == Trigger::LoseBalance),
         });
+    }
+
+    /// Tabulates `I(t) = ∫ ṡ (p_a − p_b) dt` over a blend from `from` to the current segment
+    /// starting at `t0`: the corrected trapezoid rule `I += h/2 (f₀ + f₁) + h²/12 (f₀' − f₁')`
+    /// with `f = ṡ (p_a − p_b)` and `f' = s̈ (p_a − p_b) + ṡ (v_a − v_b)`.
+    fn tabulate_root_path(&mut self, from: Segment, t0: f64, window: f64) {
+        let [a, b, ..] = &mut self.scratch;
+        let h = window / ROOT_KNOTS as f64;
+        let mut integral = DVec3::ZERO;
+        let mut last = (DVec3::ZERO, DVec3::ZERO);
+        for k in 0..=ROOT_KNOTS {
+            let u = k as f64 / ROOT_KNOTS as f64;
+            let tau = t0 + k as f64 * h;
+            Self::segment_pose(&self.states, from, tau, 0.0, a);
+            Self::segment_pose(&self.states, self.current, tau, 0.0, b);
+            let (d, dv) = match (a.translations.first(), b.translations.first()) {
+                (Some(&pa), Some(&pb)) => (
+                    horizontal(pa - pb),
+                    horizontal(a.linear_velocities[0] - b.linear_velocities[0]),
+                ),
+                _ => (DVec3::ZERO, DVec3::ZERO),
+            };
+            // Derivatives of the smootherstep in time.
+            let sd = 30.0 * u * u * (u - 1.0) * (u - 1.0) / window;
+            let sdd = 60.0 * u * (u - 1.0) * (2.0 * u - 1.0) / (window * window);
+            let (f, fd) = (sd * d, sdd * d + sd * dv);
+            if k > 0 {
+                integral += 0.5 * h * (last.0 + f) + h * h / 12.0 * (last.1 - fd);
+            }
+            self.root_path.table[k] = [integral, f];
+            last = (f, fd);
+        }
+        self.root_path.total = integral;
     }
 
     /// The pose of one segment at time `t` (anchored, grounded, without the ground offset
@@ -660,9 +744,10 @@ impl StateMachine {
         let cur = self.current;
         let g = self.ground_offset;
         let [a, b, plus, minus] = &mut self.scratch;
-        blend_into(&self.states, blend, cur, g, t - h, a, b, minus);
-        blend_into(&self.states, blend, cur, g, t, a, b, pose);
-        blend_into(&self.states, blend, cur, g, t + h, a, b, plus);
+        let path = &self.root_path;
+        blend_into(&self.states, path, blend, cur, g, t - h, a, b, minus);
+        blend_into(&self.states, path, blend, cur, g, t, a, b, pose);
+        blend_into(&self.states, path, blend, cur, g, t + h, a, b, plus);
         for j in 0..n {
             let (q0, qp, qm) = (pose.rotations[j], plus.rotations[j], minus.rotations[j]);
             // Parent-frame rates: q(t+h) ≈ exp(h ω) q(t).
@@ -682,10 +767,11 @@ impl StateMachine {
 }
 
 /// The blended pose at `t` from `blend.from` to `current`, without derivatives; `a` and `b` are
-/// scratch for the two clips' poses.
+/// scratch for the two clips' poses, `path` the root path correction of the blend.
 #[allow(clippy::too_many_arguments)]
 fn blend_into(
     states: &[State],
+    path: &RootPath,
     blend: Blend,
     current: Segment,
     ground: f64,
@@ -694,12 +780,18 @@ fn blend_into(
     b: &mut Pose,
     out: &mut Pose,
 ) {
-    let s = smootherstep((t - blend.start_t) / blend.window_s);
+    let u = (t - blend.start_t) / blend.window_s;
+    let s = smootherstep(u);
     StateMachine::segment_pose(states, blend.from, t, ground, a);
     StateMachine::segment_pose(states, current, t, ground, b);
     for j in 0..out.len() {
         out.rotations[j] = a.rotations[j].slerp(b.rotations[j], s).normalize();
         out.translations[j] = a.translations[j].lerp(b.translations[j], s);
+    }
+    // The root's horizontal path by velocity: the new clip is already shifted by the total
+    // correction, which the blend takes back in proportion to s.
+    if let Some(root) = out.translations.first_mut() {
+        *root += path.at(u, blend.window_s) - s * path.total;
     }
 }
 
@@ -1082,13 +1174,32 @@ mod tests {
             }
             last_z = z;
         }
-        // After the blend (2.5–2.8 s) the stander stands where the walker was at 2.5 s, facing
-        // the walker's way (+Z), not at (5, 1, 5) facing +X.
+        // Over the blend (2.5–2.8 s) the root slows from the walk's 1 m/s to a stop, never
+        // stepping back (a lerp of positions would: the stander is anchored at 2.5 m while the
+        // walker walks on); it comes to rest ∫ (1 − s) dt = 0.15 m on, facing the walker's way
+        // (+Z), not at (5, 1, 5) facing +X.
+        let mut last_v = f64::INFINITY;
+        for k in 0..=300 {
+            let t = 2.5 + k as f64 * 1e-3;
+            m.advance(t);
+            m.evaluate_into(t, &mut pose);
+            let v = pose.linear_velocities[0];
+            assert!(
+                v.z >= -1e-5 && v.z <= 1.0 + 1e-5 && v.x.abs() < 1e-6,
+                "t {t}: {v}"
+            );
+            assert!(v.z <= last_v + 1e-5, "t {t}: the root speeds up");
+            last_v = v.z;
+        }
         m.advance(3.0);
         assert_eq!(m.current(), s);
         m.evaluate_into(3.0, &mut pose);
         let root = pose.translations[0];
-        assert!((root - DVec3::new(0.0, 1.1, 2.5)).length() < 1e-6, "{root}");
+        assert!(
+            (root - DVec3::new(0.0, 1.1, 2.65)).length() < 1e-6,
+            "{root}"
+        );
+        assert!(pose.linear_velocities[0].length() < 1e-9);
         let facing = pose.rotations[0] * DVec3::Z;
         assert!(facing.dot(DVec3::Z) > 1.0 - 1e-9, "{facing}");
     }
