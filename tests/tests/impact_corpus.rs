@@ -5,25 +5,9 @@
 
 use control::balance::BalanceParams;
 use control::reactions::{LoseBalanceParams, PropDef, SchedulerParams};
+use control::rng::SplitMix64;
 use control::track::{Mode, TrackOptions, TrackRun};
 use glam::DVec3;
-
-/// A small deterministic generator (SplitMix64).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        (z ^ (z >> 31)) as f64 / u64::MAX as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
 
 #[test]
 fn ten_seeded_random_impacts_end_recovered_or_fallen_never_in_between() {
@@ -34,7 +18,7 @@ fn ten_seeded_random_impacts_end_recovered_or_fallen_never_in_between() {
     let anim = mocap::load_any(&path, None)
         .expect("corpus idle loads")
         .animation;
-    let mut rng = Rng(0x5eed_0006);
+    let mut rng = SplitMix64::new(0x5eed_0006);
     let (mut recovered, mut fallen) = (0, 0);
     for run_index in 0..10 {
         let mass = rng.range(0.5, 3.0);
@@ -53,7 +37,7 @@ fn ten_seeded_random_impacts_end_recovered_or_fallen_never_in_between() {
         let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
         let seconds = run.reference.duration_s().min(3.3);
         let steps = (seconds / run.options.dt) as usize;
-        let target = (rng.next() * run.character.body_count() as f64) as usize;
+        let target = rng.below(run.character.body_count());
         let target = target.min(run.character.body_count() - 1);
         let angle = rng.range(0.0, std::f64::consts::TAU);
         let lift = rng.range(-0.3, 0.3);

@@ -78,13 +78,7 @@ impl Crowd {
         if characters == 0 || threads == 0 {
             return Err(CrowdError::Empty);
         }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| CrowdError::Pool {
-                threads,
-                message: e.to_string(),
-            })?;
+        let pool = thread_pool(threads)?;
         let first = TrackRun::new(skeleton, clip, options)?;
         let mut runs = Vec::with_capacity(characters);
         for _ in 1..characters {
@@ -111,6 +105,20 @@ impl Crowd {
             });
         });
     }
+}
+
+/// A pool of exactly `threads` threads (rayon reads 0 as one per core: refused here).
+pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, CrowdError> {
+    if threads == 0 {
+        return Err(CrowdError::Empty);
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CrowdError::Pool {
+            threads,
+            message: e.to_string(),
+        })
 }
 
 /// What `puppetry bench` runs.

@@ -499,13 +499,7 @@ impl LodCrowd {
         if characters == 0 || threads == 0 {
             return Err(CrowdError::Empty);
         }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| CrowdError::Pool {
-                threads,
-                message: e.to_string(),
-            })?;
+        let pool = crate::crowd::thread_pool(threads)?;
         let prop = options.props.len();
         options.props.push(params.ball);
         let mut first = TrackRun::new(skeleton, clip, options)?;

@@ -454,20 +454,10 @@ pub fn run(
             "seconds and dt must be positive numbers, and seconds/dt below 10⁹",
         ));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| StressError::Pool {
-            threads,
-            message: e.to_string(),
-        })
-        .and_then(|p| match threads {
-            0 => Err(StressError::Pool {
-                threads,
-                message: "zero threads".into(),
-            }),
-            _ => Ok(p),
-        })?;
+    let pool = crate::crowd::thread_pool(threads).map_err(|e| StressError::Pool {
+        threads,
+        message: e.to_string(),
+    })?;
     // Bodies per clip's character, so pokes and throws name real bodies.
     let bodies: Vec<usize> = clips
         .iter()
