@@ -107,3 +107,45 @@ fn crowd_gives_the_same_per_character_hashes_on_one_and_two_threads() {
     // And a character in the crowd ends where the same run on its own ends.
     assert_eq!(one[0], hash_after(&anims[0], &options()));
 }
+
+/// Recorded inputs with pokes: stress episodes (a clip window, random settings, pokes, balls, a
+/// limb switched kinematic and back) replay to the same final state hashes five times, and the
+/// stress run folds them to the same hash on 1 and 2 threads.
+#[test]
+fn stress_episodes_with_pokes_replay_to_the_same_hashes_on_one_and_two_threads() {
+    use control::stress::{self, StressParams};
+    let mut clips = vec![idle()];
+    if let Some(walk) = corpus_walk("stress_episodes_with_pokes_replay") {
+        clips.push(walk);
+    }
+    let params = StressParams::default();
+    let bodies = [17, 17];
+    let episodes: Vec<_> = (0..4)
+        .map(|i| stress::episode(7, i, &clips, &params, &bodies))
+        .collect();
+    assert!(
+        episodes.iter().any(|e| !e.pokes.is_empty()),
+        "the draw has pokes"
+    );
+    let hashes = |_: usize| -> Vec<u64> {
+        episodes
+            .iter()
+            .map(|e| {
+                stress::run_episode(&clips, e, &params)
+                    .unwrap_or_else(|err| panic!("{err}"))
+                    .state_hash
+            })
+            .collect()
+    };
+    let first = hashes(0);
+    for i in 1..REPEATS {
+        assert_eq!(hashes(i), first, "replay {i} differs");
+    }
+    let one = stress::run(&clips, 6, 7, 1, &params).unwrap_or_else(|e| panic!("{e}"));
+    let two = stress::run(&clips, 6, 7, 2, &params).unwrap_or_else(|e| panic!("{e}"));
+    eprintln!("episode hashes {first:016x?}; run hash {:016x}", one.hash);
+    assert_eq!(
+        one.hash, two.hash,
+        "the stress run differs between 1 and 2 threads"
+    );
+}

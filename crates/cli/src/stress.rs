@@ -162,6 +162,7 @@ fn json(r: &StressReport, files: &[PathBuf], args: &StressArgs) -> serde_json::V
         "max_speed_m_s": r.max_speed_m_s,
         "max_kinetic_energy_j_per_kg": r.max_kinetic_energy_j_per_kg,
         "build_errors": r.build_errors.len(),
+        "hash": format!("{:016x}", r.hash),
         "wall_s": r.wall_s,
         "notable": notable,
     })
@@ -171,7 +172,7 @@ fn print_text(r: &StressReport, files: &[PathBuf], args: &StressArgs) {
     println!(
         "{} episodes of {} s over {} clip(s), seed {}, {} thread(s): {} steps in {:.1} s\n\
          non-finite {}, unrecovered {}, health resets {} in {} episodes ({:.2} %), falls {}\n\
-         largest body speed {:.1} m/s, largest kinetic energy {:.1} J/kg",
+         largest body speed {:.1} m/s, largest kinetic energy {:.1} J/kg, state hash {:016x}",
         r.episodes,
         args.seconds,
         files.len().max(1),
@@ -186,7 +187,8 @@ fn print_text(r: &StressReport, files: &[PathBuf], args: &StressArgs) {
         100.0 * r.episodes_with_resets as f64 / r.episodes.max(1) as f64,
         r.falls,
         r.max_speed_m_s,
-        r.max_kinetic_energy_j_per_kg
+        r.max_kinetic_energy_j_per_kg,
+        r.hash
     );
     for e in &r.notable {
         println!(

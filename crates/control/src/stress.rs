@@ -146,6 +146,8 @@ pub struct EpisodeReport {
     pub max_kinetic_energy_j_per_kg: f64,
     /// Whether the character fell.
     pub fell: bool,
+    /// [`sim_core::World::state_hash`] at the end: the replay check.
+    pub state_hash: u64,
 }
 
 impl EpisodeReport {
@@ -184,6 +186,9 @@ pub struct StressReport {
     pub build_errors: Vec<(usize, String)>,
     /// The episodes that tripped the health check or went unrecovered, at most 20.
     pub notable: Vec<EpisodeReport>,
+    /// The episodes' final state hashes folded in order (FNV-1a over the hashes): equal runs
+    /// of the same build give the same value on any thread count.
+    pub hash: u64,
     /// Wall time, s.
     pub wall_s: f64,
 }
@@ -349,6 +354,7 @@ pub fn run_episode(
         max_prop_speed_m_s: 0.0,
         max_kinetic_energy_j_per_kg: 0.0,
         fell: false,
+        state_hash: 0,
     };
     let mut thrown = vec![false; episode.throws.len()];
     let (mut kinematic, mut back) = (false, false);
@@ -434,6 +440,7 @@ pub fn run_episode(
         }
     }
     report.fell = run.metrics().fell;
+    report.state_hash = run.world.state_hash();
     Ok(report)
 }
 
@@ -492,6 +499,7 @@ pub fn run(
         max_kinetic_energy_j_per_kg: 0.0,
         build_errors: Vec::new(),
         notable: Vec::new(),
+        hash: 0xcbf2_9ce4_8422_2325,
         wall_s: 0.0,
     };
     for (i, r) in results.into_iter().enumerate() {
@@ -502,6 +510,7 @@ pub fn run(
                 continue;
             }
         };
+        report.hash = (report.hash ^ r.state_hash).wrapping_mul(0x0000_0100_0000_01b3);
         report.steps += r.steps;
         report.non_finite += usize::from(r.non_finite);
         report.unrecovered += usize::from(r.unrecovered());
@@ -540,8 +549,8 @@ mod tests {
         let two = run(&clips, 6, 3, 2, &params).expect("runs");
         assert_eq!(one.steps, 6 * 500);
         assert_eq!(
-            (one.notable, one.health_resets, one.max_speed_m_s),
-            (two.notable, two.health_resets, two.max_speed_m_s)
+            (one.notable, one.health_resets, one.max_speed_m_s, one.hash),
+            (two.notable, two.health_resets, two.max_speed_m_s, two.hash)
         );
         assert!(one.unrecovered == 0 && one.non_finite == 0);
     }

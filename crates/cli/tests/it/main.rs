@@ -1155,6 +1155,7 @@ fn stress_json_has_the_documented_keys_and_is_the_same_on_two_threads() {
         "max_kinetic_energy_j_per_kg",
         "wall_s",
         "notable",
+        "hash",
     ] {
         assert!(obj.contains_key(key), "{key} in {one}");
     }
