@@ -291,6 +291,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         "com_rms_m": m.com_rms_m,
         "root_rms_m": m.root_rms_m,
         "steps_per_s": steps_per_s,
+        "health_resets": m.health_resets,
     });
     // The assist figures only when assists or balance were asked for, so the default output
     // keeps its documented keys.
@@ -345,6 +346,13 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         if args.markers {
             println!("marker springs: mean {:.1} N", m.marker_mean_n);
         }
+    }
+    if m.health_resets > 0 {
+        eprintln!(
+            "warning: the simulation blew up {} time(s) and was reset to the mocap each time; \
+             try --stable-pd or a smaller --dt",
+            m.health_resets
+        );
     }
     if m.non_finite {
         bail!("the simulation became unstable (NaN); try --stable-pd or a smaller --dt");

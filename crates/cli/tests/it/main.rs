@@ -270,6 +270,7 @@ fn track_json_has_the_documented_keys_and_out_reads_back() {
         "com_rms_m",
         "root_rms_m",
         "steps_per_s",
+        "health_resets",
     ];
     let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
     for k in keys {
