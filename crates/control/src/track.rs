@@ -92,7 +92,7 @@ pub struct TrackOptions {
     /// resets the character to the reference pose and velocity of that time, parks the props,
     /// restarts the controllers' internal state, switches the servos to stable PD if they were
     /// explicit, and reports [`Event::HealthReset`] instead of going on with garbage. A prop
-    /// that goes non-finite or flies off at more than twice the speed limits is parked
+    /// that goes non-finite or flies off at more than twice the speed limit is parked
     /// ([`Event::PropParked`]).
     /// On by default; `None` lets a blow-up run on (it shows in
     /// [`TrackMetrics::non_finite`]).
@@ -865,7 +865,7 @@ impl TrackRun {
     }
 
     /// The health check of [`TrackOptions::health`]: the character against `limits`, each
-    /// prop against twice the speed limits (a ball struck by a limb can leave at twice the
+    /// prop against twice the speed limit (a ball struck by a limb can leave at twice the
     /// limb's speed) and for non-finite state. A prop out of bounds is parked.
     fn check_health(&mut self, limits: &HealthLimits) {
         let t = self.world.state().t;
@@ -885,9 +885,10 @@ impl TrackRun {
             });
             return;
         }
+        // A small ball rolls at v/r: its spin says nothing of its health.
         let props = HealthLimits {
             max_speed_m_s: 2.0 * limits.max_speed_m_s,
-            max_angular_speed_rad_s: 2.0 * limits.max_angular_speed_rad_s,
+            max_angular_speed_rad_s: f64::INFINITY,
             max_kinetic_energy_j_per_kg: f64::INFINITY,
         };
         for prop in 0..self.props.len() {
