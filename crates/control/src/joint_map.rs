@@ -1,7 +1,7 @@
 //! Mocap local rotations ↔ the character's joint coordinates.
 //!
 //! A body's joint rotation is the product of the local rotations of the skeleton joints in its
-//! chain ([`PlannedBody::chain`]): the joints merged into the parent body, then its own. The
+//! chain ([`PlannedBody::chain`](crate::body_plan::PlannedBody::chain)): the joints merged into the parent body, then its own. The
 //! root's world pose is the forward kinematics of the root chain (placeholder roots, then the
 //! pelvis). Joints merged at the leaves (fingers, toes) have no effect on the bodies.
 //!

@@ -8,7 +8,7 @@
 //! A character is built from any skeleton ([`anatomy`] labels the joints, [`body_plan`] sizes
 //! the bodies, [`character`] adds them to a sim-core model), and a [`track::TrackRun`] follows
 //! the clip with inertia-scaled PD servos ([`tracking`]) toward a spline-fitted reference
-//! ([`reference`]):
+//! ([`reference`](mod@reference)):
 //!
 //! ```
 //! use control::track::{TrackOptions, TrackRun};

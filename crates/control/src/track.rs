@@ -1576,7 +1576,7 @@ const FLAT_SOLE_RAD: f64 = 0.1745;
 const PLANTED_ANKLE_M: f64 = 0.03;
 
 /// Per foot (left, right): the mean world up direction in the foot's body frame over the
-/// frames of `clip` where that foot is planted (its joint within [`PLANTED_ANKLE_M`] of its
+/// frames of `clip` where that foot is planted (its joint within `PLANTED_ANKLE_M`, 3 cm, of its
 /// lowest), for [`crate::body_plan::PlanParams::sole_up`]; `None` for a missing foot. `world`
 /// is posed through the clip (any world of the character's model).
 pub fn sole_directions(

@@ -72,7 +72,7 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
 
 /// Composite inertias `I^c_i` (each body with its whole subtree, in body coordinates) into
 /// `ws.composite_inertia`: the backward pass of CRBA (Featherstone 2008, §6.2), on rigid-body
-/// parameters (see [`Rigid`]; every body inertia of a model is rigid, and so is each sum).
+/// parameters (see `Rigid`; every body inertia of a model is rigid, and so is each sum).
 /// Done once per pose: a second call before the next pose update returns at once.
 pub fn composite_inertias(model: &Model, ws: &mut Workspace) {
     if ws.composites_valid {
