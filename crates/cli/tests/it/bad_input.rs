@@ -516,6 +516,37 @@ const CASES: &[Case] = &[
         "folder.bvh",
         "Is a directory",
     ),
+    // stress CLIPS (a folder is searched for clips, so an empty one is the error)
+    case(
+        "missing file",
+        &["stress", "--episodes", "1", "@nothing.bvh"],
+        "nothing.bvh",
+        "No such file",
+    ),
+    case(
+        "unreadable file",
+        &["stress", "--episodes", "1", "@locked.bvh"],
+        "locked.bvh",
+        "Permission denied",
+    ),
+    case(
+        "wrong format (PNG as .bvh)",
+        &["stress", "--episodes", "1", "@png.bvh"],
+        "png.bvh:1:1",
+        "expected 'HIERARCHY'",
+    ),
+    case(
+        "ASF/AMC mismatch",
+        &["stress", "--episodes", "1", "@09_01.amc"],
+        "09_01.amc:5:1",
+        "unknown bone 'rfemur'",
+    ),
+    case(
+        "folder without clips",
+        &["stress", "--episodes", "1", "@folder.bvh"],
+        "folder.bvh",
+        "no .bvh or .amc clips",
+    ),
 ];
 
 #[test]
