@@ -159,6 +159,8 @@ fn json(r: &StressReport, files: &[PathBuf], args: &StressArgs) -> serde_json::V
         "reset_rate": r.episodes_with_resets as f64 / r.episodes.max(1) as f64,
         "health_resets": r.health_resets,
         "falls": r.falls,
+        "props_parked": r.props_parked,
+        "max_prop_speed_m_s": r.max_prop_speed_m_s,
         "max_speed_m_s": r.max_speed_m_s,
         "max_kinetic_energy_j_per_kg": r.max_kinetic_energy_j_per_kg,
         "build_errors": r.build_errors.len(),
@@ -171,7 +173,8 @@ fn json(r: &StressReport, files: &[PathBuf], args: &StressArgs) -> serde_json::V
 fn print_text(r: &StressReport, files: &[PathBuf], args: &StressArgs) {
     println!(
         "{} episodes of {} s over {} clip(s), seed {}, {} thread(s): {} steps in {:.1} s\n\
-         non-finite {}, unrecovered {}, health resets {} in {} episodes ({:.2} %), falls {}\n\
+         non-finite {}, unrecovered {}, health resets {} in {} episodes ({:.2} %), falls {}, \
+         props parked {}\n\
          largest body speed {:.1} m/s, largest kinetic energy {:.1} J/kg, state hash {:016x}",
         r.episodes,
         args.seconds,
@@ -186,6 +189,7 @@ fn print_text(r: &StressReport, files: &[PathBuf], args: &StressArgs) {
         r.episodes_with_resets,
         100.0 * r.episodes_with_resets as f64 / r.episodes.max(1) as f64,
         r.falls,
+        r.props_parked,
         r.max_speed_m_s,
         r.max_kinetic_energy_j_per_kg,
         r.hash

@@ -415,7 +415,7 @@ impl World {
         }
         if mass > 0.0 {
             let j_per_kg = energy / mass;
-            if !(j_per_kg <= limits.max_kinetic_energy_j_per_kg) {
+            if j_per_kg.is_nan() || j_per_kg > limits.max_kinetic_energy_j_per_kg {
                 return Err(HealthIssue::Energy { j_per_kg });
             }
         }

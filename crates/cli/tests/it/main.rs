@@ -1157,6 +1157,8 @@ fn stress_json_has_the_documented_keys_and_is_the_same_on_two_threads() {
         "wall_s",
         "notable",
         "hash",
+        "props_parked",
+        "max_prop_speed_m_s",
     ] {
         assert!(obj.contains_key(key), "{key} in {one}");
     }
