@@ -31,6 +31,7 @@
 //! | [`momentum`] | optional discrete momentum balance for free-floating trees |
 //! | [`pd`] | stable PD servos, implicit damping, stability report |
 //! | [`contact`] | penalty contact with anchored friction |
+//! | [`ray`] | ray casts against the collision shapes (picking) |
 //! | [`world`] | `World`: inputs, `step`, queries |
 //! | [`health`] | the health check: non-finite state, runaway speeds and energy |
 //! | [`mjcf`] | MJCF export for cross-checks against MuJoCo |
@@ -99,6 +100,7 @@ pub mod mjcf;
 pub mod model;
 pub mod momentum;
 pub mod pd;
+pub mod ray;
 pub mod rnea;
 pub mod scenes;
 pub mod shape;
@@ -112,6 +114,7 @@ pub use contact::Contact;
 pub use health::{HealthIssue, HealthLimits};
 pub use model::{Body, BodyDef, BodyId, ContactParams, JointKind, Model, ModelError, ShapePair};
 pub use pd::{DofStability, PdTargets};
+pub use ray::RayHit;
 pub use shape::{CollisionFilter, Shape, ShapeDef, ShapeKind};
 pub use spatial::{Force, Motion, SpatialInertia, SpatialTransform, Transform};
 pub use state::{Anchor, ContactAnchors, ContactKey, State};

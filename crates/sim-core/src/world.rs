@@ -12,6 +12,7 @@ use crate::kinematics;
 use crate::model::{BodyId, Model};
 use crate::momentum;
 use crate::pd::{self, DofStability, EXPLICIT_PD_OMEGA_DT_LIMIT, PdTargets};
+use crate::ray::{self, RayHit};
 use crate::spatial::{Force, Motion, SpatialInertia, Transform};
 use crate::state::State;
 use crate::workspace::Workspace;
@@ -315,6 +316,39 @@ impl World {
         &self.ws.contacts
     }
 
+    /// The first shape hit by the ray from `origin` along `dir` (world frame, m; `dir` need not
+    /// be unit), over every shape of the model, the ground included, at the current poses.
+    /// `None` when it hits nothing or `dir` is zero or not finite.
+    pub fn ray_cast(&self, origin: DVec3, dir: DVec3) -> Option<RayHit> {
+        let dir = dir.try_normalize()?;
+        if !origin.is_finite() {
+            return None;
+        }
+        let mut best: Option<RayHit> = None;
+        for (i, s) in self.model.shapes().iter().enumerate() {
+            let world_from_shape = self.world_from_body(s.body) * s.body_from_shape;
+            // Cheap reject: the ray's closest approach to the shape's bounding sphere.
+            let r = s.kind.bounding_radius();
+            let m = world_from_shape.translation - origin;
+            let along = m.dot(dir);
+            if r.is_finite() && (m - along * dir).length_squared() > r * r {
+                continue;
+            }
+            let Some(distance) = ray::ray_shape_at(&s.kind, &world_from_shape, origin, dir) else {
+                continue;
+            };
+            if best.is_none_or(|b| distance < b.distance) {
+                best = Some(RayHit {
+                    body: s.body,
+                    shape: i,
+                    point: origin + distance * dir,
+                    distance,
+                });
+            }
+        }
+        best
+    }
+
     /// Pose of body `i`.
     pub fn world_from_body(&self, i: BodyId) -> Transform {
         self.ws.world_from_body[i.index()]
@@ -563,6 +597,40 @@ mod tests {
         assert_eq!(a.bias_acceleration, b.bias_acceleration);
         assert_eq!(rest.com(), moving.com());
         assert!(rest.set_q_at_rest(&q[1..]).is_err());
+    }
+
+    #[test]
+    fn a_ray_cast_returns_the_nearest_shape_at_the_current_pose() {
+        use crate::BodyId;
+        use glam::DVec3;
+        let scene = scenes::ball_on_ground(1.0, 0.1, 0.5).expect("ball builds");
+        let mut world = scene.world();
+        let down = DVec3::new(0.0, -2.0, 0.0); // not unit: the distance is still in metres
+        let hit = world
+            .ray_cast(DVec3::new(0.0, 2.0, 0.0), down)
+            .expect("hits the ball");
+        assert_eq!(hit.body, BodyId(1));
+        assert!((hit.distance - 1.4).abs() < 1e-9, "{hit:?}");
+        assert!((hit.point - DVec3::new(0.0, 0.6, 0.0)).length() < 1e-9);
+        // Beside the ball the ground is hit; going up nothing is.
+        let ground = world
+            .ray_cast(DVec3::new(0.5, 2.0, 0.0), down)
+            .expect("hits the ground");
+        assert_eq!((ground.body, ground.shape), (BodyId::WORLD, 0));
+        assert!(
+            world
+                .ray_cast(DVec3::new(0.0, 2.0, 0.0), DVec3::Y)
+                .is_none()
+        );
+        assert!(world.ray_cast(DVec3::ZERO, DVec3::ZERO).is_none());
+        // The ball moved: the ray follows the pose.
+        let mut q = world.state().q.clone();
+        q[0] = 0.5;
+        world.set_q(&q).expect("q fits");
+        let moved = world
+            .ray_cast(DVec3::new(0.5, 2.0, 0.0), down)
+            .expect("hits the ball");
+        assert_eq!(moved.body, BodyId(1));
     }
 
     #[test]
