@@ -64,6 +64,8 @@
 //! gains per unit mass and damping relative to the reference's motion. They can add to joint
 //! tracking or, with [`track::TrackOptions::joint_tracking`] off, drive the character alone;
 //! their forces count as assists in the metrics and are also reported on their own.
+//! [`grab`] is the viewer's mouse spring: a point of a body pulled toward a target with a
+//! capped, damped spring (the viewer gives its force to the run as a push).
 
 //! # Markers
 //!
@@ -104,6 +106,7 @@ pub mod com_shift;
 pub mod com_target;
 pub mod crowd;
 pub mod glue;
+pub mod grab;
 pub mod hand_of_god;
 pub mod ik;
 pub mod joint_map;
