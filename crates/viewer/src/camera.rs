@@ -74,6 +74,24 @@ impl Camera {
         Some((egui::pos2(x as f32, y as f32), scale))
     }
 
+    /// The ray through screen point `p` of `rect`: the eye and a unit direction, world frame
+    /// (the inverse of [`Camera::project`]).
+    pub fn ray(&self, p: egui::Pos2, rect: egui::Rect) -> (DVec3, DVec3) {
+        let (right, up, forward) = self.axes();
+        let focal = 0.5 * f64::from(rect.height()) / (0.5 * self.fov_y).tan();
+        let c = rect.center();
+        let x = (f64::from(p.x) - f64::from(c.x)) / focal;
+        let y = -(f64::from(p.y) - f64::from(c.y)) / focal;
+        let dir = (forward + x * right + y * up).normalize();
+        (self.eye(), dir)
+    }
+
+    /// The point under screen point `p` at `depth` metres along the view axis, world frame.
+    pub fn point_at_depth(&self, p: egui::Pos2, rect: egui::Rect, depth: f64) -> DVec3 {
+        let (eye, dir) = self.ray(p, rect);
+        eye + dir * (depth / dir.dot(self.axes().2))
+    }
+
     /// Turns the camera by `d_yaw` and `d_pitch` radians (pitch kept between ±85°).
     pub fn orbit(&mut self, d_yaw: f64, d_pitch: f64) {
         self.yaw -= d_yaw;
@@ -103,5 +121,23 @@ mod tests {
             .project(cam.target + DVec3::Y * 0.5, rect)
             .expect("in front");
         assert!(hi.y < p.y);
+    }
+
+    #[test]
+    fn the_ray_through_a_projected_point_passes_through_it() {
+        let cam = Camera {
+            yaw: -1.1,
+            pitch: 0.4,
+            ..Camera::default()
+        };
+        let rect = egui::Rect::from_min_size(egui::pos2(30.0, 10.0), egui::vec2(800.0, 600.0));
+        let world = DVec3::new(0.3, 1.4, -0.2);
+        let (p, _) = cam.project(world, rect).expect("in front");
+        let (eye, dir) = cam.ray(p, rect);
+        let along = (world - eye).dot(dir);
+        // Screen positions are f32 pixels: a miss of a few micrometres at 4 m.
+        assert!((eye + along * dir).distance(world) < 1e-4);
+        let back = cam.point_at_depth(p, rect, cam.depth(world));
+        assert!(back.distance(world) < 1e-4, "{back} vs {world}");
     }
 }

@@ -5,14 +5,22 @@
 //! (scaled) wall time to an accumulator and takes whole steps of `dt` from it, so the physics
 //! never sees the frame time. Drawing reads body poses from the library and projects the
 //! collision shapes with a small perspective camera onto egui's painter.
+//!
+//! Poking: a click casts a ray from the camera through the cursor against the collision shapes
+//! ([`sim_core::World::ray_cast`]) and selects the body hit; dragging it pulls the point grabbed
+//! toward the cursor (kept at its depth) with the capped, damped spring of [`control::grab`],
+//! given to the run as a one-step push each step, so the reactions see it as any push. Dragging
+//! the background orbits the camera. [`plots`] draws the run's history live.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 mod camera;
+pub mod plots;
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
+use control::grab::{Grab, GrabParams};
 use control::hand_of_god::HandOfGodParams;
 use control::marker_springs::MarkerParams;
 use control::reactions::SchedulerParams;
@@ -21,9 +29,10 @@ use control::tuning;
 use eframe::egui;
 use glam::DVec3;
 use image::ImageEncoder;
-use sim_core::{ShapeKind, Transform, World};
+use sim_core::{BodyId, RayHit, ShapeKind, Transform, World};
 
 pub use camera::Camera;
+pub use plots::History;
 
 /// Window title.
 pub const TITLE: &str = "Puppetry";
@@ -56,6 +65,56 @@ pub struct App {
     events: Vec<String>,
     accumulator: f64,
     step_once: bool,
+    /// The body last clicked in the view.
+    pub selected: Option<BodyId>,
+    /// The body being dragged, and where to.
+    pub grab: Option<Grab>,
+    /// The drag spring.
+    pub grab_params: GrabParams,
+    /// The drag force of the last step, N (zero when nothing is dragged).
+    grab_force: DVec3,
+    /// Depth of the grabbed point along the view axis when the drag began, m.
+    grab_depth: f64,
+    /// The 3D view's rectangle in the last frame, points.
+    view_rect: egui::Rect,
+    /// The run's recent history, plotted.
+    pub history: History,
+    /// Show the plot panel.
+    pub show_plots: bool,
+    /// CPU time per frame, smoothed.
+    pub frame_time: FrameTime,
+}
+
+/// CPU time per frame (exponential moving averages over about [`FrameTime::SMOOTHING`]
+/// frames), s. Measured with the wall clock on the UI thread: the simulation steps, and the
+/// whole frame's UI (steps, controls, plots and the 3D view's shapes), not the GPU's drawing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTime {
+    /// Simulation steps of a frame, s.
+    pub sim_s: f64,
+    /// The whole [`App::show`], s.
+    pub frame_s: f64,
+    /// Steps taken in the last frame.
+    pub steps: usize,
+    /// Frames measured.
+    pub frames: u64,
+}
+
+impl FrameTime {
+    /// Frames the averages run over.
+    pub const SMOOTHING: f64 = 30.0;
+
+    fn add(&mut self, sim_s: f64, frame_s: f64, steps: usize) {
+        let w = if self.frames == 0 {
+            1.0
+        } else {
+            1.0 / Self::SMOOTHING
+        };
+        self.sim_s += w * (sim_s - self.sim_s);
+        self.frame_s += w * (frame_s - self.frame_s);
+        self.steps = steps;
+        self.frames += 1;
+    }
 }
 
 /// The default scene: a character tracking the project's idle clip, whole body simulated,
@@ -105,7 +164,6 @@ impl App {
     /// The viewer on `run`.
     pub fn new(run: TrackRun) -> App {
         App {
-            run,
             camera: Camera::default(),
             paused: false,
             time_scale: 1.0,
@@ -115,6 +173,16 @@ impl App {
             events: Vec::new(),
             accumulator: 0.0,
             step_once: false,
+            selected: None,
+            grab: None,
+            grab_params: GrabParams::default(),
+            grab_force: DVec3::ZERO,
+            grab_depth: 0.0,
+            view_rect: egui::Rect::NOTHING,
+            history: History::new(&run),
+            show_plots: true,
+            frame_time: FrameTime::default(),
+            run,
         }
     }
 
@@ -140,9 +208,15 @@ impl App {
         steps
     }
 
-    /// One step of the run, keeping its events for the panel.
+    /// One step of the run, with the drag's pull, keeping its events for the panel and its
+    /// history for the plots.
     fn step(&mut self) {
+        self.grab_force = match self.grab {
+            Some(grab) => self.pull(&grab),
+            None => DVec3::ZERO,
+        };
         self.run.step();
+        self.history.record(&self.run);
         for e in self.run.events() {
             self.events
                 .push(format!("{} at {:.2} s", e.name(), e.time()));
@@ -151,25 +225,122 @@ impl App {
         self.events.drain(..skip);
     }
 
+    /// Gives the drag spring's force for this step to the run: a one-step push on a body of
+    /// the character, an applied force on a prop. Returns the force, N.
+    fn pull(&mut self, grab: &Grab) -> DVec3 {
+        let force = grab.force(&self.run.world, &self.grab_params);
+        let ok = match self.run.character.plan_index(grab.body) {
+            Some(body) => self
+                .run
+                .push(control::reactions::Push {
+                    body,
+                    point: grab.point_in_body,
+                    force,
+                    start_s: self.run.time(),
+                    duration_s: self.run.options.dt,
+                })
+                .is_ok(),
+            None => {
+                let point = grab.point(&self.run.world);
+                self.run.world.apply_force(grab.body, point, force).is_ok()
+            }
+        };
+        // The body came from a ray cast on this world and the force is finite.
+        debug_assert!(ok);
+        force
+    }
+
     /// The last few events, newest last.
     pub fn recent_events(&self) -> &[String] {
         &self.events
     }
 
+    /// The 3D view's rectangle in the last frame, points.
+    pub fn view_rect(&self) -> egui::Rect {
+        self.view_rect
+    }
+
+    /// Where the world point `p` (m) appears in the 3D view of the last frame.
+    pub fn screen_pos(&self, p: DVec3) -> Option<egui::Pos2> {
+        self.camera.project(p, self.view_rect).map(|(s, _)| s)
+    }
+
+    /// The moving body under screen point `p` of the 3D view (the ground does not count).
+    pub fn pick(&self, p: egui::Pos2) -> Option<RayHit> {
+        let (eye, dir) = self.camera.ray(p, self.view_rect);
+        self.run
+            .world
+            .ray_cast(eye, dir)
+            .filter(|h| h.body != BodyId::WORLD)
+    }
+
+    /// Grabs the body of `hit` at its point and selects it; the pull starts on the next step.
+    pub fn begin_grab(&mut self, hit: &RayHit) {
+        let body_from_world = self.run.world.world_from_body(hit.body).inverse();
+        self.grab = Some(Grab {
+            body: hit.body,
+            point_in_body: body_from_world.transform_point(hit.point),
+            target: hit.point,
+        });
+        self.selected = Some(hit.body);
+        self.grab_depth = self.camera.depth(hit.point);
+    }
+
+    /// Moves the drag's target under screen point `p`, at the depth where the drag began.
+    pub fn drag_to(&mut self, p: egui::Pos2) {
+        let target = self
+            .camera
+            .point_at_depth(p, self.view_rect, self.grab_depth);
+        if let Some(grab) = self.grab.as_mut() {
+            grab.target = target;
+        }
+    }
+
+    /// Lets go of the dragged body.
+    pub fn end_grab(&mut self) {
+        self.grab = None;
+        self.grab_force = DVec3::ZERO;
+    }
+
+    /// The drag force of the last step, world frame, N (zero when nothing is dragged).
+    pub fn grab_force(&self) -> DVec3 {
+        self.grab_force
+    }
+
     /// Draws one frame of the UI into `ui` (the window's root) and advances the simulation.
     pub fn show(&mut self, ui: &mut egui::Ui) {
+        let start = std::time::Instant::now();
         let frame_dt = self
             .fixed_frame_dt
             .unwrap_or_else(|| ui.input(|i| f64::from(i.stable_dt)));
-        self.advance(frame_dt);
-        egui::Panel::right("controls").show(ui, |ui| self.controls(ui));
+        let steps = self.advance(frame_dt);
+        let sim_s = start.elapsed().as_secs_f64();
+        egui::Panel::right("controls").show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.controls(ui));
+        });
+        let weight_n = self.run.metrics().body_weight_n;
+        egui::Panel::bottom("plots")
+            .resizable(true)
+            .default_size(220.0)
+            .show_collapsible(ui, &mut self.show_plots, |ui| {
+                self.history.show(ui, 170.0, weight_n);
+            });
         egui::CentralPanel::default().show(ui, |ui| self.view(ui));
         ui.ctx().request_repaint();
+        self.frame_time
+            .add(sim_s, start.elapsed().as_secs_f64(), steps);
     }
 
     fn controls(&mut self, ui: &mut egui::Ui) {
         ui.heading(TITLE);
         ui.label(format!("t = {:.2} s", self.run.time()));
+        let f = &self.frame_time;
+        ui.label(format!(
+            "frame CPU {:.1} ms (simulation {:.1} ms, {} steps)",
+            1e3 * f.frame_s,
+            1e3 * f.sim_s,
+            f.steps
+        ));
         ui.horizontal(|ui| {
             if ui
                 .button(if self.paused { "Run" } else { "Pause" })
@@ -206,6 +377,7 @@ impl App {
         self.pokes(ui);
         ui.separator();
         ui.checkbox(&mut self.show_ghost, "reference ghost");
+        ui.checkbox(&mut self.show_plots, "plots");
         let m = self.run.metrics();
         ui.label(format!(
             "joint RMS {:.2}°  upper {:.2}°",
@@ -244,9 +416,43 @@ impl App {
             ui.add(r(&mut s.falloff, tuning::SCHEDULER_FALLOFF).text("falloff"));
             ui.add(r(&mut s.recovery_s, tuning::SCHEDULER_RECOVERY_S).text("recovery (s)"));
         }
+        ui.label("Drag a body to pull it (drag the background to turn the view)");
+        let g = &mut self.grab_params;
+        ui.add(log_slider(&mut g.stiffness_n_m, tuning::GRAB_STIFFNESS_N_M).text("drag k (N/m)"));
+        ui.add(
+            egui::Slider::new(&mut g.cap_n, tuning::GRAB_CAP_N.inclusive()).text("drag cap (N)"),
+        );
+        match self.selected {
+            Some(body) => {
+                let name = &self.run.world.model().body(body).name;
+                ui.label(format!(
+                    "selected: {name}, pulled with {:.0} N",
+                    self.grab_force.length()
+                ));
+            }
+            None => {
+                ui.label("selected: none");
+            }
+        }
         for e in &self.events {
             ui.label(e);
         }
+    }
+
+    /// Per limb: simulated, or played from the mocap ([`TrackRun::set_dynamic`] on the limb's
+    /// subtree; a switch blends over the library's window).
+    fn limbs(&mut self, ui: &mut egui::Ui) {
+        ui.label("Simulated limbs (off: played from the mocap)");
+        ui.horizontal_wrapped(|ui| {
+            for (name, root) in limb_roots(&self.run.character) {
+                let Some(b) = root else { continue };
+                let mut on = self.run.dynamic[b];
+                if ui.checkbox(&mut on, name).changed() {
+                    let ok = self.run.set_dynamic(b, on);
+                    debug_assert!(ok || self.run.is_asleep());
+                }
+            }
+        });
     }
 
     /// Pushes the chest from the front with `force_n` for `duration_s`.
@@ -295,6 +501,7 @@ impl App {
         toggle(ui, &mut o.glue, "foot glue", GlueParams::default);
         toggle(ui, &mut o.markers, "marker springs", MarkerParams::default);
         ui.checkbox(&mut o.joint_tracking, "joint tracking");
+        self.limbs(ui);
         if !full {
             ui.label("(balance and glue act on stance feet: full mode)");
         }
@@ -316,27 +523,97 @@ impl App {
     }
 
     fn view(&mut self, ui: &mut egui::Ui) {
-        let (response, painter) = ui.allocate_painter(ui.available_size(), egui::Sense::drag());
-        if response.dragged() {
-            let d = response.drag_delta();
-            self.camera
-                .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);
+        let (response, painter) =
+            ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
+        let rect = response.rect;
+        self.view_rect = rect;
+        self.camera.target = self.run.character.bodies().com(&self.run.world)
+            * DVec3::new(1.0, 0.0, 1.0)
+            + DVec3::Y * 0.9;
+        if response.drag_started_by(egui::PointerButton::Primary) {
+            let origin = ui
+                .input(|i| i.pointer.press_origin())
+                .or(response.interact_pointer_pos());
+            if let Some(hit) = origin.and_then(|p| self.pick(p)) {
+                self.begin_grab(&hit);
+            }
+        }
+        let pointer = response.interact_pointer_pos();
+        match (self.grab.is_some(), pointer) {
+            (true, Some(p)) if response.dragged_by(egui::PointerButton::Primary) => {
+                self.drag_to(p);
+            }
+            _ if response.dragged() => {
+                let d = response.drag_delta();
+                self.camera
+                    .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);
+            }
+            _ => {}
+        }
+        if response.drag_stopped() {
+            self.end_grab();
+        }
+        if response.clicked() {
+            self.selected = pointer.and_then(|p| self.pick(p)).map(|h| h.body);
         }
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
         if response.hovered() && scroll != 0.0 {
             self.camera.zoom((-f64::from(scroll) * 0.002).exp());
         }
-        let rect = response.rect;
         painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(32, 34, 38));
-        self.camera.target = self.run.character.bodies().com(&self.run.world)
-            * DVec3::new(1.0, 0.0, 1.0)
-            + DVec3::Y * 0.9;
         draw_grid(&painter, &self.camera, rect);
         if self.show_ghost {
-            draw_world(&painter, &self.camera, rect, self.run.ghost(), true);
+            draw_world(&painter, &self.camera, rect, self.run.ghost(), true, None);
         }
-        draw_world(&painter, &self.camera, rect, &self.run.world, false);
+        draw_world(
+            &painter,
+            &self.camera,
+            rect,
+            &self.run.world,
+            false,
+            self.selected,
+        );
+        if let Some(grab) = &self.grab {
+            self.draw_pull(&painter, rect, grab);
+        }
     }
+
+    /// The drag's force line, from the grabbed point to the target, labelled with the force.
+    fn draw_pull(&self, painter: &egui::Painter, rect: egui::Rect, grab: &Grab) {
+        let from = grab.point(&self.run.world);
+        let (Some((a, _)), Some((b, _))) = (
+            self.camera.project(from, rect),
+            self.camera.project(grab.target, rect),
+        ) else {
+            return;
+        };
+        let color = egui::Color32::from_rgb(255, 90, 60);
+        painter.line_segment([a, b], egui::Stroke::new(2.5, color));
+        painter.circle_filled(a, 4.0, color);
+        painter.circle_stroke(b, 6.0, egui::Stroke::new(1.5, color));
+        painter.text(
+            b + egui::vec2(8.0, -8.0),
+            egui::Align2::LEFT_BOTTOM,
+            format!("{:.0} N", self.grab_force.length()),
+            egui::FontId::proportional(14.0),
+            color,
+        );
+    }
+}
+
+/// The limbs the panel switches and the plan body each starts at (the clavicle where the
+/// skeleton has one), `None` where the character lacks it.
+pub fn limb_roots(character: &control::Character) -> [(&'static str, Option<usize>); 5] {
+    use control::anatomy::{Part, Side};
+    let first = |parts: &[Part]| parts.iter().find_map(|&p| character.body_with_part(p));
+    let arm = |s| first(&[Part::Clavicle(s), Part::UpperArm(s)]);
+    [
+        ("left arm", arm(Side::Left)),
+        ("right arm", arm(Side::Right)),
+        ("left leg", first(&[Part::Thigh(Side::Left)])),
+        ("right leg", first(&[Part::Thigh(Side::Right)])),
+        ("head", first(&[Part::Neck, Part::Head])),
+    ]
 }
 
 /// Refuses a screenshot path that would go into a missing folder or replace something that is
@@ -412,13 +689,14 @@ fn draw_grid(painter: &egui::Painter, camera: &Camera, rect: egui::Rect) {
     }
 }
 
-/// Draws every moving body's shapes, far ones first.
+/// Draws every moving body's shapes, far ones first, the `selected` body highlighted.
 fn draw_world(
     painter: &egui::Painter,
     camera: &Camera,
     rect: egui::Rect,
     world: &World,
     ghost: bool,
+    selected: Option<BodyId>,
 ) {
     let model = world.model();
     let mut items: Vec<(f64, usize)> = model
@@ -438,6 +716,8 @@ fn draw_world(
         let shade = 0.55 + 0.45 * (s.body.0 as f32 * 0.37).sin().abs();
         let color = if ghost {
             egui::Color32::from_rgba_unmultiplied(120, 200, 255, 40)
+        } else if selected == Some(s.body) {
+            egui::Color32::from_rgb(120, 210, 255)
         } else {
             let c = |x: f32| (x * shade) as u8;
             egui::Color32::from_rgb(c(230.0), c(180.0), c(130.0))

@@ -1,0 +1,264 @@
+//! The viewer's UI driven headless with kittest (issue 8): widgets are found by their labels
+//! through AccessKit, pointer events go through egui as a user's would, and every assertion is
+//! on the library's state (the world's servo gains, the run's assist, time, forces and motion),
+//! not on pixels. Nothing is rendered, so these need no GPU or display.
+
+use eframe::egui;
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use glam::DVec3;
+use puppetry_viewer::{App, default_scene};
+use sim_core::BodyId;
+
+/// One frame's wall time: 1/60 s, 16 steps of 1 ms.
+const FRAME_S: f64 = 1.0 / 60.0;
+
+fn harness() -> Harness<'static, App> {
+    let mut app = App::new(default_scene().expect("the idle clip loads"));
+    app.fixed_frame_dt = Some(FRAME_S);
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 900.0))
+        .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+}
+
+fn frames(h: &mut Harness<'_, App>, n: usize) {
+    for _ in 0..n {
+        h.step();
+    }
+}
+
+/// Sum of the servo stiffnesses in the world, N·m/rad.
+fn total_kp(app: &App) -> f64 {
+    app.run.world.pd().kp().iter().sum()
+}
+
+#[test]
+fn moving_the_stiffness_slider_changes_the_servo_gains_on_the_next_step() {
+    let mut h = harness();
+    // Stable PD puts every servo's stiffness in the world's PD gains, where it can be read.
+    h.get_by_label("stable PD").click();
+    frames(&mut h, 3);
+    assert!(h.state().run.options.tracking.stable_pd);
+    let k = h.state().run.options.tracking.stiffness;
+    let before = total_kp(h.state());
+    assert!(before > 0.0);
+    h.get_by_role_and_label(Role::Slider, "k' (1/s²)")
+        .set_value_accesskit(0.5 * k);
+    // The frame that handles the slider steps first, then takes the new value...
+    h.step();
+    let k_new = h.state().run.options.tracking.stiffness;
+    assert!((k_new - 0.5 * k).abs() < 1e-9 * k, "{k} -> {k_new}");
+    // ...which the servos use from the next step on (kp = k'·I: halved, up to the change of
+    // the joint inertias over one frame of motion).
+    h.step();
+    let after = total_kp(h.state());
+    let ratio = after / before;
+    assert!((ratio - 0.5).abs() < 0.02, "kp {before} -> {after}");
+}
+
+#[test]
+fn toggling_the_hand_of_god_changes_the_reported_assist() {
+    let mut h = harness();
+    frames(&mut h, 5);
+    assert!(h.state().run.options.hand_of_god.is_none());
+    assert_eq!(h.state().run.last_step().assist_n, 0.0);
+    h.get_by_label("hand of God").click();
+    frames(&mut h, 10);
+    assert!(h.state().run.options.hand_of_god.is_some());
+    let assist = h.state().run.last_step().assist_n;
+    assert!(assist > 0.0, "assist {assist} N");
+    assert!(h.state().run.metrics().assist_mean_n > 0.0);
+    // The panel reports the library's number.
+    h.get_by_label(&format!(
+        "assist now {:.0} N, mean {:.1} N ({:.1} % of weight)",
+        assist,
+        h.state().run.metrics().assist_mean_n,
+        100.0 * h.state().run.metrics().assist_mean_n / h.state().run.metrics().body_weight_n
+    ));
+    h.get_by_label("hand of God").click();
+    frames(&mut h, 2);
+    assert!(h.state().run.options.hand_of_god.is_none());
+    assert_eq!(h.state().run.last_step().assist_n, 0.0);
+}
+
+#[test]
+fn pressing_pause_stops_time_and_step_takes_one_step() {
+    let mut h = harness();
+    frames(&mut h, 3);
+    let running = h.state().run.time();
+    assert!(running > 0.04, "{running}");
+    h.get_by_label("Pause").click();
+    h.step();
+    let t = h.state().run.time();
+    frames(&mut h, 10);
+    assert_eq!(h.state().run.time(), t, "paused: time stands still");
+    assert!(h.state().paused);
+    h.get_by_label("Step").click();
+    frames(&mut h, 3);
+    let dt = h.state().run.options.dt;
+    assert!((h.state().run.time() - (t + dt)).abs() < 1e-12);
+    h.get_by_label("Run").click();
+    frames(&mut h, 3);
+    assert!(h.state().run.time() > t + 0.03);
+}
+
+/// The screen position of `body`'s centre of mass in the view of the last frame.
+fn on_screen(app: &App, body: BodyId) -> egui::Pos2 {
+    let world = &app.run.world;
+    let com = world
+        .world_from_body(body)
+        .transform_point(world.model().body(body).com);
+    app.screen_pos(com).expect("in front of the camera")
+}
+
+#[test]
+fn clicking_a_body_selects_it_and_clicking_the_background_clears_it() {
+    let mut h = harness();
+    frames(&mut h, 2);
+    let chest = {
+        let c = &h.state().run.character;
+        c.body_id(c.chest())
+    };
+    let at = on_screen(h.state(), chest);
+    let hit = h.state().pick(at).expect("the ray hits the character");
+    h.hover_at(at);
+    h.drag_at(at);
+    h.drop_at(at);
+    frames(&mut h, 1);
+    assert_eq!(h.state().selected, Some(hit.body));
+    assert!(h.state().run.character.plan_index(hit.body).is_some());
+    assert!(h.state().grab.is_none(), "a click is not a drag");
+    // The sky above the character: nothing there.
+    let sky = h.state().view_rect().left_top() + egui::vec2(20.0, 20.0);
+    h.hover_at(sky);
+    h.drag_at(sky);
+    h.drop_at(sky);
+    frames(&mut h, 1);
+    assert_eq!(h.state().selected, None);
+}
+
+#[test]
+fn dragging_a_body_pulls_it_with_a_force_in_the_library() {
+    let mut h = harness();
+    frames(&mut h, 2);
+    let chest = {
+        let c = &h.state().run.character;
+        c.body_id(c.chest())
+    };
+    let at = on_screen(h.state(), chest);
+    let hit = h.state().pick(at).expect("the ray hits the character");
+    let body = hit.body;
+    // The screen's x axis at the grabbed point, world frame.
+    let right = {
+        let app = h.state();
+        let (rect, depth) = (app.view_rect(), app.camera.depth(hit.point));
+        let a = app.camera.point_at_depth(at, rect, depth);
+        let b = app
+            .camera
+            .point_at_depth(at + egui::vec2(1.0, 0.0), rect, depth);
+        (b - a).normalize()
+    };
+    // Press on the body and move 150 px to the right, holding the button.
+    h.hover_at(at);
+    h.drag_at(at);
+    h.hover_at(at + egui::vec2(150.0, 0.0));
+    frames(&mut h, 12);
+    let app = h.state();
+    assert_eq!(app.selected, Some(body));
+    let grab = app.grab.expect("dragging");
+    assert_eq!(grab.body, body);
+    let f = app.grab_force();
+    assert!(f.length() > 50.0, "pull {f}");
+    assert!(f.length() <= app.grab_params.cap_n + 1e-9);
+    assert!(f.dot(right) > 0.5 * f.length(), "pull {f} toward {right}");
+    // The world took the force on that body in the last step (the chest has no contacts and
+    // no assist is on: its external force is the pull alone).
+    let external = app.run.world.workspace().external_force[body.index()].linear;
+    assert!(
+        (external - f).length() < 1e-6 * f.length(),
+        "{external} vs {f}"
+    );
+    // And the body moves toward the cursor.
+    let p = grab.point(&app.run.world);
+    let v = app.run.world.point_velocity(body, p);
+    assert!(v.dot(right) > 0.05, "velocity {v}");
+    // Letting go ends the pull.
+    h.drop_at(at + egui::vec2(150.0, 0.0));
+    frames(&mut h, 2);
+    let app = h.state();
+    assert!(app.grab.is_none());
+    assert_eq!(app.grab_force(), DVec3::ZERO);
+    let external = app.run.world.workspace().external_force[body.index()].linear;
+    assert!(external.length() < 1e-9, "{external}");
+}
+
+#[test]
+fn the_plots_fill_while_running_and_the_panel_collapses() {
+    let mut h = harness();
+    frames(&mut h, 30);
+    let history = &h.state().history;
+    // One sample every 10 ms of simulated time, from t = 0.
+    let n = history.joint_rms_deg.window().len() as f64;
+    let expected = (h.state().run.time() / puppetry_viewer::plots::SAMPLE_S).ceil();
+    assert!(
+        (n - expected).abs() <= 1.0,
+        "{n} samples in {} s",
+        h.state().run.time()
+    );
+    let weight = h.state().run.metrics().body_weight_n;
+    let ground = history.ground_n.last().expect("sampled");
+    assert!(
+        (ground - weight).abs() < 0.3 * weight,
+        "standing: ground {ground} N vs weight {weight} N"
+    );
+    for g in &history.gains {
+        assert_eq!(g.last(), Some(1.0), "no impact, full gains");
+    }
+    h.get_by_label("COM between the feet (s, p)");
+    h.get_by_label("plots").click();
+    frames(&mut h, 20);
+    assert!(!h.state().show_plots);
+    assert!(h.query_by_label("COM between the feet (s, p)").is_none());
+}
+
+#[test]
+fn unticking_a_limb_plays_it_from_the_mocap() {
+    let mut h = harness();
+    frames(&mut h, 2);
+    let roots = puppetry_viewer::limb_roots(&h.state().run.character);
+    let (_, arm) = roots[0];
+    let arm = arm.expect("the idle character has a left arm");
+    let limb = |app: &App| -> Vec<usize> {
+        (0..app.run.character.body_count())
+            .filter(|&b| app.run.character.in_subtree(b, arm))
+            .collect()
+    };
+    assert!(limb(h.state()).iter().all(|&b| h.state().run.dynamic[b]));
+    h.get_by_label("left arm").click();
+    frames(&mut h, 2);
+    let app = h.state();
+    let bodies = limb(app);
+    assert!(bodies.len() >= 3, "{bodies:?}");
+    assert!(bodies.iter().all(|&b| !app.run.dynamic[b]), "the whole arm");
+    let others = (0..app.run.character.body_count()).filter(|b| !bodies.contains(b));
+    assert!(
+        others.into_iter().all(|b| app.run.dynamic[b]),
+        "only the arm"
+    );
+    h.get_by_label("left arm").click();
+    frames(&mut h, 2);
+    assert!(limb(h.state()).iter().all(|&b| h.state().run.dynamic[b]));
+}
+
+#[test]
+fn the_panel_reports_the_frame_cpu_time() {
+    let mut h = harness();
+    frames(&mut h, 5);
+    let f = h.state().frame_time;
+    assert!(f.frames >= 5);
+    // A frame of 1/60 s takes 16 or 17 steps of 1 ms (the remainder carries over).
+    assert!((16..=17).contains(&f.steps), "{f:?}");
+    assert!(f.sim_s > 0.0 && f.frame_s >= f.sim_s, "{f:?}");
+    h.get_by_label_contains("frame CPU");
+}
