@@ -98,6 +98,10 @@ pub struct FrameTime {
     pub steps: usize,
     /// Frames measured.
     pub frames: u64,
+    /// The last frame's simulation steps, s (not smoothed).
+    pub last_sim_s: f64,
+    /// The last frame's whole [`App::show`], s (not smoothed).
+    pub last_frame_s: f64,
 }
 
 impl FrameTime {
@@ -114,6 +118,8 @@ impl FrameTime {
         self.frame_s += w * (frame_s - self.frame_s);
         self.steps = steps;
         self.frames += 1;
+        self.last_sim_s = sim_s;
+        self.last_frame_s = frame_s;
     }
 }
 
@@ -859,6 +865,39 @@ mod tests {
             app.recent_events()
         );
         assert!(!app.run.metrics().non_finite);
+    }
+
+    #[test]
+    fn dragging_the_ball_applies_the_pull_to_it_in_the_world() {
+        // The prop is not a body of the character: its pull is an applied force, not a push.
+        let mut app = App::new(default_scene().expect("the idle clip loads"));
+        let at = DVec3::new(1.0, 1.0, 1.0);
+        app.run
+            .launch(0, at, DVec3::ZERO)
+            .expect("the scene has a ball");
+        let ball = app.run.prop_body(0).expect("the scene has a ball");
+        let hit = RayHit {
+            body: ball,
+            shape: 0,
+            point: at,
+            distance: 1.0,
+        };
+        app.begin_grab(&hit);
+        assert_eq!(app.selected, Some(ball));
+        if let Some(g) = app.grab.as_mut() {
+            g.target = at + DVec3::new(0.2, 0.3, 0.0);
+        }
+        app.advance(1.0 / 60.0);
+        let f = app.grab_force();
+        assert!(f.x > 0.0 && f.y > 0.0, "{f}");
+        let external = app.run.world.workspace().external_force[ball.index()].linear;
+        assert!((external - f).length() < 1e-9, "{external} vs {f}");
+        let centre = app.run.world.world_from_body(ball).translation;
+        let v = app.run.world.point_velocity(ball, centre);
+        assert!(v.x > 0.0 && v.y > 0.0, "held up and pulled aside: {v}");
+        app.end_grab();
+        app.advance(1.0 / 60.0);
+        assert_eq!(app.grab_force(), DVec3::ZERO);
     }
 
     #[test]
