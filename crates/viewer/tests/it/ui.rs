@@ -262,3 +262,21 @@ fn the_panel_reports_the_frame_cpu_time() {
     assert!(f.sim_s > 0.0 && f.frame_s >= f.sim_s, "{f:?}");
     h.get_by_label_contains("frame CPU");
 }
+
+#[test]
+fn dragging_the_background_turns_the_camera_and_grabs_nothing() {
+    let mut h = harness();
+    frames(&mut h, 2);
+    let yaw = h.state().camera.yaw;
+    let sky = h.state().view_rect().left_top() + egui::vec2(40.0, 40.0);
+    assert!(h.state().pick(sky).is_none());
+    h.hover_at(sky);
+    h.drag_at(sky);
+    h.hover_at(sky + egui::vec2(100.0, 0.0));
+    frames(&mut h, 2);
+    assert!(h.state().grab.is_none());
+    assert!((h.state().camera.yaw - yaw).abs() > 0.5, "turned");
+    h.drop_at(sky + egui::vec2(100.0, 0.0));
+    frames(&mut h, 1);
+    assert_eq!(h.state().selected, None);
+}
