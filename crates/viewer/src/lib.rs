@@ -16,7 +16,9 @@
 #![warn(missing_docs)]
 
 mod camera;
+mod draw;
 pub mod plots;
+mod poke;
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -26,10 +28,11 @@ use control::marker_springs::MarkerParams;
 use control::reactions::SchedulerParams;
 use control::track::{Mode, TrackOptions, TrackRun};
 use control::tuning;
+use draw::{draw_grid, draw_world};
 use eframe::egui;
 use glam::DVec3;
 use image::ImageEncoder;
-use sim_core::{BodyId, RayHit, ShapeKind, Transform, World};
+use sim_core::BodyId;
 
 pub use camera::Camera;
 pub use plots::History;
@@ -231,31 +234,6 @@ impl App {
         self.events.drain(..skip);
     }
 
-    /// Gives the drag spring's force for this step to the run: a one-step push on a body of
-    /// the character, an applied force on a prop. Returns the force, N.
-    fn pull(&mut self, grab: &Grab) -> DVec3 {
-        let force = grab.force(&self.run.world, &self.grab_params);
-        let ok = match self.run.character.plan_index(grab.body) {
-            Some(body) => self
-                .run
-                .push(control::reactions::Push {
-                    body,
-                    point: grab.point_in_body,
-                    force,
-                    start_s: self.run.time(),
-                    duration_s: self.run.options.dt,
-                })
-                .is_ok(),
-            None => {
-                let point = grab.point(&self.run.world);
-                self.run.world.apply_force(grab.body, point, force).is_ok()
-            }
-        };
-        // The body came from a ray cast on this world and the force is finite.
-        debug_assert!(ok);
-        force
-    }
-
     /// The last few events, newest last.
     pub fn recent_events(&self) -> &[String] {
         &self.events
@@ -264,53 +242,6 @@ impl App {
     /// The 3D view's rectangle in the last frame, points.
     pub fn view_rect(&self) -> egui::Rect {
         self.view_rect
-    }
-
-    /// Where the world point `p` (m) appears in the 3D view of the last frame.
-    pub fn screen_pos(&self, p: DVec3) -> Option<egui::Pos2> {
-        self.camera.project(p, self.view_rect).map(|(s, _)| s)
-    }
-
-    /// The moving body under screen point `p` of the 3D view (the ground does not count).
-    pub fn pick(&self, p: egui::Pos2) -> Option<RayHit> {
-        let (eye, dir) = self.camera.ray(p, self.view_rect);
-        self.run
-            .world
-            .ray_cast(eye, dir)
-            .filter(|h| h.body != BodyId::WORLD)
-    }
-
-    /// Grabs the body of `hit` at its point and selects it; the pull starts on the next step.
-    pub fn begin_grab(&mut self, hit: &RayHit) {
-        let body_from_world = self.run.world.world_from_body(hit.body).inverse();
-        self.grab = Some(Grab {
-            body: hit.body,
-            point_in_body: body_from_world.transform_point(hit.point),
-            target: hit.point,
-        });
-        self.selected = Some(hit.body);
-        self.grab_depth = self.camera.depth(hit.point);
-    }
-
-    /// Moves the drag's target under screen point `p`, at the depth where the drag began.
-    pub fn drag_to(&mut self, p: egui::Pos2) {
-        let target = self
-            .camera
-            .point_at_depth(p, self.view_rect, self.grab_depth);
-        if let Some(grab) = self.grab.as_mut() {
-            grab.target = target;
-        }
-    }
-
-    /// Lets go of the dragged body.
-    pub fn end_grab(&mut self) {
-        self.grab = None;
-        self.grab_force = DVec3::ZERO;
-    }
-
-    /// The drag force of the last step, world frame, N (zero when nothing is dragged).
-    pub fn grab_force(&self) -> DVec3 {
-        self.grab_force
     }
 
     /// Draws one frame of the UI into `ui` (the window's root) and advances the simulation.
@@ -583,28 +514,6 @@ impl App {
             self.draw_pull(&painter, rect, grab);
         }
     }
-
-    /// The drag's force line, from the grabbed point to the target, labelled with the force.
-    fn draw_pull(&self, painter: &egui::Painter, rect: egui::Rect, grab: &Grab) {
-        let from = grab.point(&self.run.world);
-        let (Some((a, _)), Some((b, _))) = (
-            self.camera.project(from, rect),
-            self.camera.project(grab.target, rect),
-        ) else {
-            return;
-        };
-        let color = egui::Color32::from_rgb(255, 90, 60);
-        painter.line_segment([a, b], egui::Stroke::new(2.5, color));
-        painter.circle_filled(a, 4.0, color);
-        painter.circle_stroke(b, 6.0, egui::Stroke::new(1.5, color));
-        painter.text(
-            b + egui::vec2(8.0, -8.0),
-            egui::Align2::LEFT_BOTTOM,
-            format!("{:.0} N", self.grab_force.length()),
-            egui::FontId::proportional(14.0),
-            color,
-        );
-    }
 }
 
 /// The limbs the panel switches and the plan body each starts at (the clavicle where the
@@ -680,138 +589,6 @@ impl eframe::App for App {
     }
 }
 
-fn draw_grid(painter: &egui::Painter, camera: &Camera, rect: egui::Rect) {
-    let stroke = egui::Stroke::new(1.0, egui::Color32::from_gray(70));
-    for i in -10..=10 {
-        let x = f64::from(i) * 0.5;
-        for (a, b) in [
-            (DVec3::new(x, 0.0, -5.0), DVec3::new(x, 0.0, 5.0)),
-            (DVec3::new(-5.0, 0.0, x), DVec3::new(5.0, 0.0, x)),
-        ] {
-            if let (Some(pa), Some(pb)) = (camera.project(a, rect), camera.project(b, rect)) {
-                painter.line_segment([pa.0, pb.0], stroke);
-            }
-        }
-    }
-}
-
-/// Draws every moving body's shapes, far ones first, the `selected` body highlighted.
-fn draw_world(
-    painter: &egui::Painter,
-    camera: &Camera,
-    rect: egui::Rect,
-    world: &World,
-    ghost: bool,
-    selected: Option<BodyId>,
-) {
-    let model = world.model();
-    let mut items: Vec<(f64, usize)> = model
-        .shapes()
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.body.0 != 0)
-        .map(|(i, s)| {
-            let at = world.world_from_body(s.body) * s.body_from_shape;
-            (camera.depth(at.translation), i)
-        })
-        .collect();
-    items.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (_, i) in items {
-        let s = &model.shapes()[i];
-        let at = world.world_from_body(s.body) * s.body_from_shape;
-        let shade = 0.55 + 0.45 * (s.body.0 as f32 * 0.37).sin().abs();
-        let color = if ghost {
-            egui::Color32::from_rgba_unmultiplied(120, 200, 255, 40)
-        } else if selected == Some(s.body) {
-            egui::Color32::from_rgb(120, 210, 255)
-        } else {
-            let c = |x: f32| (x * shade) as u8;
-            egui::Color32::from_rgb(c(230.0), c(180.0), c(130.0))
-        };
-        draw_shape(painter, camera, rect, &s.kind, &at, color);
-    }
-}
-
-fn draw_shape(
-    painter: &egui::Painter,
-    camera: &Camera,
-    rect: egui::Rect,
-    kind: &ShapeKind,
-    at: &Transform,
-    color: egui::Color32,
-) {
-    match *kind {
-        ShapeKind::Sphere { radius } => {
-            if let Some((p, scale)) = camera.project(at.translation, rect) {
-                painter.circle_filled(p, (radius * scale) as f32, color);
-            }
-        }
-        ShapeKind::Capsule {
-            radius,
-            half_length,
-        } => {
-            let axis = at.rotation * DVec3::Y * half_length;
-            let (a, b) = (at.translation - axis, at.translation + axis);
-            if let (Some((pa, sa)), Some((pb, sb))) =
-                (camera.project(a, rect), camera.project(b, rect))
-            {
-                let w = (radius * 0.5 * (sa + sb)) as f32;
-                painter.line_segment([pa, pb], egui::Stroke::new(2.0 * w, color));
-                painter.circle_filled(pa, (radius * sa) as f32, color);
-                painter.circle_filled(pb, (radius * sb) as f32, color);
-            }
-        }
-        ShapeKind::Box { half_extents: h } => {
-            let mut pts = Vec::with_capacity(8);
-            for sx in [-1.0, 1.0] {
-                for sy in [-1.0, 1.0] {
-                    for sz in [-1.0, 1.0] {
-                        let corner = at.transform_point(DVec3::new(sx * h.x, sy * h.y, sz * h.z));
-                        if let Some((p, _)) = camera.project(corner, rect) {
-                            pts.push(p);
-                        }
-                    }
-                }
-            }
-            if pts.len() == 8 {
-                painter.add(egui::Shape::convex_polygon(
-                    convex_hull(pts),
-                    color,
-                    egui::Stroke::NONE,
-                ));
-            }
-        }
-        ShapeKind::Plane => {}
-    }
-}
-
-/// Convex hull of 2D points (monotone chain), counter-clockwise.
-fn convex_hull(mut pts: Vec<egui::Pos2>) -> Vec<egui::Pos2> {
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    let cross = |o: egui::Pos2, a: egui::Pos2, b: egui::Pos2| {
-        (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
-    };
-    let mut hull: Vec<egui::Pos2> = Vec::with_capacity(pts.len() * 2);
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &egui::Pos2>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for &p in iter {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(p);
-        }
-        hull.pop();
-    }
-    hull
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -865,51 +642,5 @@ mod tests {
             app.recent_events()
         );
         assert!(!app.run.metrics().non_finite);
-    }
-
-    #[test]
-    fn dragging_the_ball_applies_the_pull_to_it_in_the_world() {
-        // The prop is not a body of the character: its pull is an applied force, not a push.
-        let mut app = App::new(default_scene().expect("the idle clip loads"));
-        let at = DVec3::new(1.0, 1.0, 1.0);
-        app.run
-            .launch(0, at, DVec3::ZERO)
-            .expect("the scene has a ball");
-        let ball = app.run.prop_body(0).expect("the scene has a ball");
-        let hit = RayHit {
-            body: ball,
-            shape: 0,
-            point: at,
-            distance: 1.0,
-        };
-        app.begin_grab(&hit);
-        assert_eq!(app.selected, Some(ball));
-        if let Some(g) = app.grab.as_mut() {
-            g.target = at + DVec3::new(0.2, 0.3, 0.0);
-        }
-        app.advance(1.0 / 60.0);
-        let f = app.grab_force();
-        assert!(f.x > 0.0 && f.y > 0.0, "{f}");
-        let external = app.run.world.workspace().external_force[ball.index()].linear;
-        assert!((external - f).length() < 1e-9, "{external} vs {f}");
-        let centre = app.run.world.world_from_body(ball).translation;
-        let v = app.run.world.point_velocity(ball, centre);
-        assert!(v.x > 0.0 && v.y > 0.0, "held up and pulled aside: {v}");
-        app.end_grab();
-        app.advance(1.0 / 60.0);
-        assert_eq!(app.grab_force(), DVec3::ZERO);
-    }
-
-    #[test]
-    fn hull_of_a_square_with_an_inner_point_is_the_square() {
-        let p = |x, y| egui::pos2(x, y);
-        let hull = convex_hull(vec![
-            p(0.0, 0.0),
-            p(1.0, 0.0),
-            p(0.5, 0.5),
-            p(1.0, 1.0),
-            p(0.0, 1.0),
-        ]);
-        assert_eq!(hull.len(), 4);
     }
 }

@@ -1,0 +1,144 @@
+//! Poking in the 3D view: a ray from the camera through the cursor picks a body, the drag
+//! spring of [`control::grab`] pulls it, and the pull is drawn as a line to the cursor.
+
+use control::grab::Grab;
+use eframe::egui;
+use glam::DVec3;
+use sim_core::{BodyId, RayHit};
+
+use crate::App;
+
+impl App {
+    /// Gives the drag spring's force for this step to the run: a one-step push on a body of
+    /// the character, an applied force on a prop. Returns the force, N.
+    pub(crate) fn pull(&mut self, grab: &Grab) -> DVec3 {
+        let force = grab.force(&self.run.world, &self.grab_params);
+        let ok = match self.run.character.plan_index(grab.body) {
+            Some(body) => self
+                .run
+                .push(control::reactions::Push {
+                    body,
+                    point: grab.point_in_body,
+                    force,
+                    start_s: self.run.time(),
+                    duration_s: self.run.options.dt,
+                })
+                .is_ok(),
+            None => {
+                let point = grab.point(&self.run.world);
+                self.run.world.apply_force(grab.body, point, force).is_ok()
+            }
+        };
+        // The body came from a ray cast on this world and the force is finite.
+        debug_assert!(ok);
+        force
+    }
+
+    /// Where the world point `p` (m) appears in the 3D view of the last frame.
+    pub fn screen_pos(&self, p: DVec3) -> Option<egui::Pos2> {
+        self.camera.project(p, self.view_rect).map(|(s, _)| s)
+    }
+
+    /// The moving body under screen point `p` of the 3D view (the ground does not count).
+    pub fn pick(&self, p: egui::Pos2) -> Option<RayHit> {
+        let (eye, dir) = self.camera.ray(p, self.view_rect);
+        self.run
+            .world
+            .ray_cast(eye, dir)
+            .filter(|h| h.body != BodyId::WORLD)
+    }
+
+    /// Grabs the body of `hit` at its point and selects it; the pull starts on the next step.
+    pub fn begin_grab(&mut self, hit: &RayHit) {
+        let body_from_world = self.run.world.world_from_body(hit.body).inverse();
+        self.grab = Some(Grab {
+            body: hit.body,
+            point_in_body: body_from_world.transform_point(hit.point),
+            target: hit.point,
+        });
+        self.selected = Some(hit.body);
+        self.grab_depth = self.camera.depth(hit.point);
+    }
+
+    /// Moves the drag's target under screen point `p`, at the depth where the drag began.
+    pub fn drag_to(&mut self, p: egui::Pos2) {
+        let target = self
+            .camera
+            .point_at_depth(p, self.view_rect, self.grab_depth);
+        if let Some(grab) = self.grab.as_mut() {
+            grab.target = target;
+        }
+    }
+
+    /// Lets go of the dragged body.
+    pub fn end_grab(&mut self) {
+        self.grab = None;
+        self.grab_force = DVec3::ZERO;
+    }
+
+    /// The drag force of the last step, world frame, N (zero when nothing is dragged).
+    pub fn grab_force(&self) -> DVec3 {
+        self.grab_force
+    }
+
+    /// The drag's force line, from the grabbed point to the target, labelled with the force.
+    pub(crate) fn draw_pull(&self, painter: &egui::Painter, rect: egui::Rect, grab: &Grab) {
+        let from = grab.point(&self.run.world);
+        let (Some((a, _)), Some((b, _))) = (
+            self.camera.project(from, rect),
+            self.camera.project(grab.target, rect),
+        ) else {
+            return;
+        };
+        let color = egui::Color32::from_rgb(255, 90, 60);
+        painter.line_segment([a, b], egui::Stroke::new(2.5, color));
+        painter.circle_filled(a, 4.0, color);
+        painter.circle_stroke(b, 6.0, egui::Stroke::new(1.5, color));
+        painter.text(
+            b + egui::vec2(8.0, -8.0),
+            egui::Align2::LEFT_BOTTOM,
+            format!("{:.0} N", self.grab_force.length()),
+            egui::FontId::proportional(14.0),
+            color,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::default_scene;
+
+    #[test]
+    fn dragging_the_ball_applies_the_pull_to_it_in_the_world() {
+        // The prop is not a body of the character: its pull is an applied force, not a push.
+        let mut app = App::new(default_scene().expect("the idle clip loads"));
+        let at = DVec3::new(1.0, 1.0, 1.0);
+        app.run
+            .launch(0, at, DVec3::ZERO)
+            .expect("the scene has a ball");
+        let ball = app.run.prop_body(0).expect("the scene has a ball");
+        let hit = RayHit {
+            body: ball,
+            shape: 0,
+            point: at,
+            distance: 1.0,
+        };
+        app.begin_grab(&hit);
+        assert_eq!(app.selected, Some(ball));
+        if let Some(g) = app.grab.as_mut() {
+            g.target = at + DVec3::new(0.2, 0.3, 0.0);
+        }
+        app.advance(1.0 / 60.0);
+        let f = app.grab_force();
+        assert!(f.x > 0.0 && f.y > 0.0, "{f}");
+        let external = app.run.world.workspace().external_force[ball.index()].linear;
+        assert!((external - f).length() < 1e-9, "{external} vs {f}");
+        let centre = app.run.world.world_from_body(ball).translation;
+        let v = app.run.world.point_velocity(ball, centre);
+        assert!(v.x > 0.0 && v.y > 0.0, "held up and pulled aside: {v}");
+        app.end_grab();
+        app.advance(1.0 / 60.0);
+        assert_eq!(app.grab_force(), DVec3::ZERO);
+    }
+}
