@@ -1,7 +1,8 @@
 //! The viewer's UI driven headless with kittest (issue 8): widgets are found by their labels
 //! through AccessKit, pointer events go through egui as a user's would, and every assertion is
 //! on the library's state (the world's servo gains, the run's assist, time, forces and motion),
-//! not on pixels. Nothing is rendered, so these need no GPU or display.
+//! not on pixels. Nothing is rendered, so these need no GPU or display, except the last test,
+//! which renders a drag with wgpu (lavapipe without a GPU) to see the force line drawn.
 
 use eframe::egui;
 use egui::accesskit::Role;
@@ -279,4 +280,72 @@ fn dragging_the_background_turns_the_camera_and_grabs_nothing() {
     h.drop_at(sky + egui::vec2(100.0, 0.0));
     frames(&mut h, 1);
     assert_eq!(h.state().selected, None);
+}
+
+#[test]
+fn a_drag_is_drawn_as_a_force_line_to_the_cursor() {
+    // Rendered with wgpu (lavapipe on a machine without a GPU); everything else here is not.
+    let mut app = App::new(default_scene().expect("the idle clip loads"));
+    app.fixed_frame_dt = Some(FRAME_S);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 900.0))
+        .wgpu()
+        .build_ui_state(|ui, app: &mut App| app.show(ui), app);
+    frames(&mut h, 2);
+    let chest = {
+        let c = &h.state().run.character;
+        c.body_id(c.chest())
+    };
+    let at = on_screen(h.state(), chest);
+    let to = at + egui::vec2(150.0, -40.0);
+    h.hover_at(at);
+    h.drag_at(at);
+    h.hover_at(to);
+    frames(&mut h, 8);
+    let grab = h.state().grab.expect("dragging");
+    let from = h
+        .state()
+        .screen_pos(grab.point(&h.state().run.world))
+        .expect("in view");
+    let image = match h.render() {
+        Ok(image) => image,
+        Err(e) => {
+            eprintln!("skipped: no wgpu adapter to render with ({e}); CI installs lavapipe");
+            return;
+        }
+    };
+    let scale = image.width() as f32 / 1280.0;
+    // The line's colour, 255/90/60, give or take the antialiasing at its edges.
+    let is_line = |x: f32, y: f32| {
+        let (cx, cy) = ((x * scale) as i64, (y * scale) as i64);
+        (-2..=2).any(|dx| {
+            (-2..=2).any(|dy| {
+                let (px, py) = (cx + dx, cy + dy);
+                px >= 0
+                    && py >= 0
+                    && image
+                        .get_pixel_checked(px as u32, py as u32)
+                        .is_some_and(|p| {
+                            let [r, g, b, _] = p.0;
+                            r > 220 && (60..=125).contains(&g) && b < 100
+                        })
+            })
+        })
+    };
+    let samples = 20;
+    let on_line = (1..samples)
+        .filter(|&i| {
+            let u = i as f32 / samples as f32;
+            let p = from + u * (to - from);
+            is_line(p.x, p.y)
+        })
+        .count();
+    assert!(
+        on_line >= samples - 3,
+        "{on_line} of {} samples on the line",
+        samples - 1
+    );
+    // Not everything is that colour: a point well off the line is not.
+    let off = from + 0.5 * (to - from) + egui::vec2(0.0, 60.0);
+    assert!(!is_line(off.x, off.y));
 }
