@@ -287,10 +287,18 @@ fn a_drag_is_drawn_as_a_force_line_to_the_cursor() {
     // Rendered with wgpu (lavapipe on a machine without a GPU); everything else here is not.
     let mut app = App::new(default_scene().expect("the idle clip loads"));
     app.fixed_frame_dt = Some(FRAME_S);
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 900.0))
-        .wgpu()
-        .build_ui_state(|ui, app: &mut App| app.show(ui), app);
+    // kittest panics when wgpu finds no adapter at all: say so and skip, as the screenshot
+    // test does without xvfb.
+    let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Harness::builder()
+            .with_size(egui::vec2(1280.0, 900.0))
+            .wgpu()
+            .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+    }));
+    let Ok(mut h) = built else {
+        eprintln!("skipped: no wgpu adapter to render with; CI installs lavapipe");
+        return;
+    };
     frames(&mut h, 2);
     let chest = {
         let c = &h.state().run.character;
