@@ -5,25 +5,37 @@
 //! (scaled) wall time to an accumulator and takes whole steps of `dt` from it, so the physics
 //! never sees the frame time. Drawing reads body poses from the library and projects the
 //! collision shapes with a small perspective camera onto egui's painter.
+//!
+//! Poking: a click casts a ray from the camera through the cursor against the collision shapes
+//! ([`sim_core::World::ray_cast`]) and selects the body hit; dragging it pulls the point grabbed
+//! toward the cursor (kept at its depth) with the capped, damped spring of [`control::grab`],
+//! given to the run as a one-step push each step, so the reactions see it as any push. Dragging
+//! the background orbits the camera. [`plots`] draws the run's history live.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 mod camera;
+mod draw;
+pub mod plots;
+mod poke;
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
+use control::grab::{Grab, GrabParams};
 use control::hand_of_god::HandOfGodParams;
 use control::marker_springs::MarkerParams;
 use control::reactions::SchedulerParams;
 use control::track::{Mode, TrackOptions, TrackRun};
 use control::tuning;
+use draw::{draw_grid, draw_world};
 use eframe::egui;
 use glam::DVec3;
 use image::ImageEncoder;
-use sim_core::{ShapeKind, Transform, World};
+use sim_core::BodyId;
 
 pub use camera::Camera;
+pub use plots::History;
 
 /// Window title.
 pub const TITLE: &str = "Puppetry";
@@ -56,6 +68,62 @@ pub struct App {
     events: Vec<String>,
     accumulator: f64,
     step_once: bool,
+    /// The body last clicked in the view.
+    pub selected: Option<BodyId>,
+    /// The body being dragged, and where to.
+    pub grab: Option<Grab>,
+    /// The drag spring.
+    pub grab_params: GrabParams,
+    /// The drag force of the last step, N (zero when nothing is dragged).
+    grab_force: DVec3,
+    /// Depth of the grabbed point along the view axis when the drag began, m.
+    grab_depth: f64,
+    /// The 3D view's rectangle in the last frame, points.
+    view_rect: egui::Rect,
+    /// The run's recent history, plotted.
+    pub history: History,
+    /// Show the plot panel.
+    pub show_plots: bool,
+    /// CPU time per frame, smoothed.
+    pub frame_time: FrameTime,
+}
+
+/// CPU time per frame (exponential moving averages over about [`FrameTime::SMOOTHING`]
+/// frames), s. Measured with the wall clock on the UI thread: the simulation steps, and the
+/// whole frame's UI (steps, controls, plots and the 3D view's shapes), not the GPU's drawing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTime {
+    /// Simulation steps of a frame, s.
+    pub sim_s: f64,
+    /// The whole [`App::show`], s.
+    pub frame_s: f64,
+    /// Steps taken in the last frame.
+    pub steps: usize,
+    /// Frames measured.
+    pub frames: u64,
+    /// The last frame's simulation steps, s (not smoothed).
+    pub last_sim_s: f64,
+    /// The last frame's whole [`App::show`], s (not smoothed).
+    pub last_frame_s: f64,
+}
+
+impl FrameTime {
+    /// Frames the averages run over.
+    pub const SMOOTHING: f64 = 30.0;
+
+    fn add(&mut self, sim_s: f64, frame_s: f64, steps: usize) {
+        let w = if self.frames == 0 {
+            1.0
+        } else {
+            1.0 / Self::SMOOTHING
+        };
+        self.sim_s += w * (sim_s - self.sim_s);
+        self.frame_s += w * (frame_s - self.frame_s);
+        self.steps = steps;
+        self.frames += 1;
+        self.last_sim_s = sim_s;
+        self.last_frame_s = frame_s;
+    }
 }
 
 /// The default scene: a character tracking the project's idle clip, whole body simulated,
@@ -105,7 +173,6 @@ impl App {
     /// The viewer on `run`.
     pub fn new(run: TrackRun) -> App {
         App {
-            run,
             camera: Camera::default(),
             paused: false,
             time_scale: 1.0,
@@ -115,6 +182,16 @@ impl App {
             events: Vec::new(),
             accumulator: 0.0,
             step_once: false,
+            selected: None,
+            grab: None,
+            grab_params: GrabParams::default(),
+            grab_force: DVec3::ZERO,
+            grab_depth: 0.0,
+            view_rect: egui::Rect::NOTHING,
+            history: History::new(&run),
+            show_plots: true,
+            frame_time: FrameTime::default(),
+            run,
         }
     }
 
@@ -140,9 +217,15 @@ impl App {
         steps
     }
 
-    /// One step of the run, keeping its events for the panel.
+    /// One step of the run, with the drag's pull, keeping its events for the panel and its
+    /// history for the plots.
     fn step(&mut self) {
+        self.grab_force = match self.grab {
+            Some(grab) => self.pull(&grab),
+            None => DVec3::ZERO,
+        };
         self.run.step();
+        self.history.record(&self.run);
         for e in self.run.events() {
             self.events
                 .push(format!("{} at {:.2} s", e.name(), e.time()));
@@ -156,20 +239,45 @@ impl App {
         &self.events
     }
 
+    /// The 3D view's rectangle in the last frame, points.
+    pub fn view_rect(&self) -> egui::Rect {
+        self.view_rect
+    }
+
     /// Draws one frame of the UI into `ui` (the window's root) and advances the simulation.
     pub fn show(&mut self, ui: &mut egui::Ui) {
+        let start = std::time::Instant::now();
         let frame_dt = self
             .fixed_frame_dt
             .unwrap_or_else(|| ui.input(|i| f64::from(i.stable_dt)));
-        self.advance(frame_dt);
-        egui::Panel::right("controls").show(ui, |ui| self.controls(ui));
+        let steps = self.advance(frame_dt);
+        let sim_s = start.elapsed().as_secs_f64();
+        egui::Panel::right("controls").show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.controls(ui));
+        });
+        let weight_n = self.run.metrics().body_weight_n;
+        egui::Panel::bottom("plots")
+            .resizable(true)
+            .default_size(220.0)
+            .show_collapsible(ui, &mut self.show_plots, |ui| {
+                self.history.show(ui, 170.0, weight_n);
+            });
         egui::CentralPanel::default().show(ui, |ui| self.view(ui));
         ui.ctx().request_repaint();
+        self.frame_time
+            .add(sim_s, start.elapsed().as_secs_f64(), steps);
     }
 
     fn controls(&mut self, ui: &mut egui::Ui) {
         ui.heading(TITLE);
         ui.label(format!("t = {:.2} s", self.run.time()));
+        let f = &self.frame_time;
+        ui.label(format!(
+            "frame CPU {:.1} ms (simulation {:.1} ms, {} steps)",
+            1e3 * f.frame_s,
+            1e3 * f.sim_s,
+            f.steps
+        ));
         ui.horizontal(|ui| {
             if ui
                 .button(if self.paused { "Run" } else { "Pause" })
@@ -206,6 +314,7 @@ impl App {
         self.pokes(ui);
         ui.separator();
         ui.checkbox(&mut self.show_ghost, "reference ghost");
+        ui.checkbox(&mut self.show_plots, "plots");
         let m = self.run.metrics();
         ui.label(format!(
             "joint RMS {:.2}°  upper {:.2}°",
@@ -244,9 +353,43 @@ impl App {
             ui.add(r(&mut s.falloff, tuning::SCHEDULER_FALLOFF).text("falloff"));
             ui.add(r(&mut s.recovery_s, tuning::SCHEDULER_RECOVERY_S).text("recovery (s)"));
         }
+        ui.label("Drag a body to pull it (drag the background to turn the view)");
+        let g = &mut self.grab_params;
+        ui.add(log_slider(&mut g.stiffness_n_m, tuning::GRAB_STIFFNESS_N_M).text("drag k (N/m)"));
+        ui.add(
+            egui::Slider::new(&mut g.cap_n, tuning::GRAB_CAP_N.inclusive()).text("drag cap (N)"),
+        );
+        match self.selected {
+            Some(body) => {
+                let name = &self.run.world.model().body(body).name;
+                ui.label(format!(
+                    "selected: {name}, pulled with {:.0} N",
+                    self.grab_force.length()
+                ));
+            }
+            None => {
+                ui.label("selected: none");
+            }
+        }
         for e in &self.events {
             ui.label(e);
         }
+    }
+
+    /// Per limb: simulated, or played from the mocap ([`TrackRun::set_dynamic`] on the limb's
+    /// subtree; a switch blends over the library's window).
+    fn limbs(&mut self, ui: &mut egui::Ui) {
+        ui.label("Simulated limbs (off: played from the mocap)");
+        ui.horizontal_wrapped(|ui| {
+            for (name, root) in limb_roots(&self.run.character) {
+                let Some(b) = root else { continue };
+                let mut on = self.run.dynamic[b];
+                if ui.checkbox(&mut on, name).changed() {
+                    let ok = self.run.set_dynamic(b, on);
+                    debug_assert!(ok || self.run.is_asleep());
+                }
+            }
+        });
     }
 
     /// Pushes the chest from the front with `force_n` for `duration_s`.
@@ -295,6 +438,7 @@ impl App {
         toggle(ui, &mut o.glue, "foot glue", GlueParams::default);
         toggle(ui, &mut o.markers, "marker springs", MarkerParams::default);
         ui.checkbox(&mut o.joint_tracking, "joint tracking");
+        self.limbs(ui);
         if !full {
             ui.label("(balance and glue act on stance feet: full mode)");
         }
@@ -316,27 +460,75 @@ impl App {
     }
 
     fn view(&mut self, ui: &mut egui::Ui) {
-        let (response, painter) = ui.allocate_painter(ui.available_size(), egui::Sense::drag());
-        if response.dragged() {
-            let d = response.drag_delta();
-            self.camera
-                .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);
+        let (response, painter) =
+            ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
+        let rect = response.rect;
+        self.view_rect = rect;
+        self.camera.target = self.run.character.bodies().com(&self.run.world)
+            * DVec3::new(1.0, 0.0, 1.0)
+            + DVec3::Y * 0.9;
+        if response.drag_started_by(egui::PointerButton::Primary) {
+            let origin = ui
+                .input(|i| i.pointer.press_origin())
+                .or(response.interact_pointer_pos());
+            if let Some(hit) = origin.and_then(|p| self.pick(p)) {
+                self.begin_grab(&hit);
+            }
+        }
+        let pointer = response.interact_pointer_pos();
+        match (self.grab.is_some(), pointer) {
+            (true, Some(p)) if response.dragged_by(egui::PointerButton::Primary) => {
+                self.drag_to(p);
+            }
+            _ if response.dragged() => {
+                let d = response.drag_delta();
+                self.camera
+                    .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);
+            }
+            _ => {}
+        }
+        if response.drag_stopped() {
+            self.end_grab();
+        }
+        if response.clicked() {
+            self.selected = pointer.and_then(|p| self.pick(p)).map(|h| h.body);
         }
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
         if response.hovered() && scroll != 0.0 {
             self.camera.zoom((-f64::from(scroll) * 0.002).exp());
         }
-        let rect = response.rect;
         painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(32, 34, 38));
-        self.camera.target = self.run.character.bodies().com(&self.run.world)
-            * DVec3::new(1.0, 0.0, 1.0)
-            + DVec3::Y * 0.9;
         draw_grid(&painter, &self.camera, rect);
         if self.show_ghost {
-            draw_world(&painter, &self.camera, rect, self.run.ghost(), true);
+            draw_world(&painter, &self.camera, rect, self.run.ghost(), true, None);
         }
-        draw_world(&painter, &self.camera, rect, &self.run.world, false);
+        draw_world(
+            &painter,
+            &self.camera,
+            rect,
+            &self.run.world,
+            false,
+            self.selected,
+        );
+        if let Some(grab) = &self.grab {
+            self.draw_pull(&painter, rect, grab);
+        }
     }
+}
+
+/// The limbs the panel switches and the plan body each starts at (the clavicle where the
+/// skeleton has one), `None` where the character lacks it.
+pub fn limb_roots(character: &control::Character) -> [(&'static str, Option<usize>); 5] {
+    use control::anatomy::{Part, Side};
+    let first = |parts: &[Part]| parts.iter().find_map(|&p| character.body_with_part(p));
+    let arm = |s| first(&[Part::Clavicle(s), Part::UpperArm(s)]);
+    [
+        ("left arm", arm(Side::Left)),
+        ("right arm", arm(Side::Right)),
+        ("left leg", first(&[Part::Thigh(Side::Left)])),
+        ("right leg", first(&[Part::Thigh(Side::Right)])),
+        ("head", first(&[Part::Neck, Part::Head])),
+    ]
 }
 
 /// Refuses a screenshot path that would go into a missing folder or replace something that is
@@ -397,135 +589,6 @@ impl eframe::App for App {
     }
 }
 
-fn draw_grid(painter: &egui::Painter, camera: &Camera, rect: egui::Rect) {
-    let stroke = egui::Stroke::new(1.0, egui::Color32::from_gray(70));
-    for i in -10..=10 {
-        let x = f64::from(i) * 0.5;
-        for (a, b) in [
-            (DVec3::new(x, 0.0, -5.0), DVec3::new(x, 0.0, 5.0)),
-            (DVec3::new(-5.0, 0.0, x), DVec3::new(5.0, 0.0, x)),
-        ] {
-            if let (Some(pa), Some(pb)) = (camera.project(a, rect), camera.project(b, rect)) {
-                painter.line_segment([pa.0, pb.0], stroke);
-            }
-        }
-    }
-}
-
-/// Draws every moving body's shapes, far ones first.
-fn draw_world(
-    painter: &egui::Painter,
-    camera: &Camera,
-    rect: egui::Rect,
-    world: &World,
-    ghost: bool,
-) {
-    let model = world.model();
-    let mut items: Vec<(f64, usize)> = model
-        .shapes()
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.body.0 != 0)
-        .map(|(i, s)| {
-            let at = world.world_from_body(s.body) * s.body_from_shape;
-            (camera.depth(at.translation), i)
-        })
-        .collect();
-    items.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (_, i) in items {
-        let s = &model.shapes()[i];
-        let at = world.world_from_body(s.body) * s.body_from_shape;
-        let shade = 0.55 + 0.45 * (s.body.0 as f32 * 0.37).sin().abs();
-        let color = if ghost {
-            egui::Color32::from_rgba_unmultiplied(120, 200, 255, 40)
-        } else {
-            let c = |x: f32| (x * shade) as u8;
-            egui::Color32::from_rgb(c(230.0), c(180.0), c(130.0))
-        };
-        draw_shape(painter, camera, rect, &s.kind, &at, color);
-    }
-}
-
-fn draw_shape(
-    painter: &egui::Painter,
-    camera: &Camera,
-    rect: egui::Rect,
-    kind: &ShapeKind,
-    at: &Transform,
-    color: egui::Color32,
-) {
-    match *kind {
-        ShapeKind::Sphere { radius } => {
-            if let Some((p, scale)) = camera.project(at.translation, rect) {
-                painter.circle_filled(p, (radius * scale) as f32, color);
-            }
-        }
-        ShapeKind::Capsule {
-            radius,
-            half_length,
-        } => {
-            let axis = at.rotation * DVec3::Y * half_length;
-            let (a, b) = (at.translation - axis, at.translation + axis);
-            if let (Some((pa, sa)), Some((pb, sb))) =
-                (camera.project(a, rect), camera.project(b, rect))
-            {
-                let w = (radius * 0.5 * (sa + sb)) as f32;
-                painter.line_segment([pa, pb], egui::Stroke::new(2.0 * w, color));
-                painter.circle_filled(pa, (radius * sa) as f32, color);
-                painter.circle_filled(pb, (radius * sb) as f32, color);
-            }
-        }
-        ShapeKind::Box { half_extents: h } => {
-            let mut pts = Vec::with_capacity(8);
-            for sx in [-1.0, 1.0] {
-                for sy in [-1.0, 1.0] {
-                    for sz in [-1.0, 1.0] {
-                        let corner = at.transform_point(DVec3::new(sx * h.x, sy * h.y, sz * h.z));
-                        if let Some((p, _)) = camera.project(corner, rect) {
-                            pts.push(p);
-                        }
-                    }
-                }
-            }
-            if pts.len() == 8 {
-                painter.add(egui::Shape::convex_polygon(
-                    convex_hull(pts),
-                    color,
-                    egui::Stroke::NONE,
-                ));
-            }
-        }
-        ShapeKind::Plane => {}
-    }
-}
-
-/// Convex hull of 2D points (monotone chain), counter-clockwise.
-fn convex_hull(mut pts: Vec<egui::Pos2>) -> Vec<egui::Pos2> {
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    let cross = |o: egui::Pos2, a: egui::Pos2, b: egui::Pos2| {
-        (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
-    };
-    let mut hull: Vec<egui::Pos2> = Vec::with_capacity(pts.len() * 2);
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &egui::Pos2>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for &p in iter {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(p);
-        }
-        hull.pop();
-    }
-    hull
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -579,18 +642,5 @@ mod tests {
             app.recent_events()
         );
         assert!(!app.run.metrics().non_finite);
-    }
-
-    #[test]
-    fn hull_of_a_square_with_an_inner_point_is_the_square() {
-        let p = |x, y| egui::pos2(x, y);
-        let hull = convex_hull(vec![
-            p(0.0, 0.0),
-            p(1.0, 0.0),
-            p(0.5, 0.5),
-            p(1.0, 1.0),
-            p(0.0, 1.0),
-        ]);
-        assert_eq!(hull.len(), 4);
     }
 }
