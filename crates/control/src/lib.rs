@@ -89,6 +89,12 @@
 //! kinematically, at almost no cost) and are simulated from a touch until they settle
 //! (`puppetry bench --lod`). [`mjcf`]
 //! writes a character with its servos for MuJoCo (`puppetry export-mjcf`).
+//!
+//! # Two characters
+//!
+//! [`duel::Duel`] steps two runs in one world, so their bodies touch through contact
+//! ([`track::TrackRun::seated`]); [`boxing`] is the sparring scenario built on it
+//! (`puppetry scenario boxing`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -97,12 +103,14 @@ pub mod action;
 pub mod anatomy;
 pub mod balance;
 pub mod body_plan;
+pub mod boxing;
 pub mod character;
 pub mod clip_keys;
 pub mod clip_library;
 pub mod com_shift;
 pub mod com_target;
 pub mod crowd;
+pub mod duel;
 pub mod glue;
 pub mod hand_of_god;
 pub mod ik;

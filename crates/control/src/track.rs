@@ -217,8 +217,9 @@ pub struct StepReport {
     pub joint_rms_deg: f64,
 }
 
-/// A character tracking a clip in its own world (ground plane at y = 0). A clone is an
-/// independent run from the same state (see [`crate::crowd`]).
+/// A character tracking a clip in its own world (ground plane at y = 0), possibly shared with
+/// companions ([`TrackRun::seated`]). A clone is an independent run from the same state (see
+/// [`crate::crowd`]).
 #[derive(Clone)]
 pub struct TrackRun {
     /// The simulated world.
@@ -338,6 +339,23 @@ impl TrackRun {
         clip: &Clip,
         options: TrackOptions,
     ) -> Result<TrackRun, TrackError> {
+        TrackRun::seated(skeleton, clip, options, &[], 0)
+    }
+
+    /// As [`TrackRun::new`], in a world shared with other characters ([`Companion`]s): the
+    /// model holds `companions` with the run's own character inserted at position `seat` (0:
+    /// first, clamped to the end), then the props. The companions' bodies collide with the
+    /// run's character like any other tree, and the run's controllers, metrics and health
+    /// check see only its own character; they stand at their neutral pose until someone else
+    /// ([`crate::duel::Duel`]) drives them. Give the companions' `plan.sole_up` explicitly so
+    /// every seat builds the same model: the run fills its own character's from its clip.
+    pub fn seated(
+        skeleton: &Skeleton,
+        clip: &Clip,
+        options: TrackOptions,
+        companions: &[Companion],
+        seat: usize,
+    ) -> Result<TrackRun, TrackError> {
         if clip.num_joints != skeleton.len() {
             return Err(TrackError::Mismatch {
                 clip: clip.num_joints,
@@ -347,7 +365,14 @@ impl TrackRun {
         if !(options.dt > 0.0 && options.dt.is_finite()) {
             return Err(TrackError::BadStep(options.dt));
         }
-        let (model, character) = build(skeleton, &options.character, &options.props)?;
+        let seat = seat.min(companions.len());
+        let (model, character, props) = build(
+            skeleton,
+            &options.character,
+            companions,
+            seat,
+            &options.props,
+        )?;
         let mut ghost = World::new(model.clone());
         // Soles flat on the ground where the clip stands on them (the foot bone of many
         // skeletons points down or sideways): rebuild the feet with their stance "up".
@@ -355,7 +380,8 @@ impl TrackRun {
             if options.character.plan.sole_up.iter().all(Option::is_none) {
                 let mut params = options.character.clone();
                 params.plan.sole_up = sole_directions(&character, &mut ghost, clip);
-                let (model, character) = build(skeleton, &params, &options.props)?;
+                let (model, character, _) =
+                    build(skeleton, &params, companions, seat, &options.props)?;
                 ghost = World::new(model.clone());
                 (model, character, params.plan.sole_up)
             } else {
@@ -465,9 +491,6 @@ impl TrackRun {
         reference.sample(&character, 0.0, &mut targets);
         let mut q = world.state().q.clone();
         character.write_q(world.model(), &targets.pose, &mut q);
-        let props: Vec<BodyId> = (0..options.props.len())
-            .map(|i| BodyId((character.first_body.index() + n + i) as u32))
-            .collect();
         for (i, &id) in props.iter().enumerate() {
             let o = world.model().body(id).q_offset;
             q[o..o + 3].copy_from_slice(&park_position(i, options.props[i].radius_m).to_array());
@@ -646,14 +669,25 @@ impl TrackRun {
     /// push wakes it ([`TrackRun::wake`]) and the step is simulated.
     pub fn step(&mut self) {
         let t = self.world.state().t;
-        let dt = self.options.dt;
         if self.asleep {
             if !self.pushes.iter().any(|p| p.active(t)) {
-                self.world.state_mut().t = t + dt;
+                self.world.state_mut().t = t + self.options.dt;
                 return;
             }
             self.wake();
         }
+        self.apply_controls();
+        self.world.step(self.options.dt);
+        self.after_step();
+    }
+
+    /// The first half of [`TrackRun::step`] on an awake run: everything up to stepping the
+    /// world (the reference, the metrics of the state, the servos, balance, assists, pushes, and
+    /// the events passed to the state machine). A world shared by several runs
+    /// ([`crate::duel::Duel`]) gets every run's controls before it steps once.
+    pub(crate) fn apply_controls(&mut self) {
+        let t = self.world.state().t;
+        let dt = self.options.dt;
         self.ensure_states();
         self.reference.sample(&self.character, t, &mut self.targets);
         self.measure(t);
@@ -858,7 +892,10 @@ impl TrackRun {
         if let Some(machine) = self.reference.machine_mut() {
             machine.notify(&self.events);
         }
-        self.world.step(dt);
+    }
+
+    /// The second half of [`TrackRun::step`], after the world has stepped: the health check.
+    pub(crate) fn after_step(&mut self) {
         if let Some(limits) = self.options.health {
             self.check_health(&limits);
         }
@@ -912,6 +949,9 @@ impl TrackRun {
         let model = self.world.model();
         let mut state = sim_core::State::new(model);
         state.t = t;
+        // Companions ([`TrackRun::seated`]) carry on where they are.
+        state.q.copy_from_slice(&self.world.state().q);
+        state.v.copy_from_slice(&self.world.state().v);
         self.character
             .write_q(model, &self.targets.pose, &mut state.q);
         self.character.write_v(model, &self.targets, &mut state.v);
@@ -1511,16 +1551,35 @@ fn park_position(i: usize, r: f64) -> DVec3 {
     DVec3::new(PARK_X_M + 2.0 * i as f64, r, 0.0)
 }
 
-/// The character's model with the ground plane and the props.
+/// Another character in a run's world ([`TrackRun::seated`]).
+#[derive(Clone, Debug)]
+pub struct Companion {
+    /// Its skeleton.
+    pub skeleton: Skeleton,
+    /// How its bodies are built.
+    pub params: CharacterParams,
+}
+
+/// The model with the ground plane, the companions with the run's character at `seat`, and
+/// the props; the run's character and the props' bodies.
 fn build(
     skeleton: &Skeleton,
-    params: &crate::character::CharacterParams,
+    params: &CharacterParams,
+    companions: &[Companion],
+    seat: usize,
     props: &[PropDef],
-) -> Result<(sim_core::Model, Character), CharacterError> {
+) -> Result<(sim_core::Model, Character, Vec<BodyId>), CharacterError> {
     use sim_core::{BodyDef, ModelBuilder, ShapeDef, ShapeKind};
     let mut builder = ModelBuilder::new();
     builder.add_shape(ShapeDef::new(BodyId::WORLD, ShapeKind::Plane))?;
+    for c in &companions[..seat] {
+        Character::add_to(&mut builder, &c.skeleton, &c.params)?;
+    }
     let character = Character::add_to(&mut builder, skeleton, params)?;
+    for c in &companions[seat..] {
+        Character::add_to(&mut builder, &c.skeleton, &c.params)?;
+    }
+    let mut ids = Vec::with_capacity(props.len());
     for (i, p) in props.iter().enumerate() {
         let (m, r) = (p.mass_kg, p.radius_m);
         let body = builder.add_body(BodyDef {
@@ -1534,8 +1593,9 @@ fn build(
             ..BodyDef::default()
         })?;
         builder.add_shape(ShapeDef::new(body, ShapeKind::Sphere { radius: r }))?;
+        ids.push(body);
     }
-    Ok((builder.build()?, character))
+    Ok((builder.build()?, character, ids))
 }
 
 /// A pelvis below half the reference's height for this long counts as a fall, s.

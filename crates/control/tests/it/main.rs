@@ -2,5 +2,6 @@
 
 mod actions;
 mod alloc;
+mod boxing;
 mod clips;
 mod continuous_play;
