@@ -14,6 +14,9 @@ the format is described in crates/control/src/clip_keys.rs). Run from the reposi
 
     python3 scripts/author_clips.py
 
+The dance phrase (assets/dance.bvh) is keyed like the idle: weight shifts on the beat, arm
+waves, the feet planted.
+
 The clips are licensed with the project (MIT OR Apache-2.0).
 """
 
@@ -176,6 +179,59 @@ def idle():
         "RightLeg": [(0.0, (0.0, 8.0, 0.0)), (2.0, (0.0, 6.0, 0.0)), (4.0, (0.0, 8.0, 0.0)), (6.0, (0.0, 10.0, 0.0))],
         "LeftFoot": [(0.0, (0.0, -4.0, 0.0)), (2.0, (-1.0, -5.0, 2.0)), (4.0, (0.0, -4.0, 0.0)), (6.0, (1.0, -3.0, -2.0))],
         "RightFoot": [(0.0, (0.0, -4.0, 0.0)), (2.0, (-1.0, -3.0, 2.0)), (4.0, (0.0, -4.0, 0.0)), (6.0, (1.0, -5.0, -2.0))],
+    }
+    return d, keys
+
+
+def dance():
+    """A modest dance phrase: knees bent, the weight shifted left and right every second, one
+    arm then the other waved up overhead, then both out to the sides with the torso turning;
+    the feet stay planted. 8 s loop."""
+    d = 8.0
+    beats = [1.0 * k for k in range(8)]
+    hips, l_up, r_up, l_leg, r_leg, l_foot, r_foot, spine = [], [], [], [], [], [], [], []
+    for k, t in enumerate(beats):
+        # Weight over the left foot on even bars, the right on odd ones (every other beat).
+        side = 1.0 if k % 2 == 0 else -1.0
+        x = 2.0 * side
+        # (1.07: the factor that keeps the feet within 2 mm, found by forward kinematics.)
+        tilt = -1.07 * math.degrees(math.asin(x / 88.0))
+        hips.append((t, (x, 91.5, 0.0, 0.0, 0.0, 0.0)))
+        # The thighs lean against the shift so the feet stay where they are; the knees bend.
+        l_up.append((t, (tilt, -7.0, 0.0)))
+        r_up.append((t, (tilt, -7.0, 0.0)))
+        l_leg.append((t, (0.0, 13.0, 0.0)))
+        r_leg.append((t, (0.0, 13.0, 0.0)))
+        l_foot.append((t, (-tilt, -6.0, 0.0)))
+        r_foot.append((t, (-tilt, -6.0, 0.0)))
+        spine.append((t, (-1.5 * side, 1.0, -3.0 * side)))
+    keys = {
+        "Hips": hips,
+        "LeftUpLeg": l_up,
+        "RightUpLeg": r_up,
+        "LeftLeg": l_leg,
+        "RightLeg": r_leg,
+        "LeftFoot": l_foot,
+        "RightFoot": r_foot,
+        "Spine": spine,
+        "Spine1": [(0.0, (0.0, 1.0, 0.0)), (6.0, (0.0, 1.0, 0.0)), (6.5, (0.0, 1.0, 12.0)), (7.0, (0.0, 1.0, 0.0)), (7.5, (0.0, 1.0, -12.0))],
+        "Neck": [(0.0, (0.0, 2.0, 0.0)), (3.0, (0.0, 0.0, 10.0)), (5.0, (0.0, 0.0, -10.0)), (7.0, (0.0, 2.0, 0.0))],
+        # Arms: down (about 75 degrees below the T-pose), the left waved up over 2-4 s, the
+        # right over 4-6 s, both out to the sides over 6-8 s.
+        "LeftArm": [
+            (0.0, (-75.0, 0.0, 0.0)), (1.0, (-70.0, 8.0, 0.0)), (2.0, (-75.0, 0.0, 0.0)),
+            (2.5, (-20.0, 10.0, 0.0)), (3.0, (40.0, 5.0, 0.0)), (3.5, (20.0, 10.0, 0.0)),
+            (4.0, (-60.0, 5.0, 0.0)), (5.0, (-75.0, -5.0, 0.0)), (6.0, (-70.0, 0.0, 0.0)),
+            (6.5, (-10.0, 0.0, 0.0)), (7.0, (-5.0, 10.0, 0.0)), (7.5, (-40.0, 0.0, 0.0)),
+        ],
+        "RightArm": [
+            (0.0, (75.0, 0.0, 0.0)), (1.0, (70.0, -8.0, 0.0)), (2.0, (75.0, 5.0, 0.0)),
+            (3.0, (75.0, 0.0, 0.0)), (4.0, (70.0, 0.0, 0.0)), (4.5, (20.0, 10.0, 0.0)),
+            (5.0, (-40.0, 5.0, 0.0)), (5.5, (-20.0, 10.0, 0.0)), (6.0, (60.0, 5.0, 0.0)),
+            (6.5, (10.0, 0.0, 0.0)), (7.0, (5.0, 10.0, 0.0)), (7.5, (40.0, 0.0, 0.0)),
+        ],
+        "LeftForeArm": [(0.0, (0.0, 0.0, -20.0)), (3.0, (0.0, 0.0, -35.0)), (4.0, (0.0, 0.0, -20.0)), (7.0, (0.0, 0.0, -10.0))],
+        "RightForeArm": [(0.0, (0.0, 0.0, 20.0)), (4.0, (0.0, 0.0, 20.0)), (5.0, (0.0, 0.0, 35.0)), (7.0, (0.0, 0.0, 10.0))],
     }
     return d, keys
 
@@ -406,6 +462,9 @@ def main():
     d, keys = idle()
     write_bvh(os.path.join(root, "idle.bvh"), d, keys)
     print("wrote assets/idle.bvh")
+    d, keys = dance()
+    write_bvh(os.path.join(root, "dance.bvh"), d, keys)
+    print("wrote assets/dance.bvh")
     clips = os.path.join(root, "clips")
     os.makedirs(clips, exist_ok=True)
     clip_list = (

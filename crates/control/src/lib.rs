@@ -94,7 +94,8 @@
 //!
 //! [`duel::Duel`] steps two runs in one world, so their bodies touch through contact
 //! ([`track::TrackRun::seated`]); [`boxing`] is the sparring scenario built on it
-//! (`puppetry scenario boxing`).
+//! (`puppetry scenario boxing`). [`dance`] tracks a dance full body with balance and traces the
+//! normalised COM (`puppetry scenario dance`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -110,6 +111,7 @@ pub mod clip_library;
 pub mod com_shift;
 pub mod com_target;
 pub mod crowd;
+pub mod dance;
 pub mod duel;
 pub mod glue;
 pub mod hand_of_god;

@@ -5,3 +5,4 @@ mod alloc;
 mod boxing;
 mod clips;
 mod continuous_play;
+mod dance;
