@@ -1,7 +1,12 @@
-//! `puppetry scenario push|impact`: the idle character pushed or hit by a ball.
+//! `puppetry scenario push|impact|boxing|dance`: the idle character pushed or hit by a ball,
+//! two characters sparring, a dance tracked full body.
 
-use anyhow::bail;
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
 use control::scenario::{self, Direction, Report, Setup, Target};
+
+use crate::track::{AssistArg, BalanceArg, OnOff};
 
 /// Arguments of `puppetry scenario`.
 #[derive(clap::Args, Debug)]
@@ -40,6 +45,64 @@ enum Kind {
         #[command(flatten)]
         common: Common,
     },
+    /// Two characters spar: seeded punches at the head or body, landing through contact.
+    Boxing(BoxingArgs),
+    /// A dance tracked full body with balance (the project's phrase, or --clip).
+    Dance(DanceArgs),
+}
+
+/// Arguments of `puppetry scenario boxing`.
+#[derive(clap::Args, Debug)]
+struct BoxingArgs {
+    /// Length of the bout, s.
+    #[arg(long, default_value_t = 60.0)]
+    seconds: f64,
+    /// Seed of the punch choices and timings.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Distance between the two characters, m.
+    #[arg(long, default_value_t = 0.85)]
+    distance: f64,
+    /// The gain scheduler (softens the bodies hit, then brings their gains back).
+    #[arg(long, value_enum, default_value = "on")]
+    scheduler: OnOff,
+    /// Foot glue (holds stance feet where they landed).
+    #[arg(long, value_enum, default_value = "on")]
+    glue: OnOff,
+    /// Punches aimed at the opponent by IK (on), or the clips' own paths (off).
+    #[arg(long, value_enum, default_value = "on")]
+    aim: OnOff,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `puppetry scenario dance`.
+#[derive(clap::Args, Debug)]
+struct DanceArgs {
+    /// The clip: BVH, or AMC (with --skeleton, or its CMU-named ASF beside it); default the
+    /// project's dance phrase.
+    #[arg(long)]
+    clip: Option<PathBuf>,
+    /// ASF skeleton for an AMC clip.
+    #[arg(long)]
+    skeleton: Option<PathBuf>,
+    /// Simulated seconds (default: the clip's duration).
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// Balance control of the centre of mass over the feet.
+    #[arg(long, value_enum, default_value = "virtual")]
+    balance: BalanceArg,
+    /// Assists: hand of God, foot glue, both, or none.
+    #[arg(long, value_enum, default_value = "none")]
+    assist: AssistArg,
+    /// Write the normalised COM trace as CSV: t_s, then s and p of the mocap and of the
+    /// simulation, then the support margin.
+    #[arg(long)]
+    trace: Option<PathBuf>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -74,6 +137,8 @@ enum TargetArg {
 pub fn run(args: &ScenarioArgs) -> anyhow::Result<()> {
     let positive = |x: f64| x > 0.0 && x.is_finite();
     let (report, common) = match &args.kind {
+        Kind::Boxing(b) => return boxing(b),
+        Kind::Dance(d) => return dance(d),
         Kind::Push {
             force,
             duration,
@@ -163,4 +228,170 @@ fn print(r: &Report, json: bool) {
                 .join(", ")
         );
     }
+}
+
+fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
+    if !(args.seconds.is_finite() && args.seconds >= 0.0) {
+        bail!(
+            "--seconds must be a non-negative number, got {}",
+            args.seconds
+        );
+    }
+    let options = control::boxing::BoxingOptions {
+        seconds: args.seconds,
+        seed: args.seed,
+        distance_m: args.distance,
+        scheduler: (args.scheduler == OnOff::On).then(control::reactions::SchedulerParams::default),
+        glue: args.glue == OnOff::On,
+        aim: args.aim == OnOff::On,
+        ..control::boxing::BoxingOptions::default()
+    };
+    let r = control::boxing::boxing(&options)?;
+    if r.non_finite {
+        bail!("the simulation became unstable (NaN)");
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "seconds": r.seconds,
+                "seed": args.seed,
+                "punches": r.punches,
+                "hits": r.hits,
+                "head_hits": r.head_hits,
+                "falls": r.falls,
+                "mean_recovery_s": r.mean_recovery_s,
+                "max_recovery_s": r.max_recovery_s,
+                "unrecovered": r.unrecovered,
+            })
+        );
+    } else {
+        let s = |x: Option<f64>| x.map_or_else(|| "-".to_string(), |s| format!("{s:.2} s"));
+        println!(
+            "{:.1} s, seed {}: {} punches, {} hits ({} to the head), {} falls\n\
+             recovery after a hit: mean {}, longest {}; {} not recovered",
+            r.seconds,
+            args.seed,
+            r.punches,
+            r.hits,
+            r.head_hits,
+            r.falls,
+            s(r.mean_recovery_s),
+            s(r.max_recovery_s),
+            r.unrecovered
+        );
+    }
+    Ok(())
+}
+
+fn dance(args: &DanceArgs) -> anyhow::Result<()> {
+    if let Some(s) = args.seconds
+        && !(s >= 0.0 && s.is_finite())
+    {
+        bail!("--seconds must be a non-negative number, got {s}");
+    }
+    if let Some(trace) = &args.trace {
+        let inputs: Vec<&std::path::Path> = args
+            .clip
+            .iter()
+            .chain(&args.skeleton)
+            .map(PathBuf::as_path)
+            .collect();
+        crate::files::check_output(trace, &inputs)?;
+    }
+    let (anim, name) = match &args.clip {
+        Some(path) => {
+            let loaded = mocap::load_any(path, args.skeleton.as_deref())?;
+            (loaded.animation, path.display().to_string())
+        }
+        None => (control::dance::dance_phrase(), "dance phrase".to_string()),
+    };
+    if anim.clip.num_frames() == 0 {
+        bail!("{name}: the clip has no frames to track");
+    }
+    let options = control::dance::DanceOptions {
+        seconds: args.seconds,
+        balance: matches!(args.balance, BalanceArg::Virtual),
+        glue: matches!(args.assist, AssistArg::Glue | AssistArg::Both),
+        hand_of_god: matches!(args.assist, AssistArg::HandOfGod | AssistArg::Both),
+        ..control::dance::DanceOptions::default()
+    };
+    let r = control::dance::dance(&anim.skeleton, &anim.clip, &options)
+        .with_context(|| format!("{name}: cannot build a character"))?;
+    let m = &r.metrics;
+    if m.non_finite {
+        bail!("the simulation became unstable (NaN)");
+    }
+    if let Some(path) = &args.trace {
+        use std::fmt::Write;
+        let mut csv =
+            String::from("t_s,com_s_mocap,com_p_mocap,com_s_sim,com_p_sim,support_margin_m\n");
+        let num = |x: Option<f64>| {
+            x.filter(|x| x.is_finite())
+                .map(|x| format!("{x:.5}"))
+                .unwrap_or_default()
+        };
+        for c in &r.trace {
+            let (a, b) = (c.reference.map(|v| v.x), c.reference.map(|v| v.y));
+            let (d, e) = (c.simulated.map(|v| v.x), c.simulated.map(|v| v.y));
+            // Writing into a String cannot fail.
+            let _ = writeln!(
+                csv,
+                "{:.4},{},{},{},{},{}",
+                c.t,
+                num(a),
+                num(b),
+                num(d),
+                num(e),
+                num(Some(c.support_margin_m))
+            );
+        }
+        mocap::write_atomically(path, csv.as_bytes())?;
+    }
+    let min_margin = r
+        .trace
+        .iter()
+        .map(|c| c.support_margin_m)
+        .filter(|x| x.is_finite())
+        .reduce(f64::min);
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "clip": name,
+                "sim_seconds": m.sim_seconds,
+                "fell": m.fell,
+                "fall_time_s": m.fall_time_s,
+                "joint_rms_deg": m.joint_rms_deg,
+                "upper_joint_rms_deg": m.upper_joint_rms_deg,
+                "com_rms_m": m.com_rms_m,
+                "root_rms_m": m.root_rms_m,
+                "assist_mean_n": m.assist_mean_n,
+                "assist_max_n": m.assist_max_n,
+                "balance_mean_nm": m.balance_mean_nm,
+                "foot_slide_m": m.foot_slide_m,
+                "min_support_margin_m": min_margin,
+                "health_resets": m.health_resets,
+            })
+        );
+    } else {
+        println!(
+            "{name}: {:.2} s full body\nfell: {}{}\njoint RMS {:.2}°, upper body {:.2}°, COM {:.3} m, root {:.3} m\n\
+             assist: mean {:.1} N, max {:.1} N; balance torque mean {:.1} N·m; foot slide {:.3} m",
+            m.sim_seconds,
+            m.fell,
+            m.fall_time_s
+                .map(|t| format!(" at {t:.2} s"))
+                .unwrap_or_default(),
+            m.joint_rms_deg,
+            m.upper_joint_rms_deg,
+            m.com_rms_m,
+            m.root_rms_m,
+            m.assist_mean_n,
+            m.assist_max_n,
+            m.balance_mean_nm,
+            m.foot_slide_m
+        );
+    }
+    Ok(())
 }

@@ -1115,6 +1115,135 @@ fn scenario_push_and_impact_print_the_documented_keys() {
 }
 
 #[test]
+fn scenario_boxing_and_dance_print_the_documented_keys() {
+    let keys_of = |args: &[&str]| {
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
+        let o = puppetry(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        assert_eq!(text.trim().lines().count(), 1, "{text}");
+        let v: serde_json::Value =
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+        let mut keys: Vec<String> = v
+            .as_object()
+            .map(|o| o.keys().cloned().collect())
+            .unwrap_or_default();
+        keys.sort_unstable();
+        (keys, v)
+    };
+    let (keys, v) = keys_of(&[
+        "scenario",
+        "boxing",
+        "--seconds",
+        "6",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(
+        keys,
+        [
+            "falls",
+            "head_hits",
+            "hits",
+            "max_recovery_s",
+            "mean_recovery_s",
+            "punches",
+            "seconds",
+            "seed",
+            "unrecovered"
+        ],
+        "{v}"
+    );
+    assert!(v["punches"].as_u64().unwrap_or(0) >= 2, "{v}");
+    assert_eq!(v["falls"], 0, "{v}");
+    assert_eq!(v["seed"], 3, "{v}");
+    let (keys, v) = keys_of(&[
+        "scenario",
+        "dance",
+        "--seconds",
+        "1",
+        "--assist",
+        "glue",
+        "--json",
+    ]);
+    assert_eq!(
+        keys,
+        [
+            "assist_max_n",
+            "assist_mean_n",
+            "balance_mean_nm",
+            "clip",
+            "com_rms_m",
+            "fall_time_s",
+            "fell",
+            "foot_slide_m",
+            "health_resets",
+            "joint_rms_deg",
+            "min_support_margin_m",
+            "root_rms_m",
+            "sim_seconds",
+            "upper_joint_rms_deg"
+        ],
+        "{v}"
+    );
+    assert_eq!(v["fell"], false, "{v}");
+    assert_eq!(v["clip"], "dance phrase", "{v}");
+}
+
+#[test]
+fn scenario_dance_writes_the_normalised_com_trace() {
+    let dir = temp_dir("dance-trace");
+    let trace = dir.join("com.csv");
+    let o = puppetry(&[
+        os("scenario"),
+        os("dance"),
+        os("--seconds"),
+        os("0.5"),
+        os("--trace"),
+        trace.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(&trace).unwrap_or_else(|e| panic!("{e}"));
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t_s,com_s_mocap,com_p_mocap,com_s_sim,com_p_sim,support_margin_m")
+    );
+    // 20 rows a second.
+    assert_eq!(lines.count(), 10, "{csv}");
+}
+
+#[test]
+fn scenario_boxing_and_dance_bad_input_is_one_error_line_and_exit_2() {
+    let dir = temp_dir("scenario-bad");
+    let missing = dir.join("missing.bvh");
+    let empty = write(&dir, "empty.bvh", "");
+    for args in [
+        vec![os("scenario"), os("boxing"), os("--seconds"), os("nan")],
+        vec![os("scenario"), os("boxing"), os("--seconds=-1")],
+        vec![os("scenario"), os("boxing"), os("--distance"), os("0")],
+        vec![os("scenario"), os("boxing"), os("--seed"), os("x")],
+        vec![
+            os("scenario"),
+            os("dance"),
+            os("--clip"),
+            missing.as_os_str(),
+        ],
+        vec![os("scenario"), os("dance"), os("--clip"), empty.as_os_str()],
+        vec![os("scenario"), os("dance"), os("--seconds"), os("inf")],
+        vec![os("scenario"), os("dance"), os("--assist"), os("wings")],
+    ] {
+        let o = puppetry(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("error: "), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+}
+
+#[test]
 fn stress_json_has_the_documented_keys_and_is_the_same_on_two_threads() {
     let clip = idle_clip();
     let run = |threads: &str| {
