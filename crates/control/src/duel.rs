@@ -175,3 +175,89 @@ pub fn place_clip(clip: &Clip, skeleton: &Skeleton, yaw: f64, offset: DVec3) -> 
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::crowd::{default_animation, full_stack_options};
+
+    #[test]
+    fn a_placed_clip_turns_and_shifts_the_root_only() {
+        let anim = default_animation();
+        let at = DVec3::new(1.0, 5.0, -2.0);
+        let placed = place_clip(&anim.clip, &anim.skeleton, std::f64::consts::FRAC_PI_2, at);
+        let n = anim.clip.num_joints;
+        for f in [0, anim.clip.num_frames() - 1] {
+            let (p, q) = (anim.clip.translations[f * n], placed.translations[f * n]);
+            // A quarter turn about +Y takes +Z to +X; the height is kept.
+            let expect = DVec3::new(p.z, p.y, -p.x) + DVec3::new(1.0, 0.0, -2.0);
+            assert!((q - expect).length() < 1e-12, "{q} vs {expect}");
+            for j in 1..n {
+                assert_eq!(placed.rotations[f * n + j], anim.clip.rotations[f * n + j]);
+                assert_eq!(
+                    placed.translations[f * n + j],
+                    anim.clip.translations[f * n + j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn two_characters_far_apart_in_a_duel_step_as_two_runs_of_their_own() {
+        let anim = default_animation();
+        let corner = |x: f64| Corner {
+            skeleton: anim.skeleton.clone(),
+            clip: place_clip(&anim.clip, &anim.skeleton, 0.0, DVec3::new(x, 0.0, 0.0)),
+            options: full_stack_options(1e-3),
+        };
+        let corners = [corner(0.0), corner(10.0)];
+        let mut duel = Duel::new(&corners[0], &corners[1]).expect("a duel");
+        let mut alone: Vec<TrackRun> = corners
+            .iter()
+            .map(|c| TrackRun::new(&c.skeleton, &c.clip, c.options.clone()).expect("a run"))
+            .collect();
+        for _ in 0..1000 {
+            duel.step();
+            alone.iter_mut().for_each(TrackRun::step);
+        }
+        for (i, run) in alone.iter().enumerate() {
+            let d = duel.run(i);
+            for b in 0..run.character.body_count() {
+                let a = run
+                    .world
+                    .world_from_body(run.character.body_id(b))
+                    .translation;
+                let s = duel
+                    .world()
+                    .world_from_body(d.character.body_id(b))
+                    .translation;
+                assert!((a - s).length() < 1e-6, "boxer {i} body {b}: {a} vs {s}");
+            }
+            assert_eq!(d.metrics().fell, run.metrics().fell);
+        }
+        assert!(!duel.run(0).metrics().fell && !duel.run(1).metrics().fell);
+    }
+
+    #[test]
+    fn mismatched_steps_and_props_are_refused() {
+        let anim = default_animation();
+        let corner = |dt: f64| Corner {
+            skeleton: anim.skeleton.clone(),
+            clip: anim.clip.clone(),
+            options: full_stack_options(dt),
+        };
+        assert!(matches!(
+            Duel::new(&corner(1e-3), &corner(2e-3)),
+            Err(DuelError::Steps(..))
+        ));
+        let mut with_ball = corner(1e-3);
+        with_ball.options.props = vec![crate::reactions::PropDef {
+            mass_kg: 1.0,
+            radius_m: 0.1,
+        }];
+        assert!(matches!(
+            Duel::new(&with_ball, &corner(1e-3)),
+            Err(DuelError::Props)
+        ));
+    }
+}
