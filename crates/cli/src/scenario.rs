@@ -263,13 +263,14 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
                 "mean_recovery_s": r.mean_recovery_s,
                 "max_recovery_s": r.max_recovery_s,
                 "unrecovered": r.unrecovered,
+                "pending": r.pending,
             })
         );
     } else {
         let s = |x: Option<f64>| x.map_or_else(|| "-".to_string(), |s| format!("{s:.2} s"));
         println!(
             "{:.1} s, seed {}: {} punches, {} hits ({} to the head), {} falls\n\
-             recovery after a hit: mean {}, longest {}; {} not recovered",
+             recovery after a hit: mean {}, longest {}; {} not recovered within {} s, {} pending",
             r.seconds,
             args.seed,
             r.punches,
@@ -278,7 +279,9 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
             r.falls,
             s(r.mean_recovery_s),
             s(r.max_recovery_s),
-            r.unrecovered
+            r.unrecovered,
+            control::boxing::RECOVERY_LIMIT_S,
+            r.pending
         );
     }
     Ok(())

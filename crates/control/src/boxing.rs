@@ -59,6 +59,10 @@ const PUNCHES: [(&str, &str, &str, bool); 4] = [
 /// head's radius is about 0.1 m).
 pub const AIM_SHORT_M: f64 = 0.08;
 
+/// The longest recovery after a hit that issue 7 accepts, s: a hit unrecovered this long
+/// counts as [`BoxingReport::unrecovered`].
+pub const RECOVERY_LIMIT_S: f64 = 1.5;
+
 /// Settings of a bout.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoxingOptions {
@@ -139,9 +143,11 @@ pub struct BoxingReport {
     pub mean_recovery_s: Option<f64>,
     /// Longest such time, s.
     pub max_recovery_s: Option<f64>,
-    /// Hits not followed by a recovery before the end of the bout (a hit in the last
-    /// recovery time of the bout counts).
+    /// Hits with no recovery [`RECOVERY_LIMIT_S`] later (or by the end of the bout, for a hit
+    /// more than that before it).
     pub unrecovered: u32,
+    /// Hits in the last [`RECOVERY_LIMIT_S`] of the bout still waiting for their recovery.
+    pub pending: u32,
     /// Health resets, both boxers.
     pub health_resets: u32,
     /// Whether any state became NaN.
@@ -423,7 +429,19 @@ impl Bout {
             r.mean_recovery_s = Some(self.recoveries.iter().sum::<f64>() / n as f64);
             r.max_recovery_s = self.recoveries.iter().copied().reduce(f64::max);
         }
-        r.unrecovered = self.boxers.iter().map(|b| b.awaiting.len() as u32).sum();
+        let end = r.seconds;
+        let late = self
+            .recoveries
+            .iter()
+            .filter(|&&s| s > RECOVERY_LIMIT_S)
+            .count();
+        let waiting = self.boxers.iter().flat_map(|b| &b.awaiting);
+        let old = waiting
+            .clone()
+            .filter(|&&t| end - t > RECOVERY_LIMIT_S)
+            .count();
+        r.unrecovered = (late + old) as u32;
+        r.pending = waiting.count() as u32 - old as u32;
         r.non_finite = (0..2).any(|i| self.duel.run(i).metrics().non_finite);
         r
     }

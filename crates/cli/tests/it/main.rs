@@ -1148,6 +1148,7 @@ fn scenario_boxing_and_dance_print_the_documented_keys() {
             "hits",
             "max_recovery_s",
             "mean_recovery_s",
+            "pending",
             "punches",
             "seconds",
             "seed",

@@ -20,6 +20,21 @@ fn sixty_seconds_of_sparring_land_ten_hits_without_a_fall_and_recover_from_each(
 }
 
 #[test]
+fn other_seeds_meet_the_acceptance_too() {
+    for seed in 2..5 {
+        let r = boxing(&BoxingOptions {
+            seed,
+            ..BoxingOptions::default()
+        })
+        .expect("a bout");
+        eprintln!("seed {seed}: {r:?}");
+        assert!(!r.non_finite && r.falls == 0 && r.unrecovered == 0, "{r:?}");
+        assert!(r.hits >= 10, "{r:?}");
+        assert!(r.max_recovery_s.is_some_and(|s| s <= 1.5), "{r:?}");
+    }
+}
+
+#[test]
 fn the_two_boxers_share_one_world_and_touch_only_through_punches() {
     // Without punches (a wait longer than the bout), the two guards never touch and stand.
     let mut bout = Bout::new(&BoxingOptions {
