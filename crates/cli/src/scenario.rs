@@ -262,6 +262,8 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
                 "falls": r.falls,
                 "mean_recovery_s": r.mean_recovery_s,
                 "max_recovery_s": r.max_recovery_s,
+                "mean_pose_recovery_s": r.mean_pose_recovery_s,
+                "max_pose_recovery_s": r.max_pose_recovery_s,
                 "unrecovered": r.unrecovered,
                 "pending": r.pending,
             })
@@ -270,7 +272,8 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
         let s = |x: Option<f64>| x.map_or_else(|| "-".to_string(), |s| format!("{s:.2} s"));
         println!(
             "{:.1} s, seed {}: {} punches, {} hits ({} to the head), {} falls\n\
-             recovery after a hit: mean {}, longest {}; {} not recovered within {} s, {} pending",
+             recovery after a hit: mean {}, longest {}; {} not recovered within {} s, {} pending\n\
+             the pose (joint RMS) back: mean {}, longest {}",
             r.seconds,
             args.seed,
             r.punches,
@@ -281,7 +284,9 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
             s(r.max_recovery_s),
             r.unrecovered,
             control::boxing::RECOVERY_LIMIT_S,
-            r.pending
+            r.pending,
+            s(r.mean_pose_recovery_s),
+            s(r.max_pose_recovery_s)
         );
     }
     Ok(())

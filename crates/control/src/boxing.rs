@@ -9,8 +9,9 @@
 //! A punch *lands* when the opponent reports an impact ([`Event::Impact`]) on its head, neck,
 //! chest or spine whose other party is the puncher's hand, while the punch is out (one hit per
 //! punch at most). A hit's recovery is the time until the opponent's next
-//! [`Event::Recovered`] (every scheduled gain back to full). Falls are [`Event::Fallen`]
-//! events.
+//! [`Event::Recovered`] (every scheduled gain back to full); its pose recovery, the time until
+//! the opponent's per-step joint RMS is back under [`POSE_RECOVERED`]× its mean before the hit
+//! (a 1 s running mean) and stays there [`POSE_SETTLE_S`]. Falls are [`Event::Fallen`] events.
 
 use glam::DVec3;
 use mocap::{BvhOptions, Clip, Skeleton};
@@ -62,6 +63,14 @@ pub const AIM_SHORT_M: f64 = 0.08;
 /// The longest recovery after a hit that issue 7 accepts, s: a hit unrecovered this long
 /// counts as [`BoxingReport::unrecovered`].
 pub const RECOVERY_LIMIT_S: f64 = 1.5;
+
+/// A boxer's pose has recovered from a hit when its joint RMS is back under this multiple of
+/// its running mean before the hit.
+pub const POSE_RECOVERED: f64 = 1.5;
+/// … and has stayed there this long, s.
+pub const POSE_SETTLE_S: f64 = 0.25;
+/// Time constant of the running mean of the joint RMS, s.
+const RMS_MEAN_S: f64 = 1.0;
 
 /// Settings of a bout.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -143,6 +152,10 @@ pub struct BoxingReport {
     pub mean_recovery_s: Option<f64>,
     /// Longest such time, s.
     pub max_recovery_s: Option<f64>,
+    /// Mean time from a hit until the opponent's joint RMS is back (see the module docs), s.
+    pub mean_pose_recovery_s: Option<f64>,
+    /// Longest such time, s.
+    pub max_pose_recovery_s: Option<f64>,
     /// Hits with no recovery [`RECOVERY_LIMIT_S`] later (or by the end of the bout, for a hit
     /// more than that before it).
     pub unrecovered: u32,
@@ -171,6 +184,13 @@ struct Boxer {
     out: Option<(StateId, bool)>,
     /// Times of the hits this boxer took that await a recovery, s.
     awaiting: Vec<f64>,
+    /// Running mean of the joint RMS while no hit is being watched, degrees.
+    rms_mean: f64,
+    /// Hits whose pose recovery is watched, and when the joint RMS was last above the bound.
+    watched: Vec<f64>,
+    last_above: f64,
+    /// The bound of the watched hits (from the mean before the first), degrees.
+    bound: f64,
 }
 
 /// A bout in progress: step it, read the duel for rendering, and the report at the end.
@@ -185,6 +205,7 @@ pub struct Bout {
     boxers: [Boxer; 2],
     report: BoxingReport,
     recoveries: Vec<f64>,
+    pose_recoveries: Vec<f64>,
 }
 
 /// The shipped clips: the skeleton, the guard and the punches with their keys.
@@ -278,6 +299,10 @@ impl Bout {
                 next_punch_s,
                 out: None,
                 awaiting: Vec::new(),
+                rms_mean: f64::NAN,
+                watched: Vec::new(),
+                last_above: 0.0,
+                bound: 0.0,
             }
         };
         Ok(Bout {
@@ -289,6 +314,7 @@ impl Bout {
             boxers: [boxer(0), boxer(1)],
             report: BoxingReport::default(),
             recoveries: Vec::new(),
+            pose_recoveries: Vec::new(),
         })
     }
 
@@ -346,6 +372,12 @@ impl Bout {
                                 self.report.head_hits += 1;
                             }
                             self.boxers[i].awaiting.push(t);
+                            let b = &mut self.boxers[i];
+                            if b.watched.is_empty() {
+                                b.bound = POSE_RECOVERED * b.rms_mean;
+                                b.last_above = t;
+                            }
+                            b.watched.push(t);
                         }
                     }
                     Event::Recovered { t } => {
@@ -356,6 +388,28 @@ impl Bout {
                     Event::Fallen { .. } => self.report.falls += 1,
                     Event::HealthReset { .. } => self.report.health_resets += 1,
                     _ => {}
+                }
+            }
+            let step = run.last_step();
+            let (t, rms) = (step.t, step.joint_rms_deg);
+            let b = &mut self.boxers[i];
+            if b.watched.is_empty() {
+                let keep = (-self.options.dt / RMS_MEAN_S).exp();
+                b.rms_mean = if b.rms_mean.is_finite() {
+                    keep * b.rms_mean + (1.0 - keep) * rms
+                } else {
+                    rms
+                };
+            } else {
+                // A NaN (no bound before the first step) counts as above.
+                let below = rms < b.bound;
+                if !below {
+                    b.last_above = t;
+                }
+                if t - b.last_above >= POSE_SETTLE_S {
+                    for hit in b.watched.drain(..) {
+                        self.pose_recoveries.push((b.last_above - hit).max(0.0));
+                    }
                 }
             }
         }
@@ -428,6 +482,11 @@ impl Bout {
         if n > 0 {
             r.mean_recovery_s = Some(self.recoveries.iter().sum::<f64>() / n as f64);
             r.max_recovery_s = self.recoveries.iter().copied().reduce(f64::max);
+        }
+        let m = self.pose_recoveries.len();
+        if m > 0 {
+            r.mean_pose_recovery_s = Some(self.pose_recoveries.iter().sum::<f64>() / m as f64);
+            r.max_pose_recovery_s = self.pose_recoveries.iter().copied().reduce(f64::max);
         }
         let end = r.seconds;
         let late = self

@@ -17,6 +17,8 @@ fn sixty_seconds_of_sparring_land_ten_hits_without_a_fall_and_recover_from_each(
     assert_eq!(r.unrecovered, 0);
     let worst = r.max_recovery_s.expect("hits were recovered from");
     assert!(worst <= 1.5, "a hit took {worst} s to recover from");
+    let pose = r.max_pose_recovery_s.expect("poses were watched");
+    assert!(pose <= 1.5, "a pose took {pose} s to come back");
 }
 
 #[test]
@@ -31,6 +33,7 @@ fn other_seeds_meet_the_acceptance_too() {
         assert!(!r.non_finite && r.falls == 0 && r.unrecovered == 0, "{r:?}");
         assert!(r.hits >= 10, "{r:?}");
         assert!(r.max_recovery_s.is_some_and(|s| s <= 1.5), "{r:?}");
+        assert!(r.max_pose_recovery_s.is_some_and(|s| s <= 1.5), "{r:?}");
     }
 }
 
