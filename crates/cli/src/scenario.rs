@@ -259,6 +259,7 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
                 "punches": r.punches,
                 "hits": r.hits,
                 "head_hits": r.head_hits,
+                "blocked": r.blocked,
                 "falls": r.falls,
                 "mean_recovery_s": r.mean_recovery_s,
                 "max_recovery_s": r.max_recovery_s,
@@ -271,7 +272,7 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
     } else {
         let s = |x: Option<f64>| x.map_or_else(|| "-".to_string(), |s| format!("{s:.2} s"));
         println!(
-            "{:.1} s, seed {}: {} punches, {} hits ({} to the head), {} falls\n\
+            "{:.1} s, seed {}: {} punches, {} hits ({} to the head), {} blocked, {} falls\n\
              recovery after a hit: mean {}, longest {}; {} not recovered within {} s, {} pending\n\
              the pose (joint RMS) back: mean {}, longest {}",
             r.seconds,
@@ -279,6 +280,7 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
             r.punches,
             r.hits,
             r.head_hits,
+            r.blocked,
             r.falls,
             s(r.mean_recovery_s),
             s(r.max_recovery_s),

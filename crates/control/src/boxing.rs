@@ -3,8 +3,9 @@
 //! (`assets/clips`, built in). On a seeded timer each boxer picks a punch (jab or cross, to
 //! the head or the body) and the punch is rebuilt before it is thrown ([`crate::action`]): its
 //! IK offset takes the fist to the opponent's head or chest where it is at that moment. The
-//! guard's fists are the blocks; the reactions are the gain scheduler's
-//! ([`crate::reactions`]): a hit softens the bodies hit and the gains come back.
+//! guard's arms are the blocks (a punch that meets them and does not land counts as blocked);
+//! the reactions are the gain scheduler's ([`crate::reactions`]): a hit softens the bodies hit
+//! and the gains come back.
 //!
 //! A punch *lands* when the opponent reports an impact ([`Event::Impact`]) on its head, neck,
 //! chest or spine whose other party is the puncher's hand, while the punch is out (one hit per
@@ -146,6 +147,8 @@ pub struct BoxingReport {
     pub hits: u32,
     /// Of the hits, those on the head or neck.
     pub head_hits: u32,
+    /// Punches that met the opponent's arms (its guard) and did not land.
+    pub blocked: u32,
     /// Fallen events, both boxers.
     pub falls: u32,
     /// Mean time from a hit to the opponent's gains all back, s (`None` without hits).
@@ -175,13 +178,22 @@ struct Punch {
     head: bool,
 }
 
+/// A punch being thrown: its state, whether it landed, and whether the opponent's arms
+/// stopped it.
+#[derive(Clone, Copy, Debug)]
+struct Out {
+    state: StateId,
+    landed: bool,
+    blocked: bool,
+}
+
 /// One boxer's punch-picking state.
 #[derive(Clone, Debug)]
 struct Boxer {
     rng: SplitMix64,
     next_punch_s: f64,
-    /// The punch out now: its state and whether it landed.
-    out: Option<(StateId, bool)>,
+    /// The punch out now.
+    out: Option<Out>,
     /// Times of the hits this boxer took that await a recovery, s.
     awaiting: Vec<f64>,
     /// Running mean of the joint RMS while no hit is being watched, degrees.
@@ -339,15 +351,18 @@ impl Bout {
         for i in 0..2 {
             let other = 1 - i;
             // Boxer i's punch is over once its machine has left the punch state.
-            if let Some((state, _)) = self.boxers[i].out
+            if let Some(out) = self.boxers[i].out
                 && self
                     .duel
                     .run(i)
                     .reference
                     .machine()
-                    .is_some_and(|m| m.current() != state)
+                    .is_some_and(|m| m.current() != out.state)
             {
                 self.boxers[i].out = None;
+                if out.blocked && !out.landed {
+                    self.report.blocked += 1;
+                }
             }
             let run = self.duel.run(i);
             for e in run.events() {
@@ -362,11 +377,18 @@ impl Bout {
                         let by_hand = by
                             .and_then(|b| opponent.plan_index(b))
                             .is_some_and(|b| matches!(opponent.plan.bodies[b].part, Part::Hand(_)));
-                        if let (true, true, Some((_, landed))) =
-                            (target, by_hand, self.boxers[other].out.as_mut())
-                            && !*landed
+                        let arm =
+                            matches!(part, Part::Hand(_) | Part::Forearm(_) | Part::UpperArm(_));
+                        if let (true, true, Some(out)) =
+                            (arm, by_hand, self.boxers[other].out.as_mut())
                         {
-                            *landed = true;
+                            out.blocked = true;
+                        }
+                        if let (true, true, Some(out)) =
+                            (target, by_hand, self.boxers[other].out.as_mut())
+                            && !out.landed
+                        {
+                            out.landed = true;
                             self.report.hits += 1;
                             if matches!(part, Part::Head | Part::Neck) {
                                 self.report.head_hits += 1;
@@ -466,7 +488,11 @@ impl Bout {
         };
         if machine.set_curve(state, curve).is_ok() && machine.command(PUNCHES[k].0) {
             self.report.punches += 1;
-            self.boxers[i].out = Some((state, false));
+            self.boxers[i].out = Some(Out {
+                state,
+                landed: false,
+                blocked: false,
+            });
             let (lo, hi) = self.options.interval_s;
             let wait = self.boxers[i].rng.range(lo, hi);
             self.boxers[i].next_punch_s = t + wait;

@@ -1143,6 +1143,7 @@ fn scenario_boxing_and_dance_print_the_documented_keys() {
     assert_eq!(
         keys,
         [
+            "blocked",
             "falls",
             "head_hits",
             "hits",
