@@ -2,5 +2,7 @@
 
 mod actions;
 mod alloc;
+mod boxing;
 mod clips;
 mod continuous_play;
+mod dance;
