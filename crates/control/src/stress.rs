@@ -225,6 +225,11 @@ fn slider(rng: &mut SplitMix64, range: Range) -> f64 {
     }
 }
 
+/// Frames of a clip an episode tracks: its seconds and one frame either side.
+fn window_frames(clip: &mocap::Clip, params: &StressParams) -> usize {
+    (params.seconds / clip.frame_time_s).ceil() as usize + 2
+}
+
 /// Draws episode `index` of the run seeded `seed` over `clips` (their skeletons give the body
 /// counts; their lengths the windows).
 pub fn episode(
@@ -238,7 +243,7 @@ pub fn episode(
     rng.next_u64();
     let clip = rng.below(clips.len());
     let c = &clips[clip].clip;
-    let window = (params.seconds / c.frame_time_s).ceil() as usize + 2;
+    let window = window_frames(c, params);
     let first_frame = rng.below(c.num_frames().saturating_sub(window) + 1);
     let n = bodies.get(clip).copied().unwrap_or(1).max(1);
 
@@ -326,7 +331,7 @@ pub fn run_episode(
     params: &StressParams,
 ) -> Result<EpisodeReport, TrackError> {
     let anim = &clips[episode.clip];
-    let window = (params.seconds / anim.clip.frame_time_s).ceil() as usize + 2;
+    let window = window_frames(&anim.clip, params);
     let clip = anim
         .clip
         .sub_clip(episode.first_frame..episode.first_frame + window);
