@@ -227,7 +227,7 @@ fn slider(rng: &mut SplitMix64, range: Range) -> f64 {
 
 /// Frames of a clip an episode tracks: its seconds and one frame either side.
 fn window_frames(clip: &mocap::Clip, params: &StressParams) -> usize {
-    (params.seconds / clip.frame_time_s).ceil() as usize + 2
+    ((params.seconds / clip.frame_time_s).ceil() as usize).saturating_add(2)
 }
 
 /// Draws episode `index` of the run seeded `seed` over `clips` (their skeletons give the body
