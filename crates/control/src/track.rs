@@ -282,7 +282,7 @@ pub struct TrackRun {
     /// Events of the last step.
     events: Vec<Event>,
     /// Per body: the gain multiplier the servos got in the last step (user scale ×
-    /// scheduler × limp).
+    /// scheduler; going limp acts on the stiffness apart).
     effective_scale: Vec<f64>,
     last: StepReport,
     /// The assists and balance that losing balance switched off, given back by a health
@@ -1257,7 +1257,8 @@ impl TrackRun {
     }
 
     /// Per body: the gain multiplier the servos got in the last step (the user's
-    /// [`TrackRun::gain_scale`] × the scheduler × going limp).
+    /// [`TrackRun::gain_scale`] × the scheduler). Going limp after losing balance lowers the
+    /// stiffness of every servo on top of this, and not the damping.
     pub fn effective_gain_scale(&self) -> &[f64] {
         &self.effective_scale
     }
