@@ -178,6 +178,36 @@ pub struct BenchReport {
     pub fell: usize,
 }
 
+impl BenchReport {
+    /// The rates of `options.characters` characters that each took `steps` steps of
+    /// `options.dt` in `wall_s` seconds of wall time; the character's sizes, the threads and
+    /// the falls are the caller's to fill in.
+    pub(crate) fn timed(options: &BenchOptions, steps: u64, wall_s: f64) -> BenchReport {
+        let steps_per_s = if wall_s > 0.0 {
+            steps as f64 / wall_s
+        } else {
+            0.0
+        };
+        BenchReport {
+            dof: 0,
+            bodies: 0,
+            characters: options.characters,
+            threads: options.threads,
+            dt: options.dt,
+            steps,
+            wall_s,
+            steps_per_s,
+            us_per_step: if steps_per_s > 0.0 {
+                1e6 / steps_per_s
+            } else {
+                0.0
+            },
+            real_time_characters: steps_per_s * options.characters as f64 * options.dt,
+            fell: 0,
+        }
+    }
+}
+
 /// Builds a crowd of the full controller stack ([`full_stack_options`]) on `skeleton` and
 /// `clip`, steps it for `options.seconds` and reports the speed.
 pub fn bench(
@@ -198,27 +228,12 @@ pub fn bench(
     }
     let wall_s = started.elapsed().as_secs_f64();
     let first = &crowd.runs[0];
-    let steps_per_s = if wall_s > 0.0 {
-        steps as f64 / wall_s
-    } else {
-        0.0
-    };
     Ok(BenchReport {
         dof: first.world.model().nv(),
         bodies: first.character.body_count(),
-        characters: options.characters,
         threads: crowd.threads(),
-        dt: options.dt,
-        steps,
-        wall_s,
-        steps_per_s,
-        us_per_step: if steps_per_s > 0.0 {
-            1e6 / steps_per_s
-        } else {
-            0.0
-        },
-        real_time_characters: steps_per_s * options.characters as f64 * options.dt,
         fell: crowd.runs.iter().filter(|r| r.metrics().fell).count(),
+        ..BenchReport::timed(options, steps, wall_s)
     })
 }
 

@@ -694,34 +694,19 @@ pub fn bench_lod(
 /// The figures of `crowd` after `steps` steps in `wall_s` seconds.
 fn report(crowd: &LodCrowd, o: &BenchOptions, steps: u64, wall_s: f64) -> BenchReport {
     let first = &crowd.characters[0].run;
-    let steps_per_s = if wall_s > 0.0 {
-        steps as f64 / wall_s
-    } else {
-        0.0
-    };
     BenchReport {
         // The character's own, without the ball's free joint.
         dof: (0..first.character.body_count())
             .map(|b| first.world.model().body(first.character.body_id(b)).nv())
             .sum(),
         bodies: first.character.body_count(),
-        characters: o.characters,
         threads: crowd.threads(),
-        dt: o.dt,
-        steps,
-        wall_s,
-        steps_per_s,
-        us_per_step: if steps_per_s > 0.0 {
-            1e6 / steps_per_s
-        } else {
-            0.0
-        },
-        real_time_characters: steps_per_s * o.characters as f64 * o.dt,
         fell: crowd
             .characters
             .iter()
             .filter(|c| c.run.metrics().fell)
             .count(),
+        ..BenchReport::timed(o, steps, wall_s)
     }
 }
 
