@@ -209,17 +209,22 @@ fn print(r: &Report, json: bool) {
                 "fell": r.fell,
                 "max_deflection_deg": r.max_deflection_deg,
                 "recovery_s": r.recovery_s,
+                "rest_s": r.rest_s,
                 "impacts": r.impacts,
                 "events": events,
             })
         );
     } else {
         println!(
-            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\n{} impacts; events: {}",
+            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nat rest {}\n{} impacts; events: {}",
             r.fell,
             r.max_deflection_deg,
             r.recovery_s
                 .map_or_else(|| "never".to_string(), |s| format!("{s:.2} s")),
+            r.rest_s.map_or_else(
+                || "-".to_string(),
+                |s| format!("{s:.2} s after the fall")
+            ),
             r.impacts,
             r.events
                 .iter()
@@ -237,14 +242,15 @@ fn boxing(args: &BoxingArgs) -> anyhow::Result<()> {
             args.seconds
         );
     }
+    let defaults = control::boxing::BoxingOptions::default();
     let options = control::boxing::BoxingOptions {
         seconds: args.seconds,
         seed: args.seed,
         distance_m: args.distance,
-        scheduler: (args.scheduler == OnOff::On).then(control::reactions::SchedulerParams::default),
+        scheduler: defaults.scheduler.filter(|_| args.scheduler == OnOff::On),
         glue: args.glue == OnOff::On,
         aim: args.aim == OnOff::On,
-        ..control::boxing::BoxingOptions::default()
+        ..defaults
     };
     let r = control::boxing::boxing(&options)?;
     if r.non_finite {

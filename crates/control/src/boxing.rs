@@ -97,7 +97,8 @@ pub struct BoxingOptions {
 }
 
 impl Default for BoxingOptions {
-    /// 60 s at 1 ms, seed 1, 0.85 m apart (the punches' reach), the default scheduler, a punch
+    /// 60 s at 1 ms, seed 1, 0.85 m apart (the punches' reach), the guarded scheduler
+    /// ([`SchedulerParams::guarded`]: a hit softens the bodies near it, the trunk holds), a punch
     /// every 0.8–2 s, aimed, foot glue on.
     fn default() -> BoxingOptions {
         BoxingOptions {
@@ -105,7 +106,7 @@ impl Default for BoxingOptions {
             seed: 1,
             distance_m: 0.85,
             dt: 1e-3,
-            scheduler: Some(SchedulerParams::default()),
+            scheduler: Some(SchedulerParams::guarded()),
             interval_s: (0.8, 2.0),
             aim: true,
             glue: true,

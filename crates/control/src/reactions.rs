@@ -11,9 +11,11 @@
 //!   the ground for bodies other than the feet, plus pushes); an impact event when it crosses
 //!   `threshold_ns`, re-armed when it falls below half of it.
 //! - **Gain scheduler** ([`SchedulerParams`]): an impact of impulse `J` at body `b` drops the
-//!   gains of `b` by `d = (1 − min_gain) · min(1, J / full_drop_ns)` (deepened while the
-//!   impulse of the same impact keeps growing) and of a body `k` links away
-//!   by `d · falloff^k`, then brings each back to full over `recovery_s` along a chosen
+//!   gains of a body `k` links away from `b` by `d_k = (1 − min_gain) · min(1, (J /
+//!   full_drop_ns) · falloff^k)` (deepened while the impulse of the same impact keeps
+//!   growing): a hit harder than `full_drop_ns` spreads the full drop further along the tree,
+//!   so a blow to the head rocks the trunk while a tap only softens the neck. Each gain then
+//!   returns to full over `recovery_s` along a chosen
 //!   [`Curve`]; overlapping impacts keep the larger drop. Legs are left at full gain unless
 //!   `legs` is set, so the stance survives the hit.
 //! - **Losing balance** ([`LoseBalanceParams`]): when the COM stays more than `margin_m` outside
@@ -118,9 +120,10 @@ impl Curve {
 pub struct SchedulerParams {
     /// Lowest gain left on a hit body, as a fraction of its tracking gain.
     pub min_gain: f64,
-    /// Impulse that drops a body's gain all the way to `min_gain`, N·s.
+    /// Impulse that drops the hit body's gain all the way to `min_gain`, N·s; a body `k`
+    /// links away needs `full_drop_ns / falloff^k`.
     pub full_drop_ns: f64,
-    /// Share of the drop passed on per link away from the hit body.
+    /// Share of the impulse's effect passed on per link away from the hit body.
     pub falloff: f64,
     /// Time for a dropped gain to return to full, s.
     pub recovery_s: f64,
@@ -131,16 +134,33 @@ pub struct SchedulerParams {
 }
 
 impl Default for SchedulerParams {
-    /// Down to 5 % on a hit of 8 N·s (a 1 kg ball at 8 m/s), half of that per link, back in
-    /// 0.6 s along a smoothstep; legs left alone.
+    /// Down to 5 % on a hit of 2 N·s (a 1 kg ball at 2 m/s), 0.7 of that effect per link,
+    /// back in 0.6 s along a smoothstep; legs left alone. A 1 kg ball at 8 m/s on the head
+    /// spreads the drop down the neck and the spine, so the trunk gives: it tilts more than
+    /// twice as far as with the scheduler off
+    /// (`puppetry scenario impact --mass 1 --speed 8 --target head [--scheduler off]`).
     fn default() -> SchedulerParams {
         SchedulerParams {
             min_gain: 0.05,
-            full_drop_ns: 8.0,
-            falloff: 0.5,
+            full_drop_ns: 2.0,
+            falloff: 0.7,
             recovery_s: 0.6,
             curve: Curve::Smoothstep,
             legs: false,
+        }
+    }
+}
+
+impl SchedulerParams {
+    /// A guarded body: the full drop takes 8 N·s and halves per link, so a punch softens the
+    /// body it lands on and its neighbours while the trunk keeps its pose (the boxers'
+    /// setting, [`crate::boxing::BoxingOptions`]). Minimum gain, recovery and curve as
+    /// [`SchedulerParams::default`].
+    pub fn guarded() -> SchedulerParams {
+        SchedulerParams {
+            full_drop_ns: 8.0,
+            falloff: 0.5,
+            ..SchedulerParams::default()
         }
     }
 }
@@ -211,7 +231,7 @@ pub enum Event {
         /// Simulated time, s.
         t: f64,
     },
-    /// Every scheduled gain is back to full after impacts.
+    /// Every scheduled gain is back to full after impacts (never after losing the balance).
     Recovered {
         /// Simulated time, s.
         t: f64,
@@ -429,7 +449,9 @@ impl Reactions {
             any |= drop > 1e-6;
             self.scale[b] = 1.0 - drop;
         }
-        if self.recovering && !any {
+        // A character that lost its balance does not recover (it falls and stays down), so
+        // its gains coming back report nothing.
+        if self.recovering && !any && !self.lost {
             events.push(Event::Recovered { t });
         }
         self.recovering = any;
@@ -438,13 +460,14 @@ impl Reactions {
     /// Drops the gains around body `b` for an impact of impulse `j` (N·s).
     fn schedule(&mut self, character: &Character, b: usize, j: f64, s: &SchedulerParams) {
         let n = character.body_count();
-        let d = (1.0 - s.min_gain.clamp(0.0, 1.0)) * (j / s.full_drop_ns.max(1e-9)).min(1.0);
+        let depth = 1.0 - s.min_gain.clamp(0.0, 1.0);
+        let strength = j / s.full_drop_ns.max(1e-9);
         for k in 0..n {
             if !s.legs && character.plan.bodies[k].part.group() == Group::Legs {
                 continue;
             }
             let links = i32::from(self.links[b * n + k]);
-            let dk = d * s.falloff.clamp(0.0, 1.0).powi(links);
+            let dk = depth * (strength * s.falloff.clamp(0.0, 1.0).powi(links)).min(1.0);
             // The current drop of body k, to keep the larger of the two.
             let (d0, since) = self.drop[k];
             let now = d0 * (1.0 - s.curve.at(since / s.recovery_s.max(1e-9)));
@@ -455,13 +478,17 @@ impl Reactions {
     }
 
     /// Checks whether the character is beyond recovery from its COM `margin` to the support
-    /// polygon (m; −∞ without contacts) and its COM velocity; on losing it, emits the event.
-    /// Returns the stiffness multiplier of going limp (1 until lost).
+    /// polygon (m; −∞ without contacts) and its COM velocity, or because it is already `down`
+    /// (a fall seen before the COM test tripped: a hard push topples faster than the
+    /// window); on losing it, emits the event. Returns the stiffness multiplier of going limp
+    /// (1 until lost).
+    #[allow(clippy::too_many_arguments)]
     pub fn update_balance(
         &mut self,
         params: &LoseBalanceParams,
         margin: f64,
         com_velocity: DVec3,
+        down: bool,
         t: f64,
         dt: f64,
         events: &mut Vec<Event>,
@@ -474,7 +501,7 @@ impl Reactions {
                 margin < -params.margin_m
             };
             self.beyond_s = if beyond { self.beyond_s + dt } else { 0.0 };
-            if self.beyond_s >= params.window_s {
+            if self.beyond_s >= params.window_s || down {
                 self.lost = true;
                 self.lost_at = Some(t);
                 events.push(Event::LoseBalance { t });

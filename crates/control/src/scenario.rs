@@ -10,6 +10,9 @@
 //! - `recovery_s`: from the push's (or the hit's) start until the per-step joint RMS is back
 //!   under 1.5× its mean over the second before, for good (0 when it never rose above;
 //!   `None` when it is still above at the end or the character lost its balance);
+//! - `rest_s`: for a character that fell, from the fall (the `fallen` event) until every body
+//!   moves slower than [`REST_SPEED_M_S`] for good (`None` when it did not fall, or still
+//!   moves at the end);
 //! - `fell`, the impacts counted and the events.
 
 use glam::DVec3;
@@ -24,6 +27,8 @@ use crate::track::{Mode, TrackError, TrackOptions, TrackRun};
 pub const ACT_AT_S: f64 = 2.0;
 /// Length of a scenario, s.
 pub const SCENARIO_S: f64 = 6.0;
+/// A fallen body slower than this everywhere is at rest, m/s.
+pub const REST_SPEED_M_S: f64 = 0.05;
 
 /// Where a push comes from, relative to the way the character faces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -82,6 +87,9 @@ pub struct Report {
     pub events: Vec<Event>,
     /// Largest body speed of the character in the last second, m/s.
     pub final_max_speed: f64,
+    /// From the fall until every body stays slower than [`REST_SPEED_M_S`], s; `None` without
+    /// a fall or when the body still moves at the end.
+    pub rest_s: Option<f64>,
     /// Whether any state became NaN.
     pub non_finite: bool,
 }
@@ -225,6 +233,8 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
     let mut last_above: Option<f64> = None;
     let mut events = Vec::new();
     let mut final_max_speed: f64 = 0.0;
+    // The last time any body moved at REST_SPEED_M_S or faster.
+    let mut last_moving = f64::NEG_INFINITY;
     let mut rms_at = Vec::with_capacity(steps);
     for _ in 0..steps {
         act(run);
@@ -243,17 +253,26 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
             max_tilt = max_tilt.max(sim.angle_between(reference).to_degrees());
         }
         events.extend_from_slice(run.events());
-        if t >= SCENARIO_S - 1.0 {
-            for b in 0..run.character.body_count() {
-                let v = run
-                    .world
+        let speed = (0..run.character.body_count())
+            .map(|b| {
+                run.world
                     .body_velocity(run.character.body_id(b))
                     .linear
-                    .length();
-                final_max_speed = final_max_speed.max(v);
-            }
+                    .length()
+            })
+            .fold(0.0, f64::max);
+        if t >= SCENARIO_S - 1.0 {
+            final_max_speed = final_max_speed.max(speed);
+        }
+        if !(speed < REST_SPEED_M_S) {
+            last_moving = t;
         }
     }
+    let end = rms_at.last().map_or(0.0, |p| p.0);
+    let rest_s = events.iter().find_map(|e| match *e {
+        Event::Fallen { t } if last_moving < end => Some((last_moving + dt - t).max(0.0)),
+        _ => None,
+    });
     let baseline = if base_n > 0 {
         base_sum / f64::from(base_n)
     } else {
@@ -265,7 +284,6 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
         }
     }
     let m = run.metrics();
-    let end = rms_at.last().map_or(0.0, |p| p.0);
     let recovery_s = match last_above {
         _ if run.reactions.lost => None,
         None => Some(0.0),
@@ -282,6 +300,7 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
             .count(),
         events,
         final_max_speed,
+        rest_s,
         non_finite: m.non_finite,
     }
 }
@@ -344,27 +363,61 @@ mod tests {
 
     #[test]
     fn a_hard_push_loses_the_balance_then_the_character_falls_and_comes_to_rest() {
-        let r = push(
-            &Setup {
-                scheduler: None,
-                glue: false,
-            },
-            1500.0,
-            0.3,
+        // Issue 6: 1500 N for 0.3 s from any side, the scenario's defaults (scheduler on).
+        for dir in [
             Direction::Front,
-        )
-        .expect("runs");
-        let names: Vec<&str> = r.events.iter().map(Event::name).collect();
-        eprintln!("{:?}; final max speed {:.3} m/s", names, r.final_max_speed);
-        assert!(r.fell && !r.non_finite);
-        let lose = names
-            .iter()
-            .position(|n| *n == "lose_balance")
-            .expect("lose_balance");
-        let fallen = names.iter().position(|n| *n == "fallen").expect("fallen");
-        assert!(lose < fallen, "{names:?}");
-        assert_eq!(r.recovery_s, None);
-        assert!(r.final_max_speed < 0.1, "at rest: {r:?}");
+            Direction::Back,
+            Direction::Left,
+            Direction::Right,
+        ] {
+            let r = push(&Setup::default(), 1500.0, 0.3, dir).expect("runs");
+            let names: Vec<&str> = r.events.iter().map(Event::name).collect();
+            eprintln!("{dir:?}: {names:?}; at rest {:?} s after the fall", r.rest_s);
+            assert!(r.fell && !r.non_finite, "{dir:?}");
+            let lose = names
+                .iter()
+                .position(|n| *n == "lose_balance")
+                .expect("lose_balance");
+            let fallen = names.iter().position(|n| *n == "fallen").expect("fallen");
+            assert!(lose < fallen, "{dir:?}: {names:?}");
+            assert_eq!(r.recovery_s, None);
+            assert!(!names.contains(&"recovered"), "{dir:?}: {names:?}");
+            // Every body below 5 cm/s within 3 s of the fall, and for good.
+            let rest = r.rest_s.expect("comes to rest");
+            assert!(rest <= 3.0, "{dir:?}: at rest {rest} s after the fall: {r:?}");
+            assert!(r.final_max_speed < REST_SPEED_M_S, "{dir:?}: at rest: {r:?}");
+        }
+    }
+
+    #[test]
+    fn the_scheduler_lets_a_ball_on_the_head_show_and_the_character_recovers_within_a_second() {
+        // Issue 6: a 1 kg ball at 8 m/s on the head tilts the trunk at least twice as far with
+        // the scheduler as without, and the joints are back within 1 s.
+        let hit = |scheduler| {
+            impact(
+                &Setup {
+                    scheduler,
+                    glue: false,
+                },
+                1.0,
+                8.0,
+                Target::Head,
+            )
+            .expect("runs")
+        };
+        let (on, off) = (hit(Some(SchedulerParams::default())), hit(None));
+        eprintln!("on: {on:?}\noff: {off:?}");
+        for r in [&on, &off] {
+            assert!(!r.fell && !r.non_finite && r.impacts >= 1, "{r:?}");
+            assert!(r.recovery_s.is_some_and(|s| s <= 1.0), "{r:?}");
+            assert_eq!(r.rest_s, None);
+        }
+        assert!(
+            on.max_deflection_deg >= 2.0 * off.max_deflection_deg,
+            "{:.2}° with the scheduler, {:.2}° without",
+            on.max_deflection_deg,
+            off.max_deflection_deg
+        );
     }
 
     #[test]

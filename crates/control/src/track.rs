@@ -752,7 +752,15 @@ impl TrackRun {
             let was = self.reactions.lost;
             limp = self
                 .reactions
-                .update_balance(&params, margin, v, t, dt, &mut self.events);
+                .update_balance(
+                    &params,
+                    margin,
+                    v,
+                    self.acc.fall_time.is_some(),
+                    t,
+                    dt,
+                    &mut self.events,
+                );
             if self.reactions.lost && !was {
                 // Beyond recovery: the assists and the balance let go.
                 self.released = Some(Released {

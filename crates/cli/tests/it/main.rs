@@ -1102,7 +1102,8 @@ fn scenario_push_and_impact_print_the_documented_keys() {
                 "fell",
                 "impacts",
                 "max_deflection_deg",
-                "recovery_s"
+                "recovery_s",
+                "rest_s"
             ],
             "{v}"
         );
