@@ -7,7 +7,8 @@ script interpolates with a periodic Catmull-Rom spline, so every clip loops with
 and writes a BVH at 60 frames per second. The skeleton is a generic 1.75 m humanoid with
 Mixamo-style names.
 
-The boxing clips (assets/clips/: guard; jab and cross to the head, jab_body and cross_body) key their arms by where the fist goes: a
+The boxing clips (assets/clips/: guard; jab and cross to the head, jab_body and cross_body,
+jab_short and cross_short landing at mid reach) key their arms by where the fist goes: a
 fist point in the world (cm) and a pole the elbow bends toward, solved by an analytic two-bone
 IK into Euler keys. Each punch gets a .keys file beside it (effector, start, hit and end times;
 the format is described in crates/control/src/clip_keys.rs). Run from the repository root:
@@ -451,6 +452,18 @@ def cross_body():
     return punch("r", (-4.0, 125.0, 70.0), 25.0, 0.0, (-0.8, -0.6, 0.0))
 
 
+def jab_short():
+    """Lead (left) straight that lands at mid reach: as the jab, the fist 33 cm shorter, the
+    elbow still bent at the hit, so IK can move the hit 20 cm in every direction (the examples
+    of the punch-to-target trials)."""
+    return punch("l", (4.0, 150.0, 45.0), -30.0, 0.0, (0.6, -1.0, 0.0))
+
+
+def cross_short():
+    """Rear (right) straight that lands at mid reach: as the cross, the fist 33 cm shorter."""
+    return punch("r", (-2.0, 150.0, 43.0), 25.0, 0.0, (-0.6, -1.0, 0.0))
+
+
 def write_keys(path, effector):
     with open(path, "w", newline="\n") as fh:
         fh.write(f"# Key times of {os.path.basename(path)[:-5]}.bvh, written by scripts/author_clips.py\n")
@@ -473,6 +486,8 @@ def main():
         ("cross", cross, "hand.r"),
         ("jab_body", jab_body, "hand.l"),
         ("cross_body", cross_body, "hand.r"),
+        ("jab_short", jab_short, "hand.l"),
+        ("cross_short", cross_short, "hand.r"),
     )
     for name, make, effector in clip_list:
         d, keys = make()

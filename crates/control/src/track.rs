@@ -279,6 +279,10 @@ pub struct TrackRun {
     asleep: bool,
     /// Inverse-dynamics scratch (`nv`), N·m.
     tau: Vec<f64>,
+    /// The inverse dynamics of the arms' feedforward (`nv`), N·m, and the world it is
+    /// computed in (a copy of the run's, made on first use).
+    feedforward_tau: Vec<f64>,
+    feedforward_world: Option<Box<World>>,
     /// Events of the last step.
     events: Vec<Event>,
     /// Per body: the gain multiplier the servos got in the last step (user scale ×
@@ -569,6 +573,8 @@ impl TrackRun {
             feedforward: vec![None; n],
             asleep: false,
             tau: vec![0.0; nv],
+            feedforward_tau: vec![0.0; nv],
+            feedforward_world: None,
             events: Vec::new(),
             effective_scale: vec![1.0; n],
             last: StepReport::default(),
@@ -750,17 +756,15 @@ impl TrackRun {
             };
             let v = self.character.bodies().com_velocity(&self.world);
             let was = self.reactions.lost;
-            limp = self
-                .reactions
-                .update_balance(
-                    &params,
-                    margin,
-                    v,
-                    self.acc.fall_time.is_some(),
-                    t,
-                    dt,
-                    &mut self.events,
-                );
+            limp = self.reactions.update_balance(
+                &params,
+                margin,
+                v,
+                self.acc.fall_time.is_some(),
+                t,
+                dt,
+                &mut self.events,
+            );
             if self.reactions.lost && !was {
                 // Beyond recovery: the assists and the balance let go.
                 self.released = Some(Released {
@@ -816,6 +820,9 @@ impl TrackRun {
             &self.effective_scale,
             &self.dynamic,
         );
+        if self.options.tracking.arm_feedforward && self.options.joint_tracking {
+            self.arm_feedforward(limp);
+        }
         for b in 0..self.character.body_count() {
             let Some((start, ff)) = self.feedforward[b] else {
                 continue;
@@ -1031,6 +1038,43 @@ impl TrackRun {
             self.blends[b] = Some(self.blend_from_state(b, t));
         }
         true
+    }
+
+    /// Adds the arms' share of inverse dynamics to the joint torques
+    /// ([`TrackingParams::arm_feedforward`]), scaled like the arms' gains and by `limp`: the
+    /// arms at the reference's coordinates and rates on the simulated rest of the body (so
+    /// gravity acts along the simulated trunk), with the reference's accelerations.
+    fn arm_feedforward(&mut self, limp: f64) {
+        let model = self.world.model();
+        self.character
+            .write_v(model, &self.targets, &mut self.ref_v);
+        self.character
+            .write_qacc(model, &self.targets, &mut self.qacc);
+        let scratch = self
+            .feedforward_world
+            .get_or_insert_with(|| Box::new(self.world.clone()));
+        let state = scratch.state_mut();
+        state.q.copy_from_slice(&self.world.state().q);
+        state.v.copy_from_slice(&self.world.state().v);
+        for b in 0..self.character.body_count() {
+            if self.character.plan.bodies[b].part.group() == Group::Arms {
+                let s = self.slices[b];
+                state.q[s.q..s.q + s.nq].copy_from_slice(&self.ref_q[s.q..s.q + s.nq]);
+                state.v[s.v..s.v + s.nv].copy_from_slice(&self.ref_v[s.v..s.v + s.nv]);
+            }
+        }
+        scratch.update_kinematics();
+        scratch.inverse_dynamics(&self.qacc, &mut self.feedforward_tau);
+        for b in 0..self.character.body_count() {
+            if !self.dynamic[b] || self.character.plan.bodies[b].part.group() != Group::Arms {
+                continue;
+            }
+            let s = self.slices[b];
+            let scale = self.effective_scale[b] * limp;
+            for k in s.v..s.v + s.nv {
+                self.world.tau_mut()[k] += scale * self.feedforward_tau[k];
+            }
+        }
     }
 
     /// Holds the torques of `self.tau` on body `b`'s joint from `t`, fading over

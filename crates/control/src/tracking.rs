@@ -83,6 +83,11 @@ pub struct TrackingParams {
     /// whipping up to hundreds of rad/s against penalty contacts (the stress harness found
     /// those with `b'` near zero); it is scaled by neither the groups nor the scheduler.
     pub min_damping: f64,
+    /// Adds to the arms' servos (clavicles to hands) the joint torques of inverse dynamics on
+    /// the reference motion (its gravity, inertia and velocity terms), so the servos no
+    /// longer pay for the motion with a lag: a punch's simulated fist meets its reference.
+    /// Scaled with the arms' gains (the scheduler, going limp). Off by default.
+    pub arm_feedforward: bool,
 }
 
 /// Default [`TrackingParams::min_damping`], N·m·s/rad.
@@ -99,6 +104,7 @@ impl Default for TrackingParams {
             groups: GroupGains::default(),
             stable_pd: false,
             min_damping: MIN_DAMPING,
+            arm_feedforward: false,
         }
     }
 }

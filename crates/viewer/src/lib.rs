@@ -297,6 +297,8 @@ impl App {
         ui.add(log_slider(&mut t.stiffness, tuning::STIFFNESS).text("k' (1/s²)"));
         ui.add(log_slider(&mut t.damping, tuning::DAMPING).text("b' (1/s)"));
         ui.checkbox(&mut t.stable_pd, "stable PD");
+        ui.checkbox(&mut t.arm_feedforward, "arm feedforward")
+            .on_hover_text("add the reference motion's inverse dynamics to the arms' servos");
         let (omega_dt, flagged) = self.run.stability();
         let text = format!("ω·dt = {omega_dt:.3}");
         if flagged {

@@ -32,9 +32,20 @@ fn fist(lib: &ClipLibrary, clip: &mocap::Clip, side: Side, frame: usize) -> DVec
 fn the_library_holds_guard_jab_and_cross_with_their_keys() {
     let lib = library();
     let names: Vec<&str> = lib.clips.iter().map(|c| c.name.as_str()).collect();
-    assert_eq!(names, ["cross", "cross_body", "guard", "jab", "jab_body"]);
-    assert_eq!(lib.examples(Effector::Hand(Side::Left)).count(), 2);
-    assert_eq!(lib.examples(Effector::Hand(Side::Right)).count(), 2);
+    assert_eq!(
+        names,
+        [
+            "cross",
+            "cross_body",
+            "cross_short",
+            "guard",
+            "jab",
+            "jab_body",
+            "jab_short"
+        ]
+    );
+    assert_eq!(lib.examples(Effector::Hand(Side::Left)).count(), 3);
+    assert_eq!(lib.examples(Effector::Hand(Side::Right)).count(), 3);
     assert!(lib.get("guard").expect("guard").keys.is_none());
     let jab = lib.get("jab").and_then(|c| c.keys).expect("jab keys");
     assert_eq!(jab.effector, Effector::Hand(Side::Left));

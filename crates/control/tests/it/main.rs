@@ -6,3 +6,4 @@ mod boxing;
 mod clips;
 mod continuous_play;
 mod dance;
+mod punch_target;

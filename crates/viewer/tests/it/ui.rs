@@ -357,3 +357,37 @@ fn a_drag_is_drawn_as_a_force_line_to_the_cursor() {
     let off = from + 0.5 * (to - from) + egui::vec2(0.0, 60.0);
     assert!(!is_line(off.x, off.y));
 }
+
+#[test]
+fn the_arm_feedforward_box_adds_the_arms_inverse_dynamics_to_their_torques() {
+    let mut h = harness();
+    frames(&mut h, 3);
+    assert!(!h.state().run.options.tracking.arm_feedforward);
+    h.get_by_label("arm feedforward").click();
+    frames(&mut h, 2);
+    assert!(h.state().run.options.tracking.arm_feedforward);
+    // Off, then on: the same state stepped once moves the arms otherwise (they hold
+    // themselves up against gravity with the feedforward).
+    let app = h.state();
+    let arm_v = |run: &mut control::track::TrackRun, on: bool| -> Vec<f64> {
+        run.options.tracking.arm_feedforward = on;
+        run.step();
+        let c = &run.character;
+        let mut v = Vec::new();
+        for b in 0..c.body_count() {
+            if c.plan.bodies[b].part.group() == control::anatomy::Group::Arms {
+                let body = run.world.model().body(c.body_id(b));
+                v.extend_from_slice(&run.world.state().v[body.v_offset..body.v_offset + body.nv()]);
+            }
+        }
+        v
+    };
+    let (mut off, mut on) = (app.run.clone(), app.run.clone());
+    let (a, b) = (arm_v(&mut off, false), arm_v(&mut on, true));
+    let differ = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(differ > 1e-6, "arm velocities differ by {differ}");
+}
