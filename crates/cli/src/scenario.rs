@@ -221,10 +221,8 @@ fn print(r: &Report, json: bool) {
             r.max_deflection_deg,
             r.recovery_s
                 .map_or_else(|| "never".to_string(), |s| format!("{s:.2} s")),
-            r.rest_s.map_or_else(
-                || "-".to_string(),
-                |s| format!("{s:.2} s after the fall")
-            ),
+            r.rest_s
+                .map_or_else(|| "-".to_string(), |s| format!("{s:.2} s after the fall")),
             r.impacts,
             r.events
                 .iter()

@@ -372,7 +372,10 @@ mod tests {
         ] {
             let r = push(&Setup::default(), 1500.0, 0.3, dir).expect("runs");
             let names: Vec<&str> = r.events.iter().map(Event::name).collect();
-            eprintln!("{dir:?}: {names:?}; at rest {:?} s after the fall", r.rest_s);
+            eprintln!(
+                "{dir:?}: {names:?}; at rest {:?} s after the fall",
+                r.rest_s
+            );
             assert!(r.fell && !r.non_finite, "{dir:?}");
             let lose = names
                 .iter()
@@ -384,8 +387,14 @@ mod tests {
             assert!(!names.contains(&"recovered"), "{dir:?}: {names:?}");
             // Every body below 5 cm/s within 3 s of the fall, and for good.
             let rest = r.rest_s.expect("comes to rest");
-            assert!(rest <= 3.0, "{dir:?}: at rest {rest} s after the fall: {r:?}");
-            assert!(r.final_max_speed < REST_SPEED_M_S, "{dir:?}: at rest: {r:?}");
+            assert!(
+                rest <= 3.0,
+                "{dir:?}: at rest {rest} s after the fall: {r:?}"
+            );
+            assert!(
+                r.final_max_speed < REST_SPEED_M_S,
+                "{dir:?}: at rest: {r:?}"
+            );
         }
     }
 
