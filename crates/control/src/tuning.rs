@@ -62,6 +62,8 @@ pub const SCHEDULER_FALLOFF: Range = Range::linear(0.0, 1.0);
 pub const SCHEDULER_RECOVERY_S: Range = Range::linear(0.05, 3.0);
 /// Stiffness of the viewer's drag spring ([`crate::grab`]), N/m (the default is 2000).
 pub const GRAB_STIFFNESS_N_M: Range = Range::log(0.0, 10.0, 20_000.0);
+/// Speed of a ball the viewer throws, m/s.
+pub const BALL_SPEED_M_S: Range = Range::linear(1.0, 25.0);
 /// Force cap of the viewer's drag spring, N (the default is 3000).
 pub const GRAB_CAP_N: Range = Range::linear(0.0, 3000.0);
 /// Playback speed of the viewer (wall time to simulated time; not a physics parameter).

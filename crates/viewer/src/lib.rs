@@ -64,6 +64,10 @@ pub struct App {
     pub fixed_frame_dt: Option<f64>,
     /// The hand of God's cap while it is switched off, to restore it, N.
     hog_cap: f64,
+    /// The ball thrown (an index of [`BALL_MASSES_KG`], the run's prop).
+    pub ball: usize,
+    /// Speed of a thrown ball, m/s.
+    pub ball_speed: f64,
     /// The last few events, as shown.
     events: Vec<String>,
     accumulator: f64,
@@ -153,16 +157,24 @@ pub fn clip_scene(
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
+/// The balls a scene holds to throw, kg (radius [`BALL_RADIUS_M`] each; the panel picks one).
+pub const BALL_MASSES_KG: [f64; 3] = [0.25, 1.0, 4.0];
+/// Radius of the scene's balls, m.
+pub const BALL_RADIUS_M: f64 = 0.06;
+
 /// The viewer's options for a scene in `mode`: balance on in full mode, the balance watch on,
-/// and one ball to throw.
+/// and the balls to throw ([`BALL_MASSES_KG`]).
 fn scene_options(mode: Mode) -> TrackOptions {
     let mut options = TrackOptions {
         mode,
         balance: (mode == Mode::Full).then(BalanceParams::default),
-        props: vec![control::reactions::PropDef {
-            mass_kg: 1.0,
-            radius_m: 0.06,
-        }],
+        props: BALL_MASSES_KG
+            .iter()
+            .map(|&mass_kg| control::reactions::PropDef {
+                mass_kg,
+                radius_m: BALL_RADIUS_M,
+            })
+            .collect(),
         ..TrackOptions::default()
     };
     options.reactions.lose_balance = Some(control::reactions::LoseBalanceParams::default());
@@ -179,6 +191,8 @@ impl App {
             show_ghost: true,
             fixed_frame_dt: None,
             hog_cap: HandOfGodParams::default().cap_n,
+            ball: 1,
+            ball_speed: 8.0,
             events: Vec::new(),
             accumulator: 0.0,
             step_once: false,
@@ -333,15 +347,34 @@ impl App {
             if ui.button("Push 350 N × 0.2 s").clicked() {
                 self.push_chest(350.0, 0.2);
             }
-            if ui.button("Throw ball").clicked() {
-                control::scenario::throw_ball(
+            if ui.button("Throw ball").clicked()
+                && let Some(head) = self
+                    .run
+                    .character
+                    .body_with_part(control::anatomy::Part::Head)
+            {
+                let (fwd, _) = control::scenario::facing(&self.run);
+                control::scenario::throw_at(
                     &mut self.run,
-                    control::anatomy::Part::Head,
+                    self.ball,
+                    head,
+                    fwd,
                     1.5,
-                    8.0,
+                    self.ball_speed,
                 );
             }
         });
+        ui.horizontal(|ui| {
+            ui.label("ball");
+            for (i, m) in BALL_MASSES_KG.iter().enumerate() {
+                ui.radio_value(&mut self.ball, i, format!("{m} kg"));
+            }
+        });
+        ui.add(
+            egui::Slider::new(&mut self.ball_speed, tuning::BALL_SPEED_M_S.inclusive())
+                .text("ball speed (m/s)"),
+        );
+        ui.label("B in the view throws the ball from the camera at the cursor");
         let r = &mut self.run.options.reactions;
         toggle(
             ui,
@@ -494,6 +527,12 @@ impl App {
         }
         if response.clicked() {
             self.selected = pointer.and_then(|p| self.pick(p)).map(|h| h.body);
+        }
+        if response.hovered()
+            && ui.input(|i| i.key_pressed(egui::Key::B))
+            && let Some(p) = response.hover_pos()
+        {
+            self.throw_from_camera(p);
         }
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
         if response.hovered() && scroll != 0.0 {

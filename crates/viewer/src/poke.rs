@@ -48,6 +48,25 @@ impl App {
             .filter(|h| h.body != BodyId::WORLD)
     }
 
+    /// Throws the selected ball ([`App::ball`]) from just in front of the camera through
+    /// screen point `p` of the 3D view at [`App::ball_speed`], aimed for gravity at what the
+    /// ray hits (3 m out when it hits nothing). Returns whether a ball was thrown.
+    pub fn throw_from_camera(&mut self, p: egui::Pos2) -> bool {
+        let (eye, dir) = self.camera.ray(p, self.view_rect);
+        let start = eye + dir * THROW_START_M;
+        let distance = self
+            .run
+            .world
+            .ray_cast(start, dir)
+            .map_or(THROW_DEFAULT_M, |h| h.distance);
+        let speed = self.ball_speed.max(0.1);
+        // Flight time to the aim point; half of gravity's drop over it made up upward.
+        let flight = distance / speed;
+        let g = self.run.world.model().gravity;
+        let velocity = dir * speed - 0.5 * g * flight;
+        self.run.launch(self.ball, start, velocity).is_ok()
+    }
+
     /// Grabs the body of `hit` at its point and selects it; the pull starts on the next step.
     pub fn begin_grab(&mut self, hit: &RayHit) {
         let body_from_world = self.run.world.world_from_body(hit.body).inverse();
@@ -104,6 +123,11 @@ impl App {
     }
 }
 
+/// How far in front of the eye a thrown ball starts, m.
+const THROW_START_M: f64 = 0.3;
+/// Aim distance of a throw whose ray hits nothing, m.
+const THROW_DEFAULT_M: f64 = 3.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,10 +138,12 @@ mod tests {
         // The prop is not a body of the character: its pull is an applied force, not a push.
         let mut app = App::new(default_scene().expect("the idle clip loads"));
         let at = DVec3::new(1.0, 1.0, 1.0);
+        // The panel's default ball, 1 kg.
+        assert_eq!(crate::BALL_MASSES_KG[app.ball], 1.0);
         app.run
-            .launch(0, at, DVec3::ZERO)
+            .launch(app.ball, at, DVec3::ZERO)
             .expect("the scene has a ball");
-        let ball = app.run.prop_body(0).expect("the scene has a ball");
+        let ball = app.run.prop_body(app.ball).expect("the scene has a ball");
         let hit = RayHit {
             body: ball,
             shape: 0,

@@ -391,3 +391,55 @@ fn the_arm_feedforward_box_adds_the_arms_inverse_dynamics_to_their_torques() {
         .fold(0.0, f64::max);
     assert!(differ > 1e-6, "arm velocities differ by {differ}");
 }
+
+#[test]
+fn b_in_the_view_throws_the_chosen_ball_from_the_camera_at_the_cursor_and_it_hits() {
+    let mut h = harness();
+    frames(&mut h, 2);
+    // The heaviest ball, thrown at the chest.
+    h.get_by_label("4 kg").click();
+    frames(&mut h, 1);
+    assert_eq!(h.state().ball, 2);
+    let chest = {
+        let c = &h.state().run.character;
+        c.body_id(c.chest())
+    };
+    let at = on_screen(h.state(), chest);
+    h.hover_at(at);
+    frames(&mut h, 1);
+    h.key_press(egui::Key::B);
+    frames(&mut h, 1);
+    let app = h.state();
+    let ball = app.run.prop_body(2).expect("the scene has three balls");
+    let p = app.run.world.world_from_body(ball).translation;
+    let v = app.run.world.point_velocity(ball, p);
+    // Leaving the camera toward the cursor at about the panel's speed.
+    let (eye, dir) = app.camera.ray(at, app.view_rect());
+    assert!((p - eye).length() < 2.0, "near the camera: {p} vs {eye}");
+    assert!(
+        v.normalize().dot(dir) > 0.95,
+        "toward the cursor: {v} vs {dir}"
+    );
+    assert!(
+        (v.length() - app.ball_speed).abs() < 1.0,
+        "{} m/s",
+        v.length()
+    );
+    // The other balls stay parked.
+    let parked = app.run.prop_body(0).expect("ball 0");
+    assert!(app.run.world.world_from_body(parked).translation.length() > 50.0);
+    // Within a second it reaches the character: an impact of that ball.
+    let mut hit = false;
+    for _ in 0..60 {
+        frames(&mut h, 1);
+        hit |= h
+            .state()
+            .recent_events()
+            .iter()
+            .any(|e| e.starts_with("impact"));
+        if hit {
+            break;
+        }
+    }
+    assert!(hit, "the ball hit: {:?}", h.state().recent_events());
+}
