@@ -19,6 +19,7 @@ mod camera;
 mod draw;
 pub mod plots;
 mod poke;
+pub mod record;
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -64,6 +65,12 @@ pub struct App {
     pub fixed_frame_dt: Option<f64>,
     /// The hand of God's cap while it is switched off, to restore it, N.
     hog_cap: f64,
+    /// The session being recorded, if any ([`record`]).
+    pub recording: Option<record::Recording>,
+    /// The recording being replayed, if any (the panels' edits then do not reach the run).
+    pub replay: Option<record::Replay>,
+    /// What was done to the run since the last step, for the recording.
+    inputs: Vec<record::Input>,
     /// The ball thrown (an index of [`BALL_MASSES_KG`], the run's prop).
     pub ball: usize,
     /// Speed of a thrown ball, m/s.
@@ -193,6 +200,9 @@ impl App {
             hog_cap: HandOfGodParams::default().cap_n,
             ball: 1,
             ball_speed: 8.0,
+            recording: None,
+            replay: None,
+            inputs: Vec::new(),
             events: Vec::new(),
             accumulator: 0.0,
             step_once: false,
@@ -234,11 +244,26 @@ impl App {
     /// One step of the run, with the drag's pull, keeping its events for the panel and its
     /// history for the plots.
     fn step(&mut self) {
-        self.grab_force = match self.grab {
-            Some(grab) => self.pull(&grab),
-            None => DVec3::ZERO,
-        };
-        self.run.step();
+        if let Some(replay) = self.replay.as_mut() {
+            self.inputs.clear();
+            if !replay.step(&mut self.run) {
+                self.paused = true;
+                return;
+            }
+        } else {
+            self.grab_force = match self.grab {
+                Some(grab) => self.pull(&grab),
+                None => DVec3::ZERO,
+            };
+            let inputs = std::mem::take(&mut self.inputs);
+            if let Some(r) = self.recording.as_mut() {
+                r.before_step(&self.run, inputs);
+            }
+            self.run.step();
+            if let Some(r) = self.recording.as_mut() {
+                r.after_step(&self.run);
+            }
+        }
         self.history.record(&self.run);
         for e in self.run.events() {
             self.events
@@ -329,6 +354,8 @@ impl App {
         ui.separator();
         self.pokes(ui);
         ui.separator();
+        self.recorder(ui);
+        ui.separator();
         ui.checkbox(&mut self.show_ghost, "reference ghost");
         ui.checkbox(&mut self.show_plots, "plots");
         let m = self.run.metrics();
@@ -354,14 +381,16 @@ impl App {
                     .body_with_part(control::anatomy::Part::Head)
             {
                 let (fwd, _) = control::scenario::facing(&self.run);
-                control::scenario::throw_at(
+                if control::scenario::throw_at(
                     &mut self.run,
                     self.ball,
                     head,
                     fwd,
                     1.5,
                     self.ball_speed,
-                );
+                ) {
+                    self.record_launch(self.ball);
+                }
             }
         });
         ui.horizontal(|ui| {
@@ -422,6 +451,9 @@ impl App {
                 if ui.checkbox(&mut on, name).changed() {
                     let ok = self.run.set_dynamic(b, on);
                     debug_assert!(ok || self.run.is_asleep());
+                    if ok {
+                        self.inputs.push(record::Input::Dynamic { body: b, on });
+                    }
                 }
             }
         });
@@ -434,14 +466,89 @@ impl App {
         let point = self.run.world.model().body(c.body_id(chest)).com;
         let (fwd, _) = control::scenario::facing(&self.run);
         let t = self.run.time();
-        let ok = self.run.push(control::reactions::Push {
+        let push = control::reactions::Push {
             body: chest,
             point,
             force: -force_n * fwd,
             start_s: t,
             duration_s,
-        });
+        };
+        let ok = self.run.push(push);
         debug_assert!(ok.is_ok());
+        if ok.is_ok() {
+            self.inputs.push(record::Input::Push(push));
+        }
+    }
+
+    /// Notes for the recording where prop `prop` was just launched.
+    fn record_launch(&mut self, prop: usize) {
+        let Some(body) = self.run.prop_body(prop) else {
+            return;
+        };
+        let position = self.run.world.world_from_body(body).translation;
+        let velocity = self.run.world.point_velocity(body, position);
+        self.inputs.push(record::Input::Launch {
+            prop,
+            position,
+            velocity,
+        });
+    }
+
+    /// Starts recording from the run as it is now (a recording under way is dropped).
+    pub fn start_recording(&mut self) {
+        self.replay = None;
+        self.inputs.clear();
+        self.recording = Some(record::Recording::new(&self.run));
+    }
+
+    /// Replays the last recording from its start (the run is replaced by a copy of where the
+    /// recording began); false without one.
+    pub fn start_replay(&mut self) -> bool {
+        let Some(recording) = self.recording.take() else {
+            return false;
+        };
+        let (replay, run) = record::Replay::new(recording);
+        self.run = run;
+        self.history = History::new(&self.run);
+        self.grab = None;
+        self.replay = Some(replay);
+        self.paused = false;
+        true
+    }
+
+    /// The recording panel: record, stop, replay, and where a replay is.
+    fn recorder(&mut self, ui: &mut egui::Ui) {
+        ui.label("Session");
+        ui.horizontal(|ui| {
+            let recording = self.recording.is_some() && self.replay.is_none();
+            if ui
+                .add_enabled(!recording, egui::Button::new("Record"))
+                .clicked()
+            {
+                self.start_recording();
+            }
+            let can_replay = self.recording.as_ref().is_some_and(|r| !r.is_empty());
+            if ui
+                .add_enabled(can_replay, egui::Button::new("Replay"))
+                .clicked()
+            {
+                self.start_replay();
+            }
+        });
+        match (&self.recording, &self.replay) {
+            (_, Some(r)) => {
+                ui.label(format!(
+                    "replay: step {} of {}, {}",
+                    r.next,
+                    r.recording.len(),
+                    if r.exact { "exact" } else { "diverged" }
+                ));
+            }
+            (Some(r), None) => {
+                ui.label(format!("recording: {} steps", r.len()));
+            }
+            (None, None) => {}
+        }
     }
 
     /// Balance and assist switches; each applies on the next step.

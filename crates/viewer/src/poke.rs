@@ -13,22 +13,23 @@ impl App {
     /// the character, an applied force on a prop. Returns the force, N.
     pub(crate) fn pull(&mut self, grab: &Grab) -> DVec3 {
         let force = grab.force(&self.run.world, &self.grab_params);
-        let ok = match self.run.character.plan_index(grab.body) {
-            Some(body) => self
-                .run
-                .push(control::reactions::Push {
-                    body,
-                    point: grab.point_in_body,
-                    force,
-                    start_s: self.run.time(),
-                    duration_s: self.run.options.dt,
-                })
-                .is_ok(),
-            None => {
-                let point = grab.point(&self.run.world);
-                self.run.world.apply_force(grab.body, point, force).is_ok()
-            }
+        let input = match self.run.character.plan_index(grab.body) {
+            Some(body) => crate::record::Input::Push(control::reactions::Push {
+                body,
+                point: grab.point_in_body,
+                force,
+                start_s: self.run.time(),
+                duration_s: self.run.options.dt,
+            }),
+            None => crate::record::Input::Force {
+                body: grab.body,
+                point: grab.point(&self.run.world),
+                force,
+            },
         };
+        let ok = input.apply(&mut self.run);
+        // Part of the step about to be taken, for a recording.
+        self.inputs.push(input);
         // The body came from a ray cast on this world and the force is finite.
         debug_assert!(ok);
         force
@@ -64,7 +65,15 @@ impl App {
         let flight = distance / speed;
         let g = self.run.world.model().gravity;
         let velocity = dir * speed - 0.5 * g * flight;
-        self.run.launch(self.ball, start, velocity).is_ok()
+        let ok = self.run.launch(self.ball, start, velocity).is_ok();
+        if ok {
+            self.inputs.push(crate::record::Input::Launch {
+                prop: self.ball,
+                position: start,
+                velocity,
+            });
+        }
+        ok
     }
 
     /// Grabs the body of `hit` at its point and selects it; the pull starts on the next step.

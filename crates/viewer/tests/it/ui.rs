@@ -217,7 +217,7 @@ fn the_plots_fill_while_running_and_the_panel_collapses() {
         assert_eq!(g.last(), Some(1.0), "no impact, full gains");
     }
     h.get_by_label("COM between the feet (s, p)");
-    h.get_by_label("plots").click();
+    h.get_by_label("plots").click_accesskit();
     frames(&mut h, 20);
     assert!(!h.state().show_plots);
     assert!(h.query_by_label("COM between the feet (s, p)").is_none());
@@ -442,4 +442,80 @@ fn b_in_the_view_throws_the_chosen_ball_from_the_camera_at_the_cursor_and_it_hit
         }
     }
     assert!(hit, "the ball hit: {:?}", h.state().recent_events());
+}
+
+#[test]
+fn a_recorded_session_of_slider_pushes_throws_and_drags_replays_bit_for_bit() {
+    use puppetry_viewer::record::Input;
+    let mut h = harness();
+    frames(&mut h, 2);
+    h.get_by_label("Record").click();
+    frames(&mut h, 3);
+    assert!(h.state().recording.is_some());
+    // A slider, the push preset, a ball from the camera, a drag.
+    let k = h.state().run.options.tracking.stiffness;
+    h.get_by_role_and_label(Role::Slider, "k' (1/s²)")
+        .set_value_accesskit(0.7 * k);
+    frames(&mut h, 3);
+    h.get_by_label("Push 350 N × 0.2 s").click();
+    frames(&mut h, 10);
+    let chest = {
+        let c = &h.state().run.character;
+        c.body_id(c.chest())
+    };
+    let at = on_screen(h.state(), chest);
+    h.hover_at(at);
+    h.key_press(egui::Key::B);
+    frames(&mut h, 10);
+    let at = on_screen(h.state(), chest);
+    h.hover_at(at);
+    h.drag_at(at);
+    frames(&mut h, 2);
+    h.hover_at(at + egui::vec2(40.0, -30.0));
+    frames(&mut h, 8);
+    h.drop_at(at + egui::vec2(40.0, -30.0));
+    frames(&mut h, 5);
+    let (steps, kinds) = {
+        let r = h.state().recording.as_ref().expect("recording");
+        let all: Vec<&Input> = r.steps.iter().flatten().collect();
+        let kinds = [
+            all.iter().any(|i| matches!(i, Input::Options(_))),
+            all.iter()
+                .any(|i| matches!(i, Input::Push(p) if p.duration_s > 0.1)),
+            all.iter().any(|i| matches!(i, Input::Launch { .. })),
+            all.iter()
+                .any(|i| matches!(i, Input::Push(p) if p.duration_s < 0.01)),
+        ];
+        (r.len(), kinds)
+    };
+    assert_eq!(
+        kinds, [true; 4],
+        "options, push, throw and drag were recorded"
+    );
+    assert!(steps > 500, "{steps} steps");
+    // The replay starts again from where the recording began and ends in the same state.
+    h.get_by_label("Replay").click_accesskit();
+    for _ in 0..steps / 16 + 5 {
+        frames(&mut h, 1);
+    }
+    let app = h.state();
+    let replay = app.replay.as_ref().expect("replaying");
+    // (The frame that took the click still recorded its steps.)
+    assert!(replay.recording.len() >= steps);
+    assert!(
+        replay.finished(),
+        "{} of {}",
+        replay.next,
+        replay.recording.len()
+    );
+    assert!(
+        replay.exact,
+        "every replayed step gave the recorded state hash"
+    );
+    assert_eq!(
+        Some(&app.run.world.state_hash()),
+        replay.recording.hashes.last(),
+        "it ends where the session ended"
+    );
+    assert!(app.paused, "a finished replay pauses");
 }
