@@ -264,7 +264,7 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
         if t >= SCENARIO_S - 1.0 {
             final_max_speed = final_max_speed.max(speed);
         }
-        if !(speed < REST_SPEED_M_S) {
+        if speed.is_nan() || speed >= REST_SPEED_M_S {
             last_moving = t;
         }
     }

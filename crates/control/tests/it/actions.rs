@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use control::action::{Action, ActionParams, Example};
+use control::action::{Action, ActionParams};
 use control::clip_library::ClipLibrary;
 use control::crowd::full_stack_options;
-use control::ik::{TwoBoneChain, world_pose};
+use control::ik::world_pose;
 use control::state_machine::{MachineBuilder, Play, Trigger};
 use control::track::TrackRun;
 use glam::DVec3;
@@ -24,20 +24,7 @@ fn punches_at_random_targets_and_speeds_reach_them_and_the_character_stands() {
     let mut run =
         TrackRun::new(&lib.skeleton, guard_clip, full_stack_options(DT)).expect("guard builds");
     let skeleton = lib.skeleton.clone();
-    let examples: Vec<(Example, TwoBoneChain, DVec3)> = ["jab", "cross"]
-        .iter()
-        .map(|name| {
-            let c = lib.get(name).expect("clip");
-            let keys = c.keys.expect("keys");
-            let ex = Example::fit(&c.clip, keys, &run.options.smoothing).expect("fits");
-            let chain = TwoBoneChain::arm(&skeleton, keys.effector.side()).expect("arm");
-            let p = ex.curve.evaluate(keys.hit_s);
-            let (mut pos, mut ori) = (Vec::new(), Vec::new());
-            world_pose(&skeleton, &p.rotations, &p.translations, &mut pos, &mut ori);
-            let fist = pos[chain.end] + ori[chain.end] * chain.tip;
-            (ex, chain, fist)
-        })
-        .collect();
+    let examples = crate::hit_examples(&lib, &["jab", "cross"], &run.options.smoothing);
 
     let guard_curve = run.fit_clip(guard_clip).expect("fits");
     let mut b = MachineBuilder::new();

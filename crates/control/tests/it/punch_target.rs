@@ -43,19 +43,7 @@ fn bench() -> Bench {
     options.tracking.arm_feedforward = true;
     let mut run = TrackRun::new(&lib.skeleton, guard_clip, options).expect("guard builds");
     let skeleton = lib.skeleton.clone();
-    let examples: Vec<(Example, TwoBoneChain, DVec3)> = NAMES
-        .iter()
-        .map(|name| {
-            let c = lib.get(name).expect("clip");
-            let keys = c.keys.expect("keys");
-            let ex = Example::fit(&c.clip, keys, &run.options.smoothing).expect("fits");
-            let chain = TwoBoneChain::arm(&skeleton, keys.effector.side()).expect("arm");
-            let p = ex.curve.evaluate(keys.hit_s);
-            let (mut pos, mut ori) = (Vec::new(), Vec::new());
-            world_pose(&skeleton, &p.rotations, &p.translations, &mut pos, &mut ori);
-            (ex, chain, pos[chain.end] + ori[chain.end] * chain.tip)
-        })
-        .collect();
+    let examples = crate::hit_examples(&lib, &NAMES, &run.options.smoothing);
     let guard_curve = run.fit_clip(guard_clip).expect("fits");
     let mut b = MachineBuilder::new();
     let guard = b.state("guard", guard_curve, Play::Loop);
