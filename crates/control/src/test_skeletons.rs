@@ -38,6 +38,14 @@ pub fn with_end_site(mut s: Skeleton, name: &str, end: [f64; 3]) -> Skeleton {
     s
 }
 
+/// The project's idle clip (`assets/idle.bvh`).
+pub fn idle_clip() -> mocap::Clip {
+    let text = include_str!("../../../assets/idle.bvh");
+    mocap::parse_bvh(text, &mocap::BvhOptions::default())
+        .expect("idle.bvh parses")
+        .clip
+}
+
 /// A tracking run of the shipped idle clip (`assets/idle.bvh`).
 pub fn idle_run(options: crate::track::TrackOptions) -> crate::track::TrackRun {
     let text = include_str!("../../../assets/idle.bvh");

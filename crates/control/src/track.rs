@@ -646,6 +646,23 @@ impl TrackRun {
         self.world.state().t
     }
 
+    /// Jumps to time `t` (s) of the clip: the character takes the reference's pose and
+    /// velocity there, the props are parked, pending pushes dropped and the controllers
+    /// restarted, as after a health reset (the metrics keep accumulating). A scrubbing
+    /// timeline calls it. Returns `false`, changing nothing, for a time outside
+    /// `[0, duration]` (or not finite), for a state machine (it has no timeline), and while
+    /// the run sleeps.
+    pub fn seek(&mut self, t: f64) -> bool {
+        let d = self.reference.duration_s();
+        if !(t.is_finite() && d.is_finite() && (0.0..=d).contains(&t)) || self.asleep {
+            return false;
+        }
+        self.pushes.clear();
+        self.world.state_mut().t = t;
+        self.reset_to_reference();
+        true
+    }
+
     /// The reference targets of the last step.
     pub fn targets(&self) -> &BodyTargets {
         &self.targets
@@ -1878,6 +1895,61 @@ mod tests {
         assert!(run.balance.is_some() && run.hand_of_god.is_some() && run.glue.is_some());
         assert!(run.last_step().balance_nm > 0.0, "{:?}", run.last_step());
         assert!(run.metrics().assist_mean_n > 0.0);
+    }
+
+    #[test]
+    fn seeking_puts_the_character_on_the_reference_at_that_time_and_refuses_bad_times() {
+        let mut run = crate::test_skeletons::idle_run(TrackOptions {
+            mode: Mode::Full,
+            balance: Some(BalanceParams::default()),
+            props: vec![PropDef {
+                mass_kg: 1.0,
+                radius_m: 0.05,
+            }],
+            ..TrackOptions::default()
+        });
+        for _ in 0..500 {
+            run.step();
+        }
+        run.launch(0, DVec3::new(0.0, 1.0, 1.0), DVec3::new(0.0, 0.0, -5.0))
+            .expect("a prop");
+        let chest = run.character.chest();
+        let point = run.world.model().body(run.character.body_id(chest)).com;
+        run.push(Push {
+            body: chest,
+            point,
+            force: DVec3::X * 100.0,
+            start_s: run.time(),
+            duration_s: 1.0,
+        })
+        .expect("pushes");
+        let d = run.reference.duration_s();
+        for t in [-0.1, d + 0.1, f64::NAN] {
+            let before = run.world.state_hash();
+            assert!(!run.seek(t), "{t}");
+            assert_eq!(run.world.state_hash(), before, "{t}: unchanged");
+        }
+        assert!(run.seek(2.0));
+        assert_eq!(run.time(), 2.0);
+        // The character is the reference of t = 2 s: the ghost, posed there, matches it.
+        run.step();
+        let root = run.character.body_id(0);
+        let sim = run.world.world_from_body(root).translation;
+        let ghost = run.ghost().world_from_body(root).translation;
+        assert!((sim - ghost).length() < 0.01, "{sim} vs {ghost}");
+        // The prop is parked and the push is gone.
+        let ball = run.prop_body(0).expect("a prop");
+        assert!(run.world.world_from_body(ball).translation.length() > 50.0);
+        let v = run.world.body_velocity(root).linear.length();
+        assert!(v < 0.5, "no push left: {v} m/s");
+        // A state machine has no timeline.
+        let curve = run
+            .fit_clip(&crate::test_skeletons::idle_clip())
+            .expect("fits");
+        let mut b = crate::state_machine::MachineBuilder::new();
+        let s = b.state("idle", curve, crate::state_machine::Play::Loop);
+        run.play(b.build(s).expect("builds")).expect("plays");
+        assert!(!run.seek(1.0));
     }
 
     #[test]

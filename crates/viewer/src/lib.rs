@@ -44,6 +44,14 @@ pub const TITLE: &str = "Puppetry";
 /// The project's idle clip, built into the binary so the default scene needs no files.
 pub const IDLE_BVH: &str = include_str!("../../../assets/idle.bvh");
 
+/// The clips built into the viewer (name, BVH text), listed on the panel: the project's idle
+/// and dance phrase, and the boxing guard.
+pub const BUILTIN_CLIPS: [(&str, &str); 3] = [
+    ("idle", IDLE_BVH),
+    ("dance", include_str!("../../../assets/dance.bvh")),
+    ("guard", include_str!("../../../assets/clips/guard.bvh")),
+];
+
 /// Most simulated time taken per rendered frame, s (a slow frame slows the simulation down
 /// instead of making it catch up in a burst).
 const MAX_SIM_PER_FRAME_S: f64 = 1.0 / 20.0;
@@ -65,6 +73,8 @@ pub struct App {
     pub fixed_frame_dt: Option<f64>,
     /// The hand of God's cap while it is switched off, to restore it, N.
     hog_cap: f64,
+    /// The built-in clip the run tracks ([`BUILTIN_CLIPS`]; empty for a clip from a file).
+    pub clip_name: String,
     /// The session being recorded, if any ([`record`]).
     pub recording: Option<record::Recording>,
     /// The recording being replayed, if any (the panels' edits then do not reach the run).
@@ -140,12 +150,21 @@ impl FrameTime {
 /// The default scene: a character tracking the project's idle clip, whole body simulated,
 /// standing on its own legs with the virtual-actuator balance.
 pub fn default_scene() -> anyhow::Result<TrackRun> {
-    let anim = mocap::parse_bvh(IDLE_BVH, &mocap::BvhOptions::default())
-        .map_err(|e| anyhow::anyhow!("assets/idle.bvh:{e}"))?;
+    builtin_scene("idle", Mode::Full)
+}
+
+/// A scene tracking the built-in clip `name` ([`BUILTIN_CLIPS`]) in `mode`.
+pub fn builtin_scene(name: &str, mode: Mode) -> anyhow::Result<TrackRun> {
+    let (_, text) = BUILTIN_CLIPS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| anyhow::anyhow!("no built-in clip named {name}"))?;
+    let anim = mocap::parse_bvh(text, &mocap::BvhOptions::default())
+        .map_err(|e| anyhow::anyhow!("built-in clip {name}:{e}"))?;
     Ok(TrackRun::new(
         &anim.skeleton,
         &anim.clip,
-        scene_options(Mode::Full),
+        scene_options(mode),
     )?)
 }
 
@@ -200,6 +219,7 @@ impl App {
             hog_cap: HandOfGodParams::default().cap_n,
             ball: 1,
             ball_speed: 8.0,
+            clip_name: String::new(),
             recording: None,
             replay: None,
             inputs: Vec::new(),
@@ -330,6 +350,7 @@ impl App {
             }
         });
         ui.add(log_slider(&mut self.time_scale, tuning::TIME_SCALE).text("time scale"));
+        self.timeline(ui);
         ui.separator();
         ui.label("Tracking (k = k'·I, b = b'·I)");
         let t = &mut self.run.options.tracking;
@@ -514,6 +535,50 @@ impl App {
         self.replay = Some(replay);
         self.paused = false;
         true
+    }
+
+    /// The built-in clips and the timeline: picking a clip starts a new run of it (same mode);
+    /// dragging the time puts the character on the reference at that time
+    /// ([`TrackRun::seek`]). A replay's run is not scrubbed.
+    fn timeline(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.label("clip");
+            for (name, _) in BUILTIN_CLIPS {
+                if ui.selectable_label(self.clip_name == name, name).clicked()
+                    && self.clip_name != name
+                {
+                    self.load_builtin(name);
+                }
+            }
+        });
+        let d = self.run.reference.duration_s();
+        if d.is_finite() && self.replay.is_none() {
+            let mut t = self.run.time().min(d);
+            let r = ui.add(egui::Slider::new(&mut t, 0.0..=d).text("time (s)"));
+            if r.changed() && self.run.seek(t) {
+                self.grab = None;
+                self.history = History::new(&self.run);
+            }
+        }
+    }
+
+    /// Starts a new run of the built-in clip `name` in the current mode (the recording, the
+    /// replay and the drag are dropped); on an error the run stays and the error is listed
+    /// with the events.
+    pub fn load_builtin(&mut self, name: &str) {
+        match builtin_scene(name, self.run.options.mode) {
+            Ok(run) => {
+                self.run = run;
+                self.clip_name = name.to_string();
+                self.history = History::new(&self.run);
+                self.grab = None;
+                self.selected = None;
+                self.recording = None;
+                self.replay = None;
+                self.inputs.clear();
+            }
+            Err(e) => self.events.push(e.to_string()),
+        }
     }
 
     /// The recording panel: record, stop, replay, and where a replay is.

@@ -57,6 +57,9 @@ fn run(args: Args) -> anyhow::Result<()> {
         puppetry_viewer::check_screenshot_path(png)?;
     }
     let mut app = puppetry_viewer::App::new(scene);
+    if args.clip.is_none() {
+        app.clip_name = "idle".into();
+    }
     let shot = args.screenshot.map(|path| Screenshot {
         path,
         frames: args.frames.max(1),

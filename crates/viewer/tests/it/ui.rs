@@ -397,7 +397,7 @@ fn b_in_the_view_throws_the_chosen_ball_from_the_camera_at_the_cursor_and_it_hit
     let mut h = harness();
     frames(&mut h, 2);
     // The heaviest ball, thrown at the chest.
-    h.get_by_label("4 kg").click();
+    h.get_by_label("4 kg").click_accesskit();
     frames(&mut h, 1);
     assert_eq!(h.state().ball, 2);
     let chest = {
@@ -449,7 +449,7 @@ fn a_recorded_session_of_slider_pushes_throws_and_drags_replays_bit_for_bit() {
     use puppetry_viewer::record::Input;
     let mut h = harness();
     frames(&mut h, 2);
-    h.get_by_label("Record").click();
+    h.get_by_label("Record").click_accesskit();
     frames(&mut h, 3);
     assert!(h.state().recording.is_some());
     // A slider, the push preset, a ball from the camera, a drag.
@@ -457,7 +457,7 @@ fn a_recorded_session_of_slider_pushes_throws_and_drags_replays_bit_for_bit() {
     h.get_by_role_and_label(Role::Slider, "k' (1/s²)")
         .set_value_accesskit(0.7 * k);
     frames(&mut h, 3);
-    h.get_by_label("Push 350 N × 0.2 s").click();
+    h.get_by_label("Push 350 N × 0.2 s").click_accesskit();
     frames(&mut h, 10);
     let chest = {
         let c = &h.state().run.character;
@@ -518,4 +518,33 @@ fn a_recorded_session_of_slider_pushes_throws_and_drags_replays_bit_for_bit() {
         "it ends where the session ended"
     );
     assert!(app.paused, "a finished replay pauses");
+}
+
+#[test]
+fn the_timeline_puts_the_character_on_the_reference_at_the_chosen_time_and_clips_switch() {
+    let mut h = harness();
+    frames(&mut h, 30);
+    h.get_by_label("Pause").click_accesskit();
+    frames(&mut h, 1);
+    h.get_by_role_and_label(Role::Slider, "time (s)")
+        .set_value_accesskit(5.0);
+    frames(&mut h, 1);
+    let app = h.state();
+    assert_eq!(app.run.time(), 5.0);
+    // On the reference there: the root exactly where the reference of 5 s puts it.
+    let root = app.run.character.body_id(0);
+    let sim = app.run.world.world_from_body(root).translation;
+    let reference = app.run.targets().pose.root_position;
+    assert!((sim - reference).length() < 1e-9, "{sim} vs {reference}");
+    // The dance phrase: a new run of it, from its start.
+    h.get_by_label("dance").click_accesskit();
+    frames(&mut h, 1);
+    let app = h.state();
+    assert_eq!(app.clip_name, "dance");
+    assert!(app.run.time() < 0.05, "a new run: {} s", app.run.time());
+    let fresh = puppetry_viewer::builtin_scene("dance", control::track::Mode::Full)
+        .expect("the dance loads");
+    assert_eq!(app.run.reference.duration_s(), fresh.reference.duration_s());
+    let a = app.run.character.body_count();
+    assert_eq!(a, fresh.character.body_count());
 }
