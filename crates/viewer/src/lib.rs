@@ -305,6 +305,16 @@ impl App {
 
     /// Draws one frame of the UI into `ui` (the window's root) and advances the simulation.
     pub fn show(&mut self, ui: &mut egui::Ui) {
+        let dropped: Vec<std::path::PathBuf> = ui.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
+        if !dropped.is_empty() {
+            self.open_dropped(&dropped);
+        }
         let start = std::time::Instant::now();
         let frame_dt = self
             .fixed_frame_dt
@@ -566,10 +576,38 @@ impl App {
     /// replay and the drag are dropped); on an error the run stays and the error is listed
     /// with the events.
     pub fn load_builtin(&mut self, name: &str) {
-        match builtin_scene(name, self.run.options.mode) {
+        let run = builtin_scene(name, self.run.options.mode);
+        self.replace_run(run, name);
+    }
+
+    /// Opens files dropped on the window: the clip among them (BVH, AMC, glTF), with the ASF
+    /// among them as the skeleton of an AMC (else its CMU-named ASF beside it), tracked in the
+    /// current mode. On an error (an ASF alone, a file that does not load) the run stays and
+    /// the error is listed with the events.
+    pub fn open_dropped(&mut self, paths: &[std::path::PathBuf]) {
+        let is_asf = |p: &std::path::PathBuf| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| e.eq_ignore_ascii_case("asf"))
+        };
+        let skeleton = paths.iter().find(|p| is_asf(p));
+        let run = match paths.iter().find(|p| !is_asf(p)) {
+            Some(clip) => clip_scene(clip, skeleton.map(|p| p.as_path()), self.run.options.mode),
+            None => Err(anyhow::anyhow!(
+                "{}: an ASF skeleton alone has no motion: drop its AMC with it",
+                skeleton.map_or_else(String::new, |p| p.display().to_string())
+            )),
+        };
+        self.replace_run(run, "");
+    }
+
+    /// Makes `run` the viewer's run (the recording, the replay and the drag are dropped),
+    /// naming it `clip_name`; an error is listed with the events instead.
+    fn replace_run(&mut self, run: anyhow::Result<TrackRun>, clip_name: &str) {
+        match run {
             Ok(run) => {
                 self.run = run;
-                self.clip_name = name.to_string();
+                self.clip_name = clip_name.to_string();
                 self.history = History::new(&self.run);
                 self.grab = None;
                 self.selected = None;

@@ -542,9 +542,78 @@ fn the_timeline_puts_the_character_on_the_reference_at_the_chosen_time_and_clips
     let app = h.state();
     assert_eq!(app.clip_name, "dance");
     assert!(app.run.time() < 0.05, "a new run: {} s", app.run.time());
-    let fresh = puppetry_viewer::builtin_scene("dance", control::track::Mode::Full)
+    // The same run as the built-in dance's after as many steps.
+    let mut fresh = puppetry_viewer::builtin_scene("dance", control::track::Mode::Full)
         .expect("the dance loads");
-    assert_eq!(app.run.reference.duration_s(), fresh.reference.duration_s());
-    let a = app.run.character.body_count();
-    assert_eq!(a, fresh.character.body_count());
+    while fresh.time() < app.run.time() - 1e-9 {
+        fresh.step();
+    }
+    assert_eq!(app.run.world.state_hash(), fresh.world.state_hash());
+}
+
+/// A file dropped on the window, as an integration hands it to egui.
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+fn drop_files(h: &mut Harness<'_, App>, paths: &[std::path::PathBuf]) {
+    for p in paths {
+        h.input_mut()
+            .dropped_files
+            .push(std::sync::Arc::new(Dropped(p.clone())));
+    }
+    frames(h, 1);
+}
+
+#[test]
+fn a_clip_dropped_on_the_window_opens_and_a_bad_one_is_an_error_line() {
+    let mut h = harness();
+    frames(&mut h, 10);
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    // A bad file: the run stays, one error line names the file.
+    let dir = std::env::temp_dir().join(format!("puppetry-viewer-drop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temp dir");
+    let bad = dir.join("broken.bvh");
+    std::fs::write(&bad, "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 oops 0\n").expect("writes");
+    let before = h.state().run.reference.duration_s();
+    drop_files(&mut h, std::slice::from_ref(&bad));
+    let events = h.state().recent_events().to_vec();
+    eprintln!("{events:?}");
+    assert!(
+        events.iter().any(|e| e.contains("broken.bvh")),
+        "{events:?}"
+    );
+    assert_eq!(h.state().run.reference.duration_s(), before);
+    // An ASF alone has no motion.
+    drop_files(&mut h, &[dir.join("skeleton.asf")]);
+    assert!(
+        h.state()
+            .recent_events()
+            .iter()
+            .any(|e| e.contains("ASF skeleton alone")),
+        "{:?}",
+        h.state().recent_events()
+    );
+    // The dance phrase: a new run of it.
+    drop_files(&mut h, &[assets.join("dance.bvh")]);
+    let app = h.state();
+    assert_eq!(app.clip_name, "");
+    assert!(app.run.time() < 0.05, "a new run: {} s", app.run.time());
+    // The same run as the built-in dance's after as many steps (idle and dance are both 8 s
+    // long, so the duration alone would not tell).
+    let mut fresh = puppetry_viewer::builtin_scene("dance", control::track::Mode::Full)
+        .expect("the dance loads");
+    while fresh.time() < app.run.time() - 1e-9 {
+        fresh.step();
+    }
+    assert_eq!(app.run.world.state_hash(), fresh.world.state_hash());
+    std::fs::remove_dir_all(&dir).ok();
 }
