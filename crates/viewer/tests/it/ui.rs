@@ -541,8 +541,13 @@ fn the_timeline_puts_the_character_on_the_reference_at_the_chosen_time_and_clips
     frames(&mut h, 1);
     let app = h.state();
     assert_eq!(app.clip_name, "dance");
+    assert_is_a_new_dance_run(app);
+}
+
+/// The viewer's run is a new run of the built-in dance: the same state as one built afresh,
+/// after as many steps (idle and dance are both 8 s long, so the duration would not tell).
+fn assert_is_a_new_dance_run(app: &App) {
     assert!(app.run.time() < 0.05, "a new run: {} s", app.run.time());
-    // The same run as the built-in dance's after as many steps.
     let mut fresh = puppetry_viewer::builtin_scene("dance", control::track::Mode::Full)
         .expect("the dance loads");
     while fresh.time() < app.run.time() - 1e-9 {
@@ -606,14 +611,6 @@ fn a_clip_dropped_on_the_window_opens_and_a_bad_one_is_an_error_line() {
     drop_files(&mut h, &[assets.join("dance.bvh")]);
     let app = h.state();
     assert_eq!(app.clip_name, "");
-    assert!(app.run.time() < 0.05, "a new run: {} s", app.run.time());
-    // The same run as the built-in dance's after as many steps (idle and dance are both 8 s
-    // long, so the duration alone would not tell).
-    let mut fresh = puppetry_viewer::builtin_scene("dance", control::track::Mode::Full)
-        .expect("the dance loads");
-    while fresh.time() < app.run.time() - 1e-9 {
-        fresh.step();
-    }
-    assert_eq!(app.run.world.state_hash(), fresh.world.state_hash());
+    assert_is_a_new_dance_run(app);
     std::fs::remove_dir_all(&dir).ok();
 }
