@@ -512,7 +512,7 @@ impl App {
     }
 
     /// Notes for the recording where prop `prop` was just launched.
-    fn record_launch(&mut self, prop: usize) {
+    pub(crate) fn record_launch(&mut self, prop: usize) {
         let Some(body) = self.run.prop_body(prop) else {
             return;
         };

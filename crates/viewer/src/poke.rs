@@ -67,11 +67,7 @@ impl App {
         let velocity = dir * speed - 0.5 * g * flight;
         let ok = self.run.launch(self.ball, start, velocity).is_ok();
         if ok {
-            self.inputs.push(crate::record::Input::Launch {
-                prop: self.ball,
-                position: start,
-                velocity,
-            });
+            self.record_launch(self.ball);
         }
         ok
     }

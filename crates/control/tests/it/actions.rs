@@ -7,7 +7,6 @@ use std::path::Path;
 use control::action::{Action, ActionParams};
 use control::clip_library::ClipLibrary;
 use control::crowd::full_stack_options;
-use control::ik::world_pose;
 use control::state_machine::{MachineBuilder, Play, Trigger};
 use control::track::TrackRun;
 use glam::DVec3;
@@ -93,18 +92,10 @@ fn punches_at_random_targets_and_speeds_reach_them_and_the_character_stands() {
         {
             let chain = examples[k].1;
             let p = run.reference.joint_pose();
-            let (mut pos, mut ori) = (Vec::new(), Vec::new());
-            world_pose(&skeleton, &p.rotations, &p.translations, &mut pos, &mut ori);
-            let reference_fist = pos[chain.end] + ori[chain.end] * chain.tip;
+            let reference_fist =
+                crate::effector_at(&skeleton, &chain, &p.rotations, &p.translations);
             worst_ref = worst_ref.max((reference_fist - target).length());
-            // The simulated hand: its body frame is the joint's, world-aligned at rest.
-            let hand = run
-                .character
-                .plan
-                .bodies
-                .iter()
-                .position(|b| b.joint == chain.end)
-                .expect("a hand body");
+            let hand = crate::effector_body(&run, &chain);
             let sim = run.world.world_from_body(run.character.body_id(hand));
             let e = (sim.transform_point(chain.tip) - target).length();
             sim_sum += e;

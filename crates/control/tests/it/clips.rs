@@ -6,7 +6,7 @@ use std::path::Path;
 use control::anatomy::Side;
 use control::clip_keys::Effector;
 use control::clip_library::ClipLibrary;
-use control::ik::{TwoBoneChain, world_pose};
+use control::ik::TwoBoneChain;
 use glam::DVec3;
 
 fn library() -> ClipLibrary {
@@ -17,15 +17,12 @@ fn library() -> ClipLibrary {
 /// World position of the fist point (middle of the hand) of `side` at `frame`.
 fn fist(lib: &ClipLibrary, clip: &mocap::Clip, side: Side, frame: usize) -> DVec3 {
     let chain = TwoBoneChain::arm(&lib.skeleton, side).expect("an arm");
-    let (mut p, mut o) = (Vec::new(), Vec::new());
-    world_pose(
+    crate::effector_at(
         &lib.skeleton,
+        &chain,
         clip.frame_rotations(frame),
         clip.frame_translations(frame),
-        &mut p,
-        &mut o,
-    );
-    p[chain.end] + o[chain.end] * chain.tip
+    )
 }
 
 #[test]
@@ -169,15 +166,7 @@ fn gamma_between_head_and_body_examples_aims_in_between() {
             let mut p = mocap::Pose::new(lib.skeleton.len());
             a.pose_into(u, &mut p);
             let chain = TwoBoneChain::arm(&lib.skeleton, side).expect("arm");
-            let (mut pos, mut ori) = (Vec::new(), Vec::new());
-            world_pose(
-                &lib.skeleton,
-                &p.rotations,
-                &p.translations,
-                &mut pos,
-                &mut ori,
-            );
-            pos[chain.end] + ori[chain.end] * chain.tip
+            crate::effector_at(&lib.skeleton, &chain, &p.rotations, &p.translations)
         };
         let mut heights = Vec::new();
         for gamma in [0.0, 0.5, 1.0] {

@@ -28,15 +28,32 @@ pub fn hit_examples(
             let ex = Example::fit(&c.clip, keys, smoothing).expect("fits");
             let chain = TwoBoneChain::arm(&lib.skeleton, keys.effector.side()).expect("arm");
             let p = ex.curve.evaluate(keys.hit_s);
-            let (mut pos, mut ori) = (Vec::new(), Vec::new());
-            world_pose(
-                &lib.skeleton,
-                &p.rotations,
-                &p.translations,
-                &mut pos,
-                &mut ori,
-            );
-            (ex, chain, pos[chain.end] + ori[chain.end] * chain.tip)
+            let fist = effector_at(&lib.skeleton, &chain, &p.rotations, &p.translations);
+            (ex, chain, fist)
         })
         .collect()
+}
+
+/// Where the effector of `chain` is in the pose (`rotations`, `translations`) of
+/// `skeleton`, world frame.
+pub fn effector_at(
+    skeleton: &mocap::Skeleton,
+    chain: &TwoBoneChain,
+    rotations: &[glam::DQuat],
+    translations: &[DVec3],
+) -> DVec3 {
+    let (mut pos, mut ori) = (Vec::new(), Vec::new());
+    world_pose(skeleton, rotations, translations, &mut pos, &mut ori);
+    pos[chain.end] + ori[chain.end] * chain.tip
+}
+
+/// The plan body of `run`'s character that carries `chain`'s effector joint (its body frame is
+/// the joint's, world-aligned at rest).
+pub fn effector_body(run: &control::track::TrackRun, chain: &TwoBoneChain) -> usize {
+    run.character
+        .plan
+        .bodies
+        .iter()
+        .position(|b| b.joint == chain.end)
+        .expect("a hand body")
 }

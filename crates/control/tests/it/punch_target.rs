@@ -14,7 +14,7 @@ use std::path::Path;
 use control::action::{Action, ActionParams, Example};
 use control::clip_library::ClipLibrary;
 use control::crowd::full_stack_options;
-use control::ik::{TwoBoneChain, world_pose};
+use control::ik::TwoBoneChain;
 use control::rng::SplitMix64;
 use control::state_machine::{MachineBuilder, Play, StateId, Trigger};
 use control::track::TrackRun;
@@ -97,14 +97,7 @@ fn punch(bench: &Bench, k: usize, offset: DVec3, alpha: f64) -> Trial {
     assert!(machine.command(NAMES[k]));
     let target = *fist + offset + DVec3::new(0.0, run.ground_offset(), 0.0);
     let hit_t = run.time() + keys.hit_s;
-    let hand = run
-        .character
-        .plan
-        .bodies
-        .iter()
-        .position(|b| b.joint == chain.end)
-        .expect("a hand body");
-    let (mut pos, mut ori) = (Vec::new(), Vec::new());
+    let hand = crate::effector_body(&run, chain);
     // Per step from 0.25 s before the hit to 0.1 s after: simulated and reference fist.
     let (mut sim, mut reference) = (Vec::new(), Vec::new());
     let mut miss_m = f64::NAN;
@@ -119,15 +112,13 @@ fn punch(bench: &Bench, k: usize, offset: DVec3, alpha: f64) -> Trial {
         }
         if run.time() >= hit_t - 0.25 {
             let p = run.reference.joint_pose();
-            world_pose(
+            sim.push(s);
+            reference.push(crate::effector_at(
                 &bench.skeleton,
+                chain,
                 &p.rotations,
                 &p.translations,
-                &mut pos,
-                &mut ori,
-            );
-            sim.push(s);
-            reference.push(pos[chain.end] + ori[chain.end] * chain.tip);
+            ));
         }
     }
     let peak_m_s = sim
