@@ -20,6 +20,7 @@ mod draw;
 pub mod plots;
 mod poke;
 pub mod record;
+pub mod render;
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -107,6 +108,10 @@ pub struct App {
     pub show_plots: bool,
     /// CPU time per frame, smoothed.
     pub frame_time: FrameTime,
+    /// The 3D view is drawn by the wgpu renderer ([`render`]), installed in egui's paint
+    /// callback resources by [`App::install_renderer`]; without it (headless UI tests) the
+    /// shapes are drawn flat with egui's painter.
+    pub gpu: bool,
 }
 
 /// CPU time per frame (exponential moving averages over about [`FrameTime::SMOOTHING`]
@@ -235,8 +240,17 @@ impl App {
             history: History::new(&run),
             show_plots: true,
             frame_time: FrameTime::default(),
+            gpu: false,
             run,
         }
+    }
+
+    /// Puts the wgpu renderer of the 3D view into egui's paint callback resources of `gpu`
+    /// (eframe's render state) and draws the view with it from now on.
+    pub fn install_renderer(&mut self, gpu: &eframe::egui_wgpu::RenderState) {
+        let renderer = render::Renderer3d::new(&gpu.device, gpu.target_format);
+        gpu.renderer.write().callback_resources.insert(renderer);
+        self.gpu = true;
     }
 
     /// Advances the simulation by `frame_dt` seconds of wall time (scaled, capped, in whole
@@ -748,19 +762,36 @@ impl App {
         if response.hovered() && scroll != 0.0 {
             self.camera.zoom((-f64::from(scroll) * 0.002).exp());
         }
-        painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(32, 34, 38));
-        draw_grid(&painter, &self.camera, rect);
-        if self.show_ghost {
-            draw_world(&painter, &self.camera, rect, self.run.ghost(), true, None);
+        if self.gpu {
+            let ppp = ui.ctx().pixels_per_point();
+            let size = [
+                (rect.width() * ppp).round() as u32,
+                (rect.height() * ppp).round() as u32,
+            ];
+            let mut scene = render::Scene3d::new(&self.camera, rect.width() / rect.height());
+            scene.add_world(&self.run.world, self.selected);
+            if self.show_ghost {
+                scene.add_ghost(self.run.ghost());
+            }
+            painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
+                rect,
+                render::ViewCallback { scene, size },
+            ));
+        } else {
+            painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(32, 34, 38));
+            draw_grid(&painter, &self.camera, rect);
+            if self.show_ghost {
+                draw_world(&painter, &self.camera, rect, self.run.ghost(), true, None);
+            }
+            draw_world(
+                &painter,
+                &self.camera,
+                rect,
+                &self.run.world,
+                false,
+                self.selected,
+            );
         }
-        draw_world(
-            &painter,
-            &self.camera,
-            rect,
-            &self.run.world,
-            false,
-            self.selected,
-        );
         if let Some(grab) = &self.grab {
             self.draw_pull(&painter, rect, grab);
         }

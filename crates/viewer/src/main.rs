@@ -78,7 +78,13 @@ fn run(args: Args) -> anyhow::Result<()> {
     eframe::run_native(
         puppetry_viewer::TITLE,
         options,
-        Box::new(|_cc| Ok(Box::new(Shell { app, shot }))),
+        Box::new(|cc| {
+            let mut app = app;
+            if let Some(gpu) = &cc.wgpu_render_state {
+                app.install_renderer(gpu);
+            }
+            Ok(Box::new(Shell { app, shot }))
+        }),
     )
     .map_err(|e| anyhow::anyhow!("cannot open the viewer window: {e}"))?;
     match result.map(|r| r.lock().map(|mut g| g.take()).ok().flatten()) {
