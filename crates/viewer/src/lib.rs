@@ -17,10 +17,12 @@
 
 mod camera;
 mod draw;
+pub mod overlays;
 pub mod plots;
 mod poke;
 pub mod record;
 pub mod render;
+pub mod scenes;
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -69,6 +71,8 @@ pub struct App {
     pub time_scale: f64,
     /// Draw the reference pose as a ghost.
     pub show_ghost: bool,
+    /// The overlays drawn over the 3D view.
+    pub overlays: overlays::Overlays,
     /// Wall time per frame to use instead of the measured one (screenshots: a fixed number of
     /// frames then shows a fixed amount of simulated time), s.
     pub fixed_frame_dt: Option<f64>,
@@ -108,6 +112,10 @@ pub struct App {
     pub show_plots: bool,
     /// CPU time per frame, smoothed.
     pub frame_time: FrameTime,
+    /// The scene opened ([`scenes`]).
+    pub scene: scenes::SceneKind,
+    /// The show being played instead of [`App::run`] (boxing), if any.
+    pub show: Option<scenes::Show>,
     /// The 3D view is drawn by the wgpu renderer ([`render`]), installed in egui's paint
     /// callback resources by [`App::install_renderer`]; without it (headless UI tests) the
     /// shapes are drawn flat with egui's painter.
@@ -220,6 +228,7 @@ impl App {
             paused: false,
             time_scale: 1.0,
             show_ghost: true,
+            overlays: overlays::Overlays::default(),
             fixed_frame_dt: None,
             hog_cap: HandOfGodParams::default().cap_n,
             ball: 1,
@@ -241,6 +250,8 @@ impl App {
             show_plots: true,
             frame_time: FrameTime::default(),
             gpu: false,
+            scene: scenes::SceneKind::Default,
+            show: None,
             run,
         }
     }
@@ -256,7 +267,10 @@ impl App {
     /// Advances the simulation by `frame_dt` seconds of wall time (scaled, capped, in whole
     /// steps). Returns the number of steps taken.
     pub fn advance(&mut self, frame_dt: f64) -> usize {
-        let dt = self.run.options.dt;
+        let dt = self
+            .show
+            .as_ref()
+            .map_or(self.run.options.dt, scenes::Show::dt);
         if self.paused {
             self.accumulator = 0.0;
             if std::mem::take(&mut self.step_once) {
@@ -278,6 +292,26 @@ impl App {
     /// One step of the run, with the drag's pull, keeping its events for the panel and its
     /// history for the plots.
     fn step(&mut self) {
+        if let Some(show) = self.show.as_mut() {
+            if let Err(e) = show.step() {
+                self.events.push(format!("the show stopped: {e}"));
+                self.paused = true;
+            }
+            let events: Vec<String> = show
+                .runs()
+                .iter()
+                .enumerate()
+                .flat_map(|(i, r)| {
+                    r.events()
+                        .iter()
+                        .map(move |e| format!("{} {} at {:.2} s", i + 1, e.name(), e.time()))
+                })
+                .collect();
+            self.events.extend(events);
+            let skip = self.events.len().saturating_sub(4);
+            self.events.drain(..skip);
+            return;
+        }
         if let Some(replay) = self.replay.as_mut() {
             self.inputs.clear();
             if !replay.step(&mut self.run) {
@@ -305,6 +339,37 @@ impl App {
         }
         let skip = self.events.len().saturating_sub(4);
         self.events.drain(..skip);
+    }
+
+    /// Where each character is drawn in the last frame's 3D view: the screen box (points) of
+    /// its shapes' bounding spheres, clipped to the view (screenshot checks).
+    pub fn character_boxes(&self) -> Vec<egui::Rect> {
+        let (world, runs) = match &self.show {
+            Some(show) => (show.world(), show.runs()),
+            None => (&self.run.world, vec![&self.run]),
+        };
+        let rect = self.view_rect;
+        runs.iter()
+            .map(|run| {
+                let first = run.character.first_body.0 as usize;
+                let bodies = first..first + run.character.body_count();
+                let mut b = egui::Rect::NOTHING;
+                for s in world.model().shapes() {
+                    if !bodies.contains(&(s.body.0 as usize)) {
+                        continue;
+                    }
+                    let at = (world.world_from_body(s.body) * s.body_from_shape).translation;
+                    if let Some((p, scale)) = self.camera.project(at, rect) {
+                        let r = (s.kind.bounding_radius() * scale) as f32;
+                        b = b.union(egui::Rect::from_center_size(
+                            p,
+                            egui::vec2(2.0 * r, 2.0 * r),
+                        ));
+                    }
+                }
+                b.intersect(rect)
+            })
+            .collect()
     }
 
     /// The last few events, newest last.
@@ -338,13 +403,16 @@ impl App {
         egui::Panel::right("controls").show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| self.controls(ui));
         });
-        let weight_n = self.run.metrics().body_weight_n;
-        egui::Panel::bottom("plots")
-            .resizable(true)
-            .default_size(220.0)
-            .show_collapsible(ui, &mut self.show_plots, |ui| {
-                self.history.show(ui, 170.0, weight_n);
-            });
+        // A show's characters have no plots: the history follows a single run.
+        if self.show.is_none() {
+            let weight_n = self.run.metrics().body_weight_n;
+            egui::Panel::bottom("plots")
+                .resizable(true)
+                .default_size(220.0)
+                .show_collapsible(ui, &mut self.show_plots, |ui| {
+                    self.history.show(ui, 170.0, weight_n);
+                });
+        }
         egui::CentralPanel::default().show(ui, |ui| self.view(ui));
         ui.ctx().request_repaint();
         self.frame_time
@@ -353,7 +421,22 @@ impl App {
 
     fn controls(&mut self, ui: &mut egui::Ui) {
         ui.heading(TITLE);
-        ui.label(format!("t = {:.2} s", self.run.time()));
+        let t = self
+            .show
+            .as_ref()
+            .map_or(self.run.time(), scenes::Show::time);
+        ui.label(format!("t = {t:.2} s"));
+        ui.horizontal(|ui| {
+            ui.label("scene");
+            for kind in scenes::SceneKind::ALL {
+                if ui
+                    .selectable_label(self.scene == kind, kind.name())
+                    .clicked()
+                {
+                    self.load_scene(kind);
+                }
+            }
+        });
         let f = &self.frame_time;
         ui.label(format!(
             "frame CPU {:.1} ms (simulation {:.1} ms, {} steps)",
@@ -374,6 +457,19 @@ impl App {
             }
         });
         ui.add(log_slider(&mut self.time_scale, tuning::TIME_SCALE).text("time scale"));
+        if let Some(show) = &self.show {
+            ui.separator();
+            for line in show.report() {
+                ui.label(line);
+            }
+            for e in &self.events {
+                ui.label(e);
+            }
+            ui.separator();
+            ui.checkbox(&mut self.show_ghost, "reference ghost");
+            self.overlays.ui(ui);
+            return;
+        }
         self.timeline(ui);
         ui.separator();
         ui.label("Tracking (k = k'·I, b = b'·I)");
@@ -402,6 +498,7 @@ impl App {
         self.recorder(ui);
         ui.separator();
         ui.checkbox(&mut self.show_ghost, "reference ghost");
+        self.overlays.ui(ui);
         ui.checkbox(&mut self.show_plots, "plots");
         let m = self.run.metrics();
         ui.label(format!(
@@ -586,6 +683,47 @@ impl App {
         }
     }
 
+    /// Opens scene `kind` ([`scenes`]) from its start; on an error the current scene stays and
+    /// the error is listed with the events.
+    pub fn load_scene(&mut self, kind: scenes::SceneKind) {
+        use scenes::SceneKind;
+        let opened = match kind {
+            SceneKind::Default => default_scene().map(|run| (Some(run), None)),
+            SceneKind::Push => {
+                scenes::push_scene(scene_options(Mode::Full).props).map(|run| (Some(run), None))
+            }
+            SceneKind::Boxing => scenes::Show::new(kind).map(|show| (None, show)),
+        };
+        match opened {
+            Ok((run, show)) => {
+                if let Some(run) = run {
+                    self.replace_run(
+                        Ok(run),
+                        if kind == SceneKind::Default {
+                            "idle"
+                        } else {
+                            ""
+                        },
+                    );
+                }
+                self.show = show;
+                self.scene = kind;
+                // The boxers face each other along Z: look from the side.
+                self.camera = match kind {
+                    SceneKind::Boxing => Camera {
+                        yaw: 1.35,
+                        pitch: 0.2,
+                        distance: 4.5,
+                        ..Camera::default()
+                    },
+                    _ => Camera::default(),
+                };
+                self.accumulator = 0.0;
+            }
+            Err(e) => self.events.push(format!("scene {}: {e}", kind.name())),
+        }
+    }
+
     /// Starts a new run of the built-in clip `name` in the current mode (the recording, the
     /// replay and the drag are dropped); on an error the run stays and the error is listed
     /// with the events.
@@ -621,6 +759,8 @@ impl App {
         match run {
             Ok(run) => {
                 self.run = run;
+                self.show = None;
+                self.scene = scenes::SceneKind::Default;
                 self.clip_name = clip_name.to_string();
                 self.history = History::new(&self.run);
                 self.grab = None;
@@ -718,7 +858,86 @@ impl App {
         }
     }
 
+    /// Draws `world` into `rect`, with the ghosts of `runs` when they are shown: with the wgpu
+    /// renderer, or flat with egui's painter when there is none.
+    fn paint_worlds(
+        &self,
+        ui: &egui::Ui,
+        painter: &egui::Painter,
+        rect: egui::Rect,
+        world: &sim_core::World,
+        runs: &[&TrackRun],
+        selected: Option<BodyId>,
+    ) {
+        if self.gpu {
+            let ppp = ui.ctx().pixels_per_point();
+            let size = [
+                (rect.width() * ppp).round() as u32,
+                (rect.height() * ppp).round() as u32,
+            ];
+            let mut scene = render::Scene3d::new(&self.camera, rect.width() / rect.height());
+            scene.add_world(world, selected);
+            if self.show_ghost {
+                for run in runs {
+                    let first = run.character.first_body.0 as usize;
+                    scene.add_ghost(run.ghost(), first..first + run.character.body_count());
+                }
+            }
+            painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
+                rect,
+                render::ViewCallback { scene, size },
+            ));
+        } else {
+            painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(32, 34, 38));
+            draw_grid(painter, &self.camera, rect);
+            if self.show_ghost {
+                for run in runs {
+                    draw_world(painter, &self.camera, rect, run.ghost(), true, None);
+                }
+            }
+            draw_world(painter, &self.camera, rect, world, false, selected);
+        }
+    }
+
+    /// The 3D view of a show: its world and each character's ghost and overlays; drag turns
+    /// the camera, the wheel zooms.
+    fn view_show(&mut self, ui: &mut egui::Ui) {
+        let Some(show) = self.show.as_ref() else {
+            return;
+        };
+        let (response, painter) =
+            ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
+        let rect = response.rect;
+        self.view_rect = rect;
+        let world = show.world();
+        let runs = show.runs();
+        let n = runs.len().max(1) as f64;
+        let centre = runs
+            .iter()
+            .map(|r| r.character.bodies().com(world))
+            .sum::<DVec3>()
+            / n;
+        self.camera.target = centre * DVec3::new(1.0, 0.0, 1.0) + DVec3::Y * 0.9;
+        if response.dragged() {
+            let d = response.drag_delta();
+            self.camera
+                .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);
+        }
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if response.hovered() && scroll != 0.0 {
+            self.camera.zoom((-f64::from(scroll) * 0.002).exp());
+        }
+        self.paint_worlds(ui, &painter, rect, world, &runs, None);
+        for run in &runs {
+            overlays::draw(&painter, &self.camera, rect, run, world, &self.overlays);
+        }
+    }
+
     fn view(&mut self, ui: &mut egui::Ui) {
+        if self.show.is_some() {
+            self.view_show(ui);
+            return;
+        }
         let (response, painter) =
             ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
         let rect = response.rect;
@@ -762,36 +981,16 @@ impl App {
         if response.hovered() && scroll != 0.0 {
             self.camera.zoom((-f64::from(scroll) * 0.002).exp());
         }
-        if self.gpu {
-            let ppp = ui.ctx().pixels_per_point();
-            let size = [
-                (rect.width() * ppp).round() as u32,
-                (rect.height() * ppp).round() as u32,
-            ];
-            let mut scene = render::Scene3d::new(&self.camera, rect.width() / rect.height());
-            scene.add_world(&self.run.world, self.selected);
-            if self.show_ghost {
-                scene.add_ghost(self.run.ghost());
-            }
-            painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
-                rect,
-                render::ViewCallback { scene, size },
-            ));
-        } else {
-            painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(32, 34, 38));
-            draw_grid(&painter, &self.camera, rect);
-            if self.show_ghost {
-                draw_world(&painter, &self.camera, rect, self.run.ghost(), true, None);
-            }
-            draw_world(
-                &painter,
-                &self.camera,
-                rect,
-                &self.run.world,
-                false,
-                self.selected,
-            );
-        }
+        let runs = [&self.run];
+        self.paint_worlds(ui, &painter, rect, &self.run.world, &runs, self.selected);
+        overlays::draw(
+            &painter,
+            &self.camera,
+            rect,
+            &self.run,
+            &self.run.world,
+            &self.overlays,
+        );
         if let Some(grab) = &self.grab {
             self.draw_pull(&painter, rect, grab);
         }

@@ -14,6 +14,9 @@ struct Args {
     /// CMU-named ASF beside it) or glTF.
     #[arg(long)]
     clip: Option<PathBuf>,
+    /// The scene to open (ignored with --clip).
+    #[arg(long, value_enum, default_value = "default")]
+    scene: puppetry_viewer::scenes::SceneKind,
     /// ASF skeleton for an AMC clip.
     #[arg(long)]
     skeleton: Option<PathBuf>,
@@ -59,6 +62,12 @@ fn run(args: Args) -> anyhow::Result<()> {
     let mut app = puppetry_viewer::App::new(scene);
     if args.clip.is_none() {
         app.clip_name = "idle".into();
+        if args.scene != puppetry_viewer::scenes::SceneKind::Default {
+            app.load_scene(args.scene);
+            if let Some(e) = app.recent_events().last() {
+                anyhow::bail!("{e}");
+            }
+        }
     }
     let shot = args.screenshot.map(|path| Screenshot {
         path,
@@ -126,6 +135,21 @@ impl eframe::App for Shell {
         }
         shot.frame += 1;
         if shot.frame == shot.frames {
+            // What the picture shows, for scripts: the view and each character's box, pixels.
+            let ppp = ui.ctx().pixels_per_point();
+            let px = |r: egui::Rect| {
+                let r = r * ppp;
+                format!(
+                    "[{:.0},{:.0},{:.0},{:.0}]",
+                    r.min.x, r.min.y, r.max.x, r.max.y
+                )
+            };
+            let boxes: Vec<String> = self.app.character_boxes().into_iter().map(px).collect();
+            println!(
+                "{{\"view\":{},\"characters\":[{}]}}",
+                px(self.app.view_rect()),
+                boxes.join(",")
+            );
             let (path, result) = (shot.path.clone(), shot.result.clone());
             ui.ctx().request_screenshot(move |image| {
                 let saved = puppetry_viewer::save_png(&path, &image).map(|()| path);

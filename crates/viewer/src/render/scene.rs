@@ -131,10 +131,11 @@ impl Scene3d {
         }
     }
 
-    /// Adds the moving bodies of `world` (the reference pose) to the ghost layer.
-    pub fn add_ghost(&mut self, world: &World) {
+    /// Adds the shapes of `world`'s bodies `bodies` (sim-core indices: a character's, posed at
+    /// its reference) to the ghost layer.
+    pub fn add_ghost(&mut self, world: &World, bodies: std::ops::Range<usize>) {
         for s in world.model().shapes() {
-            if s.body == BodyId::WORLD {
+            if s.body == BodyId::WORLD || !bodies.contains(&(s.body.0 as usize)) {
                 continue;
             }
             let at = world.world_from_body(s.body) * s.body_from_shape;
@@ -241,11 +242,21 @@ mod tests {
     fn the_ghost_layer_is_translucent_and_skips_static_shapes() {
         let world = sim_core::scenes::ragdoll(1.0).expect("builds").world();
         let mut scene = Scene3d::new(&Camera::default(), 1.5);
-        scene.add_ghost(&world);
+        scene.add_ghost(&world, 0..world.model().body_count());
         scene.add_world(&world, None);
         assert!(!scene.ghost.is_empty());
         assert!(scene.ghost.iter().all(|i| i.color.w < 1.0));
         assert!(scene.opaque.iter().all(|i| i.color.w == 1.0));
         assert_eq!(scene.ghost.len(), scene.opaque.len());
+        let before = scene.ghost.len();
+        scene.add_ghost(&world, 2..3);
+        // Only body 2's shapes: one instance each, three for a capsule.
+        let model = world.model();
+        let shapes = model.shapes().iter().filter(|s| s.body.0 == 2).count();
+        let added = scene.ghost.len() - before;
+        assert!(
+            shapes > 0 && (shapes..=3 * shapes).contains(&added),
+            "{added} for {shapes}"
+        );
     }
 }

@@ -41,7 +41,8 @@ fn scene() -> (Scene3d, Camera) {
     let root = run.world.model().body(run.character.body_id(0)).q_offset;
     ghost.state_mut().q[root] += 0.6;
     ghost.update_kinematics();
-    scene.add_ghost(&ghost);
+    let first = run.character.first_body.0 as usize;
+    scene.add_ghost(&ghost, first..first + run.character.body_count());
     (scene, camera)
 }
 

@@ -1,5 +1,6 @@
-//! The viewer renders the default scene headless and saves a screenshot that shows the
-//! character (issue 8: `--screenshot out.png --frames N` under xvfb-run with lavapipe).
+//! The viewer renders each scene headless and saves a screenshot that shows the
+//! characters of each scene where the viewer says it drew them (issue 8: `--scene S
+//! --screenshot out.png --frames N` under xvfb-run with lavapipe).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -29,47 +30,106 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-#[test]
-fn the_default_scene_screenshot_shows_the_character() {
-    let dir = scratch("shot");
-    let png = dir.join("default.png");
+/// Whether a pixel has the characters' warm skin tone (lit or in shade): red over green over
+/// blue. The grid is grey, the ghost blue, the background near black.
+fn is_skin([r, g, b, _]: [u8; 4]) -> bool {
+    r > 90 && r > g.saturating_add(15) && g > b.saturating_add(10)
+}
+
+/// Renders `scene` for `frames` frames with `--screenshot` and checks the picture: not blank,
+/// and the characters' pixels where the viewer says (on stdout) it drew each character.
+fn check_scene_screenshot(scene: &str, frames: u32) {
+    let dir = scratch(scene);
+    let png = dir.join(format!("{scene}.png"));
+    let frames = frames.to_string();
     let Some(o) = viewer(&[
+        "--scene",
+        scene,
         "--screenshot",
         png.to_str().expect("utf-8"),
         "--frames",
-        "30",
+        &frames,
     ]) else {
         return;
     };
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&o.stdout).expect("one JSON line on stdout");
+    let rect = |v: &serde_json::Value| -> [f64; 4] {
+        let a: Vec<f64> = v
+            .as_array()
+            .expect("a box")
+            .iter()
+            .map(|x| x.as_f64().expect("a number"))
+            .collect();
+        [a[0], a[1], a[2], a[3]]
+    };
+    let boxes: Vec<[f64; 4]> = summary["characters"]
+        .as_array()
+        .expect("characters")
+        .iter()
+        .map(rect)
+        .collect();
     let img = image::open(&png).expect("a PNG").to_rgba8();
     let (w, h) = img.dimensions();
     assert!(w >= 600 && h >= 400, "{w}×{h}");
-    // Not blank: the background, the grid, the panel and the character's colours.
+    let inside = |b: &[f64; 4], x: u32, y: u32| {
+        let (x, y) = (f64::from(x), f64::from(y));
+        // A few pixels of slack for the edges' anti-aliasing and the box's rounding.
+        x >= b[0] - 4.0 && x <= b[2] + 4.0 && y >= b[1] - 4.0 && y <= b[3] + 4.0
+    };
     let mut colours = std::collections::HashSet::new();
-    // The character's skin-toned pixels (capsules lit from above: red > green > blue, bright)
-    // sit in the 3D view, left of the panel, around the middle.
-    let (mut skin, mut skin_x, mut skin_y) = (0u64, 0u64, 0u64);
+    let mut in_box = vec![0u64; boxes.len()];
+    let (mut skin, mut stray) = (0u64, 0u64);
     for (x, y, p) in img.enumerate_pixels() {
         let [r, g, b, _] = p.0;
         colours.insert([r >> 4, g >> 4, b >> 4]);
-        if r > 120 && r > g + 15 && g > b + 15 && x < w * 4 / 5 {
-            skin += 1;
-            skin_x += u64::from(x);
-            skin_y += u64::from(y);
+        if !is_skin(p.0) {
+            continue;
+        }
+        skin += 1;
+        let mut any = false;
+        for (k, bx) in boxes.iter().enumerate() {
+            if inside(bx, x, y) {
+                in_box[k] += 1;
+                any = true;
+            }
+        }
+        if !any {
+            stray += 1;
         }
     }
-    assert!(colours.len() > 20, "{} colours", colours.len());
-    assert!(skin > 2000, "{skin} character pixels");
-    let (cx, cy) = (skin_x / skin, skin_y / skin);
+    assert!(colours.len() > 20, "{scene}: {} colours", colours.len());
+    for (k, &n) in in_box.iter().enumerate() {
+        // Each character covers a good part of its box.
+        let b = boxes[k];
+        let area = (b[2] - b[0]) * (b[3] - b[1]);
+        assert!(
+            n as f64 > 0.15 * area,
+            "{scene}: character {k} has {n} skin pixels in its box {b:?}"
+        );
+    }
     assert!(
-        cx > u64::from(w) / 5
-            && cx < u64::from(w) * 3 / 5
-            && cy > u64::from(h) / 5
-            && cy < u64::from(h) * 4 / 5,
-        "character centred in the view: ({cx}, {cy}) of {w}×{h}"
+        (stray as f64) < 0.02 * skin as f64,
+        "{scene}: {stray} of {skin} skin-coloured pixels outside the characters' boxes"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_default_scene_screenshot_shows_the_character_where_it_stands() {
+    check_scene_screenshot("default", 30);
+}
+
+#[test]
+fn the_push_scene_screenshot_shows_the_pushed_character() {
+    // 2.5 s: half a second after the push.
+    check_scene_screenshot("push", 150);
+}
+
+#[test]
+fn the_boxing_screenshot_shows_both_boxers() {
+    check_scene_screenshot("boxing", 90);
 }
 
 #[test]

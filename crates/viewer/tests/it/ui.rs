@@ -614,3 +614,30 @@ fn a_clip_dropped_on_the_window_opens_and_a_bad_one_is_an_error_line() {
     assert_is_a_new_dance_run(app);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_scene_buttons_open_the_boxing_bout_and_return_to_the_default_scene() {
+    let mut h = harness();
+    frames(&mut h, 2);
+    h.get_by_label("boxing").click();
+    frames(&mut h, 1);
+    let show = h.state().show.as_ref().expect("the bout is playing");
+    assert_eq!(show.runs().len(), 2);
+    let t0 = show.time();
+    frames(&mut h, 30);
+    let t1 = h.state().show.as_ref().expect("still playing").time();
+    // 30 frames of 1/60 s step the bout's own world by 0.5 s, in whole steps of 1 ms.
+    assert!((t1 - t0 - 0.5).abs() < 1.5e-3, "{t0} → {t1}");
+    // Its report is on the panel.
+    h.get_by_label_contains("punches ");
+    h.get_by_label("Pause").click();
+    frames(&mut h, 2);
+    let t2 = h.state().show.as_ref().expect("playing").time();
+    frames(&mut h, 5);
+    let t3 = h.state().show.as_ref().expect("playing").time();
+    assert_eq!(t2, t3, "paused: time stops");
+    h.get_by_label("default").click();
+    frames(&mut h, 1);
+    assert!(h.state().show.is_none());
+    assert!(h.state().run.time() < 0.1, "a fresh default run");
+}
