@@ -17,6 +17,7 @@
 
 mod camera;
 mod draw;
+pub mod file_dialog;
 pub mod overlays;
 pub mod plots;
 mod poke;
@@ -112,6 +113,8 @@ pub struct App {
     pub show_plots: bool,
     /// CPU time per frame, smoothed.
     pub frame_time: FrameTime,
+    /// The "Open…" dialog ([`file_dialog`]).
+    pub file_dialog: file_dialog::FileDialog,
     /// The scene opened ([`scenes`]).
     pub scene: scenes::SceneKind,
     /// The show being played instead of [`App::run`] (boxing), if any.
@@ -252,6 +255,9 @@ impl App {
             gpu: false,
             scene: scenes::SceneKind::Default,
             show: None,
+            file_dialog: file_dialog::FileDialog::new(
+                std::env::current_dir().unwrap_or_else(|_| std::path::PathBuf::from(".")),
+            ),
             run,
         }
     }
@@ -393,6 +399,9 @@ impl App {
         });
         if !dropped.is_empty() {
             self.open_dropped(&dropped);
+        }
+        if let Some(files) = self.file_dialog.ui(ui.ctx()) {
+            self.open_dropped(&files);
         }
         let start = std::time::Instant::now();
         let frame_dt = self
@@ -670,6 +679,9 @@ impl App {
                 {
                     self.load_builtin(name);
                 }
+            }
+            if ui.button("Open…").clicked() {
+                self.file_dialog.show_window();
             }
         });
         let d = self.run.reference.duration_s();

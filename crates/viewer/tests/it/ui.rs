@@ -641,3 +641,30 @@ fn the_scene_buttons_open_the_boxing_bout_and_return_to_the_default_scene() {
     assert!(h.state().show.is_none());
     assert!(h.state().run.time() < 0.1, "a fresh default run");
 }
+
+#[test]
+fn the_open_dialog_browses_folders_and_opens_the_clip_clicked() {
+    let dir = std::env::temp_dir().join(format!("puppetry-viewer-open-{}", std::process::id()));
+    let sub = dir.join("clips");
+    std::fs::create_dir_all(&sub).expect("a temp dir");
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    std::fs::copy(assets.join("dance.bvh"), sub.join("dance.bvh")).expect("copied");
+    std::fs::write(dir.join("notes.txt"), "not a clip").expect("writes");
+    let mut h = harness();
+    h.state_mut().file_dialog = puppetry_viewer::file_dialog::FileDialog::new(dir.clone());
+    frames(&mut h, 2);
+    h.get_by_label("Open…").click();
+    // A new window's first frame is an invisible sizing pass.
+    frames(&mut h, 5);
+    assert!(h.state().file_dialog.open);
+    // Only folders and clips are listed.
+    assert!(h.query_by_label("notes.txt").is_none());
+    h.get_by_label("clips/").click();
+    frames(&mut h, 2);
+    assert_eq!(h.state().file_dialog.dir, sub);
+    h.get_by_label("dance.bvh").click();
+    frames(&mut h, 1);
+    assert!(!h.state().file_dialog.open, "the dialog closes on a clip");
+    assert_is_a_new_dance_run(h.state());
+    std::fs::remove_dir_all(&dir).ok();
+}
