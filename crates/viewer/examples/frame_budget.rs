@@ -1,7 +1,9 @@
 //! The viewer's frame budget on the default scene: CPU time per frame of the whole UI (the
 //! simulation steps, the panel, the plots and the 3D view's shapes) and of the steps alone,
 //! measured by the app itself while kittest drives it headless (no window, no GPU: the
-//! renderer's own cost is not included).
+//! renderer's own cost is not included). Twice: with the 3D view built for the wgpu renderer
+//! (the instances of [`puppetry_viewer::render::Scene3d`] handed to a paint callback, as in
+//! the app) and with the shapes drawn by egui's painter (the fallback without a GPU).
 //!
 //! `cargo run --release -p puppetry-viewer --example frame_budget -- [FRAMES]` (default 600,
 //! 10 s of simulation at 60 frames per second).
@@ -20,7 +22,16 @@ fn main() -> anyhow::Result<()> {
             .map_err(|e| anyhow::anyhow!("FRAMES: expected a count, got {n:?}: {e}"))?,
         None => 600,
     };
+    for gpu in [true, false] {
+        measure(frames, gpu)?;
+    }
+    Ok(())
+}
+
+/// Runs `frames` frames with the 3D view built for the wgpu renderer (`gpu`) or the painter.
+fn measure(frames: usize, gpu: bool) -> anyhow::Result<()> {
     let mut app = App::new(default_scene()?);
+    app.gpu = gpu;
     app.fixed_frame_dt = Some(BUDGET_S);
     let mut h = Harness::builder()
         .with_size(egui::vec2(1200.0, 800.0))
@@ -34,8 +45,10 @@ fn main() -> anyhow::Result<()> {
     }
     let m = h.state().run.metrics();
     println!(
-        "default scene, {frames} frames of 1/60 s ({:.1} s simulated, fell: {})",
-        m.sim_seconds, m.fell
+        "default scene, {} 3D view, {frames} frames of 1/60 s ({:.1} s simulated, fell: {})",
+        if gpu { "wgpu" } else { "painter" },
+        m.sim_seconds,
+        m.fell
     );
     for (name, mut xs) in [("frame (UI + steps)", frame), ("simulation steps", sim)] {
         xs.sort_by(f64::total_cmp);
