@@ -117,6 +117,28 @@ impl Clip {
         }
     }
 
+    /// Forward kinematics at `frame` as `f32` matrices for drawing and skinning: each joint's
+    /// `world_from_joint = T(position) · R(orientation)` (metres), written into `out` (resized to
+    /// the joint count). With a glTF [`SkinnedMesh`](crate::gltf::SkinnedMesh), these are the
+    /// `joint_world` of [`SkinnedMesh::skin`](crate::gltf::SkinnedMesh::skin).
+    pub fn world_matrices_into(
+        &self,
+        skeleton: &Skeleton,
+        frame: usize,
+        out: &mut Vec<glam::Mat4>,
+    ) {
+        let mut positions = Vec::with_capacity(skeleton.len());
+        let mut orientations = Vec::with_capacity(skeleton.len());
+        self.world_pose_into(skeleton, frame, &mut positions, &mut orientations);
+        out.clear();
+        out.extend(
+            positions
+                .iter()
+                .zip(&orientations)
+                .map(|(p, o)| glam::DMat4::from_rotation_translation(*o, *p).as_mat4()),
+        );
+    }
+
     /// World positions of every joint at `frame`, metres.
     pub fn world_positions(&self, skeleton: &Skeleton, frame: usize) -> Vec<DVec3> {
         let mut p = Vec::new();

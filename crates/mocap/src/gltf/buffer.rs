@@ -67,6 +67,81 @@ pub(super) fn read_accessor(
     buffers: &[Vec<u8>],
     what: &str,
 ) -> Result<(Vec<f64>, usize), ParseError> {
+    read_elements(root, a, buffers, what, false)
+}
+
+/// [`read_accessor`] for a MAT4 accessor of FLOATs (check with [`accessor_format`] first):
+/// 16 values per element, column-major as stored.
+pub(super) fn read_mat4_accessor(
+    root: &Root,
+    a: usize,
+    buffers: &[Vec<u8>],
+    what: &str,
+) -> Result<Vec<f64>, ParseError> {
+    read_elements(root, a, buffers, what, true).map(|(values, _)| values)
+}
+
+/// The element type of an accessor (glTF 2.0 §3.6.2.2), for checking an attribute's format.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Format {
+    /// SCALAR, VEC2 … MAT4.
+    pub(super) type_: ::gltf::json::accessor::Type,
+    /// BYTE … FLOAT.
+    pub(super) component: ::gltf::json::accessor::ComponentType,
+    /// Integers mapped to [0, 1] or [−1, 1].
+    pub(super) normalized: bool,
+}
+
+impl std::fmt::Display for Format {
+    /// As glTF spells it: `VEC4 of UNSIGNED_BYTE (normalized)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use ::gltf::json::accessor::{ComponentType as C, Type as T};
+        let ty = match self.type_ {
+            T::Scalar => "SCALAR",
+            T::Vec2 => "VEC2",
+            T::Vec3 => "VEC3",
+            T::Vec4 => "VEC4",
+            T::Mat2 => "MAT2",
+            T::Mat3 => "MAT3",
+            T::Mat4 => "MAT4",
+        };
+        let component = match self.component {
+            C::I8 => "BYTE",
+            C::U8 => "UNSIGNED_BYTE",
+            C::I16 => "SHORT",
+            C::U16 => "UNSIGNED_SHORT",
+            C::U32 => "UNSIGNED_INT",
+            C::F32 => "FLOAT",
+        };
+        let normalized = if self.normalized { " (normalized)" } else { "" };
+        write!(f, "{ty} of {component}{normalized}")
+    }
+}
+
+/// The element type of accessor `a`, or an error naming the referring field `what`.
+pub(super) fn accessor_format(root: &Root, a: usize, what: &str) -> Result<Format, ParseError> {
+    use ::gltf::json::accessor::GenericComponentType;
+    use ::gltf::json::validation::Checked;
+    let accessor = get(&root.accessors, a, what)?;
+    match (accessor.type_, accessor.component_type) {
+        (Checked::Valid(type_), Checked::Valid(GenericComponentType(component))) => Ok(Format {
+            type_,
+            component,
+            normalized: accessor.normalized,
+        }),
+        _ => Err(invalid(format!(
+            "{what}: accessors[{a}] has an unknown type or componentType"
+        ))),
+    }
+}
+
+fn read_elements(
+    root: &Root,
+    a: usize,
+    buffers: &[Vec<u8>],
+    what: &str,
+    allow_mat4: bool,
+) -> Result<(Vec<f64>, usize), ParseError> {
     use ::gltf::json::accessor::{ComponentType, GenericComponentType, Type};
     use ::gltf::json::validation::Checked;
     let accessor = get(&root.accessors, a, what)?;
@@ -75,11 +150,19 @@ pub(super) fn read_accessor(
         Checked::Valid(Type::Vec2) => 2,
         Checked::Valid(Type::Vec3) => 3,
         Checked::Valid(Type::Vec4) => 4,
+        // Only FLOAT matrices are read (callers check with `accessor_format`): their columns
+        // are 4-byte aligned, so there is no column padding to skip.
+        Checked::Valid(Type::Mat4) if allow_mat4 => 16,
         _ => return Err(invalid(format!("accessors[{a}]: type not expected here"))),
     };
     let Checked::Valid(GenericComponentType(ct)) = accessor.component_type else {
         return Err(invalid(format!("accessors[{a}]: unknown componentType")));
     };
+    if dims == 16 && ct != ComponentType::F32 {
+        return Err(invalid(format!(
+            "accessors[{a}]: a MAT4 of integers is not supported"
+        )));
+    }
     if accessor.sparse.is_some() {
         return Err(invalid(format!(
             "accessors[{a}]: sparse accessors are not supported"

@@ -129,7 +129,7 @@ pub(super) struct NodePose {
     /// Local scale of each node.
     scale: Vec<DVec3>,
     /// `world_from_node`, scale included.
-    world_mat: Vec<DMat4>,
+    pub(super) world_mat: Vec<DMat4>,
     /// World rotation without scale: the product of the node rotations down the chain.
     pub(super) world_rot: Vec<DQuat>,
     /// World position of each node's origin, metres.

@@ -4,10 +4,11 @@
 
 use std::path::Path;
 
-use glam::{DQuat, DVec3};
+use glam::{DMat4, DQuat, DVec3};
 
 use super::buffer::load_buffers;
 use super::invalid;
+use super::mesh::{SkinnedMesh, read_skinned_mesh};
 use super::nodes::{Hierarchy, NodePose};
 use super::sampler::{Values, read_tracks};
 use crate::{Channel, Clip, Joint, LoadError, ParseError, ParseErrorKind, Skeleton};
@@ -63,6 +64,13 @@ pub struct GltfAnimation {
     pub key_times_s: Vec<f64>,
     /// For each skeleton joint, the index of the glTF node it came from.
     pub nodes: Vec<usize>,
+    /// The triangles of every mesh node bound to the skin, merged; `None` when no node with
+    /// this skin has a TRIANGLES primitive (a skeleton-only file, or one written by
+    /// [`to_gltf`](super::to_gltf), whose bone mesh is LINES).
+    pub mesh: Option<SkinnedMesh>,
+    /// Primitives of the skin's mesh nodes that were left out of `mesh`, each with its glTF path
+    /// and the reason (`meshes[0].primitives[1]: mode 1 (LINES) is not TRIANGLES (4); skipped`).
+    pub skipped_primitives: Vec<String>,
 }
 
 /// Reads the skin and animation chosen by `options` from a `.gltf` (JSON) or `.glb` (binary)
@@ -86,10 +94,18 @@ pub struct GltfAnimation {
 ///   LINEAR (slerp for rotations), STEP and CUBICSPLINE interpolation; before the first key and
 ///   after the last a channel holds its end value. Scale channels and morph weights are ignored
 ///   (static node scales still place the joints). The clip starts at the first key.
+/// - Mesh ([`GltfAnimation::mesh`]): every TRIANGLES primitive of every mesh node whose `skin`
+///   is `options.skin`, merged (other modes are listed in `skipped_primitives`). Positions and
+///   normals stay in the file's bind space (metres); joint indices are remapped from the skin's
+///   `joints` order to the skeleton's; each inverse bind matrix is composed with the joint's
+///   rest frame, `inverse_bind[j] = T(−P_j(rest)) · G_j(rest) · IBM_j` with `G` the node's world
+///   matrix, so that `J_j(t) · inverse_bind[j] = G_j(t) · IBM_j` (the glTF joint matrix) for the
+///   clip's joint frames `J_j(t) = T(P_j(t)) · R(O_j(t))`. That is exact when node scales are
+///   uniform, as the clip itself assumes.
 ///
 /// Errors: malformed JSON gives the JSON's 1-based line and column (inside the JSON chunk for a
 /// GLB); every other problem (GLB container, schema validation, buffers, accessors, hierarchy,
-/// a missing skin or animation) is reported at line 1, column 1 with the glTF path of the
+/// a missing skin or animation, a skinned primitive's attributes) is reported at line 1, column 1 with the glTF path of the
 /// offending object in the message.
 pub fn read(bytes: &[u8], options: &ReadOptions) -> Result<GltfAnimation, ParseError> {
     read_with(bytes, options, &|uri| {
@@ -329,6 +345,15 @@ fn read_with(
     skeleton
         .validate()
         .map_err(|e| invalid(format!("skins[{}]: {e}", options.skin)))?;
+    // The clip's joint frame at rest is T(P_rest) (rotations folded away), the node's is the
+    // rest world matrix G(rest); the mesh's inverse bind matrices absorb the difference.
+    let joint_from_rest_world: Vec<DMat4> = order
+        .iter()
+        .zip(&rest_pos)
+        .map(|(&n, &p)| DMat4::from_translation(-p) * pose.world_mat[n])
+        .collect();
+    let (mesh, skipped_primitives) =
+        read_skinned_mesh(root, &buffers, options.skin, &order, &joint_from_rest_world)?;
 
     let nj = order.len();
     let mut clip = Clip {
@@ -377,6 +402,8 @@ fn read_with(
         start_time_s: t0,
         key_times_s: key_times,
         nodes: order,
+        mesh,
+        skipped_primitives,
     })
 }
 
