@@ -554,3 +554,368 @@ fn read_primitive(
     out.indices.extend(indices.iter().map(|i| i + offset));
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use base64::Engine as _;
+    use glam::{DQuat, DVec4};
+    use serde_json::{Value, json};
+
+    use super::*;
+    use crate::gltf::{ReadOptions, read};
+
+    /// Skinned positions must match the glTF joint matrices to f32 precision, metres.
+    const SKIN_M: f32 = 1e-5;
+
+    /// The rest (and bind) world matrices of the synthetic rig: an armature turned 90° about Y
+    /// and scaled 2×, a hip 1 unit up, a knee 1 unit above it with a 30° rest rotation about X.
+    fn armature() -> DMat4 {
+        DMat4::from_scale_rotation_translation(
+            DVec3::splat(2.0),
+            DQuat::from_rotation_y(90f64.to_radians()),
+            DVec3::ZERO,
+        )
+    }
+    fn knee_rest() -> DQuat {
+        DQuat::from_rotation_x(30f64.to_radians())
+    }
+    fn hip_world() -> DMat4 {
+        armature() * DMat4::from_translation(DVec3::Y)
+    }
+    fn knee_world(bend: DQuat) -> DMat4 {
+        hip_world() * DMat4::from_rotation_translation(knee_rest() * bend, DVec3::Y)
+    }
+    /// At t = 1 s the knee turns a further 90° about its local Z.
+    fn bend() -> DQuat {
+        DQuat::from_rotation_z(90f64.to_radians())
+    }
+
+    /// A quad from the hip (world y = 2) to above the knee (world y = 4 → 5), with the skin's
+    /// joints listed child first (`[knee, hip]`, the reverse of the skeleton's order), UNSIGNED_BYTE
+    /// joints, normalised UNSIGNED_BYTE weights and UNSIGNED_BYTE indices.
+    fn synthetic(edit: impl FnOnce(&mut Value)) -> Vec<u8> {
+        let positions: [[f32; 3]; 4] = [
+            [-0.5, 2.0, 0.0],
+            [0.5, 2.0, 0.0],
+            [-0.5, 5.0, 0.0],
+            [0.5, 5.0, 0.0],
+        ];
+        // Skin joint 1 is the hip, 0 the knee. Vertex 2's weights (100, 100) sum to 200/255 and
+        // are normalised to one half each.
+        let joints: [[u8; 4]; 4] = [[1, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 1, 0, 0]];
+        let weights: [[u8; 4]; 4] = [
+            [255, 0, 0, 0],
+            [255, 0, 0, 0],
+            [100, 100, 0, 0],
+            [255, 0, 0, 0],
+        ];
+        let indices: [u8; 6] = [0, 1, 3, 0, 3, 2];
+        let ibm: Vec<f32> = [knee_world(DQuat::IDENTITY), hip_world()]
+            .iter()
+            .flat_map(|m| m.inverse().as_mat4().to_cols_array())
+            .collect();
+        let times = [0f32, 1.0];
+        let rotations: Vec<f32> = [knee_rest(), knee_rest() * bend()]
+            .iter()
+            .flat_map(|q| q.as_quat().to_array())
+            .collect();
+
+        let mut data: Vec<u8> = Vec::new();
+        let mut views = Vec::new();
+        let mut view = |data: &mut Vec<u8>, bytes: Vec<u8>| {
+            while !data.len().is_multiple_of(4) {
+                data.push(0);
+            }
+            views.push(json!({"buffer": 0, "byteOffset": data.len(), "byteLength": bytes.len()}));
+            data.extend(bytes);
+            views.len() - 1
+        };
+        let floats = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+        let vp = view(&mut data, floats(positions.as_flattened()));
+        let vj = view(&mut data, joints.as_flattened().to_vec());
+        let vw = view(&mut data, weights.as_flattened().to_vec());
+        let vi = view(&mut data, indices.to_vec());
+        let vm = view(&mut data, floats(&ibm));
+        let vt = view(&mut data, floats(&times));
+        let vr = view(&mut data, floats(&rotations));
+        let mut doc = json!({
+            "asset": {"version": "2.0"},
+            "nodes": [
+                {"mesh": 0, "skin": 0},
+                {"children": [2], "rotation": DQuat::from_rotation_y(90f64.to_radians()).as_quat().to_array(),
+                 "scale": [2.0, 2.0, 2.0]},
+                {"name": "hip", "children": [3], "translation": [0.0, 1.0, 0.0]},
+                {"name": "knee", "translation": [0.0, 1.0, 0.0], "rotation": knee_rest().as_quat().to_array()}
+            ],
+            "meshes": [{"primitives": [{
+                "attributes": {"POSITION": 0, "JOINTS_0": 1, "WEIGHTS_0": 2},
+                "indices": 3
+            }]}],
+            "skins": [{"joints": [3, 2], "inverseBindMatrices": 4}],
+            "animations": [{"samplers": [{"input": 5, "output": 6}],
+                            "channels": [{"sampler": 0, "target": {"node": 3, "path": "rotation"}}]}],
+            "buffers": [{"byteLength": data.len(), "uri": format!(
+                "data:application/octet-stream;base64,{}",
+                base64::engine::general_purpose::STANDARD.encode(&data))}],
+            "bufferViews": views,
+            "accessors": [
+                {"bufferView": vp, "componentType": 5126, "count": 4, "type": "VEC3",
+                 "min": [-0.5, 2.0, 0.0], "max": [0.5, 5.0, 0.0]},
+                {"bufferView": vj, "componentType": 5121, "count": 4, "type": "VEC4"},
+                {"bufferView": vw, "componentType": 5121, "normalized": true, "count": 4, "type": "VEC4"},
+                {"bufferView": vi, "componentType": 5121, "count": 6, "type": "SCALAR"},
+                {"bufferView": vm, "componentType": 5126, "count": 2, "type": "MAT4"},
+                {"bufferView": vt, "componentType": 5126, "count": 2, "type": "SCALAR",
+                 "min": [0.0], "max": [1.0]},
+                {"bufferView": vr, "componentType": 5126, "count": 2, "type": "VEC4"}
+            ]
+        });
+        edit(&mut doc);
+        serde_json::to_vec(&doc).unwrap_or_default()
+    }
+
+    /// Appends `item` to the JSON array `array`.
+    fn push(array: &mut Value, item: Value) {
+        if let Some(a) = array.as_array_mut() {
+            a.push(item);
+        }
+    }
+
+    /// Removes `key` from the JSON object `object`.
+    fn remove(object: &mut Value, key: &str) {
+        if let Some(o) = object.as_object_mut() {
+            o.remove(key);
+        }
+    }
+
+    fn read_mesh(bytes: &[u8]) -> Result<(SkinnedMesh, crate::gltf::GltfAnimation), ParseError> {
+        let anim = read(bytes, &ReadOptions::default())?;
+        let mesh = anim.mesh.clone().ok_or_else(|| invalid("no mesh"))?;
+        Ok((mesh, anim))
+    }
+
+    /// The glTF definition (§3.7.3.2), evaluated directly from the node hierarchy: skin joint
+    /// `k`'s matrix is `G_k(t) · IBM_k` with `IBM_k = G_k(bind)⁻¹`.
+    fn gltf_skinned(p: [f32; 3], skin_joints: [usize; 2], w: [f64; 2], bend: DQuat) -> DVec3 {
+        let g = [knee_world(bend), hip_world()];
+        let ib = [knee_world(DQuat::IDENTITY).inverse(), hip_world().inverse()];
+        let p = DVec4::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]), 1.0);
+        let mut q = DVec4::ZERO;
+        for (k, w) in skin_joints.iter().zip(w) {
+            q += w * (g[*k] * ib[*k] * p);
+        }
+        q.truncate()
+    }
+
+    fn close(a: [f32; 3], b: DVec3) -> bool {
+        (Vec3::from(a) - b.as_vec3()).length() < SKIN_M
+    }
+
+    #[test]
+    fn synthetic_byte_joints_and_normalised_weights_skin_like_the_gltf_definition() {
+        let (mesh, anim) = read_mesh(&synthetic(|_| {})).expect("the synthetic file reads");
+        assert_eq!(anim.nodes, [2, 3], "skeleton: hip then knee");
+        assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (4, 2));
+        assert_eq!(mesh.indices, [0, 1, 3, 0, 3, 2]);
+        assert_eq!(mesh.inverse_bind.len(), 2);
+        // Skin joint 1 (hip) is skeleton joint 0 and skin joint 0 (knee) is skeleton joint 1.
+        assert_eq!(mesh.joints[0], [0, 1, 1, 1]);
+        assert_eq!(mesh.weights[0], [1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(mesh.joints[2], [1, 0, 1, 1]);
+        assert_eq!(mesh.weights[2], [0.5, 0.5, 0.0, 0.0]);
+        // No NORMAL: the quad lies in the bind-space XY plane, counter-clockwise about +Z.
+        for n in &mesh.normals {
+            assert!((Vec3::from(*n) - Vec3::Z).length() < 1e-6, "{n:?}");
+        }
+        assert!(anim.skipped_primitives.is_empty());
+
+        let mut world = Vec::new();
+        let mut skinned = Vec::new();
+        // Frame 0 is the bind pose: skinning gives the bind positions back.
+        anim.clip.world_matrices_into(&anim.skeleton, 0, &mut world);
+        mesh.skin(&world, &mut skinned);
+        for (s, p) in skinned.iter().zip(&mesh.positions) {
+            assert!(close(*s, Vec3::from(*p).as_dvec3()), "{s:?} vs {p:?}");
+        }
+        // Frame 1 (t = 1 s): the knee is bent; each vertex lands where glTF's own joint
+        // matrices put it, although the clip's joint frames drop the rest rotation and scale.
+        anim.clip.world_matrices_into(&anim.skeleton, 1, &mut world);
+        mesh.skin(&world, &mut skinned);
+        let expected = [
+            gltf_skinned(mesh.positions[0], [1, 0], [1.0, 0.0], bend()),
+            gltf_skinned(mesh.positions[1], [1, 0], [1.0, 0.0], bend()),
+            gltf_skinned(mesh.positions[2], [0, 1], [0.5, 0.5], bend()),
+            gltf_skinned(mesh.positions[3], [0, 1], [1.0, 0.0], bend()),
+        ];
+        for (v, (s, e)) in skinned.iter().zip(expected).enumerate() {
+            assert!(close(*s, e), "vertex {v}: {s:?} vs {e}");
+        }
+        // The knee-only vertex moved: the test is not vacuous.
+        assert!(!close(skinned[3], Vec3::from(mesh.positions[3]).as_dvec3()));
+    }
+
+    #[test]
+    fn primitives_of_every_skinned_node_merge_and_non_triangles_are_skipped() {
+        let bytes = synthetic(|v| {
+            let primitive = v["meshes"][0]["primitives"][0].clone();
+            let mut lines = primitive.clone();
+            lines["mode"] = json!(1);
+            push(&mut v["meshes"], json!({"primitives": [primitive, lines]}));
+            push(&mut v["nodes"], json!({"mesh": 1, "skin": 0}));
+            v["scenes"] = json!([{"nodes": [0, 1, 4]}]);
+        });
+        let (mesh, anim) = read_mesh(&bytes).expect("reads");
+        assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (8, 4));
+        assert_eq!(&mesh.indices[6..], [4, 5, 7, 4, 7, 6]);
+        assert_eq!(
+            anim.skipped_primitives,
+            ["meshes[1].primitives[1]: mode 1 (LINES) is not TRIANGLES (4); skipped"]
+        );
+    }
+
+    #[test]
+    fn no_indices_gives_a_triangle_list_and_no_inverse_binds_gives_the_rest_frames() {
+        let bytes = synthetic(|v| {
+            for a in 0..3 {
+                v["accessors"][a]["count"] = json!(3);
+            }
+            remove(&mut v["meshes"][0]["primitives"][0], "indices");
+            remove(&mut v["skins"][0], "inverseBindMatrices");
+        });
+        let (mesh, anim) = read_mesh(&bytes).expect("reads");
+        assert_eq!(mesh.indices, [0, 1, 2]);
+        // IBM = identity: inverse_bind[j] = T(−P_j) · G_j(rest), here for the hip.
+        let hip =
+            (DMat4::from_translation(-anim.skeleton.joints[0].offset) * hip_world()).as_mat4();
+        assert!(mesh.inverse_bind[0].abs_diff_eq(hip, 1e-6));
+    }
+
+    #[test]
+    fn a_file_without_a_skinned_mesh_has_none() {
+        let bytes = synthetic(|v| {
+            remove(&mut v["nodes"][0], "skin");
+        });
+        let anim = read(&bytes, &ReadOptions::default()).expect("reads");
+        assert_eq!(anim.mesh, None);
+    }
+
+    #[test]
+    fn bad_meshes_give_errors_naming_the_json_path() {
+        let at = "meshes[0].primitives[0]";
+        let cases: Vec<(&str, Vec<u8>, String)> = vec![
+            (
+                "joint beyond the skin",
+                synthetic(|v| v["skins"][0]["joints"] = json!([3])),
+                // The hip is not a joint any more, so skin joint 1 does not exist.
+                format!(
+                    "{at}.attributes.JOINTS_0: vertex 0 refers to joint 1, but skins[0] has 1 joints"
+                ),
+            ),
+            (
+                "weights count",
+                synthetic(|v| v["accessors"][2]["count"] = json!(3)),
+                format!("{at}.attributes.WEIGHTS_0: expected 4 elements (as POSITION), found 3"),
+            ),
+            (
+                "normal count",
+                synthetic(|v| {
+                    v["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(7);
+                    let normals = json!({"bufferView": 0, "componentType": 5126, "count": 3,
+                                         "type": "VEC3"});
+                    push(&mut v["accessors"], normals);
+                }),
+                format!("{at}.attributes.NORMAL: expected 4 elements (as POSITION), found 3"),
+            ),
+            (
+                "accessor index",
+                synthetic(|v| {
+                    v["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = json!(99)
+                }),
+                format!("invalid glTF: {at}.attributes[\"JOINTS_0\"]: Index out of bounds"),
+            ),
+            (
+                "truncated joints",
+                synthetic(|v| v["bufferViews"][1]["byteLength"] = json!(15)),
+                format!(
+                    "{at}.attributes.JOINTS_0: accessors[1]: 4 elements of 4 bytes (stride 4, \
+                     offset 0) do not fit in bufferViews[1] of 15 bytes"
+                ),
+            ),
+            (
+                "truncated buffer",
+                synthetic(|v| {
+                    let uri = v["buffers"][0]["uri"]
+                        .as_str()
+                        .unwrap_or_default()
+                        .to_string();
+                    v["buffers"][0]["uri"] = json!(&uri[..uri.len() - 8]);
+                }),
+                String::from("buffers[0]: byteLength is 256 but the data has 252 bytes"),
+            ),
+            (
+                "index beyond the vertices",
+                // The weights' bytes as indices: the first is 255.
+                synthetic(|v| v["accessors"][3]["bufferView"] = json!(2)),
+                format!("{at}.indices: index 0 is 255, expected one below the vertex count 4"),
+            ),
+            (
+                "joints as floats",
+                synthetic(|v| v["accessors"][1]["componentType"] = json!(5126)),
+                format!(
+                    "{at}.attributes.JOINTS_0: expected VEC4 of UNSIGNED_BYTE or \
+                     UNSIGNED_SHORT, found VEC4 of FLOAT"
+                ),
+            ),
+            (
+                "weights summing to zero",
+                // Bytes 8..12 of the positions are vertex 0's z = 0.0: four zero weights.
+                synthetic(|v| {
+                    v["accessors"][2]["bufferView"] = json!(0);
+                    v["accessors"][2]["byteOffset"] = json!(8);
+                }),
+                format!("{at}.attributes.WEIGHTS_0: vertex 0 has weights summing to 0"),
+            ),
+            (
+                "weights not normalised",
+                synthetic(|v| v["accessors"][2]["normalized"] = json!(false)),
+                format!(
+                    "{at}.attributes.WEIGHTS_0: expected VEC4 of FLOAT or of normalized \
+                     UNSIGNED_BYTE or UNSIGNED_SHORT, found VEC4 of UNSIGNED_BYTE"
+                ),
+            ),
+            (
+                "indices not triangles",
+                synthetic(|v| v["accessors"][3]["count"] = json!(5)),
+                format!("{at}.indices: expected a multiple of 3 indices for TRIANGLES, found 5"),
+            ),
+            (
+                "no weights",
+                synthetic(|v| {
+                    remove(
+                        &mut v["meshes"][0]["primitives"][0]["attributes"],
+                        "WEIGHTS_0",
+                    );
+                }),
+                format!("{at}: expected WEIGHTS_0 beside JOINTS_0, found none"),
+            ),
+            (
+                "too few inverse binds",
+                synthetic(|v| v["accessors"][4]["count"] = json!(1)),
+                "skins[0].inverseBindMatrices: expected at least 2 MAT4 elements (one per \
+                 joint), found 1"
+                    .to_string(),
+            ),
+            (
+                "inverse binds as vectors",
+                synthetic(|v| v["accessors"][4]["type"] = json!("VEC4")),
+                "skins[0].inverseBindMatrices: expected MAT4 of FLOAT, found VEC4 of FLOAT"
+                    .to_string(),
+            ),
+        ];
+        for (name, bytes, message) in cases {
+            let e = read(&bytes, &ReadOptions::default()).expect_err(name);
+            assert_eq!((e.line, e.column), (1, 1), "{name}");
+            assert_eq!(e.kind, ParseErrorKind::Invalid(message), "{name}");
+        }
+    }
+}
