@@ -7,6 +7,7 @@ mod fuzz;
 mod gltf;
 mod malformed;
 mod markers;
+mod skin;
 
 /// A small BVH in centimetres: a 6-channel root with one 3-channel child and an end site.
 /// Line numbers are referred to by the malformed-input table.
