@@ -142,10 +142,15 @@ pub(super) fn read_skinned_mesh(
         inverse_bind_matrices(root, buffers, skin, joint_nodes, joint_from_rest_world)?;
     // Skin joint k (the glTF JOINTS_n value) is skeleton joint skin_to_skeleton[k].
     let skin_nodes: Vec<usize> = root.skins[skin].joints.iter().map(|n| n.value()).collect();
+    let skeleton_index: std::collections::HashMap<usize, usize> = joint_nodes
+        .iter()
+        .enumerate()
+        .map(|(j, &n)| (n, j))
+        .collect();
     let skin_to_skeleton: Vec<u16> = skin_nodes
         .iter()
         .map(|n| {
-            let j = joint_nodes.iter().position(|m| m == n).unwrap_or(0);
+            let j = skeleton_index.get(n).copied().unwrap_or(0);
             u16::try_from(j).map_err(|_| {
                 invalid(format!(
                     "skins[{skin}] has {} joints; at most 65536 can be skinned",
@@ -256,12 +261,17 @@ fn inverse_bind_matrices(
                 .collect()
         }
     };
-    let skin_nodes: Vec<usize> = skin_json.joints.iter().map(|n| n.value()).collect();
+    let skin_index: std::collections::HashMap<usize, usize> = skin_json
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(k, n)| (n.value(), k))
+        .collect();
     joint_nodes
         .iter()
         .zip(joint_from_rest_world)
         .map(|(node, from_rest)| {
-            let k = skin_nodes.iter().position(|m| m == node).unwrap_or(0);
+            let k = skin_index.get(node).copied().unwrap_or(0);
             let m = (*from_rest * ibm[k]).as_mat4();
             if m.is_finite() {
                 Ok(m)

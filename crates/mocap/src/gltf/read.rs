@@ -68,8 +68,8 @@ pub struct GltfAnimation {
     /// this skin has a TRIANGLES primitive (a skeleton-only file, or one written by
     /// [`to_gltf`](super::to_gltf), whose bone mesh is LINES).
     pub mesh: Option<SkinnedMesh>,
-    /// Primitives of the skin's mesh nodes that were left out of `mesh`, each with its glTF path
-    /// and the reason (`meshes[0].primitives[1]: mode 1 (LINES) is not TRIANGLES (4); skipped`).
+    /// Primitives of the skin's mesh nodes that were left out of `mesh` (or read in part: morph
+    /// targets are ignored), each with its glTF path and the reason (`meshes[0].primitives[1]: mode 1 (LINES) is not TRIANGLES (4); skipped`).
     pub skipped_primitives: Vec<String>,
 }
 
