@@ -40,7 +40,9 @@ pub struct SkinnedMesh {
     pub positions: Vec<[f32; 3]>,
     /// Unit vertex normals in bind space: the file's NORMAL attribute, or, for a primitive
     /// without one, the area-weighted average of the normals of the triangles using the vertex
-    /// (`[0, 1, 0]` for a vertex of no triangle with area).
+    /// (`[0, 1, 0]` for a vertex of no triangle with area). To skin one, use the blended
+    /// matrix's linear part (its inverse transpose under non-uniform scale) and renormalise:
+    /// `inverse_bind` may carry the file's scale.
     pub normals: Vec<[f32; 3]>,
     /// The four joints influencing each vertex, as indices into the skeleton's joints (parents
     /// first, as [`GltfAnimation::skeleton`](super::GltfAnimation::skeleton)), not the glTF
