@@ -113,6 +113,10 @@ pub struct App {
     pub show_plots: bool,
     /// CPU time per frame, smoothed.
     pub frame_time: FrameTime,
+    /// The skinned mesh of the glTF clip the run tracks, if it has one.
+    pub skin: Option<Skin>,
+    /// Draw the skinned mesh instead of the collision shapes (when there is one).
+    pub show_skin: bool,
     /// The "Open…" dialog ([`file_dialog`]).
     pub file_dialog: file_dialog::FileDialog,
     /// The scene opened ([`scenes`]).
@@ -199,6 +203,29 @@ pub fn clip_scene(
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
+/// A glTF clip's skinned mesh and the skeleton its joints index, drawn deformed by the
+/// simulated pose.
+#[derive(Clone, Debug)]
+pub struct Skin {
+    /// The mesh.
+    pub mesh: std::sync::Arc<mocap::gltf::SkinnedMesh>,
+    /// The skeleton (the run's, joint for joint).
+    pub skeleton: mocap::Skeleton,
+}
+
+/// The skinned mesh of the glTF file at `path`, if it is one and has a skinned mesh.
+pub fn load_skin(path: &std::path::Path) -> Option<Skin> {
+    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+    if ext != "gltf" && ext != "glb" {
+        return None;
+    }
+    let anim = mocap::gltf::load_with(path, &mocap::gltf::ReadOptions::default()).ok()?;
+    Some(Skin {
+        mesh: std::sync::Arc::new(anim.mesh?),
+        skeleton: anim.skeleton,
+    })
+}
+
 /// The balls a scene holds to throw, kg (radius [`BALL_RADIUS_M`] each; the panel picks one).
 pub const BALL_MASSES_KG: [f64; 3] = [0.25, 1.0, 4.0];
 /// Radius of the scene's balls, m.
@@ -255,6 +282,8 @@ impl App {
             gpu: false,
             scene: scenes::SceneKind::Default,
             show: None,
+            skin: None,
+            show_skin: true,
             file_dialog: file_dialog::FileDialog::new(
                 std::env::current_dir().unwrap_or_else(|_| std::path::PathBuf::from(".")),
             ),
@@ -507,6 +536,9 @@ impl App {
         self.recorder(ui);
         ui.separator();
         ui.checkbox(&mut self.show_ghost, "reference ghost");
+        if self.skin.is_some() {
+            ui.checkbox(&mut self.show_skin, "skinned mesh (instead of the shapes)");
+        }
         self.overlays.ui(ui);
         ui.checkbox(&mut self.show_plots, "plots");
         let m = self.run.metrics();
@@ -755,14 +787,19 @@ impl App {
                 .is_some_and(|e| e.eq_ignore_ascii_case("asf"))
         };
         let skeleton = paths.iter().find(|p| is_asf(p));
-        let run = match paths.iter().find(|p| !is_asf(p)) {
+        let clip = paths.iter().find(|p| !is_asf(p));
+        let run = match clip {
             Some(clip) => clip_scene(clip, skeleton.map(|p| p.as_path()), self.run.options.mode),
             None => Err(anyhow::anyhow!(
                 "{}: an ASF skeleton alone has no motion: drop its AMC with it",
                 skeleton.map_or_else(String::new, |p| p.display().to_string())
             )),
         };
+        let ok = run.is_ok();
         self.replace_run(run, "");
+        if ok {
+            self.skin = clip.and_then(|c| load_skin(c));
+        }
     }
 
     /// Makes `run` the viewer's run (the recording, the replay and the drag are dropped),
@@ -772,6 +809,7 @@ impl App {
             Ok(run) => {
                 self.run = run;
                 self.show = None;
+                self.skin = None;
                 self.scene = scenes::SceneKind::Default;
                 self.clip_name = clip_name.to_string();
                 self.history = History::new(&self.run);
@@ -880,6 +918,7 @@ impl App {
         world: &sim_core::World,
         runs: &[&TrackRun],
         selected: Option<BodyId>,
+        skin: Option<render::SkinDraw>,
     ) {
         if self.gpu {
             let ppp = ui.ctx().pixels_per_point();
@@ -888,7 +927,16 @@ impl App {
                 (rect.height() * ppp).round() as u32,
             ];
             let mut scene = render::Scene3d::new(&self.camera, rect.width() / rect.height());
-            scene.add_world(world, selected);
+            match skin {
+                Some(skin) => {
+                    // The mesh instead of the character's shapes; props and scenery stay.
+                    let c = &runs[0].character;
+                    let first = c.first_body.0 as usize;
+                    scene.add_world_except(world, selected, first..first + c.body_count());
+                    scene.skin = Some(skin);
+                }
+                None => scene.add_world(world, selected),
+            }
             if self.show_ghost {
                 for run in runs {
                     let first = run.character.first_body.0 as usize;
@@ -909,6 +957,45 @@ impl App {
             }
             draw_world(painter, &self.camera, rect, world, false, selected);
         }
+    }
+
+    /// The skinned mesh posed by the run's simulated pose, when there is one to draw.
+    fn skin_draw(&mut self) -> Option<render::SkinDraw> {
+        let skin = self.skin.as_ref().filter(|_| self.show_skin && self.gpu)?;
+        let (mut rotations, mut translations) = (Vec::new(), Vec::new());
+        self.run.simulated_frame(&mut rotations, &mut translations);
+        if rotations.len() != skin.skeleton.len() {
+            return None;
+        }
+        // Forward kinematics of the mocap frame: the root's translation is where the physics
+        // put it, in the world.
+        let (mut p, mut o) = (
+            Vec::with_capacity(rotations.len()),
+            Vec::with_capacity(rotations.len()),
+        );
+        for (j, joint) in skin.skeleton.joints.iter().enumerate() {
+            let (pj, oj) = match joint.parent {
+                Some(parent) => (
+                    p[parent] + o[parent] * translations[j],
+                    o[parent] * rotations[j],
+                ),
+                None => (translations[j], rotations[j]),
+            };
+            p.push(pj);
+            o.push(oj);
+        }
+        let joint_world: Vec<glam::Mat4> = p
+            .iter()
+            .zip(&o)
+            .map(|(p, o)| glam::DMat4::from_rotation_translation(*o, *p).as_mat4())
+            .collect();
+        let mut matrices = Vec::new();
+        skin.mesh.skin_matrices(&joint_world, &mut matrices);
+        Some(render::SkinDraw {
+            mesh: skin.mesh.clone(),
+            matrices,
+            color: render::scene::SKIN_COLOR,
+        })
     }
 
     /// The 3D view of a show: its world and each character's ghost and overlays; drag turns
@@ -939,7 +1026,7 @@ impl App {
         if response.hovered() && scroll != 0.0 {
             self.camera.zoom((-f64::from(scroll) * 0.002).exp());
         }
-        self.paint_worlds(ui, &painter, rect, world, &runs, None);
+        self.paint_worlds(ui, &painter, rect, world, &runs, None, None);
         for run in &runs {
             overlays::draw(&painter, &self.camera, rect, run, world, &self.overlays);
         }
@@ -993,8 +1080,17 @@ impl App {
         if response.hovered() && scroll != 0.0 {
             self.camera.zoom((-f64::from(scroll) * 0.002).exp());
         }
+        let skin = self.skin_draw();
         let runs = [&self.run];
-        self.paint_worlds(ui, &painter, rect, &self.run.world, &runs, self.selected);
+        self.paint_worlds(
+            ui,
+            &painter,
+            rect,
+            &self.run.world,
+            &runs,
+            self.selected,
+            skin,
+        );
         overlays::draw(
             &painter,
             &self.camera,
@@ -1085,6 +1181,37 @@ impl eframe::App for App {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_gltf_clip_s_mesh_is_skinned_by_the_simulated_pose() {
+        // At t = 0 the character stands on its reference, the clip's first frame lifted by
+        // the run's ground offset: the skin matrices must be the clip's own there.
+        let Some(corpus) = puppetry_tests::corpus_or_skip("viewer skinning") else {
+            return;
+        };
+        let path = corpus.join("gltf/SimpleSkin.gltf");
+        let mut app = App::new(clip_scene(&path, None, Mode::Full).expect("loads"));
+        app.skin = load_skin(&path);
+        app.gpu = true;
+        let skin = app.skin.clone().expect("SimpleSkin has a skinned mesh");
+        let draw = app.skin_draw().expect("drawn");
+        let anim =
+            mocap::gltf::load_with(&path, &mocap::gltf::ReadOptions::default()).expect("loads");
+        let mut joint_world = Vec::new();
+        anim.clip
+            .world_matrices_into(&anim.skeleton, 0, &mut joint_world);
+        let lift = glam::Mat4::from_translation(glam::Vec3::Y * app.run.ground_offset() as f32);
+        let joint_world: Vec<glam::Mat4> = joint_world.iter().map(|m| lift * *m).collect();
+        let mut expected = Vec::new();
+        skin.mesh.skin_matrices(&joint_world, &mut expected);
+        assert_eq!(draw.matrices.len(), expected.len());
+        for (a, b) in draw.matrices.iter().zip(&expected) {
+            assert!(a.abs_diff_eq(*b, 1e-4), "{a} vs {b}");
+        }
+        // Without the GPU, or switched off, nothing is skinned.
+        app.show_skin = false;
+        assert!(app.skin_draw().is_none());
+    }
 
     #[test]
     fn default_scene_builds_and_steps_on_a_fixed_step() {

@@ -60,6 +60,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         puppetry_viewer::check_screenshot_path(png)?;
     }
     let mut app = puppetry_viewer::App::new(scene);
+    app.skin = args.clip.as_deref().and_then(puppetry_viewer::load_skin);
     if args.clip.is_none() {
         app.clip_name = "idle".into();
         if args.scene != puppetry_viewer::scenes::SceneKind::Default {

@@ -12,7 +12,7 @@ pub mod scene;
 use eframe::egui_wgpu::{self, wgpu};
 use wgpu::util::DeviceExt;
 
-pub use scene::{Instance, MESHES, Mesh, Scene3d};
+pub use scene::{Instance, MAX_SKIN_JOINTS, MESHES, Mesh, Scene3d, SkinDraw};
 
 /// Format of the view's colour target (gamma-encoded by the shader, like egui's).
 pub const VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -66,6 +66,35 @@ pub struct Renderer3d {
     /// Instance ranges of the last frame: per layer (opaque, ghost), per mesh.
     ranges: [[std::ops::Range<u32>; 3]; 2],
     targets: Option<Targets>,
+    skin_pipeline: wgpu::RenderPipeline,
+    skin_shadow_pipeline: wgpu::RenderPipeline,
+    skin_uniform: wgpu::Buffer,
+    skin_group: wgpu::BindGroup,
+    /// The skinned mesh on the GPU, with the address of the `Arc` it came from, and whether
+    /// the last frame draws it.
+    skin_mesh: Option<(usize, GpuMesh)>,
+    draw_skin: bool,
+}
+
+/// Bytes of the skin uniform: a colour and [`MAX_SKIN_JOINTS`] matrices.
+const SKIN_BYTES: u64 = 16 + 64 * MAX_SKIN_JOINTS as u64;
+/// Floats per skinned vertex: position, normal, joints (as floats), weights.
+const SKIN_VERTEX_WORDS: usize = 14;
+const SKIN_ATTRIBUTES: [wgpu::VertexAttribute; 4] = wgpu::vertex_attr_array![
+    0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x4
+];
+
+/// The vertices of `mesh` as the skinning shader reads them.
+fn skin_vertex_words(mesh: &mocap::gltf::SkinnedMesh) -> Vec<f32> {
+    let mut w = Vec::with_capacity(SKIN_VERTEX_WORDS * mesh.positions.len());
+    for k in 0..mesh.positions.len() {
+        w.extend_from_slice(&mesh.positions[k]);
+        w.extend_from_slice(mesh.normals.get(k).unwrap_or(&[0.0, 1.0, 0.0]));
+        let j = mesh.joints.get(k).copied().unwrap_or_default();
+        w.extend(j.map(|j| f32::from(j.min(MAX_SKIN_JOINTS as u16 - 1))));
+        w.extend_from_slice(mesh.weights.get(k).unwrap_or(&[1.0, 0.0, 0.0, 0.0]));
+    }
+    w
 }
 
 impl Renderer3d {
@@ -329,6 +358,101 @@ impl Renderer3d {
             label: Some("view copy"),
             ..Default::default()
         });
+        let skin_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("skin"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let skin_uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("skin"),
+            size: SKIN_BYTES,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let skin_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("skin"),
+            layout: &skin_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: skin_uniform.as_entire_binding(),
+            }],
+        });
+        let skin_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: (SKIN_VERTEX_WORDS * 4) as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &SKIN_ATTRIBUTES,
+        })];
+        let skin_lit_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("skinned lit pass"),
+            bind_group_layouts: &[
+                Some(&globals_layout),
+                Some(&shadow_layout),
+                Some(&skin_layout),
+            ],
+            immediate_size: 0,
+        });
+        let skin_shadow_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("skinned shadow pass"),
+            bind_group_layouts: &[Some(&globals_layout), None, Some(&skin_layout)],
+            immediate_size: 0,
+        });
+        let skin_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("skinned"),
+            layout: Some(&skin_lit_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_skin"),
+                compilation_options: Default::default(),
+                buffers: &skin_buffers,
+            },
+            // A glTF mesh may be open or single-sided: both faces drawn.
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(depth(true, wgpu::DepthBiasState::default())),
+            multisample: msaa,
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: VIEW_FORMAT,
+                    blend: Some(wgpu::BlendState::REPLACE),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let skin_shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("skinned shadow"),
+            layout: Some(&skin_shadow_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_skin_shadow"),
+                compilation_options: Default::default(),
+                buffers: &skin_buffers,
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(depth(
+                true,
+                wgpu::DepthBiasState {
+                    constant: 2,
+                    slope_scale: 2.0,
+                    clamp: 0.0,
+                },
+            )),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        });
         let meshes = MESHES.map(|m| {
             let (vertices, indices) = mesh_data(m);
             GpuMesh {
@@ -363,6 +487,12 @@ impl Renderer3d {
             instance_capacity,
             ranges: Default::default(),
             targets: None,
+            skin_pipeline,
+            skin_shadow_pipeline,
+            skin_uniform,
+            skin_group,
+            skin_mesh: None,
+            draw_skin: false,
         }
     }
 
@@ -386,6 +516,7 @@ impl Renderer3d {
             bytemuck::cast_slice(&globals_words(scene)),
         );
         self.upload_instances(device, queue, scene);
+        self.upload_skin(device, queue, scene);
         let Some(targets) = &self.targets else {
             return;
         };
@@ -406,6 +537,8 @@ impl Renderer3d {
             pass.set_pipeline(&self.shadow_pipeline);
             pass.set_bind_group(0, &self.globals_group, &[]);
             self.draw_layer(&mut pass, 0);
+            pass.set_pipeline(&self.skin_shadow_pipeline);
+            self.draw_skin(&mut pass);
         }
         let [r, g, b] = BACKGROUND;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -439,6 +572,8 @@ impl Renderer3d {
         pass.draw(0..6, 0..1);
         pass.set_pipeline(&self.opaque_pipeline);
         self.draw_layer(&mut pass, 0);
+        pass.set_pipeline(&self.skin_pipeline);
+        self.draw_skin(&mut pass);
         pass.set_pipeline(&self.ghost_pipeline);
         self.draw_layer(&mut pass, 1);
     }
@@ -513,6 +648,55 @@ impl Renderer3d {
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.count, 0, range.clone());
         }
+    }
+
+    /// Draws the skinned mesh, if the frame has one, with the pipeline set.
+    fn draw_skin(&self, pass: &mut wgpu::RenderPass<'_>) {
+        if let (true, Some((_, mesh))) = (self.draw_skin, &self.skin_mesh) {
+            pass.set_bind_group(2, &self.skin_group, &[]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.count, 0, 0..1);
+        }
+    }
+
+    /// Uploads the frame's skin matrices, and its mesh when it is a new one.
+    fn upload_skin(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene3d) {
+        self.draw_skin = false;
+        let Some(skin) = &scene.skin else {
+            return;
+        };
+        let mesh = &skin.mesh;
+        if mesh.indices.is_empty() || skin.matrices.len() > MAX_SKIN_JOINTS {
+            return;
+        }
+        let key = std::sync::Arc::as_ptr(mesh) as usize;
+        if self.skin_mesh.as_ref().map(|m| m.0) != Some(key) {
+            let vertices = skin_vertex_words(mesh);
+            self.skin_mesh = Some((
+                key,
+                GpuMesh {
+                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("skinned vertices"),
+                        contents: bytemuck::cast_slice(&vertices),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("skinned indices"),
+                        contents: bytemuck::cast_slice(&mesh.indices),
+                        usage: wgpu::BufferUsages::INDEX,
+                    }),
+                    count: mesh.indices.len() as u32,
+                },
+            ));
+        }
+        let mut words = Vec::with_capacity(4 + 16 * skin.matrices.len());
+        words.extend_from_slice(&skin.color.to_array());
+        for m in &skin.matrices {
+            words.extend_from_slice(&m.to_cols_array());
+        }
+        queue.write_buffer(&self.skin_uniform, 0, bytemuck::cast_slice(&words));
+        self.draw_skin = true;
     }
 
     /// Writes the instances grouped by layer and mesh, and records the ranges.

@@ -3,7 +3,10 @@
 //! CPU from [`World`]s each frame and handed to the GPU renderer ([`super::Renderer3d`]), so it
 //! can be checked without a GPU.
 
+use std::sync::Arc;
+
 use glam::{DVec3, Mat4, Vec3, Vec4};
+use mocap::gltf::SkinnedMesh;
 use sim_core::{BodyId, ShapeKind, Transform, World};
 
 use crate::Camera;
@@ -65,6 +68,23 @@ pub const STATIC_COLOR: Vec4 = Vec4::new(0.05, 0.22, 0.12, 1.0);
 /// Linear colour and opacity of the reference ghost.
 pub const GHOST_COLOR: Vec4 = Vec4::new(0.15, 0.45, 1.0, 0.18);
 
+/// Most joints a skinned mesh may have (the shader's uniform array of skin matrices).
+pub const MAX_SKIN_JOINTS: usize = 255;
+/// Linear colour of a skinned mesh.
+pub const SKIN_COLOR: Vec4 = Vec4::new(0.55, 0.3, 0.17, 1.0);
+
+/// A skinned mesh posed for one frame: deformed on the GPU by linear blend skinning.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkinDraw {
+    /// The mesh (uploaded once; a new `Arc` uploads again).
+    pub mesh: Arc<SkinnedMesh>,
+    /// One skin matrix per skeleton joint, `joint_world · inverse_bind`, world frame, m (at
+    /// most [`MAX_SKIN_JOINTS`]; see [`SkinnedMesh::skin_matrices`]).
+    pub matrices: Vec<Mat4>,
+    /// Linear RGBA colour.
+    pub color: Vec4,
+}
+
 /// A frame of the 3D view.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene3d {
@@ -78,6 +98,8 @@ pub struct Scene3d {
     pub opaque: Vec<Instance>,
     /// Translucent instances (the ghost), drawn after the opaque ones without depth writes.
     pub ghost: Vec<Instance>,
+    /// A skinned mesh drawn with the opaque layer.
+    pub skin: Option<SkinDraw>,
 }
 
 /// Closest and farthest distances drawn, m.
@@ -104,6 +126,7 @@ impl Scene3d {
             focus: camera.target.as_vec3() * Vec3::new(1.0, 0.0, 1.0),
             opaque: Vec::new(),
             ghost: Vec::new(),
+            skin: None,
         }
     }
 
@@ -118,7 +141,21 @@ impl Scene3d {
     /// Adds the shapes of `world`'s moving bodies (and its static shapes but the ground plane)
     /// to the opaque layer, `selected` highlighted.
     pub fn add_world(&mut self, world: &World, selected: Option<BodyId>) {
+        self.add_world_except(world, selected, 0..0);
+    }
+
+    /// [`Scene3d::add_world`] without the shapes of bodies `skip` (sim-core indices: a
+    /// character drawn as a skinned mesh instead).
+    pub fn add_world_except(
+        &mut self,
+        world: &World,
+        selected: Option<BodyId>,
+        skip: std::ops::Range<usize>,
+    ) {
         for s in world.model().shapes() {
+            if skip.contains(&(s.body.0 as usize)) {
+                continue;
+            }
             let color = if s.body == BodyId::WORLD {
                 STATIC_COLOR
             } else if selected == Some(s.body) {

@@ -129,3 +129,45 @@ fn fs_ground(f: Ground) -> @location(0) vec4<f32> {
     let base = mix(vec3<f32>(0.055, 0.06, 0.07), vec3<f32>(0.2, 0.21, 0.23), line * fade);
     return vec4<f32>(shade(base, vec3<f32>(0.0, 1.0, 0.0), f.world), 1.0);
 }
+
+// A skinned mesh (linear blend skinning, as `mocap::gltf::SkinnedMesh::skin` defines it): each
+// vertex is moved by the weighted sum of its four joints' skin matrices
+// (`joint_world · inverse_bind`).
+struct Skin {
+    // Linear RGBA colour of the mesh.
+    color: vec4<f32>,
+    joints: array<mat4x4<f32>, 255>,
+};
+
+@group(2) @binding(0) var<uniform> skin: Skin;
+
+struct SkinnedVertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    // Joint indices, as floats (exact below 2^24).
+    @location(2) joints: vec4<f32>,
+    @location(3) weights: vec4<f32>,
+};
+
+fn skin_matrix(v: SkinnedVertex) -> mat4x4<f32> {
+    let j = vec4<u32>(v.joints);
+    return skin.joints[j.x] * v.weights.x + skin.joints[j.y] * v.weights.y
+        + skin.joints[j.z] * v.weights.z + skin.joints[j.w] * v.weights.w;
+}
+
+@vertex
+fn vs_skin_shadow(v: SkinnedVertex) -> @builtin(position) vec4<f32> {
+    return g.light_view_proj * (skin_matrix(v) * vec4<f32>(v.position, 1.0));
+}
+
+@vertex
+fn vs_skin(v: SkinnedVertex) -> Lit {
+    let m = skin_matrix(v);
+    let p = (m * vec4<f32>(v.position, 1.0)).xyz;
+    var out: Lit;
+    out.clip = g.view_proj * vec4<f32>(p, 1.0);
+    out.world = p;
+    out.normal = normalize((m * vec4<f32>(v.normal, 0.0)).xyz);
+    out.color = skin.color;
+    return out;
+}

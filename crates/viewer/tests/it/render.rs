@@ -136,3 +136,95 @@ fn the_offscreen_view_matches_the_reference_image() {
         100.0 * share
     );
 }
+
+/// Whether `p` lies in the screen triangle `t` (either winding).
+fn in_triangle(p: glam::Vec2, t: [glam::Vec2; 3]) -> bool {
+    let side = |a: glam::Vec2, b: glam::Vec2| (b - a).perp_dot(p - a);
+    let s = [side(t[0], t[1]), side(t[1], t[2]), side(t[2], t[0])];
+    s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
+}
+
+#[test]
+fn the_gpu_skins_the_gltf_mesh_where_the_cpu_reference_puts_it() {
+    // SimpleSkin bent by its animation at t = 1 s (frame 2: the second joint turned 90°):
+    // the GPU's linear blend skinning must cover the triangles that mocap's CPU reference
+    // (`SkinnedMesh::skin`) computes, and nothing else.
+    let Some(corpus) = puppetry_tests::corpus_or_skip("gpu skinning") else {
+        return;
+    };
+    let Some((device, queue)) = headless_device() else {
+        assert!(std::env::var_os("CI").is_none(), "CI installs lavapipe");
+        eprintln!("skipped: no wgpu adapter on this machine");
+        return;
+    };
+    let path = corpus.join("gltf/SimpleSkin.gltf");
+    let anim = mocap::gltf::load_with(&path, &mocap::gltf::ReadOptions::default())
+        .expect("SimpleSkin loads");
+    let mesh = anim.mesh.expect("a skinned mesh");
+    let mut joint_world = Vec::new();
+    anim.clip
+        .world_matrices_into(&anim.skeleton, 2, &mut joint_world);
+    let mut matrices = Vec::new();
+    mesh.skin_matrices(&joint_world, &mut matrices);
+    let mut skinned = Vec::new();
+    mesh.skin(&joint_world, &mut skinned);
+    let camera = Camera {
+        target: glam::DVec3::new(-0.3, 1.0, 0.0),
+        yaw: 0.0,
+        pitch: 0.0,
+        distance: 4.0,
+        ..Camera::default()
+    };
+    let mut scene = Scene3d::new(&camera, SIZE[0] as f32 / SIZE[1] as f32);
+    scene.skin = Some(puppetry_viewer::render::SkinDraw {
+        mesh: std::sync::Arc::new(mesh.clone()),
+        matrices,
+        color: glam::Vec4::new(0.9, 0.1, 0.1, 1.0),
+    });
+    let pixels = render_offscreen(&device, &queue, &scene, SIZE).expect("rendered");
+    let [w, h] = SIZE;
+    let rect = eframe::egui::Rect::from_min_size(
+        eframe::egui::pos2(0.0, 0.0),
+        eframe::egui::vec2(w as f32, h as f32),
+    );
+    let screen: Vec<glam::Vec2> = skinned
+        .iter()
+        .map(|p| {
+            let (s, _) = camera
+                .project(glam::Vec3::from(*p).as_dvec3(), rect)
+                .expect("in front");
+            glam::Vec2::new(s.x, s.y)
+        })
+        .collect();
+    let triangles: Vec<[glam::Vec2; 3]> = mesh
+        .indices
+        .chunks(3)
+        .map(|t| [0, 1, 2].map(|k| screen[t[k] as usize]))
+        .collect();
+    let (mut red_in, mut red_out, mut covered) = (0u32, 0u32, 0u32);
+    for y in 0..h {
+        for x in 0..w {
+            let i = 4 * (y * w + x) as usize;
+            let [r, g, b] = [pixels[i], pixels[i + 1], pixels[i + 2]];
+            let red = r > 80 && r > 2 * g.max(b);
+            let centre = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let inside = triangles.iter().any(|&t| in_triangle(centre, t));
+            match (red, inside) {
+                (true, true) => red_in += 1,
+                (true, false) => red_out += 1,
+                _ => {}
+            }
+            covered += u32::from(inside);
+        }
+    }
+    assert!(covered > 500, "the bent strip covers {covered} pixels");
+    assert!(
+        f64::from(red_in) > 0.9 * f64::from(covered),
+        "{red_in} of {covered} pixels of the CPU-skinned triangles drawn"
+    );
+    // Anti-aliased edges may spill a pixel out.
+    assert!(
+        f64::from(red_out) < 0.1 * f64::from(covered),
+        "{red_out} mesh pixels outside the CPU-skinned triangles"
+    );
+}
