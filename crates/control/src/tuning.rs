@@ -68,6 +68,31 @@ pub const BALL_SPEED_M_S: Range = Range::linear(1.0, 25.0);
 pub const GRAB_CAP_N: Range = Range::linear(0.0, 3000.0);
 /// Playback speed of the viewer (wall time to simulated time; not a physics parameter).
 pub const TIME_SCALE: Range = Range::log(0.05, 0.05, 2.0);
+/// A body group's multiplier of the tracking gains ([`crate::tracking::GroupGains`]).
+pub const GROUP_GAIN: Range = Range::linear(0.0, 2.0);
+/// The simulation step, s (the default is 1 ms; the explicit servos switch to stable PD where
+/// they would be unstable).
+pub const TIMESTEP_S: Range = Range::log(0.000_25, 0.000_25, 1.0 / 120.0);
+/// The balance servo's natural frequency, Hz (the default is 1.5).
+pub const BALANCE_FREQUENCY_HZ: Range = Range::linear(0.2, 5.0);
+/// The balance servo's damping ratio (the default is 1).
+pub const BALANCE_DAMPING_RATIO: Range = Range::linear(0.1, 2.0);
+/// The balance force cap, N (the default is 350).
+pub const BALANCE_MAX_FORCE_N: Range = Range::linear(0.0, 1000.0);
+/// Foot glue stiffness per sole corner, N/m (the default is 20 000).
+pub const GLUE_STIFFNESS_N_M: Range = Range::log(0.0, 100.0, 100_000.0);
+/// Foot glue damping per sole corner, N·s/m (the default is 150).
+pub const GLUE_DAMPING_NS_M: Range = Range::log(0.0, 1.0, 1000.0);
+/// Net glue force that releases a foot, N (the default is 800).
+pub const GLUE_CAP_N: Range = Range::linear(0.0, 3000.0);
+/// Marker spring stiffness per unit mass, 1/s² (the default is (2π·10)²).
+pub const MARKER_STIFFNESS: Range = Range::log(0.0, 1.0, 20_000.0);
+/// Marker spring damping per unit mass, 1/s (the default is 2·2π·10).
+pub const MARKER_DAMPING: Range = Range::log(0.0, 0.1, 500.0);
+/// Impulse over the detection window that makes an impact, N·s.
+pub const IMPACT_THRESHOLD_NS: Range = Range::log(0.0, 0.01, 20.0);
+/// Impulse of a full gain drop in the scheduler, N·s (the default is 2).
+pub const SCHEDULER_FULL_DROP_NS: Range = Range::log(0.0, 0.01, 50.0);
 
 #[cfg(test)]
 mod tests {

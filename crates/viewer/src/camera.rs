@@ -98,6 +98,15 @@ impl Camera {
         self.pitch = (self.pitch + d_pitch).clamp(-1.48, 1.48);
     }
 
+    /// Moves the target (and the eye with it) so the scene follows the pointer's move of
+    /// `(dx, dy)` points on a view of `height` points: the point under the pointer at the
+    /// target's depth stays under it.
+    pub fn pan(&mut self, dx: f64, dy: f64, height: f64) {
+        let (right, up, _) = self.axes();
+        let metres_per_point = 2.0 * self.distance * (0.5 * self.fov_y).tan() / height.max(1.0);
+        self.target += (-dx * right + dy * up) * metres_per_point;
+    }
+
     /// Multiplies the distance by `factor` (kept between 0.5 m and 50 m).
     pub fn zoom(&mut self, factor: f64) {
         self.distance = (self.distance * factor).clamp(0.5, 50.0);
@@ -121,6 +130,24 @@ mod tests {
             .project(cam.target + DVec3::Y * 0.5, rect)
             .expect("in front");
         assert!(hi.y < p.y);
+    }
+
+    #[test]
+    fn panning_keeps_the_point_under_the_pointer() {
+        let mut cam = Camera::default();
+        let rect = egui::Rect::from_min_size(egui::pos2(0.0, 0.0), egui::vec2(800.0, 600.0));
+        let (before, _) = cam.project(cam.target, rect).expect("in front");
+        let grabbed = cam.target;
+        cam.pan(40.0, -25.0, 600.0);
+        let (after, _) = cam.project(grabbed, rect).expect("in front");
+        assert!(
+            (after.x - before.x - 40.0).abs() < 1e-3,
+            "{before:?} → {after:?}"
+        );
+        assert!(
+            (after.y - before.y + 25.0).abs() < 1e-3,
+            "{before:?} → {after:?}"
+        );
     }
 
     #[test]

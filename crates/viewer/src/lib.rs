@@ -19,6 +19,7 @@ mod camera;
 mod draw;
 pub mod file_dialog;
 pub mod overlays;
+mod panels;
 pub mod plots;
 mod poke;
 pub mod record;
@@ -66,6 +67,10 @@ pub struct App {
     pub run: TrackRun,
     /// The 3D camera.
     pub camera: Camera,
+    /// The camera follows the character (its COM over the ground); panning stops it.
+    pub follow: bool,
+    /// The run as it started, for "Reset".
+    initial: Option<Box<TrackRun>>,
     /// Simulation paused.
     pub paused: bool,
     /// Simulated seconds per wall-clock second.
@@ -255,6 +260,8 @@ impl App {
     pub fn new(run: TrackRun) -> App {
         App {
             camera: Camera::default(),
+            follow: true,
+            initial: Some(Box::new(run.clone())),
             paused: false,
             time_scale: 1.0,
             show_ghost: true,
@@ -493,6 +500,10 @@ impl App {
                 self.paused = true;
                 self.step_once = true;
             }
+            if ui.button("Reset").clicked() {
+                self.reset();
+            }
+            ui.checkbox(&mut self.follow, "follow");
         });
         ui.add(log_slider(&mut self.time_scale, tuning::TIME_SCALE).text("time scale"));
         if let Some(show) = &self.show {
@@ -528,6 +539,7 @@ impl App {
             ui.label(text);
         }
         ui.checkbox(&mut self.run.options.stance_gains, "stance-leg gains");
+        self.tracking_extras(ui);
         ui.separator();
         self.assists(ui);
         ui.separator();
@@ -600,6 +612,7 @@ impl App {
             ui.add(r(&mut s.falloff, tuning::SCHEDULER_FALLOFF).text("falloff"));
             ui.add(r(&mut s.recovery_s, tuning::SCHEDULER_RECOVERY_S).text("recovery (s)"));
         }
+        self.scheduler_extras(ui);
         ui.label("Drag a body to pull it (drag the background to turn the view)");
         let g = &mut self.grab_params;
         ui.add(log_slider(&mut g.stiffness_n_m, tuning::GRAB_STIFFNESS_N_M).text("drag k (N/m)"));
@@ -727,6 +740,22 @@ impl App {
         }
     }
 
+    /// Starts the scene over: a show or the push scene from its start, a run from its first
+    /// state with the tracking gains set on the panel kept.
+    pub fn reset(&mut self) {
+        if self.show.is_some() || self.scene != scenes::SceneKind::Default {
+            self.load_scene(self.scene);
+            return;
+        }
+        if let Some(initial) = self.initial.take() {
+            let mut run = *initial;
+            run.options.tracking = self.run.options.tracking;
+            let (name, skin) = (self.clip_name.clone(), self.skin.take());
+            self.replace_run(Ok(run), &name);
+            self.skin = skin;
+        }
+    }
+
     /// Opens scene `kind` ([`scenes`]) from its start; on an error the current scene stays and
     /// the error is listed with the events.
     pub fn load_scene(&mut self, kind: scenes::SceneKind) {
@@ -807,6 +836,7 @@ impl App {
     fn replace_run(&mut self, run: anyhow::Result<TrackRun>, clip_name: &str) {
         match run {
             Ok(run) => {
+                self.initial = Some(Box::new(run.clone()));
                 self.run = run;
                 self.show = None;
                 self.skin = None;
@@ -887,6 +917,7 @@ impl App {
         toggle(ui, &mut o.glue, "foot glue", GlueParams::default);
         toggle(ui, &mut o.markers, "marker springs", MarkerParams::default);
         ui.checkbox(&mut o.joint_tracking, "joint tracking");
+        self.assist_extras(ui);
         self.limbs(ui);
         if !full {
             ui.label("(balance and glue act on stance feet: full mode)");
@@ -1016,8 +1047,15 @@ impl App {
             .map(|r| r.character.bodies().com(world))
             .sum::<DVec3>()
             / n;
-        self.camera.target = centre * DVec3::new(1.0, 0.0, 1.0) + DVec3::Y * 0.9;
-        if response.dragged() {
+        if self.follow {
+            self.camera.target = centre * DVec3::new(1.0, 0.0, 1.0) + DVec3::Y * 0.9;
+        }
+        if response.dragged_by(egui::PointerButton::Secondary) {
+            let d = response.drag_delta();
+            self.camera
+                .pan(f64::from(d.x), f64::from(d.y), f64::from(rect.height()));
+            self.follow = false;
+        } else if response.dragged() {
             let d = response.drag_delta();
             self.camera
                 .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);
@@ -1041,9 +1079,17 @@ impl App {
             ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
         let rect = response.rect;
         self.view_rect = rect;
-        self.camera.target = self.run.character.bodies().com(&self.run.world)
-            * DVec3::new(1.0, 0.0, 1.0)
-            + DVec3::Y * 0.9;
+        if self.follow {
+            self.camera.target = self.run.character.bodies().com(&self.run.world)
+                * DVec3::new(1.0, 0.0, 1.0)
+                + DVec3::Y * 0.9;
+        }
+        if response.dragged_by(egui::PointerButton::Secondary) {
+            let d = response.drag_delta();
+            self.camera
+                .pan(f64::from(d.x), f64::from(d.y), f64::from(rect.height()));
+            self.follow = false;
+        }
         if response.drag_started_by(egui::PointerButton::Primary) {
             let origin = ui
                 .input(|i| i.pointer.press_origin())
@@ -1057,7 +1103,7 @@ impl App {
             (true, Some(p)) if response.dragged_by(egui::PointerButton::Primary) => {
                 self.drag_to(p);
             }
-            _ if response.dragged() => {
+            _ if response.dragged_by(egui::PointerButton::Primary) => {
                 let d = response.drag_delta();
                 self.camera
                     .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);

@@ -668,3 +668,47 @@ fn the_open_dialog_browses_folders_and_opens_the_clip_clicked() {
     assert_is_a_new_dance_run(h.state());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_arms_multiplier_scales_only_the_arm_servos_and_reset_keeps_the_gains() {
+    let mut h = harness();
+    h.get_by_label("stable PD").click_accesskit();
+    frames(&mut h, 3);
+    let kp = |app: &App| app.run.world.pd().kp().to_vec();
+    let before = kp(h.state());
+    h.get_by_role_and_label(Role::Slider, "arms ×")
+        .set_value_accesskit(0.5);
+    frames(&mut h, 2);
+    assert_eq!(h.state().run.options.tracking.groups.arms, 0.5);
+    let after = kp(h.state());
+    // Some servos (the arms') halve; the legs' and trunk's hardly move (their inertias change
+    // a little as the arms do).
+    let ratios: Vec<f64> = before
+        .iter()
+        .zip(&after)
+        .filter(|(b, _)| **b > 0.0)
+        .map(|(b, a)| a / b)
+        .collect();
+    let halved = ratios.iter().filter(|r| (**r - 0.5).abs() < 0.05).count();
+    let kept = ratios.iter().filter(|r| (**r - 1.0).abs() < 0.05).count();
+    assert!(halved >= 6 && kept >= 6, "{ratios:?}");
+    // The timestep slider changes the step the run takes.
+    h.get_by_role_and_label(Role::Slider, "timestep (s)")
+        .set_value_accesskit(0.002);
+    frames(&mut h, 1);
+    let t0 = h.state().run.time();
+    frames(&mut h, 3);
+    let dt = h.state().run.options.dt;
+    assert_eq!(dt, 0.002);
+    let steps = (h.state().run.time() - t0) / dt;
+    assert!(
+        (steps - steps.round()).abs() < 1e-6,
+        "whole steps of 2 ms: {steps}"
+    );
+    // Reset starts over, with the gains set on the panel.
+    h.get_by_label("Reset").click_accesskit();
+    frames(&mut h, 1);
+    assert!(h.state().run.time() < 0.05, "{}", h.state().run.time());
+    assert_eq!(h.state().run.options.tracking.groups.arms, 0.5);
+    assert!(h.state().run.options.tracking.stable_pd);
+}
