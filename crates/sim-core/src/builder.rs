@@ -150,7 +150,8 @@ impl ModelBuilder {
             }
             ShapeKind::Plane => true,
         };
-        if !ok_size || !valid_transform(&def.body_from_shape) {
+        let ok_material = def.material.is_none_or(|m| m.is_valid());
+        if !ok_size || !ok_material || !valid_transform(&def.body_from_shape) {
             return Err(ModelError::BadShape { shape });
         }
         if def.kind == ShapeKind::Plane && def.body != BodyId::WORLD {
@@ -161,6 +162,7 @@ impl ModelBuilder {
             kind: def.kind,
             body_from_shape: def.body_from_shape,
             filter: def.filter,
+            material: def.material,
         });
         Ok(shape)
     }

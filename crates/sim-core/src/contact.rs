@@ -13,6 +13,9 @@
 //! Integrating `ξ` from the relative velocity of the material points (rather than pinning a
 //! point on each body) means rolling without slip leaves the spring relaxed.
 //!
+//! `k`, `c`, `μ`, `k_t`, `c_t` are the pair's material ([`crate::material`]): the model's
+//! [`crate::ContactParams`] unless a shape brings its own.
+//!
 //! Geometry, per pair (feature numbers in parentheses, generated in increasing order):
 //!
 //! | pair | points |
@@ -27,6 +30,7 @@
 
 use glam::DVec3;
 
+use crate::material::ContactMaterial;
 use crate::model::{BodyId, Model};
 use crate::shape::ShapeKind;
 use crate::spatial::{Force, Motion, Transform};
@@ -127,6 +131,7 @@ pub fn update_contacts(model: &Model, ws: &mut Workspace, anchors: &ContactAncho
         };
         let (vel_a, vel_b) = (world_velocity(ia), world_velocity(ib));
         let rot_b = ws.world_from_body[ib].rotation;
+        let m = ContactMaterial::of_pair(sa.material.as_ref(), sb.material.as_ref(), &params);
         for t in &touches.items[..touches.len] {
             let key = ContactKey {
                 pair: pair_index as u32,
@@ -148,16 +153,16 @@ pub fn update_contacts(model: &Model, ws: &mut Workspace, anchors: &ContactAncho
             let n = t.normal;
             let v_n = v_rel.dot(n);
             let v_t = v_rel - n * v_n;
-            let f_n = (params.stiffness * t.depth - params.damping * v_n).max(0.0);
+            let f_n = (m.stiffness * t.depth - m.damping * v_n).max(0.0);
             stretch -= n * stretch.dot(n);
             stretch += v_t * dt;
-            let mut f_t = -stretch * params.tangential_stiffness - v_t * params.tangential_damping;
-            let cap = params.friction * f_n;
+            let mut f_t = -stretch * m.tangential_stiffness - v_t * m.tangential_damping;
+            let cap = m.friction * f_n;
             let f_t_len = f_t.length();
             if f_t_len > cap {
                 f_t *= cap / f_t_len;
-                stretch = if params.tangential_stiffness > 0.0 {
-                    -f_t / params.tangential_stiffness
+                stretch = if m.tangential_stiffness > 0.0 {
+                    -f_t / m.tangential_stiffness
                 } else {
                     DVec3::ZERO
                 };

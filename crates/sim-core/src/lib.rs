@@ -20,6 +20,7 @@
 //! | [`model`] | immutable `Model`: bodies, joints, inertias, contact parameters |
 //! | [`builder`] | `ModelBuilder`: validation, collision pairs |
 //! | [`shape`] | collision shapes and filters |
+//! | [`material`] | per-shape contact materials (spring, damper, friction; restitution) |
 //! | [`state`] | `State` (q, v, t, contact anchors) and its hash |
 //! | [`workspace`] | `Workspace`: derived data grouped by pass |
 //! | [`kinematics`] | forward kinematics and integration on the joint manifold |
@@ -96,6 +97,7 @@ pub mod crba;
 pub mod health;
 pub mod jacobian;
 pub mod kinematics;
+pub mod material;
 pub mod mjcf;
 pub mod model;
 pub mod momentum;
@@ -112,6 +114,7 @@ pub mod world;
 pub use builder::ModelBuilder;
 pub use contact::Contact;
 pub use health::{HealthIssue, HealthLimits};
+pub use material::ContactMaterial;
 pub use model::{Body, BodyDef, BodyId, ContactParams, JointKind, Model, ModelError, ShapePair};
 pub use pd::{DofStability, PdTargets};
 pub use ray::RayHit;

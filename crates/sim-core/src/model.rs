@@ -261,8 +261,11 @@ pub enum ModelError {
         /// The body index given.
         body: usize,
     },
-    /// A shape has a non-positive or non-finite size, or a non-unit rotation.
-    #[error("shape {shape}: sizes must be positive and finite and its rotation unit")]
+    /// A shape has a non-positive or non-finite size, a non-unit rotation, or a material with
+    /// a negative or non-finite field.
+    #[error(
+        "shape {shape}: sizes must be positive and finite, its rotation unit and its material finite and non-negative"
+    )]
     BadShape {
         /// Shape index.
         shape: usize,

@@ -2,6 +2,7 @@
 
 use glam::DVec3;
 
+use crate::material::ContactMaterial;
 use crate::model::BodyId;
 use crate::spatial::Transform;
 
@@ -95,6 +96,8 @@ pub struct Shape {
     pub body_from_shape: Transform,
     /// Collision filter.
     pub filter: CollisionFilter,
+    /// The shape's own contact material; `None` uses the model's ([`crate::material`]).
+    pub material: Option<ContactMaterial>,
 }
 
 /// Definition of a shape for [`crate::ModelBuilder::add_shape`] (Box2D style: fields with defaults).
@@ -108,6 +111,9 @@ pub struct ShapeDef {
     pub body_from_shape: Transform,
     /// Collision filter.
     pub filter: CollisionFilter,
+    /// The shape's own contact material; `None` (the default) uses the model's
+    /// ([`crate::material`]).
+    pub material: Option<ContactMaterial>,
 }
 
 impl ShapeDef {
@@ -118,12 +124,19 @@ impl ShapeDef {
             kind,
             body_from_shape: Transform::IDENTITY,
             filter: CollisionFilter::default(),
+            material: None,
         }
     }
 
     /// The same shape placed at `body_from_shape`.
     pub fn at(mut self, body_from_shape: Transform) -> Self {
         self.body_from_shape = body_from_shape;
+        self
+    }
+
+    /// The same shape with its own contact material.
+    pub fn with_material(mut self, material: ContactMaterial) -> Self {
+        self.material = Some(material);
         self
     }
 }

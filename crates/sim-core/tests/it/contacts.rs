@@ -187,3 +187,66 @@ fn contacts_beyond_capacity_are_dropped_and_counted() {
     assert_eq!(world.workspace().contacts_dropped, 2);
     assert_eq!(world.state().anchors.as_slice().len(), 2);
 }
+
+/// Drops a sphere of `mass` kg with `material` from `drop_m` above a box (a static shape on
+/// the world body) at `dt`; returns the ratio of the rebound's apex height above the box to
+/// the drop height, squared-rooted: the measured speed ratio of the bounce.
+fn bounce_ratio(mass: f64, material: sim_core::ContactMaterial, drop_m: f64, dt: f64) -> f64 {
+    let r = 0.02;
+    let top = 0.76;
+    let mut mb = ModelBuilder::new();
+    mb.add_shape(
+        ShapeDef::new(
+            BodyId::WORLD,
+            ShapeKind::Box {
+                half_extents: DVec3::new(0.5, 0.5 * top, 0.5),
+            },
+        )
+        .at(Transform::from_translation(DVec3::new(0.0, 0.5 * top, 0.0))),
+    )
+    .unwrap();
+    let ball = mb
+        .add_body(BodyDef {
+            name: "ball".into(),
+            parent_from_joint: Transform::from_translation(DVec3::new(0.0, top + r + drop_m, 0.0)),
+            mass,
+            inertia: scenes::sphere_inertia(mass, r),
+            ..Default::default()
+        })
+        .unwrap();
+    mb.add_shape(ShapeDef::new(ball, ShapeKind::Sphere { radius: r }).with_material(material))
+        .unwrap();
+    let mut world = World::new(mb.build().unwrap());
+    let mut bounced = false;
+    let mut apex: f64 = 0.0;
+    for _ in 0..((2.0 / dt) as usize) {
+        world.step(dt);
+        let y = world.world_from_body(ball).translation.y - top - r;
+        let vy = world.body_velocity(ball).linear.y;
+        if !world.contacts().is_empty() {
+            bounced = true;
+        } else if bounced {
+            apex = apex.max(y);
+            if vy < 0.0 {
+                break;
+            }
+        }
+    }
+    (apex / drop_m).sqrt()
+}
+
+#[test]
+fn a_light_ball_bounces_off_a_static_box_with_its_materials_restitution() {
+    // A table-tennis ball (2.7 g) on the model's default contact (50 kN/m, 200 N·s/m) would
+    // blow up at 1 ms; its own material keeps it stable and sets the bounce.
+    const TOLERANCE: f64 = 0.05; // on the speed ratio, at √(k/m)·dt ≈ 0.6
+    let mass = 0.0027;
+    for e in [0.6, 0.9] {
+        let material = sim_core::ContactMaterial::bouncy(mass, 1000.0, e, 0.2).unwrap();
+        let measured = bounce_ratio(mass, material, 0.3, 1e-3);
+        assert!(
+            (measured - e).abs() < TOLERANCE,
+            "restitution {e}: measured {measured}"
+        );
+    }
+}
