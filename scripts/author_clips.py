@@ -15,6 +15,14 @@ the format is described in crates/control/src/clip_keys.rs). Run from the reposi
 
     python3 scripts/author_clips.py
 
+The table-tennis clips (assets/clips/: tt_ready, the ready stance; tt_forehand_high and
+tt_forehand_low, tt_backhand_high and tt_backhand_low) hold a paddle in the right hand and key
+it by where the paddle's face is: its centre (cm), the direction its hitting face looks and
+the direction the blade points from the wrist; the arm is solved to put the wrist where that
+leaves it, and the hand is turned to give the face its orientation. Their .keys files name the
+paddle effector and its tip (the face's centre in the hand joint's frame, m), which must match
+the paddle shape of the table-tennis scenario (crates/control/src/table_tennis/paddle.rs).
+
 The dance phrase (assets/dance.bvh) is keyed like the idle: weight shifts on the beat, arm
 waves, the feet planted.
 
@@ -295,22 +303,24 @@ def world_frames(pose):
 # Arms: upper arm 28 cm; forearm 25 cm plus half the 18 cm hand to the fist point (the hand keeps
 # the forearm's line, so the fist rides 34 cm from the elbow).
 UPPER_CM = 28.0
-LOWER_CM = 25.0 + 9.0
+FOREARM_CM = 25.0
+LOWER_CM = FOREARM_CM + 9.0
 
 
-def arm_keys(pose, side, fist, pole):
+def arm_keys(pose, side, fist, pole, lower=LOWER_CM):
     """Euler keys (upper arm, forearm) putting the fist point of `side` at `fist` (world cm),
-    the elbow bent toward `pole` (a world direction), given the torso of `pose`."""
+    the elbow bent toward `pole` (a world direction), given the torso of `pose`. `lower` is the
+    distance from the elbow to the point placed (the fist; the wrist is FOREARM_CM)."""
     s_ = "Left" if side == "l" else "Right"
     pos, ori = world_frames(pose)
     shoulder = pos[s_ + "Arm"]
     parent = ori[s_ + "Shoulder"]
     reach = np.asarray(fist, dtype=float) - shoulder
     d = np.linalg.norm(reach)
-    d = min(d, 0.995 * (UPPER_CM + LOWER_CM))
+    d = min(d, 0.995 * (UPPER_CM + lower))
     k = reach / np.linalg.norm(reach)
     # Law of cosines: the elbow's distance along k and off it.
-    a = (UPPER_CM**2 - LOWER_CM**2 + d * d) / (2 * d)
+    a = (UPPER_CM**2 - lower**2 + d * d) / (2 * d)
     h = math.sqrt(max(UPPER_CM**2 - a * a, 0.0))
     p = np.asarray(pole, dtype=float)
     p = p - k * (p @ k)
@@ -464,10 +474,145 @@ def cross_short():
     return punch("r", (-2.0, 150.0, 43.0), 25.0, 0.0, (-0.6, -1.0, 0.0))
 
 
-def write_keys(path, effector):
+# --- Table tennis. The paddle's face centre sits PADDLE_TIP_CM from the right wrist along the
+# hand bone (the hand joint's -X); the forehand face looks along the hand's -Y (the palm), the
+# backhand face along +Y. Keep in step with crates/control/src/table_tennis/paddle.rs.
+PADDLE_TIP_CM = 20.0
+# The ready stance: knees bent, the torso leaning forward (an upper-body scenario: the legs
+# follow the clip kinematically, so the lean costs no balance).
+TT_HIPS = (0.0, 87.0, 0.0, 0.0, 0.0, 0.0)
+TT_LEGS = {
+    "LeftUpLeg": (0.0, -22.0, 0.0),
+    "RightUpLeg": (0.0, -22.0, 0.0),
+    "LeftLeg": (0.0, 44.0, 0.0),
+    "RightLeg": (0.0, 44.0, 0.0),
+    "LeftFoot": (0.0, -22.0, 0.0),
+    "RightFoot": (0.0, -22.0, 0.0),
+}
+TT_LEAN = 20.0
+# The free (left) hand, out in front for balance.
+TT_LEFT = ((28.0, 108.0, 12.0), (0.5, -1.0, 0.0))
+
+
+def unit(v):
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def tt_pose(turn, paddle, face, blade, backhand, left=TT_LEFT):
+    """A table-tennis pose: the torso turned `turn` degrees (negative: to the right) and leaning,
+    the paddle's face centre at `paddle` (world cm), its hitting face looking along `face`, the
+    blade pointing along `blade` (from the wrist; made square to the face)."""
+    pose = {"Hips": TT_HIPS}
+    pose.update(TT_LEGS)
+    lean = TT_LEAN
+    pose["Spine"] = (0.0, 0.4 * lean, 0.4 * turn)
+    pose["Spine1"] = (0.0, 0.35 * lean, 0.35 * turn)
+    pose["Spine2"] = (0.0, 0.25 * lean, 0.25 * turn)
+    # The head looks ahead, at the ball, whatever the trunk does.
+    pose["Neck"] = (0.0, -0.6 * lean, -0.6 * turn)
+    pose["Head"] = (0.0, -0.3 * lean, -0.4 * turn)
+    n = unit(face)
+    d = unit(blade)
+    d = unit(d - n * (d @ n))
+    wrist = np.asarray(paddle, dtype=float) - PADDLE_TIP_CM * d
+    # The elbow bends down and out to the right.
+    pose["RightArm"], pose["RightForeArm"] = arm_keys(
+        pose, "r", wrist, (-0.6, -1.0, -0.2), lower=FOREARM_CM
+    )
+    pose["LeftArm"], pose["LeftForeArm"] = arm_keys(pose, "l", *left)
+    pose["LeftHand"] = (0.0, 0.0, 0.0)
+    # The hand's world frame: its -X along the blade, its -Y (forehand) or +Y (backhand) the
+    # face; then local to the forearm.
+    x = -d
+    y = n if backhand else -n
+    z = np.cross(x, y)
+    hand_world = np.column_stack([x, y, z])
+    _, ori = world_frames(pose)
+    pose["RightHand"] = to_zxy(ori["RightForeArm"].T @ hand_world)
+    return pose
+
+
+def yawed(deg, pitch=0.25):
+    """A face direction `deg` degrees to the left of straight ahead (+Z), tilted up by `pitch`."""
+    a = math.radians(deg)
+    return (math.sin(a), pitch, math.cos(a))
+
+
+# Swing timing (s): ready until TT_START, the backswing at TT_BACK, the paddle on the ball at
+# TT_HIT, the follow-through at TT_FOLLOW, back at ready at TT_END, held until the clip loops.
+TT_S = 1.2
+TT_START, TT_BACK, TT_HIT, TT_FOLLOW, TT_END = 0.10, 0.30, 0.45, 0.58, 0.95
+TT_READY = tt_pose(0.0, (-18.0, 100.0, 34.0), yawed(0.0, 0.2), (-0.3, 0.7, 0.5), False)
+
+
+def tt_ready():
+    """Table-tennis ready stance: knees bent, leaning in, the paddle low in front; a small
+    bounce. 1.2 s loop."""
+    low = dict(TT_READY)
+    low["Hips"] = (0.0, 86.4, 0.0, 0.0, 0.0, 0.0)
+    return TT_S, clip_from_poses([(0.0, TT_READY), (0.6, low)])
+
+
+def tt_swing(back, hit, follow):
+    timed = [
+        (0.0, TT_READY),
+        (TT_START, TT_READY),
+        (TT_BACK, back),
+        (TT_HIT, hit),
+        (TT_FOLLOW, follow),
+        (TT_END, TT_READY),
+        (1.1, TT_READY),
+    ]
+    return TT_S, clip_from_poses(timed)
+
+
+def tt_forehand(y):
+    """Forehand drive meeting the ball at height `y` (cm), out to the right: the trunk turns back
+    25 degrees, the paddle swings forward and up, its face turning from the right to the left
+    through square at the hit."""
+    back = tt_pose(-25.0, (-58.0, y - 8.0, 2.0), yawed(-35.0, 0.15), (-0.7, 0.3, -0.6), False)
+    hit = tt_pose(0.0, (-40.0, y, 30.0), yawed(0.0), (-0.85, 0.45, 0.0), False)
+    follow = tt_pose(20.0, (-12.0, y + 20.0, 48.0), yawed(35.0, 0.3), (-0.4, 0.8, 0.3), False)
+    return tt_swing(back, hit, follow)
+
+
+def tt_backhand(y):
+    """Backhand drive meeting the ball at height `y` (cm), in front to the left: the paddle
+    drawn in to the belly, then pushed forward and right, the back of the hand to the ball."""
+    back = tt_pose(15.0, (22.0, y - 8.0, 12.0), yawed(35.0, 0.15), (0.5, 0.5, -0.5), True)
+    hit = tt_pose(0.0, (12.0, y, 28.0), yawed(0.0), (0.8, 0.5, 0.0), True)
+    follow = tt_pose(-15.0, (-10.0, y + 15.0, 45.0), yawed(-35.0, 0.3), (0.4, 0.8, 0.3), True)
+    return tt_swing(back, hit, follow)
+
+
+def tt_forehand_high():
+    """Forehand meeting the ball at 1.18 m."""
+    return tt_forehand(118.0)
+
+
+def tt_forehand_low():
+    """Forehand meeting the ball at 1.00 m."""
+    return tt_forehand(100.0)
+
+
+def tt_backhand_high():
+    """Backhand meeting the ball at 1.18 m."""
+    return tt_backhand(118.0)
+
+
+def tt_backhand_low():
+    """Backhand meeting the ball at 1.00 m."""
+    return tt_backhand(100.0)
+
+
+def write_keys(path, effector, times=None, tip=None):
+    start, hit, end = times or (START, HIT, END)
     with open(path, "w", newline="\n") as fh:
         fh.write(f"# Key times of {os.path.basename(path)[:-5]}.bvh, written by scripts/author_clips.py\n")
-        fh.write(f"effector {effector}\nstart {START:.4f}\nhit {HIT:.4f}\nend {END:.4f}\n")
+        fh.write(f"effector {effector}\nstart {start:.4f}\nhit {hit:.4f}\nend {end:.4f}\n")
+        if tip is not None:
+            fh.write(f"tip {tip[0]:.4f} {tip[1]:.4f} {tip[2]:.4f}\n")
 
 
 def main():
@@ -489,12 +634,21 @@ def main():
         ("jab_short", jab_short, "hand.l"),
         ("cross_short", cross_short, "hand.r"),
     )
-    for name, make, effector in clip_list:
+    tt_keys = ((TT_START, TT_HIT, TT_END), (-PADDLE_TIP_CM / 100.0, 0.0, 0.0))
+    tt_list = (
+        ("tt_ready", tt_ready, None),
+        ("tt_forehand_high", tt_forehand_high, "paddle.r"),
+        ("tt_forehand_low", tt_forehand_low, "paddle.r"),
+        ("tt_backhand_high", tt_backhand_high, "paddle.r"),
+        ("tt_backhand_low", tt_backhand_low, "paddle.r"),
+    )
+    for name, make, effector in clip_list + tt_list:
         d, keys = make()
         write_bvh(os.path.join(clips, name + ".bvh"), d, keys)
         print(f"wrote assets/clips/{name}.bvh")
         if effector:
-            write_keys(os.path.join(clips, name + ".keys"), effector)
+            times, tip = tt_keys if effector.startswith("paddle") else (None, None)
+            write_keys(os.path.join(clips, name + ".keys"), effector, times, tip)
             print(f"wrote assets/clips/{name}.keys")
 
 

@@ -25,7 +25,9 @@ use glam::DVec3;
 use mocap::{Clip, CurveError, MotionCurve, Pose, Skeleton};
 
 use crate::clip_keys::{ClipKeys, Effector};
-use crate::ik::{IkReport, Swivel, TwoBoneChain, apply_offsets, offsets, solve_two_bone};
+use crate::ik::{
+    IkReport, Swivel, TwoBoneChain, apply_offsets, offsets, solve_two_bone, turn_in_world,
+};
 
 /// One annotated example: its fitted motion and its key times.
 #[derive(Clone, Debug)]
@@ -65,6 +67,10 @@ pub struct ActionParams {
     pub alpha: f64,
     /// Where the elbow goes.
     pub swivel: Swivel,
+    /// With a target: the effector's joint (the hand) turned about the world vertical by this
+    /// angle at the hit before the IK solve, rad (positive turns +Z toward +X); a paddle's
+    /// face is aimed so. 0 keeps the examples' hand.
+    pub effector_yaw_rad: f64,
 }
 
 impl Default for ActionParams {
@@ -74,6 +80,7 @@ impl Default for ActionParams {
             gamma: 0.0,
             alpha: 1.0,
             swivel: Swivel::Keep,
+            effector_yaw_rad: 0.0,
         }
     }
 }
@@ -177,6 +184,13 @@ impl Action {
         {
             return Err(bad("the target", "a finite point", t.to_string()));
         }
+        if !params.effector_yaw_rad.is_finite() {
+            return Err(bad(
+                "the effector's yaw",
+                "a finite angle",
+                params.effector_yaw_rad.to_string(),
+            ));
+        }
         let joints = skeleton.len();
         for (i, e) in examples.iter().enumerate() {
             if e.curve.num_joints() != joints {
@@ -245,6 +259,15 @@ impl Action {
             let mut at_hit = Pose::new(joints);
             action.blended_into(h_out, &mut at_hit);
             let mut solved = at_hit.rotations.clone();
+            if params.effector_yaw_rad != 0.0 {
+                turn_in_world(
+                    skeleton,
+                    &mut solved,
+                    &at_hit.translations,
+                    chain.end,
+                    glam::DQuat::from_rotation_y(params.effector_yaw_rad),
+                );
+            }
             let report = solve_two_bone(
                 skeleton,
                 &chain,

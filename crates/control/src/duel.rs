@@ -22,7 +22,8 @@ pub struct Corner {
     pub skeleton: Skeleton,
     /// The clip the run is built from (placed where the character stands, see [`place_clip`]).
     pub clip: Clip,
-    /// Its tracking options (no props: a duel's world holds the two characters only).
+    /// Its tracking options (no props, no scenery: a duel's world holds the two characters
+    /// only).
     pub options: TrackOptions,
 }
 
@@ -38,8 +39,8 @@ pub enum DuelError {
     /// The corners step at different rates.
     #[error("both characters must step at the same dt, got {0} s and {1} s")]
     Steps(f64, f64),
-    /// A corner has props.
-    #[error("a duel's world holds no props")]
+    /// A corner has props or scenery.
+    #[error("a duel's world holds no props or scenery")]
     Props,
 }
 
@@ -56,7 +57,8 @@ impl Duel {
         if a.options.dt != b.options.dt {
             return Err(DuelError::Steps(a.options.dt, b.options.dt));
         }
-        if !(a.options.props.is_empty() && b.options.props.is_empty()) {
+        let bare = |c: &Corner| c.options.props.is_empty() && c.options.scenery.is_empty();
+        if !(bare(a) && bare(b)) {
             return Err(DuelError::Props);
         }
         // Each character's soles from its own clip up front, so both seats build the same

@@ -156,6 +156,29 @@ fn turn(skeleton: &Skeleton, orientations: &[DQuat], rotations: &mut [DQuat], j:
     rotations[j] = (parent.inverse() * r * parent * rotations[j]).normalize();
 }
 
+/// Turns joint `j` of the pose (`rotations`, `translations`) by the world rotation `r` about
+/// the joint: its children follow. Nothing for a joint the skeleton lacks.
+pub fn turn_in_world(
+    skeleton: &Skeleton,
+    rotations: &mut [DQuat],
+    translations: &[DVec3],
+    j: usize,
+    r: DQuat,
+) {
+    if j >= skeleton.len() || rotations.len() != skeleton.len() || !r.is_finite() {
+        return;
+    }
+    let (mut positions, mut orientations) = (Vec::new(), Vec::new());
+    world_pose(
+        skeleton,
+        rotations,
+        translations,
+        &mut positions,
+        &mut orientations,
+    );
+    turn(skeleton, &orientations, rotations, j, r.normalize());
+}
+
 fn effector(c: &TwoBoneChain, positions: &[DVec3], orientations: &[DQuat]) -> DVec3 {
     positions[c.end] + orientations[c.end] * c.tip
 }

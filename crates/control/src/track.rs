@@ -15,6 +15,7 @@ use crate::joint_map::BodyPose;
 use crate::marker_springs::{MarkerParams, MarkerSprings};
 use crate::reactions::{Event, PARK_X_M, PropDef, Push, ReactionParams, Reactions};
 use crate::reference::{BodyTargets, Reference};
+use crate::scenery::Scenery;
 use crate::stance_gains::StanceGains;
 use crate::state_machine::StateMachine;
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
@@ -97,6 +98,9 @@ pub struct TrackOptions {
     /// On by default; `None` lets a blow-up run on (it shows in
     /// [`TrackMetrics::non_finite`]).
     pub health: Option<HealthLimits>,
+    /// Static shapes (a table, a net), shapes held by the character (a paddle) and the props'
+    /// surface ([`crate::scenery`]); empty by default.
+    pub scenery: Scenery,
 }
 
 impl Default for TrackOptions {
@@ -121,6 +125,7 @@ impl Default for TrackOptions {
             reactions: ReactionParams::default(),
             props: Vec::new(),
             health: Some(HealthLimits::default()),
+            scenery: Scenery::default(),
         }
     }
 }
@@ -145,6 +150,9 @@ pub enum TrackError {
     /// `dt` is not a positive finite number.
     #[error("dt must be a positive number of seconds, got {0}")]
     BadStep(f64),
+    /// A held shape names a part the character lacks, or scenery has a plane.
+    #[error("scenery: {0}")]
+    Scenery(String),
 }
 
 /// Metrics of a run so far (see [`TrackRun::metrics`]).
@@ -269,6 +277,8 @@ pub struct TrackRun {
     pub reactions: Reactions,
     /// The sim-core bodies of the props, in [`TrackOptions::props`] order.
     props: Vec<BodyId>,
+    /// The model's shape indices of [`Scenery::held`], in order.
+    held: Vec<usize>,
     /// Pushes not yet over.
     pushes: Vec<Push>,
     /// Per body: the blend of a switch back to kinematic, while it runs.
@@ -370,27 +380,35 @@ impl TrackRun {
             return Err(TrackError::BadStep(options.dt));
         }
         let seat = seat.min(companions.len());
-        let (model, character, props) = build(
+        let (model, character, props, _) = build(
             skeleton,
             &options.character,
             companions,
             seat,
             &options.props,
+            &options.scenery,
         )?;
         let mut ghost = World::new(model.clone());
         // Soles flat on the ground where the clip stands on them (the foot bone of many
         // skeletons points down or sideways): rebuild the feet with their stance "up".
-        let (model, character, sole_up) =
+        let (model, character, sole_up, held) =
             if options.character.plan.sole_up.iter().all(Option::is_none) {
                 let mut params = options.character.clone();
                 params.plan.sole_up = sole_directions(&character, &mut ghost, clip);
-                let (model, character, _) =
-                    build(skeleton, &params, companions, seat, &options.props)?;
+                let (model, character, _, held) = build(
+                    skeleton,
+                    &params,
+                    companions,
+                    seat,
+                    &options.props,
+                    &options.scenery,
+                )?;
                 ghost = World::new(model.clone());
-                (model, character, params.plan.sole_up)
+                (model, character, params.plan.sole_up, held)
             } else {
                 let sole_up = options.character.plan.sole_up;
-                (model, character, sole_up)
+                let held = held_shapes(&model, &character, &options.scenery);
+                (model, character, sole_up, held)
             };
 
         // Ground the reference where its feet stand flat: a rigid foot box pitched at a heel
@@ -568,6 +586,7 @@ impl TrackRun {
             floors,
             reactions,
             props,
+            held,
             pushes: Vec::new(),
             blends: vec![None; n],
             feedforward: vec![None; n],
@@ -1315,6 +1334,12 @@ impl TrackRun {
         self.launch(i, park_position(i, radius), DVec3::ZERO)
     }
 
+    /// The model's index of held shape `i` ([`Scenery::held`]), for telling its contacts
+    /// ([`sim_core::Model::pairs`]) from the hand's own.
+    pub fn held_shape(&self, i: usize) -> Option<usize> {
+        self.held.get(i).copied()
+    }
+
     /// The sim-core body of prop `i`.
     pub fn prop_body(&self, i: usize) -> Option<BodyId> {
         self.props.get(i).copied()
@@ -1631,42 +1656,92 @@ pub struct Companion {
     pub params: CharacterParams,
 }
 
-/// The model with the ground plane, the companions with the run's character at `seat`, and
-/// the props; the run's character and the props' bodies.
+/// The model with the ground plane and the scenery's static shapes, the companions with the
+/// run's character at `seat` (holding the scenery's held shapes), and the props; the run's
+/// character, the props' bodies and the held shapes' indices.
+type Built = (sim_core::Model, Character, Vec<BodyId>, Vec<usize>);
 fn build(
     skeleton: &Skeleton,
     params: &CharacterParams,
     companions: &[Companion],
     seat: usize,
     props: &[PropDef],
-) -> Result<(sim_core::Model, Character, Vec<BodyId>), CharacterError> {
+    scenery: &Scenery,
+) -> Result<Built, TrackError> {
     use sim_core::{BodyDef, ModelBuilder, ShapeDef, ShapeKind};
+    let model_err = |e: sim_core::ModelError| TrackError::Character(e.into());
     let mut builder = ModelBuilder::new();
-    builder.add_shape(ShapeDef::new(BodyId::WORLD, ShapeKind::Plane))?;
+    builder
+        .add_shape(ShapeDef::new(BodyId::WORLD, ShapeKind::Plane))
+        .map_err(model_err)?;
+    for s in &scenery.statics {
+        if s.kind == ShapeKind::Plane {
+            return Err(TrackError::Scenery(
+                "a static shape cannot be a plane".into(),
+            ));
+        }
+        let mut def = ShapeDef::new(BodyId::WORLD, s.kind).at(s.world_from_shape);
+        def.material = s.material;
+        builder.add_shape(def).map_err(model_err)?;
+    }
     for c in &companions[..seat] {
         Character::add_to(&mut builder, &c.skeleton, &c.params)?;
     }
     let character = Character::add_to(&mut builder, skeleton, params)?;
+    for h in &scenery.held {
+        let body = character.body_with_part(h.part).ok_or_else(|| {
+            TrackError::Scenery(format!("the character has no {:?} to hold a shape", h.part))
+        })?;
+        if h.kind == ShapeKind::Plane {
+            return Err(TrackError::Scenery("a held shape cannot be a plane".into()));
+        }
+        let mut def = ShapeDef::new(character.body_id(body), h.kind).at(h.body_from_shape);
+        def.filter = params.filter;
+        def.material = h.material;
+        builder.add_shape(def).map_err(model_err)?;
+    }
     for c in &companions[seat..] {
         Character::add_to(&mut builder, &c.skeleton, &c.params)?;
     }
     let mut ids = Vec::with_capacity(props.len());
+    let surface = scenery.prop_surface;
     for (i, p) in props.iter().enumerate() {
         let (m, r) = (p.mass_kg, p.radius_m);
-        let body = builder.add_body(BodyDef {
-            name: format!("prop{i}"),
-            mass: m,
-            inertia: glam::DMat3::from_diagonal(DVec3::splat(0.4 * m * r * r)),
-            // A little (implicit) damping on the free joint: an undamped ball rolling among
-            // the feet spun itself up on the explicit contact springs until it went NaN
-            // (found by the random-impact test); 0.02 N·s/m is 0.16 N of drag at 8 m/s.
-            damping: 0.02,
-            ..BodyDef::default()
-        })?;
-        builder.add_shape(ShapeDef::new(body, ShapeKind::Sphere { radius: r }))?;
+        let body = builder
+            .add_body(BodyDef {
+                name: format!("prop{i}"),
+                mass: m,
+                inertia: glam::DMat3::from_diagonal(DVec3::splat(0.4 * m * r * r)),
+                // A little (implicit) damping on the free joint: an undamped ball rolling among
+                // the feet spun itself up on the explicit contact springs until it went NaN
+                // (found by the random-impact test); 0.02 N·s/m is 0.16 N of drag at 8 m/s.
+                damping: surface.map_or(0.02, |s| s.damping),
+                ..BodyDef::default()
+            })
+            .map_err(model_err)?;
+        let mut def = ShapeDef::new(body, ShapeKind::Sphere { radius: r });
+        def.material = surface.map(|s| s.material);
+        builder.add_shape(def).map_err(model_err)?;
         ids.push(body);
     }
-    Ok((builder.build()?, character, ids))
+    let model = builder.build().map_err(model_err)?;
+    let held = held_shapes(&model, &character, scenery);
+    Ok((model, character, ids, held))
+}
+
+/// The model's indices of the held shapes of `scenery` on `character` (added right after the
+/// character's own shapes, in order).
+fn held_shapes(model: &sim_core::Model, character: &Character, scenery: &Scenery) -> Vec<usize> {
+    let last = character.body_id(character.body_count().saturating_sub(1));
+    let own = model
+        .shapes()
+        .iter()
+        .rposition(|s| (character.first_body.index()..=last.index()).contains(&s.body.index()));
+    let Some(end) = own else {
+        return Vec::new();
+    };
+    let first = end + 1 - scenery.held.len();
+    (first..=end).collect()
 }
 
 /// A pelvis below half the reference's height for this long counts as a fall, s.

@@ -1,5 +1,5 @@
-//! The shipped boxing clips (`assets/clips/`, written by `scripts/author_clips.py`): they load as
-//! a library with their keys, and the fist paths look like punches.
+//! The shipped clips (`assets/clips/`, written by `scripts/author_clips.py`): they load as a
+//! library with their keys, and the fist paths look like punches.
 
 use std::path::Path;
 
@@ -38,11 +38,27 @@ fn the_library_holds_guard_jab_and_cross_with_their_keys() {
             "guard",
             "jab",
             "jab_body",
-            "jab_short"
+            "jab_short",
+            "tt_backhand_high",
+            "tt_backhand_low",
+            "tt_forehand_high",
+            "tt_forehand_low",
+            "tt_ready"
         ]
     );
     assert_eq!(lib.examples(Effector::Hand(Side::Left)).count(), 3);
     assert_eq!(lib.examples(Effector::Hand(Side::Right)).count(), 3);
+    // The table-tennis swings hold the paddle in the right hand, its face centre as the tip
+    // (the scenario's paddle shape: crates/control/src/table_tennis/paddle.rs).
+    assert_eq!(lib.examples(Effector::Paddle(Side::Right)).count(), 4);
+    for c in lib.examples(Effector::Paddle(Side::Right)) {
+        let tip = c.keys.and_then(|k| k.tip).expect("a paddle tip");
+        assert!(
+            (tip - control::table_tennis::paddle::TIP).length() < 1e-9,
+            "{}",
+            c.name
+        );
+    }
     assert!(lib.get("guard").expect("guard").keys.is_none());
     let jab = lib.get("jab").and_then(|c| c.keys).expect("jab keys");
     assert_eq!(jab.effector, Effector::Hand(Side::Left));

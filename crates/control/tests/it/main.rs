@@ -7,6 +7,7 @@ mod clips;
 mod continuous_play;
 mod dance;
 mod punch_target;
+mod table_tennis;
 
 use control::action::Example;
 use control::clip_library::ClipLibrary;
