@@ -34,8 +34,14 @@ pub const RESTITUTION: f64 = 0.88;
 pub const STIFFNESS_N_M: f64 = 1000.0;
 /// The ball's Coulomb friction coefficient.
 pub const FRICTION: f64 = 0.2;
-/// Implicit damping of the ball's free joint (N·s/m, N·m·s/rad): negligible drag
-/// (0.04 /s on the speed) that keeps contact spin from running away.
+/// The share of the tangential speed between ball and paddle that the contact's friction
+/// takes away when it does not slide ([`crate::table_tennis::rebound::Rebound::grip`]),
+/// measured: the ball's tangential spring does not stick it in the 3–4 ms of a hit.
+pub const GRIP: f64 = 0.65;
+/// Implicit damping of the ball's free joint (N·s/m, N·m·s/rad): negligible drag on its
+/// speed (0.04 /s) but a strong one on its spin (some 230 /s on its 0.43 g·cm² inertia), so
+/// the ball leaves the table and the paddle with little spin: without it the spin picked up
+/// from the table threw returns backward off the paddle's face.
 pub const DAMPING: f64 = 1e-4;
 
 /// The ball as a prop.

@@ -25,6 +25,7 @@
 
 pub mod ball;
 pub mod paddle;
+pub mod rebound;
 pub mod swing;
 pub mod table;
 
@@ -38,6 +39,7 @@ use crate::scenery::Scenery;
 use crate::state_machine::{MachineBuilder, Play, StateId, Trigger};
 use crate::track::{Mode, TrackOptions, TrackRun};
 use ball::{Predictor, Sample, ServeRange};
+use rebound::Rebound;
 use swing::Swings;
 use table::{NET_SHAPE, TOP_SHAPE, Table, Third};
 
@@ -154,20 +156,49 @@ impl TableTennisReport {
     }
 }
 
-/// One serve being played.
-#[derive(Clone, Copy, Debug)]
-struct Rally {
-    /// The predicted meeting (world time, position and velocity), when there is one.
-    meet: Option<Sample>,
-    /// The swing's start, s, until it is started.
-    swing_at: Option<f64>,
-    hit_at: Option<f64>,
-    /// The ball's first touch after the hit: where, and whether it was the table top.
-    landing: Option<(DVec3, bool)>,
-    net: bool,
-    closest_m: f64,
-    /// Whether the ball has passed the player (behind the paddle's reach) before any hit.
-    past: bool,
+/// What one serve did (its window runs from its launch to the next serve).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServeRecord {
+    /// Launch time, s.
+    pub launched_s: f64,
+    /// Whether it came to the forehand (the player's right).
+    pub forehand: bool,
+    /// The predicted meeting: world time (s), ball position (m) and velocity (m/s); `None`
+    /// when the predicted flight never came back through the swing's plane.
+    pub meet: Option<Sample>,
+    /// When the swing was started, s.
+    pub swing_s: Option<f64>,
+    /// When the ball first touched the paddle's shape, s.
+    pub hit_s: Option<f64>,
+    /// The ball's velocity as it left the paddle, m/s.
+    pub return_velocity: Option<DVec3>,
+    /// The ball's first touch of a static shape or the floor after the hit (net aside): where
+    /// (world, m), and whether it was the table top.
+    pub landing: Option<(DVec3, bool)>,
+    /// Whether the ball touched the net after the hit.
+    pub net: bool,
+    /// Closest approach of the ball's centre to the paddle face's centre before the hit (or
+    /// before the ball passed the player), m.
+    pub closest_m: f64,
+    /// Whether the ball passed the player without a hit.
+    pub past: bool,
+    /// The planned swing's face normal and face-centre velocity (m/s) at its hit (the
+    /// reference's), when a swing was planned.
+    pub planned_paddle: Option<(DVec3, DVec3)>,
+    /// The simulated paddle's face normal (the hitting face's) and face-centre velocity (m/s)
+    /// at the hit, and the ball's velocity the step before (m/s).
+    pub at_hit: Option<(DVec3, DVec3, DVec3)>,
+}
+
+impl ServeRecord {
+    /// Where a return landed on the far half of `table`, when this serve was returned.
+    pub fn return_landing(&self, table: &Table) -> Option<DVec3> {
+        self.hit_s?;
+        match self.landing {
+            Some((p, true)) if table.on_far_half(p) => Some(p),
+            _ => None,
+        }
+    }
 }
 
 /// A table-tennis session in progress.
@@ -181,10 +212,15 @@ pub struct TableTennis {
     rng: SplitMix64,
     ready: StateId,
     swing_state: StateId,
-    /// The pending swing's curve, set on the machine when it starts.
-    pending: Option<mocap::MotionCurve>,
+    /// The pending swing's curve and start time, s.
+    pending: Option<(mocap::MotionCurve, f64)>,
     flight: Vec<Sample>,
-    rally: Option<Rally>,
+    /// Every serve, the one in play last.
+    log: Vec<ServeRecord>,
+    /// Whether the ball touched the paddle in the last step.
+    on_paddle: bool,
+    /// The ball's velocity after the last step, m/s.
+    ball_before: DVec3,
     next_serve_s: f64,
     /// Model indices of the ball's, the paddle's, the table top's and the net's shapes.
     ball_shape: usize,
@@ -192,13 +228,13 @@ pub struct TableTennis {
     top_shape: usize,
     net_shape: usize,
     ball_body: BodyId,
-    report: TableTennisReport,
-    misses: Vec<f64>,
-    timings: Vec<f64>,
+    swings_started: u32,
 }
 
 /// The swing machine's command.
 const SWING: &str = "swing";
+/// Returns are aimed this far into the far half (0 at the net, 1 at the end line).
+const AIM_DEPTH: f64 = 0.55;
 /// A ball this far behind the player's root (world z, m) has passed it.
 const PAST_Z_M: f64 = -0.3;
 
@@ -278,16 +314,16 @@ impl TableTennis {
             swing_state,
             pending: None,
             flight: Vec::new(),
-            rally: None,
+            log: Vec::new(),
+            on_paddle: false,
+            ball_before: DVec3::ZERO,
             next_serve_s: options.first_serve_s,
             ball_shape,
             paddle_shape,
             top_shape,
             net_shape,
             ball_body,
-            report: TableTennisReport::default(),
-            misses: Vec::new(),
-            timings: Vec::new(),
+            swings_started: 0,
             options: options.clone(),
         })
     }
@@ -329,7 +365,7 @@ impl TableTennis {
         if t >= self.next_serve_s - 0.5 * self.options.dt
             && self.next_serve_s + self.options.interval_s <= self.options.seconds + 1e-9
         {
-            self.close_rally();
+            self.pending = None;
             self.serve(t);
             self.next_serve_s += self.options.interval_s;
         }
@@ -351,59 +387,64 @@ impl TableTennis {
         ) else {
             return;
         };
-        if self.run.launch(0, serve.from, serve.velocity).is_err() {
-            return;
-        }
-        self.report.serves += 1;
         let dt = self.options.dt;
         self.predictor
             .predict(serve.from, serve.velocity, dt, 1.5, &mut self.flight);
         let [low, _] = self.swings.meets(forehand);
         let meet = ball::crossing(&self.flight, low.z).map(|s| Sample { t: t + s.t, ..s });
-        let mut rally = Rally {
+        let mut record = ServeRecord {
+            launched_s: t,
+            forehand,
             meet,
-            swing_at: None,
-            hit_at: None,
+            swing_s: None,
+            hit_s: None,
+            return_velocity: None,
             landing: None,
             net: false,
             closest_m: f64::INFINITY,
             past: false,
+            planned_paddle: None,
+            at_hit: None,
         };
         if let Some(m) = meet {
             let lift = DVec3::Y * self.run.ground_offset();
             let aim = DVec3::new(
                 self.options.aim.centre_x(),
-                table::TOP_M,
-                self.table.net_z() + 0.5 * table::LENGTH_M * 0.6,
+                table::TOP_M + ball::RADIUS_M,
+                self.table.net_z() + AIM_DEPTH * 0.5 * table::LENGTH_M,
             );
+            let rebound = Rebound {
+                restitution: ball::RESTITUTION,
+                friction: ball::FRICTION,
+                grip: ball::GRIP,
+            };
             if let Ok(swing) = self.swings.build(
                 forehand,
                 m.position - lift,
                 m.velocity,
                 aim - lift,
-                ball::RESTITUTION,
+                &rebound,
+                g,
             ) && let Ok(curve) = self.run.fit_clip(&swing.clip)
             {
-                rally.swing_at = Some(m.t - swing.keys[1] - self.options.lead_s);
-                self.pending = Some(curve);
+                self.pending = Some((curve, m.t - swing.keys[1] - self.options.lead_s));
+                record.planned_paddle = Some((swing.face, swing.paddle_velocity));
             }
         }
-        self.rally = Some(rally);
+        // A serve that cannot be launched is not counted.
+        if self.run.launch(0, serve.from, serve.velocity).is_ok() {
+            self.log.push(record);
+        } else {
+            self.pending = None;
+        }
     }
 
     /// Starts the planned swing when its time has come and the player is ready.
     fn maybe_swing(&mut self, t: f64) {
-        let Some(rally) = self.rally.as_mut() else {
-            return;
-        };
-        let Some(at) = rally.swing_at else {
-            return;
-        };
-        if t < at {
+        if !self.pending.as_ref().is_some_and(|(_, at)| t >= *at) {
             return;
         }
-        rally.swing_at = None;
-        let Some(curve) = self.pending.take() else {
+        let Some((curve, _)) = self.pending.take() else {
             return;
         };
         let Some(machine) = self.run.reference.machine_mut() else {
@@ -413,27 +454,31 @@ impl TableTennis {
             return;
         }
         if machine.set_curve(self.swing_state, curve).is_ok() && machine.command(SWING) {
-            self.report.swings += 1;
+            self.swings_started += 1;
+            if let Some(r) = self.log.last_mut() {
+                r.swing_s = Some(t);
+            }
         }
     }
 
     /// Counts the ball's contacts of the last step and the paddle's miss.
     fn watch_ball(&mut self) {
-        let Some(rally) = self.rally.as_mut() else {
+        let Some(rally) = self.log.last_mut() else {
             return;
         };
         let world = &self.run.world;
         let model = world.model();
         let ball = world.world_from_body(self.ball_body).translation;
-        if rally.hit_at.is_none() && !rally.past {
-            let shape = &model.shapes()[self.paddle_shape];
-            let face = world.world_from_body(shape.body) * shape.body_from_shape;
+        let shape = &model.shapes()[self.paddle_shape];
+        let face = world.world_from_body(shape.body) * shape.body_from_shape;
+        if rally.hit_s.is_none() && !rally.past {
             rally.closest_m = rally.closest_m.min((ball - face.translation).length());
             if ball.z < PAST_Z_M {
                 rally.past = true;
             }
         }
         let t = world.state().t;
+        let was_on_paddle = std::mem::take(&mut self.on_paddle);
         for c in world.contacts() {
             let pair = model.pairs()[c.key.pair as usize];
             let (a, b) = (pair.a as usize, pair.b as usize);
@@ -445,10 +490,15 @@ impl TableTennis {
                 continue;
             };
             if other == self.paddle_shape {
-                if rally.hit_at.is_none() && rally.landing.is_none() {
-                    rally.hit_at = Some(t);
+                self.on_paddle = true;
+                if rally.hit_s.is_none() && rally.landing.is_none() {
+                    rally.hit_s = Some(t);
+                    let n = face.rotation * paddle::FOREHAND_NORMAL;
+                    let n = if n.z >= 0.0 { n } else { -n };
+                    let v_p = world.point_velocity(shape.body, face.translation);
+                    rally.at_hit = Some((n, v_p, self.ball_before));
                 }
-            } else if rally.hit_at.is_some() && rally.landing.is_none() {
+            } else if rally.hit_s.is_some() && rally.landing.is_none() {
                 if other == self.net_shape {
                     rally.net = true;
                 } else if model.shapes()[other].body == BodyId::WORLD {
@@ -456,113 +506,62 @@ impl TableTennis {
                 }
             }
         }
-    }
-
-    /// Adds the serve being played to the report.
-    fn close_rally(&mut self) {
-        self.pending = None;
-        if let Some(r) = self.rally.take() {
-            tally(
-                &r,
-                &self.table,
-                self.options.aim,
-                &mut self.report,
-                &mut self.misses,
-                &mut self.timings,
-            );
+        let v_ball = world.point_velocity(self.ball_body, ball);
+        if was_on_paddle && !self.on_paddle && rally.return_velocity.is_none() {
+            rally.return_velocity = Some(v_ball);
         }
+        self.ball_before = v_ball;
     }
 
-    /// The report so far (the serve in play counts once it is over or the session ends).
+    /// Every serve so far, the one in play last.
+    pub fn serves(&self) -> &[ServeRecord] {
+        &self.log
+    }
+
+    /// The report so far (the serve in play counts with what it has done).
     pub fn report(&self) -> TableTennisReport {
-        let mut s = self.clone_light();
-        s.close_rally();
-        let mut r = s.report;
-        r.seconds = self.time();
+        let mut r = TableTennisReport {
+            seconds: self.time(),
+            serves: self.log.len() as u32,
+            swings: self.swings_started,
+            ..TableTennisReport::default()
+        };
+        let (mut misses, mut timings) = (Vec::new(), Vec::new());
+        for s in &self.log {
+            if s.closest_m.is_finite() {
+                misses.push(s.closest_m);
+            }
+            let Some(hit) = s.hit_s else {
+                continue;
+            };
+            r.hits += 1;
+            if let Some(m) = s.meet {
+                timings.push(hit - m.t);
+            }
+            if s.net {
+                r.net_touches += 1;
+            }
+            if let Some(p) = s.return_landing(&self.table) {
+                r.returns += 1;
+                let third = Third::of_x(p.x);
+                if third == self.options.aim {
+                    r.in_aimed_third += 1;
+                }
+                let k = match third {
+                    Third::Left => 0,
+                    Third::Centre => 1,
+                    Third::Right => 2,
+                };
+                r.landed[k] += 1;
+            }
+        }
         let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-        r.mean_paddle_miss_m = mean(&s.misses);
-        r.mean_hit_timing_s = mean(&s.timings);
+        r.mean_paddle_miss_m = mean(&misses);
+        r.mean_hit_timing_s = mean(&timings);
         let m = self.run.metrics();
         r.health_resets = m.health_resets;
         r.non_finite = m.non_finite;
         r
-    }
-
-    /// The counting state alone (no world), for closing the rally in play in a report.
-    fn clone_light(&self) -> Counts {
-        Counts {
-            rally: self.rally,
-            report: self.report.clone(),
-            misses: self.misses.clone(),
-            timings: self.timings.clone(),
-            table: self.table,
-            aim: self.options.aim,
-        }
-    }
-}
-
-/// What [`TableTennis::report`] needs to close the rally in play without touching the session.
-struct Counts {
-    rally: Option<Rally>,
-    report: TableTennisReport,
-    misses: Vec<f64>,
-    timings: Vec<f64>,
-    table: Table,
-    aim: Third,
-}
-
-impl Counts {
-    fn close_rally(&mut self) {
-        let Some(r) = self.rally.take() else {
-            return;
-        };
-        tally(
-            &r,
-            &self.table,
-            self.aim,
-            &mut self.report,
-            &mut self.misses,
-            &mut self.timings,
-        );
-    }
-}
-
-/// Adds one finished rally to the counts.
-fn tally(
-    r: &Rally,
-    table: &Table,
-    aim: Third,
-    report: &mut TableTennisReport,
-    misses: &mut Vec<f64>,
-    timings: &mut Vec<f64>,
-) {
-    if r.closest_m.is_finite() {
-        misses.push(r.closest_m);
-    }
-    let Some(hit) = r.hit_at else {
-        return;
-    };
-    report.hits += 1;
-    if let Some(m) = r.meet {
-        timings.push(hit - m.t);
-    }
-    if r.net {
-        report.net_touches += 1;
-    }
-    if let Some((p, true)) = r.landing
-        && table.on_far_half(p)
-    {
-        report.returns += 1;
-        let third = Third::of_x(p.x);
-        if third == aim {
-            report.in_aimed_third += 1;
-        }
-        let k = match third {
-            Third::Left => 0,
-            Third::Centre => 1,
-            Third::Right => 2,
-        };
-        report.landed[k] += 1;
     }
 }
 

@@ -5,21 +5,26 @@
 //! will be at the hit, and the paddle's face turned about the vertical so the return goes
 //! toward the commanded third.
 //!
-//! The face's aim uses the impulse of a light ball on a heavy paddle along the face's normal
-//! `n`: `v_out = v_in + (1 + e)·((v_p − v_in)·n)·n`, with the ball's predicted velocity `v_in`
-//! and the reference paddle's velocity `v_p` at the hit; the yaw of `n` is solved (bisection)
-//! so the horizontal direction of `v_out` points at the target, then the hand is turned
-//! ([`ActionParams::effector_yaw_rad`]) and the action rebuilt until the reference face has
-//! that yaw. The simulated paddle lags the reference and friction turns the ball a little:
+//! The aim uses the [`rebound`] model with the ball's predicted velocity and the reference
+//! paddle's velocity and face at the hit: it gives the face's heading and a speed scale; the
+//! hand is turned ([`ActionParams::effector_yaw_rad`]), the swing sped up or slowed down
+//! (α, [`ActionParams::alpha`]) and the action rebuilt, three times, so the reference's
+//! face and speed settle where the model wants them. The simulated paddle lags its reference:
 //! what the return does is measured, not assumed.
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 use mocap::{BvhOptions, Clip, CurveOptions, Pose, Skeleton};
 
 use crate::action::{Action, ActionError, ActionParams, Example};
 use crate::clip_keys::ClipKeys;
 use crate::ik::world_pose;
 use crate::table_tennis::paddle;
+use crate::table_tennis::rebound::{self, Rebound, heading};
+
+/// The slowest and fastest a swing is played (α): beyond, the examples' timing would be
+/// stretched past what the arm's servos follow.
+const ALPHA_MIN: f64 = 0.5;
+const ALPHA_MAX: f64 = 1.6;
 
 /// The shipped ready stance.
 const READY_BVH: &str = include_str!("../../../../assets/clips/tt_ready.bvh");
@@ -93,10 +98,16 @@ pub struct Swing {
     pub keys: [f64; 3],
     /// The weight of the high example (0 for a single one).
     pub gamma: f64,
+    /// The speed-up of the swing (α).
+    pub alpha: f64,
     /// The hand's turn about the vertical, rad.
     pub yaw_rad: f64,
     /// How far the reference face centre is from the target at the hit, m.
     pub ik_error_m: f64,
+    /// The reference's hitting-face normal at the hit.
+    pub face: DVec3,
+    /// The reference face centre's velocity at the hit, m/s.
+    pub paddle_velocity: DVec3,
 }
 
 /// Where the examples' paddle is at output time `u` of `action`: face centre (clip frame, m)
@@ -121,35 +132,6 @@ fn paddle_at(
     // The hitting face is the one looking toward the far end (+Z).
     let normal = if normal.z >= 0.0 { normal } else { -normal };
     (p[hand] + o[hand] * paddle::TIP, normal)
-}
-
-fn yaw(v: DVec3) -> f64 {
-    v.x.atan2(v.z)
-}
-
-/// The yaw of the face normal (`n_ref` turned about +Y) that sends a ball arriving at `v_in`
-/// off a paddle moving at `v_p` toward the horizontal direction `goal_yaw` (rad), with the
-/// restitution `e` (see the module docs).
-fn face_yaw(v_in: DVec3, v_p: DVec3, n_ref: DVec3, goal_yaw: f64, e: f64) -> f64 {
-    let base = yaw(n_ref);
-    let out = |psi: f64| {
-        let n = DQuat::from_rotation_y(psi - base) * n_ref;
-        let push = ((v_p - v_in).dot(n)).max(0.0);
-        yaw(v_in + (1.0 + e) * push * n) - goal_yaw
-    };
-    let (mut lo, mut hi) = (base - 1.2, base + 1.2);
-    if out(lo).signum() == out(hi).signum() {
-        return goal_yaw;
-    }
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        if out(mid).signum() == out(lo).signum() {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 impl Swings {
@@ -233,15 +215,17 @@ impl Swings {
     }
 
     /// The swing that puts the paddle's face centre on `target` (clip frame, m) at its hit,
-    /// its face turned to send a ball arriving at `ball_velocity` (m/s) toward the horizontal
-    /// point `aim` (clip frame, m), bouncing off the paddle with the restitution `e`.
+    /// its face turned and its speed scaled (α) so that, by the `rebound` model, a ball
+    /// arriving at `ball_velocity` (m/s) lands with its centre on `aim` (clip frame, m); `g`
+    /// is gravity (m/s², positive).
     pub fn build(
         &self,
         forehand: bool,
         target: DVec3,
         ball_velocity: DVec3,
         aim: DVec3,
-        e: f64,
+        rebound: &Rebound,
+        g: f64,
     ) -> Result<Swing, SwingError> {
         let shots = self.side(forehand);
         let [low, high] = self.meets(forehand);
@@ -261,10 +245,9 @@ impl Swings {
             ..ActionParams::default()
         };
         let mut pose = Pose::new(self.skeleton.len());
-        let goal = yaw((aim - target) * DVec3::new(1.0, 0.0, 1.0));
         let mut action = Action::new(&self.skeleton, examples.clone(), params)?;
-        // Two corrections: the IK that carries the turned hand to the target turns it a little
-        // more.
+        // Corrections: the IK that carries the turned hand to the target turns it a little
+        // more, and α changes the paddle's speed only roughly in proportion.
         for _ in 0..3 {
             let hit = action.keys()[1];
             let (_, n) = paddle_at(&mut action, &self.skeleton, hand, hit, &mut pose);
@@ -272,18 +255,36 @@ impl Swings {
             let (before, _) = paddle_at(&mut action, &self.skeleton, hand, hit - h, &mut pose);
             let (after, _) = paddle_at(&mut action, &self.skeleton, hand, hit + h, &mut pose);
             let v_p = (after - before) / (2.0 * h);
-            let want = face_yaw(ball_velocity, v_p, n, goal, e);
-            params.effector_yaw_rad += want - yaw(n);
+            let (psi, scale) = rebound::aim(
+                rebound,
+                ball_velocity,
+                v_p,
+                n,
+                target,
+                aim,
+                g,
+                (ALPHA_MIN / params.alpha, ALPHA_MAX / params.alpha),
+            );
+            params.effector_yaw_rad += psi - heading(n);
+            params.alpha *= scale;
             action = Action::new(&self.skeleton, examples.clone(), params)?;
         }
+        let hit = action.keys()[1];
+        let (_, face) = paddle_at(&mut action, &self.skeleton, hand, hit, &mut pose);
+        let h = 0.005;
+        let (before, _) = paddle_at(&mut action, &self.skeleton, hand, hit - h, &mut pose);
+        let (after, _) = paddle_at(&mut action, &self.skeleton, hand, hit + h, &mut pose);
         let ik_error_m = action.ik_report().map_or(f64::INFINITY, |r| r.error_m);
         let (clip, _) = action.to_clip(self.rate)?;
         Ok(Swing {
             clip,
             keys: action.keys(),
             gamma,
+            alpha: params.alpha,
             yaw_rad: params.effector_yaw_rad,
             ik_error_m,
+            face,
+            paddle_velocity: (after - before) / (2.0 * h),
         })
     }
 }
@@ -291,21 +292,6 @@ impl Swings {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_flat_face_square_to_a_ball_sends_it_straight_back_and_turned_turns_it() {
-        let v_in = DVec3::new(0.0, 0.0, -4.0);
-        let v_p = DVec3::new(0.0, 0.0, 3.0);
-        let psi = face_yaw(v_in, v_p, DVec3::Z, 0.0, 0.9);
-        assert!(psi.abs() < 1e-6, "{psi}");
-        // Aimed 0.2 rad to the left: the face turns less, since the ball keeps its speed
-        // along the face; the impulse along the turned normal sends it at 0.2 rad.
-        let psi = face_yaw(v_in, v_p, DVec3::Z, 0.2, 0.9);
-        assert!(0.0 < psi && psi < 0.2, "{psi}");
-        let n = DQuat::from_rotation_y(psi) * DVec3::Z;
-        let out = v_in + 1.9 * (v_p - v_in).dot(n) * n;
-        assert!((yaw(out) - 0.2).abs() < 1e-6, "{}", yaw(out));
-    }
 
     #[test]
     fn the_shipped_swings_load_and_their_examples_meet_low_and_high() {
