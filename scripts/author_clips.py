@@ -571,9 +571,11 @@ def tt_forehand(y):
     """Forehand drive meeting the ball at height `y` (cm), out to the right: the trunk turns back
     25 degrees, the paddle swings forward and up, its face turning from the right to the left
     through square at the hit."""
-    back = tt_pose(-25.0, (-58.0, y - 8.0, 2.0), yawed(-35.0, 0.15), (-0.7, 0.3, -0.6), False)
+    # A compact stroke (0.45 m from the backswing to the follow-through): the simulated arm
+    # comes through faster than its reference, and a longer one sent returns past the end.
+    back = tt_pose(-20.0, (-52.0, y - 5.0, 12.0), yawed(-25.0, 0.18), (-0.75, 0.35, -0.5), False)
     hit = tt_pose(0.0, (-40.0, y, 30.0), yawed(0.0), (-0.85, 0.45, 0.0), False)
-    follow = tt_pose(20.0, (-12.0, y + 20.0, 48.0), yawed(35.0, 0.3), (-0.4, 0.8, 0.3), False)
+    follow = tt_pose(15.0, (-22.0, y + 12.0, 42.0), yawed(25.0, 0.28), (-0.5, 0.75, 0.25), False)
     return tt_swing(back, hit, follow)
 
 

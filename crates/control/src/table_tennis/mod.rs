@@ -40,7 +40,7 @@ use crate::state_machine::{MachineBuilder, Play, StateId, Trigger};
 use crate::track::{Mode, TrackOptions, TrackRun};
 use ball::{Predictor, Sample, ServeRange};
 use rebound::Rebound;
-use swing::Swings;
+use swing::{Calibration, Swings};
 use table::{NET_SHAPE, TOP_SHAPE, Table, Third};
 
 pub use table::Third as Aim;
@@ -67,6 +67,9 @@ pub struct TableTennisOptions {
     /// The reference swing is started this much early, s: the simulated arm lags its
     /// reference.
     pub lead_s: f64,
+    /// Whether the player calibrates its swings from its own hits ([`swing::Calibration`]):
+    /// off, every swing is planned for a paddle that follows its reference exactly.
+    pub learn: bool,
     /// A swing example (a clip on the shipped table-tennis skeleton with its paddle keys) that
     /// replaces the shipped forehands and backhands; `None` uses those.
     pub swing: Option<(Clip, ClipKeys)>,
@@ -94,6 +97,7 @@ impl Default for TableTennisOptions {
             },
             table_near_z_m: 0.55,
             lead_s: 0.0,
+            learn: true,
             swing: None,
         }
     }
@@ -185,6 +189,10 @@ pub struct ServeRecord {
     /// The planned swing's face normal and face-centre velocity (m/s) at its hit (the
     /// reference's), when a swing was planned.
     pub planned_paddle: Option<(DVec3, DVec3)>,
+    /// The planned swing's γ (weight of the high example), α (speed-up) and hand turn (rad).
+    pub swing_params: Option<[f64; 3]>,
+    /// When the planned swing was to start, s.
+    pub swing_due_s: Option<f64>,
     /// The simulated paddle's face normal (the hitting face's) and face-centre velocity (m/s)
     /// at the hit, and the ball's velocity the step before (m/s).
     pub at_hit: Option<(DVec3, DVec3, DVec3)>,
@@ -221,6 +229,8 @@ pub struct TableTennis {
     on_paddle: bool,
     /// The ball's velocity after the last step, m/s.
     ball_before: DVec3,
+    /// Forehand's and backhand's calibration, learnt from the hits.
+    calibration: [Calibration; 2],
     next_serve_s: f64,
     /// Model indices of the ball's, the paddle's, the table top's and the net's shapes.
     ball_shape: usize,
@@ -233,6 +243,8 @@ pub struct TableTennis {
 
 /// The swing machine's command.
 const SWING: &str = "swing";
+/// Each hit moves its side's calibration this share of the way to what it showed.
+const LEARN_WEIGHT: f64 = 0.3;
 /// Returns are aimed this far into the far half (0 at the net, 1 at the end line).
 const AIM_DEPTH: f64 = 0.55;
 /// A ball this far behind the player's root (world z, m) has passed it.
@@ -317,6 +329,7 @@ impl TableTennis {
             log: Vec::new(),
             on_paddle: false,
             ball_before: DVec3::ZERO,
+            calibration: [Calibration::default(); 2],
             next_serve_s: options.first_serve_s,
             ball_shape,
             paddle_shape,
@@ -404,6 +417,8 @@ impl TableTennis {
             closest_m: f64::INFINITY,
             past: false,
             planned_paddle: None,
+            swing_params: None,
+            swing_due_s: None,
             at_hit: None,
         };
         if let Some(m) = meet {
@@ -418,17 +433,21 @@ impl TableTennis {
                 friction: ball::FRICTION,
                 grip: ball::GRIP,
             };
+            let side = usize::from(!forehand);
             if let Ok(swing) = self.swings.build(
                 forehand,
                 m.position - lift,
                 m.velocity,
                 aim - lift,
                 &rebound,
+                &self.calibration[side],
                 g,
             ) && let Ok(curve) = self.run.fit_clip(&swing.clip)
             {
                 self.pending = Some((curve, m.t - swing.keys[1] - self.options.lead_s));
                 record.planned_paddle = Some((swing.face, swing.paddle_velocity));
+                record.swing_params = Some([swing.gamma, swing.alpha, swing.yaw_rad]);
+                record.swing_due_s = self.pending.as_ref().map(|p| p.1);
             }
         }
         // A serve that cannot be launched is not counted.
@@ -497,6 +516,12 @@ impl TableTennis {
                     let n = if n.z >= 0.0 { n } else { -n };
                     let v_p = world.point_velocity(shape.body, face.translation);
                     rally.at_hit = Some((n, v_p, self.ball_before));
+                    if let Some(planned) = rally.planned_paddle
+                        && self.options.learn
+                    {
+                        let side = usize::from(!rally.forehand);
+                        self.calibration[side].learn(planned, (n, v_p), LEARN_WEIGHT);
+                    }
                 }
             } else if rally.hit_s.is_some() && rally.landing.is_none() {
                 if other == self.net_shape {

@@ -9,8 +9,10 @@
 //! paddle's velocity and face at the hit: it gives the face's heading and a speed scale; the
 //! hand is turned ([`ActionParams::effector_yaw_rad`]), the swing sped up or slowed down
 //! (α, [`ActionParams::alpha`]) and the action rebuilt, three times, so the reference's
-//! face and speed settle where the model wants them. The simulated paddle lags its reference:
-//! what the return does is measured, not assumed.
+//! face and speed settle where the model wants them. The simulated paddle does not follow its
+//! reference exactly (the forehand's comes through faster): a [`Calibration`] learnt from the
+//! player's own hits (the simulated paddle against the planned one) corrects the model's
+//! paddle. What the return does is measured, not assumed.
 
 use glam::DVec3;
 use mocap::{BvhOptions, Clip, CurveOptions, Pose, Skeleton};
@@ -87,6 +89,43 @@ pub struct Swings {
     /// user-given one.
     forehand: Vec<Shot>,
     backhand: Vec<Shot>,
+}
+
+/// How the simulated paddle has met the ball compared with its reference, learnt from the
+/// player's own hits: the swing is planned for the paddle it will get.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Calibration {
+    /// Simulated over reference face-centre speed at the hit.
+    pub speed: f64,
+    /// Simulated minus reference face heading at the hit, rad.
+    pub heading_rad: f64,
+}
+
+impl Default for Calibration {
+    /// The paddle as its reference.
+    fn default() -> Calibration {
+        Calibration {
+            speed: 1.0,
+            heading_rad: 0.0,
+        }
+    }
+}
+
+impl Calibration {
+    /// Moves the calibration toward one hit's observation by `weight` (0–1): the reference's
+    /// and the simulated face normal and face-centre velocity.
+    pub fn learn(&mut self, planned: (DVec3, DVec3), simulated: (DVec3, DVec3), weight: f64) {
+        let (pn, pv) = planned;
+        let (n, v) = simulated;
+        let speed = v.length() / pv.length().max(1e-6);
+        let mut turn = heading(n) - heading(pn);
+        turn =
+            (turn + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        if speed.is_finite() && turn.is_finite() {
+            self.speed += weight * (speed - self.speed);
+            self.heading_rad += weight * (turn - self.heading_rad);
+        }
+    }
 }
 
 /// The swing built for one ball.
@@ -225,6 +264,7 @@ impl Swings {
         ball_velocity: DVec3,
         aim: DVec3,
         rebound: &Rebound,
+        calibration: &Calibration,
         g: f64,
     ) -> Result<Swing, SwingError> {
         let shots = self.side(forehand);
@@ -254,7 +294,9 @@ impl Swings {
             let h = 0.005;
             let (before, _) = paddle_at(&mut action, &self.skeleton, hand, hit - h, &mut pose);
             let (after, _) = paddle_at(&mut action, &self.skeleton, hand, hit + h, &mut pose);
-            let v_p = (after - before) / (2.0 * h);
+            // The paddle the arm will give, by the calibration.
+            let v_p = calibration.speed * (after - before) / (2.0 * h);
+            let n = glam::DQuat::from_rotation_y(calibration.heading_rad) * n;
             let (psi, scale) = rebound::aim(
                 rebound,
                 ball_velocity,

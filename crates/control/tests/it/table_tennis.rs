@@ -15,6 +15,7 @@ fn explore() {
     let options = TableTennisOptions {
         seconds: 1.0 + 2.0 * serves,
         lead_s: var("TT_LEAD", 0.0),
+        seed: var("TT_SEED", 1.0) as u64,
         aim: match std::env::var("TT_AIM").as_deref() {
             Ok("left") => control::table_tennis::Aim::Left,
             Ok("right") => control::table_tennis::Aim::Right,
@@ -29,8 +30,13 @@ fn explore() {
     for r in s.serves() {
         let m = r.meet.map(|m| m.position);
         eprintln!(
-            "fh {} meet {:?} hit {:?} v_out {:?} landing {:?} net {} closest {:.3}",
+            "fh {} t {:.2} due {:?} swing {:?} γα {:?} meet {:?} hit {:?} v_out {:?} landing {:?} net {} closest {:.3}",
             r.forehand,
+            r.launched_s,
+            r.swing_due_s.map(|x| format!("{x:.2}")),
+            r.swing_s.map(|x| format!("{x:.2}")),
+            r.swing_params
+                .map(|p| format!("{:.2} {:.2} {:.1}", p[0], p[1], p[2].to_degrees())),
             m.map(|p| format!("{:.2} {:.2} {:.2}", p.x, p.y, p.z)),
             r.hit_s.zip(r.meet).map(|(h, m)| format!("{:+.3}", h - m.t)),
             r.return_velocity
