@@ -11,6 +11,7 @@ mod inspect;
 mod scenario;
 mod solve_markers;
 mod stress;
+mod table_tennis;
 mod track;
 
 use std::path::PathBuf;

@@ -1,5 +1,6 @@
-//! `puppetry scenario push|impact|boxing|dance`: the idle character pushed or hit by a ball,
-//! two characters sparring, a dance tracked full body.
+//! `puppetry scenario push|impact|boxing|dance|table-tennis`: the idle character pushed or hit
+//! by a ball, two characters sparring, a dance tracked full body, table-tennis returns
+//! ([`crate::table_tennis`]).
 
 use std::path::PathBuf;
 
@@ -49,6 +50,9 @@ enum Kind {
     Boxing(BoxingArgs),
     /// A dance tracked full body with balance (the project's phrase, or --clip).
     Dance(DanceArgs),
+    /// A character returns seeded table-tennis serves with a paddle, aimed left, centre or
+    /// right.
+    TableTennis(crate::table_tennis::TableTennisArgs),
 }
 
 /// Arguments of `puppetry scenario boxing`.
@@ -139,6 +143,7 @@ pub fn run(args: &ScenarioArgs) -> anyhow::Result<()> {
     let (report, common) = match &args.kind {
         Kind::Boxing(b) => return boxing(b),
         Kind::Dance(d) => return dance(d),
+        Kind::TableTennis(t) => return crate::table_tennis::run(t),
         Kind::Push {
             force,
             duration,

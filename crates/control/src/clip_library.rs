@@ -70,23 +70,7 @@ impl ClipLibrary {
                     })?
                 }
             }
-            let keys_path = path.with_extension("keys");
-            let keys = if keys_path.is_file() {
-                let text = std::fs::read_to_string(&keys_path).map_err(|source| LoadError::Io {
-                    path: keys_path.clone(),
-                    source,
-                })?;
-                let parse = |source| LoadError::Parse {
-                    path: keys_path.clone(),
-                    source,
-                };
-                let k = ClipKeys::parse(&text).map_err(parse)?;
-                k.check_duration(animation.clip.duration_s())
-                    .map_err(parse)?;
-                Some(k)
-            } else {
-                None
-            };
+            let keys = keys_beside(&path, animation.clip.duration_s())?;
             let name = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -104,6 +88,29 @@ impl ClipLibrary {
         Ok(ClipLibrary { skeleton, clips })
     }
 
+    /// One example clip: the BVH at `path` and its `NAME.keys` beside it (required), checked
+    /// against the clip's duration; the clip's skeleton comes with it. Errors name the file.
+    pub fn load_example(path: &Path) -> Result<(Skeleton, LibraryClip), LoadError> {
+        let animation = mocap::load_bvh(path, &BvhOptions::default())?;
+        let keys =
+            keys_beside(path, animation.clip.duration_s())?.ok_or_else(|| LoadError::Format {
+                path: path.with_extension("keys"),
+                message: "an example needs its .keys file beside the clip".into(),
+            })?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        Ok((
+            animation.skeleton,
+            LibraryClip {
+                name,
+                clip: animation.clip,
+                keys: Some(keys),
+            },
+        ))
+    }
+
     /// The clip named `name`.
     pub fn get(&self, name: &str) -> Option<&LibraryClip> {
         self.clips.iter().find(|c| c.name == name)
@@ -117,8 +124,28 @@ impl ClipLibrary {
     }
 }
 
+/// The keys file beside the clip at `path` (`NAME.keys`), parsed and checked against the
+/// clip's `duration_s`; `None` when there is none.
+fn keys_beside(path: &Path, duration_s: f64) -> Result<Option<ClipKeys>, LoadError> {
+    let keys_path = path.with_extension("keys");
+    if !keys_path.is_file() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&keys_path).map_err(|source| LoadError::Io {
+        path: keys_path.clone(),
+        source,
+    })?;
+    let parse = |source| LoadError::Parse {
+        path: keys_path.clone(),
+        source,
+    };
+    let k = ClipKeys::parse(&text).map_err(parse)?;
+    k.check_duration(duration_s).map_err(parse)?;
+    Ok(Some(k))
+}
+
 /// Whether `b` has `a`'s joints, in words when not.
-fn same_joints(a: &Skeleton, b: &Skeleton) -> Result<(), String> {
+pub(crate) fn same_joints(a: &Skeleton, b: &Skeleton) -> Result<(), String> {
     if a.len() != b.len() {
         return Err(format!(
             "the clip has {} joints but the library's skeleton {}",

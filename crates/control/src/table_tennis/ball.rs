@@ -11,7 +11,8 @@
 //! A serve is designed backward from a point where the ball should be met (seeded, within
 //! the swings' reach): a straight horizontal path from the launch point over the far end,
 //! through a bounce on the near half, to that point, at a seeded horizontal speed; the
-//! vertical speeds follow from the heights, gravity and the restitution. The flight is then
+//! vertical speeds follow from the heights, gravity and the restitution (not the bounce's
+//! friction, which slows the ball: it comes up to some 0.2 m lower). The flight is then
 //! predicted by stepping a world of its own (the floor, the table, the ball) with the same
 //! step and material, which the real ball follows exactly until it touches the player.
 
@@ -296,4 +297,39 @@ pub fn crossing(flight: &[Sample], z_m: f64) -> Option<Sample> {
             on_table: false,
         })
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::table_tennis::TableTennisOptions;
+    use crate::table_tennis::table::TOP_SHAPE;
+
+    #[test]
+    fn designed_serves_clear_the_net_bounce_on_the_near_half_and_pass_their_meeting_point() {
+        let options = TableTennisOptions::default();
+        let table = Table {
+            near_z_m: options.table_near_z_m,
+        };
+        let mut predictor = Predictor::new(&table.shapes(), TOP_SHAPE).expect("builds");
+        let mut rng = SplitMix64::new(7);
+        let mut flight = Vec::new();
+        for k in 0..10 {
+            let serve = design(&mut rng, &table, &options.serves, k % 2 == 0, 9.81)
+                .expect("a serve clears the net");
+            predictor.predict(serve.from, serve.velocity, 1e-3, 1.5, &mut flight);
+            let bounce = flight.iter().find(|s| s.on_table).expect("it bounces");
+            assert!(table.on_near_half(bounce.position), "{:?}", bounce.position);
+            let meet = crossing(&flight, serve.meet.z).expect("it comes back to the player");
+            // The design ignores the friction of the bounce, which slows the ball so it comes
+            // later and lower (measured: up to 0.18 m): the prediction is what the swing aims
+            // at, the design only where serves go.
+            assert!(
+                (meet.position - serve.meet).length() < 0.25,
+                "designed {} predicted {}",
+                serve.meet,
+                meet.position
+            );
+        }
+    }
 }

@@ -30,7 +30,7 @@ pub mod swing;
 pub mod table;
 
 use glam::DVec3;
-use mocap::Clip;
+use mocap::{Clip, Skeleton};
 use sim_core::{BodyId, ShapeKind};
 
 use crate::clip_keys::ClipKeys;
@@ -70,9 +70,10 @@ pub struct TableTennisOptions {
     /// Whether the player calibrates its swings from its own hits ([`swing::Calibration`]):
     /// off, every swing is planned for a paddle that follows its reference exactly.
     pub learn: bool,
-    /// A swing example (a clip on the shipped table-tennis skeleton with its paddle keys) that
-    /// replaces the shipped forehands and backhands; `None` uses those.
-    pub swing: Option<(Clip, ClipKeys)>,
+    /// A swing example (its skeleton, which must have the shipped table-tennis skeleton's
+    /// joints, the clip, and its paddle keys) that replaces the shipped forehands and
+    /// backhands; `None` uses those.
+    pub swing: Option<(Skeleton, Clip, ClipKeys)>,
 }
 
 impl Default for TableTennisOptions {
@@ -292,7 +293,7 @@ impl TableTennis {
         };
         // The ball's touches are not blows: no impacts from it.
         track.reactions.scheduler = None;
-        let custom = options.swing.as_ref().map(|(c, k)| (c, *k));
+        let custom = options.swing.as_ref().map(|(s, c, k)| (s, c, *k));
         let swings = Swings::new(&track.smoothing, custom)?;
         let mut run = TrackRun::new(&swings.skeleton, &swings.ready, track)?;
         let mut b = MachineBuilder::new();

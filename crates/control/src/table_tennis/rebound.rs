@@ -167,10 +167,10 @@ mod tests {
         };
         let from = DVec3::new(-0.4, 1.1, 0.3);
         let v_in = DVec3::new(0.1, 1.0, -4.0);
-        let v_p = DVec3::new(1.5, 1.0, 4.0);
+        let v_p = DVec3::new(0.6, 0.4, 1.8);
         let n_ref = DVec3::new(0.0, 0.25, 1.0).normalize();
         for target in [DVec3::new(0.5, 0.78, 2.6), DVec3::new(-0.5, 0.78, 2.4)] {
-            let (psi, s) = aim(&r, v_in, v_p, n_ref, from, target, G, (0.3, 2.0));
+            let (psi, s) = aim(&r, v_in, v_p, n_ref, from, target, G, (0.3, 2.5));
             let n = DQuat::from_rotation_y(psi - heading(n_ref)) * n_ref;
             let l = landing(from, r.out(v_in, v_p * s, n), target.y, G).expect("lands");
             assert!(

@@ -174,11 +174,12 @@ fn paddle_at(
 }
 
 impl Swings {
-    /// The shipped clips, fitted with `smoothing`; with `custom`, that example (a clip on the
-    /// shipped skeleton and its paddle keys) replaces both sides' examples.
+    /// The shipped clips, fitted with `smoothing`; with `custom`, that example (a clip on
+    /// `custom`'s skeleton, which must have the shipped one's joints, and its paddle keys)
+    /// replaces both sides' examples.
     pub fn new(
         smoothing: &CurveOptions,
-        custom: Option<(&Clip, ClipKeys)>,
+        custom: Option<(&Skeleton, &Clip, ClipKeys)>,
     ) -> Result<Swings, SwingError> {
         let options = BvhOptions::default();
         let ready = mocap::parse_bvh(READY_BVH, &options)
@@ -211,7 +212,10 @@ impl Swings {
             Ok(Shot { example, meet })
         };
         let (forehand, backhand) = match custom {
-            Some((clip, keys)) => {
+            Some((theirs, clip, keys)) => {
+                crate::clip_library::same_joints(&skeleton, theirs).map_err(|m| {
+                    SwingError::Example(format!("not on the table-tennis skeleton: {m}"))
+                })?;
                 let one = shot(clip, keys)?;
                 (vec![one.clone()], vec![one])
             }
