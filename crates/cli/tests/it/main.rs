@@ -1341,3 +1341,104 @@ fn stress_bad_input_is_one_line_and_exit_2() {
         );
     }
 }
+
+#[test]
+fn scenario_table_tennis_prints_the_documented_keys() {
+    // 5 s: two serves (from 1 s, every 2 s).
+    let o = puppetry(&[
+        os("scenario"),
+        os("table-tennis"),
+        os("--seconds"),
+        os("5"),
+        os("--aim"),
+        os("right"),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(text.trim().lines().count(), 1, "{text}");
+    let v: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    let mut keys: Vec<String> = v
+        .as_object()
+        .map(|o| o.keys().cloned().collect())
+        .unwrap_or_default();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "aim",
+            "aimed_share",
+            "health_resets",
+            "hits",
+            "in_aimed_third",
+            "landed",
+            "mean_hit_timing_s",
+            "mean_paddle_miss_m",
+            "net_touches",
+            "returns",
+            "seconds",
+            "seed",
+            "serves",
+            "swings"
+        ],
+        "{v}"
+    );
+    assert_eq!(v["serves"], 2, "{v}");
+    assert_eq!(v["aim"], "right", "{v}");
+    assert!(v["hits"].as_u64().is_some_and(|h| h >= 1), "{v}");
+    for third in ["left", "centre", "right"] {
+        assert!(v["landed"][third].is_u64(), "{v}");
+    }
+}
+
+#[test]
+fn scenario_table_tennis_bad_input_is_one_error_line_and_exit_2() {
+    let dir = temp_dir("table-tennis-bad");
+    let missing = dir.join("missing.bvh");
+    let no_keys = write(&dir, "no_keys.bvh", SMALL_BVH);
+    // Keys for a clip on another skeleton (and past its 1-frame end).
+    let other = write(&dir, "other.bvh", SMALL_BVH);
+    write(
+        &dir,
+        "other.keys",
+        "effector paddle.r\nstart 0\nhit 0.01\nend 0.02\ntip -0.2 0 0\n",
+    );
+    for args in [
+        vec![
+            os("scenario"),
+            os("table-tennis"),
+            os("--seconds"),
+            os("nan"),
+        ],
+        vec![os("scenario"), os("table-tennis"), os("--aim"), os("up")],
+        vec![
+            os("scenario"),
+            os("table-tennis"),
+            os("--clip"),
+            missing.as_os_str(),
+        ],
+        vec![
+            os("scenario"),
+            os("table-tennis"),
+            os("--clip"),
+            no_keys.as_os_str(),
+        ],
+        vec![
+            os("scenario"),
+            os("table-tennis"),
+            os("--seconds"),
+            os("2"),
+            os("--clip"),
+            other.as_os_str(),
+        ],
+    ] {
+        let o = puppetry(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("error: "), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
