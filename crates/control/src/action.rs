@@ -15,7 +15,9 @@
 //! target (two-bone, [`crate::ik`]), giving offsets `Δ = θ_a(h')⁻¹ θ_ik`, and every frame gets
 //! `θ(u) = θ_a(u) · exp(w(u) Δ)` with `w` a smootherstep window rising from 0 at `s'` to 1 at
 //! `h'` and falling back to 0 at `e'`: the clip is untouched outside the action and exact at
-//! the hit.
+//! the hit. With [`ActionParams::effector_yaw_rad`], the hand is first turned about the world
+//! vertical at the hit (a paddle's face aimed), and the IK then carries the turned hand to the
+//! target; the hand's offset is blended in and out like the arm's.
 //!
 //! Coordinates: the target is in the examples' own world frame (where the clips are authored;
 //! a [`crate::state_machine::StateMachine`] re-anchors the clip, and the target with it, and a

@@ -98,6 +98,13 @@
 //! ([`track::TrackRun::seated`]); [`boxing`] is the sparring scenario built on it
 //! (`puppetry scenario boxing`). [`dance`] tracks a dance full body with balance and traces the
 //! normalised COM (`puppetry scenario dance`).
+//!
+//! # Table tennis
+//!
+//! [`table_tennis`] returns served balls with a paddle: a table and a net as static shapes and
+//! a paddle held in the hand ([`scenery`], [`track::TrackOptions::scenery`]), a light ball with
+//! its own contact material ([`sim_core::material`]), and a swing built per ball by the action
+//! builder and aimed at a third of the far half (`puppetry scenario table-tennis`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
