@@ -15,7 +15,9 @@
 //! target (two-bone, [`crate::ik`]), giving offsets `Δ = θ_a(h')⁻¹ θ_ik`, and every frame gets
 //! `θ(u) = θ_a(u) · exp(w(u) Δ)` with `w` a smootherstep window rising from 0 at `s'` to 1 at
 //! `h'` and falling back to 0 at `e'`: the clip is untouched outside the action and exact at
-//! the hit.
+//! the hit. With [`ActionParams::effector_yaw_rad`], the hand is first turned about the world
+//! vertical at the hit (a paddle's face aimed), and the IK then carries the turned hand to the
+//! target; the hand's offset is blended in and out like the arm's.
 //!
 //! Coordinates: the target is in the examples' own world frame (where the clips are authored;
 //! a [`crate::state_machine::StateMachine`] re-anchors the clip, and the target with it, and a
@@ -25,7 +27,9 @@ use glam::DVec3;
 use mocap::{Clip, CurveError, MotionCurve, Pose, Skeleton};
 
 use crate::clip_keys::{ClipKeys, Effector};
-use crate::ik::{IkReport, Swivel, TwoBoneChain, apply_offsets, offsets, solve_two_bone};
+use crate::ik::{
+    IkReport, Swivel, TwoBoneChain, apply_offsets, offsets, solve_two_bone, turn_in_world,
+};
 
 /// One annotated example: its fitted motion and its key times.
 #[derive(Clone, Debug)]
@@ -65,6 +69,10 @@ pub struct ActionParams {
     pub alpha: f64,
     /// Where the elbow goes.
     pub swivel: Swivel,
+    /// With a target: the effector's joint (the hand) turned about the world vertical by this
+    /// angle at the hit before the IK solve, rad (positive turns +Z toward +X); a paddle's
+    /// face is aimed so. 0 keeps the examples' hand.
+    pub effector_yaw_rad: f64,
 }
 
 impl Default for ActionParams {
@@ -74,6 +82,7 @@ impl Default for ActionParams {
             gamma: 0.0,
             alpha: 1.0,
             swivel: Swivel::Keep,
+            effector_yaw_rad: 0.0,
         }
     }
 }
@@ -177,6 +186,13 @@ impl Action {
         {
             return Err(bad("the target", "a finite point", t.to_string()));
         }
+        if !params.effector_yaw_rad.is_finite() {
+            return Err(bad(
+                "the effector's yaw",
+                "a finite angle",
+                params.effector_yaw_rad.to_string(),
+            ));
+        }
         let joints = skeleton.len();
         for (i, e) in examples.iter().enumerate() {
             if e.curve.num_joints() != joints {
@@ -245,6 +261,15 @@ impl Action {
             let mut at_hit = Pose::new(joints);
             action.blended_into(h_out, &mut at_hit);
             let mut solved = at_hit.rotations.clone();
+            if params.effector_yaw_rad != 0.0 {
+                turn_in_world(
+                    skeleton,
+                    &mut solved,
+                    &at_hit.translations,
+                    chain.end,
+                    glam::DQuat::from_rotation_y(params.effector_yaw_rad),
+                );
+            }
             let report = solve_two_bone(
                 skeleton,
                 &chain,
