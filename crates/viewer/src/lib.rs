@@ -765,7 +765,9 @@ impl App {
             SceneKind::Push => {
                 scenes::push_scene(scene_options(Mode::Full).props).map(|run| (Some(run), None))
             }
-            SceneKind::Boxing => scenes::Show::new(kind).map(|show| (None, show)),
+            SceneKind::Boxing | SceneKind::TableTennis => {
+                scenes::Show::new(kind).map(|show| (None, show))
+            }
         };
         match opened {
             Ok((run, show)) => {
@@ -787,6 +789,14 @@ impl App {
                         yaw: 1.35,
                         pitch: 0.2,
                         distance: 4.5,
+                        ..Camera::default()
+                    },
+                    // From behind the player's side, high: the player, the table and the
+                    // ball's flight.
+                    SceneKind::TableTennis => Camera {
+                        yaw: -2.0,
+                        pitch: 0.45,
+                        distance: 4.8,
                         ..Camera::default()
                     },
                     _ => Camera::default(),

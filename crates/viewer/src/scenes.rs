@@ -1,6 +1,6 @@
 //! The viewer's scenes (`--scene` and the panel's scene buttons): the default character, the
-//! push scenario, and the shows that run more than one character or props of their own — the
-//! boxing bout and table tennis — built from the same library scenarios as the CLI's
+//! push scenario, and the shows that run more than one character or scenery and props of their
+//! own — the boxing bout and table tennis — built from the same library scenarios as the CLI's
 //! `puppetry scenario`.
 //!
 //! A single-character scene is a [`TrackRun`] and every panel acts on it. A [`Show`] steps its
@@ -10,6 +10,7 @@
 use control::boxing::{Bout, BoxingOptions};
 use control::reactions::Push;
 use control::scenario::{self, Direction};
+use control::table_tennis::{TableTennis, TableTennisOptions};
 use control::track::TrackRun;
 use sim_core::World;
 
@@ -22,11 +23,18 @@ pub enum SceneKind {
     Push,
     /// Two boxers in guard throwing punches at each other (`puppetry scenario boxing`).
     Boxing,
+    /// A player returning served balls over a table (`puppetry scenario table-tennis`).
+    TableTennis,
 }
 
 impl SceneKind {
     /// Every scene, in the order the panel lists them.
-    pub const ALL: [SceneKind; 3] = [SceneKind::Default, SceneKind::Push, SceneKind::Boxing];
+    pub const ALL: [SceneKind; 4] = [
+        SceneKind::Default,
+        SceneKind::Push,
+        SceneKind::Boxing,
+        SceneKind::TableTennis,
+    ];
 
     /// The scene's name, as on the command line.
     pub fn name(self) -> &'static str {
@@ -34,6 +42,7 @@ impl SceneKind {
             SceneKind::Default => "default",
             SceneKind::Push => "push",
             SceneKind::Boxing => "boxing",
+            SceneKind::TableTennis => "table-tennis",
         }
     }
 }
@@ -76,6 +85,8 @@ pub const SHOW_S: f64 = 3600.0;
 pub enum Show {
     /// A boxing bout ([`control::boxing`]) with its default options.
     Boxing(Box<Bout>),
+    /// Table tennis ([`control::table_tennis`]) with its default options.
+    TableTennis(Box<TableTennis>),
 }
 
 impl Show {
@@ -87,6 +98,12 @@ impl Show {
                 seconds: SHOW_S,
                 ..BoxingOptions::default()
             })?))),
+            SceneKind::TableTennis => Some(Show::TableTennis(Box::new(TableTennis::new(
+                &TableTennisOptions {
+                    seconds: SHOW_S,
+                    ..TableTennisOptions::default()
+                },
+            )?))),
         })
     }
 
@@ -95,6 +112,12 @@ impl Show {
         match self {
             Show::Boxing(b) if !b.finished() => Ok(b.step()?),
             Show::Boxing(_) => Ok(()),
+            Show::TableTennis(t) => {
+                if !t.finished() {
+                    t.step();
+                }
+                Ok(())
+            }
         }
     }
 
@@ -102,6 +125,7 @@ impl Show {
     pub fn world(&self) -> &World {
         match self {
             Show::Boxing(b) => b.duel().world(),
+            Show::TableTennis(t) => &t.run().world,
         }
     }
 
@@ -110,6 +134,7 @@ impl Show {
     pub fn runs(&self) -> Vec<&TrackRun> {
         match self {
             Show::Boxing(b) => vec![b.duel().run(0), b.duel().run(1)],
+            Show::TableTennis(t) => vec![t.run()],
         }
     }
 
@@ -140,6 +165,20 @@ impl Show {
                         s(r.mean_recovery_s),
                         s(r.max_recovery_s)
                     ),
+                ]
+            }
+            Show::TableTennis(t) => {
+                let r = t.report();
+                let miss = r
+                    .mean_paddle_miss_m
+                    .map_or("—".to_string(), |m| format!("{:.1} cm", 100.0 * m));
+                vec![
+                    format!("serves {}, swings {}, hits {}", r.serves, r.swings, r.hits),
+                    format!(
+                        "returns {} ({} in the aimed third)",
+                        r.returns, r.in_aimed_third
+                    ),
+                    format!("mean paddle miss {miss}"),
                 ]
             }
         }
@@ -185,5 +224,27 @@ mod tests {
         }
         assert!((show.time() - t0 - 10.0 * show.dt()).abs() < 1e-9);
         assert_eq!(show.report().len(), 3);
+    }
+
+    #[test]
+    fn the_table_tennis_show_has_its_table_and_steps() {
+        let mut show = Show::new(SceneKind::TableTennis)
+            .expect("builds")
+            .expect("a show");
+        // The table and net are static shapes of the world the view draws.
+        let statics = show
+            .world()
+            .model()
+            .shapes()
+            .iter()
+            .filter(|s| s.body == sim_core::BodyId::WORLD)
+            .count();
+        assert!(statics >= 3, "{statics} static shapes");
+        let t0 = show.time();
+        for _ in 0..10 {
+            show.step().expect("steps");
+        }
+        assert!((show.time() - t0 - 10.0 * show.dt()).abs() < 1e-9);
+        assert_eq!(show.runs().len(), 1);
     }
 }

@@ -154,3 +154,9 @@ fn a_bad_screenshot_path_or_clip_is_one_error_line_and_exit_2() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_table_tennis_screenshot_shows_the_player() {
+    // 1.75 s: the first serve in flight, the swing begun.
+    check_scene_screenshot("table-tennis", 105);
+}
