@@ -122,6 +122,10 @@ pub struct App {
     pub skin: Option<Skin>,
     /// Draw the skinned mesh instead of the collision shapes (when there is one).
     pub show_skin: bool,
+    /// Where the "Screenshot" button saves `puppetry-N.png` (the first free N).
+    pub screenshot_dir: std::path::PathBuf,
+    /// What the screenshot callbacks have to say (saved, or why not), for the events.
+    shot_messages: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
     /// The "Open…" dialog ([`file_dialog`]).
     pub file_dialog: file_dialog::FileDialog,
     /// The scene opened ([`scenes`]).
@@ -291,6 +295,8 @@ impl App {
             show: None,
             skin: None,
             show_skin: true,
+            screenshot_dir: std::path::PathBuf::from("."),
+            shot_messages: Default::default(),
             file_dialog: file_dialog::FileDialog::new(
                 std::env::current_dir().unwrap_or_else(|_| std::path::PathBuf::from(".")),
             ),
@@ -439,6 +445,9 @@ impl App {
         if let Some(files) = self.file_dialog.ui(ui.ctx()) {
             self.open_dropped(&files);
         }
+        if let Ok(mut m) = self.shot_messages.lock() {
+            self.events.append(&mut m);
+        }
         let start = std::time::Instant::now();
         let frame_dt = self
             .fixed_frame_dt
@@ -502,6 +511,9 @@ impl App {
             }
             if ui.button("Reset").clicked() {
                 self.reset();
+            }
+            if ui.button("Screenshot").clicked() {
+                self.screenshot(ui.ctx());
             }
             ui.checkbox(&mut self.follow, "follow");
         });
@@ -738,6 +750,27 @@ impl App {
                 self.history = History::new(&self.run);
             }
         }
+    }
+
+    /// Asks for a screenshot of the window, saved as `puppetry-N.png` in
+    /// [`App::screenshot_dir`] with the first N not taken (never over a file); the events say
+    /// where it went.
+    pub fn screenshot(&mut self, ctx: &egui::Context) {
+        let dir = self.screenshot_dir.clone();
+        let messages = self.shot_messages.clone();
+        ctx.request_screenshot(move |image| {
+            let path = (1..)
+                .map(|n| dir.join(format!("puppetry-{n}.png")))
+                .find(|p| !p.exists())
+                .unwrap_or_else(|| dir.join("puppetry.png"));
+            let line = match save_png(&path, &image) {
+                Ok(()) => format!("saved {}", path.display()),
+                Err(e) => format!("screenshot not saved: {e}"),
+            };
+            if let Ok(mut m) = messages.lock() {
+                m.push(line);
+            }
+        });
     }
 
     /// Starts the scene over: a show or the push scene from its start, a run from its first

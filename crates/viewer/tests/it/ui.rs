@@ -712,3 +712,52 @@ fn the_arms_multiplier_scales_only_the_arm_servos_and_reset_keeps_the_gains() {
     assert_eq!(h.state().run.options.tracking.groups.arms, 0.5);
     assert!(h.state().run.options.tracking.stable_pd);
 }
+
+#[test]
+fn the_screenshot_button_saves_numbered_pngs_without_overwriting() {
+    let dir = std::env::temp_dir().join(format!("puppetry-viewer-shots-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temp dir");
+    // A file already there keeps its bytes: the first shot takes the next number.
+    std::fs::write(dir.join("puppetry-1.png"), "mine").expect("writes");
+    let mut app = App::new(default_scene().expect("the idle clip loads"));
+    app.fixed_frame_dt = Some(FRAME_S);
+    app.screenshot_dir = dir.clone();
+    let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Harness::builder()
+            .with_size(egui::vec2(1280.0, 900.0))
+            .wgpu()
+            .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+    }));
+    let Ok(mut h) = built else {
+        eprintln!("skipped: no wgpu adapter to render with; CI installs lavapipe");
+        return;
+    };
+    frames(&mut h, 2);
+    for _ in 0..2 {
+        h.get_by_label("Screenshot").click_accesskit();
+        frames(&mut h, 3);
+    }
+    assert_eq!(
+        std::fs::read(dir.join("puppetry-1.png")).expect("kept"),
+        b"mine"
+    );
+    for n in [2, 3] {
+        let img = image::open(dir.join(format!("puppetry-{n}.png")))
+            .expect("a PNG")
+            .to_rgba8();
+        assert!(
+            img.width() >= 1000 && img.height() >= 700,
+            "{:?}",
+            img.dimensions()
+        );
+    }
+    assert!(
+        h.state()
+            .recent_events()
+            .iter()
+            .any(|e| e.contains("saved") && e.contains("puppetry-3.png")),
+        "{:?}",
+        h.state().recent_events()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
