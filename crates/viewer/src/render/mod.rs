@@ -109,33 +109,12 @@ impl Renderer3d {
             label: Some("puppetry view copy"),
             source: wgpu::ShaderSource::Wgsl(include_str!("copy.wgsl").into()),
         });
-        let globals = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("view globals"),
-            size: GLOBALS_BYTES,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("view globals"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let globals_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("view globals"),
-            layout: &globals_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: globals.as_entire_binding(),
-            }],
-        });
+        let (globals, globals_layout, globals_group) = uniform_block(
+            device,
+            "view globals",
+            GLOBALS_BYTES,
+            wgpu::ShaderStages::VERTEX_FRAGMENT,
+        );
         let shadow_texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow map"),
             size: wgpu::Extent3d {
@@ -216,30 +195,39 @@ impl Renderer3d {
             count: SAMPLES,
             ..Default::default()
         };
-        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow"),
-            layout: Some(&shadow_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &mesh_buffers,
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(depth(
-                true,
-                wgpu::DepthBiasState {
-                    constant: 2,
-                    slope_scale: 2.0,
-                    clamp: 0.0,
+        let shadow = |label, layout, entry, buffers: &[Option<wgpu::VertexBufferLayout<'_>>]| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    buffers,
                 },
-            )),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: None,
-            multiview_mask: None,
-            cache: None,
-        });
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: Some(depth(
+                    true,
+                    wgpu::DepthBiasState {
+                        constant: 2,
+                        slope_scale: 2.0,
+                        clamp: 0.0,
+                    },
+                )),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: None,
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let shadow_pipeline = shadow(
+            "shadow",
+            &shadow_pipeline_layout,
+            "vs_shadow",
+            &mesh_buffers,
+        );
         let lit = |label,
+                   layout,
                    vs,
                    fs,
                    buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
@@ -248,7 +236,7 @@ impl Renderer3d {
                    cull| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
-                layout: Some(&lit_layout),
+                layout: Some(layout),
                 vertex: wgpu::VertexState {
                     module: &shader,
                     entry_point: Some(vs),
@@ -277,6 +265,7 @@ impl Renderer3d {
         };
         let opaque_pipeline = lit(
             "opaque",
+            &lit_layout,
             "vs_main",
             "fs_main",
             &mesh_buffers,
@@ -286,6 +275,7 @@ impl Renderer3d {
         );
         let ghost_pipeline = lit(
             "ghost",
+            &lit_layout,
             "vs_main",
             "fs_main",
             &mesh_buffers,
@@ -295,6 +285,7 @@ impl Renderer3d {
         );
         let ground_pipeline = lit(
             "ground",
+            &lit_layout,
             "vs_ground",
             "fs_ground",
             &[],
@@ -358,33 +349,8 @@ impl Renderer3d {
             label: Some("view copy"),
             ..Default::default()
         });
-        let skin_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("skin"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let skin_uniform = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("skin"),
-            size: SKIN_BYTES,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let skin_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("skin"),
-            layout: &skin_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: skin_uniform.as_entire_binding(),
-            }],
-        });
+        let (skin_uniform, skin_layout, skin_group) =
+            uniform_block(device, "skin", SKIN_BYTES, wgpu::ShaderStages::VERTEX);
         let skin_buffers = [Some(wgpu::VertexBufferLayout {
             array_stride: (SKIN_VERTEX_WORDS * 4) as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
@@ -404,55 +370,23 @@ impl Renderer3d {
             bind_group_layouts: &[Some(&globals_layout), None, Some(&skin_layout)],
             immediate_size: 0,
         });
-        let skin_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("skinned"),
-            layout: Some(&skin_lit_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_skin"),
-                compilation_options: Default::default(),
-                buffers: &skin_buffers,
-            },
-            // A glTF mesh may be open or single-sided: both faces drawn.
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(depth(true, wgpu::DepthBiasState::default())),
-            multisample: msaa,
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: VIEW_FORMAT,
-                    blend: Some(wgpu::BlendState::REPLACE),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let skin_shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("skinned shadow"),
-            layout: Some(&skin_shadow_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_skin_shadow"),
-                compilation_options: Default::default(),
-                buffers: &skin_buffers,
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(depth(
-                true,
-                wgpu::DepthBiasState {
-                    constant: 2,
-                    slope_scale: 2.0,
-                    clamp: 0.0,
-                },
-            )),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: None,
-            multiview_mask: None,
-            cache: None,
-        });
+        // A glTF mesh may be open or single-sided: both faces drawn.
+        let skin_pipeline = lit(
+            "skinned",
+            &skin_lit_layout,
+            "vs_skin",
+            "fs_main",
+            &skin_buffers,
+            true,
+            wgpu::BlendState::REPLACE,
+            None,
+        );
+        let skin_shadow_pipeline = shadow(
+            "skinned shadow",
+            &skin_shadow_layout,
+            "vs_skin_shadow",
+            &skin_buffers,
+        );
         let meshes = MESHES.map(|m| {
             let (vertices, indices) = mesh_data(m);
             GpuMesh {
@@ -775,6 +709,43 @@ impl Renderer3d {
             copy_group,
         }
     }
+}
+
+/// A uniform buffer of `size` bytes with its one-entry bind group layout and bind group.
+fn uniform_block(
+    device: &wgpu::Device,
+    label: &str,
+    size: u64,
+    visibility: wgpu::ShaderStages,
+) -> (wgpu::Buffer, wgpu::BindGroupLayout, wgpu::BindGroup) {
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: buffer.as_entire_binding(),
+        }],
+    });
+    (buffer, layout, group)
 }
 
 /// Bytes of the globals uniform: two matrices and three vectors.

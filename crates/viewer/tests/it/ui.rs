@@ -23,6 +23,25 @@ fn harness() -> Harness<'static, App> {
         .build_ui_state(|ui, app: &mut App| app.show(ui), app)
 }
 
+/// A harness that renders `app` with wgpu; `None`, said on stderr, when wgpu finds no adapter
+/// at all (kittest panics then), as the screenshot test skips without xvfb.
+fn wgpu_harness(app: App) -> Option<Harness<'static, App>> {
+    let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Harness::builder()
+            .with_size(egui::vec2(1280.0, 900.0))
+            .wgpu()
+            .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+    }));
+    if built.is_err() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI installs lavapipe: a wgpu adapter must be there"
+        );
+        eprintln!("skipped: no wgpu adapter to render with; CI installs lavapipe");
+    }
+    built.ok()
+}
+
 fn frames(h: &mut Harness<'_, App>, n: usize) {
     for _ in 0..n {
         h.step();
@@ -287,16 +306,7 @@ fn a_drag_is_drawn_as_a_force_line_to_the_cursor() {
     // Rendered with wgpu (lavapipe on a machine without a GPU); everything else here is not.
     let mut app = App::new(default_scene().expect("the idle clip loads"));
     app.fixed_frame_dt = Some(FRAME_S);
-    // kittest panics when wgpu finds no adapter at all: say so and skip, as the screenshot
-    // test does without xvfb.
-    let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        Harness::builder()
-            .with_size(egui::vec2(1280.0, 900.0))
-            .wgpu()
-            .build_ui_state(|ui, app: &mut App| app.show(ui), app)
-    }));
-    let Ok(mut h) = built else {
-        eprintln!("skipped: no wgpu adapter to render with; CI installs lavapipe");
+    let Some(mut h) = wgpu_harness(app) else {
         return;
     };
     frames(&mut h, 2);
@@ -722,14 +732,7 @@ fn the_screenshot_button_saves_numbered_pngs_without_overwriting() {
     let mut app = App::new(default_scene().expect("the idle clip loads"));
     app.fixed_frame_dt = Some(FRAME_S);
     app.screenshot_dir = dir.clone();
-    let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        Harness::builder()
-            .with_size(egui::vec2(1280.0, 900.0))
-            .wgpu()
-            .build_ui_state(|ui, app: &mut App| app.show(ui), app)
-    }));
-    let Ok(mut h) = built else {
-        eprintln!("skipped: no wgpu adapter to render with; CI installs lavapipe");
+    let Some(mut h) = wgpu_harness(app) else {
         return;
     };
     frames(&mut h, 2);
