@@ -22,8 +22,8 @@ pub struct Corner {
     pub skeleton: Skeleton,
     /// The clip the run is built from (placed where the character stands, see [`place_clip`]).
     pub clip: Clip,
-    /// Its tracking options (no props, no scenery: a duel's world holds the two characters
-    /// only).
+    /// Its tracking options (props and scenery as the other corner's: they are the shared
+    /// world's).
     pub options: TrackOptions,
 }
 
@@ -39,8 +39,8 @@ pub enum DuelError {
     /// The corners step at different rates.
     #[error("both characters must step at the same dt, got {0} s and {1} s")]
     Steps(f64, f64),
-    /// A corner has props or scenery.
-    #[error("a duel's world holds no props or scenery")]
+    /// The corners disagree on the world's props or scenery.
+    #[error("both corners of a duel must have the same props and scenery")]
     Props,
 }
 
@@ -57,8 +57,8 @@ impl Duel {
         if a.options.dt != b.options.dt {
             return Err(DuelError::Steps(a.options.dt, b.options.dt));
         }
-        let bare = |c: &Corner| c.options.props.is_empty() && c.options.scenery.is_empty();
-        if !(bare(a) && bare(b)) {
+        // One world: both seats must build the same props and scenery.
+        if a.options.props != b.options.props || a.options.scenery != b.options.scenery {
             return Err(DuelError::Props);
         }
         // Each character's soles from its own clip up front, so both seats build the same
@@ -140,6 +140,20 @@ impl Duel {
     /// Its own `world` field is a stand-in between steps: read [`Duel::world`].
     pub fn run(&self, i: usize) -> &TrackRun {
         &self.runs[i.min(1)]
+    }
+
+    /// Launches prop `i` from `position` (m) with `velocity` (m/s), world frame
+    /// ([`TrackRun::launch`]).
+    pub fn launch(
+        &mut self,
+        i: usize,
+        position: DVec3,
+        velocity: DVec3,
+    ) -> Result<(), crate::track::ReactionError> {
+        std::mem::swap(&mut self.world, &mut self.runs[0].world);
+        let r = self.runs[0].launch(i, position, velocity);
+        std::mem::swap(&mut self.world, &mut self.runs[0].world);
+        r
     }
 
     /// Character `i`'s state machine, when it plays one ([`Duel::play`]).
@@ -241,7 +255,7 @@ mod tests {
     }
 
     #[test]
-    fn mismatched_steps_and_props_are_refused() {
+    fn mismatched_steps_and_props_are_refused_and_shared_ones_kept() {
         let anim = default_animation();
         let corner = |dt: f64| Corner {
             skeleton: anim.skeleton.clone(),
@@ -261,5 +275,11 @@ mod tests {
             Duel::new(&with_ball, &corner(1e-3)),
             Err(DuelError::Props)
         ));
+        // The same ball in both corners is the shared world's.
+        let mut duel = Duel::new(&with_ball, &with_ball).expect("one ball, shared");
+        let at = DVec3::new(5.0, 1.0, 0.0);
+        duel.launch(0, at, DVec3::ZERO).expect("launches");
+        let ball = duel.run(0).prop_body(0).expect("a ball");
+        assert!((duel.world().world_from_body(ball).translation - at).length() < 1e-12);
     }
 }

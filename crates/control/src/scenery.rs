@@ -1,5 +1,5 @@
 //! What a run's world holds besides the ground, the characters and the props: static shapes on
-//! the world body (a table, a net), shapes fixed to the run's character (a paddle in the hand),
+//! the world body (a table, a net), shapes fixed to the characters (a paddle in the hand),
 //! and the props' surface (a light ball needs its own contact material,
 //! [`sim_core::material`]). Set in [`crate::track::TrackOptions::scenery`]; the viewer draws
 //! every model shape, so scenery shows without more code.
@@ -19,7 +19,7 @@ pub struct StaticShape {
     pub material: Option<ContactMaterial>,
 }
 
-/// A shape fixed to one of the run's character's bodies (it adds no mass).
+/// A shape fixed to one of a character's bodies (it adds no mass).
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeldShape {
     /// The body it rides on, by part; a character without that part is an error.
@@ -47,7 +47,8 @@ pub struct PropSurface {
 pub struct Scenery {
     /// Shapes on the world body, in addition to the ground plane.
     pub statics: Vec<StaticShape>,
-    /// Shapes fixed to the run's character.
+    /// Shapes fixed to every character of the world (the run's own and its companions', each
+    /// right after its own shapes).
     pub held: Vec<HeldShape>,
     /// The props' material and damping; `None`: the model's contact and 0.02 N·s/m.
     pub prop_surface: Option<PropSurface>,

@@ -1657,8 +1657,8 @@ pub struct Companion {
 }
 
 /// The model with the ground plane and the scenery's static shapes, the companions with the
-/// run's character at `seat` (holding the scenery's held shapes), and the props; the run's
-/// character, the props' bodies and the held shapes' indices.
+/// run's character at `seat` (each holding the scenery's held shapes), and the props; the run's
+/// character, the props' bodies and its held shapes' indices.
 type Built = (sim_core::Model, Character, Vec<BodyId>, Vec<usize>);
 fn build(
     skeleton: &Skeleton,
@@ -1684,24 +1684,35 @@ fn build(
         def.material = s.material;
         builder.add_shape(def).map_err(model_err)?;
     }
+    // Every character holds the held shapes, right after its own shapes, so each seat of a
+    // shared world builds the same model.
+    let hold = |builder: &mut ModelBuilder,
+                character: &Character,
+                filter: sim_core::CollisionFilter|
+     -> Result<(), TrackError> {
+        for h in &scenery.held {
+            let body = character.body_with_part(h.part).ok_or_else(|| {
+                TrackError::Scenery(format!("the character has no {:?} to hold a shape", h.part))
+            })?;
+            if h.kind == ShapeKind::Plane {
+                return Err(TrackError::Scenery("a held shape cannot be a plane".into()));
+            }
+            let mut def = ShapeDef::new(character.body_id(body), h.kind).at(h.body_from_shape);
+            def.filter = filter;
+            def.material = h.material;
+            builder.add_shape(def).map_err(model_err)?;
+        }
+        Ok(())
+    };
     for c in &companions[..seat] {
-        Character::add_to(&mut builder, &c.skeleton, &c.params)?;
+        let other = Character::add_to(&mut builder, &c.skeleton, &c.params)?;
+        hold(&mut builder, &other, c.params.filter)?;
     }
     let character = Character::add_to(&mut builder, skeleton, params)?;
-    for h in &scenery.held {
-        let body = character.body_with_part(h.part).ok_or_else(|| {
-            TrackError::Scenery(format!("the character has no {:?} to hold a shape", h.part))
-        })?;
-        if h.kind == ShapeKind::Plane {
-            return Err(TrackError::Scenery("a held shape cannot be a plane".into()));
-        }
-        let mut def = ShapeDef::new(character.body_id(body), h.kind).at(h.body_from_shape);
-        def.filter = params.filter;
-        def.material = h.material;
-        builder.add_shape(def).map_err(model_err)?;
-    }
+    hold(&mut builder, &character, params.filter)?;
     for c in &companions[seat..] {
-        Character::add_to(&mut builder, &c.skeleton, &c.params)?;
+        let other = Character::add_to(&mut builder, &c.skeleton, &c.params)?;
+        hold(&mut builder, &other, c.params.filter)?;
     }
     let mut ids = Vec::with_capacity(props.len());
     let surface = scenery.prop_surface;

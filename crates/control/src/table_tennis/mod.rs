@@ -29,6 +29,7 @@ pub mod rebound;
 pub mod report;
 pub mod swing;
 pub mod table;
+pub mod volley;
 
 use glam::DVec3;
 use mocap::{Clip, Skeleton};
