@@ -17,9 +17,14 @@ pub struct TableTennisArgs {
     /// Seed of the serves.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Where the returns are sent, as the player sees the far half.
-    #[arg(long, value_enum, default_value = "centre")]
-    aim: AimArg,
+    /// Where the returns are sent, as the player sees the far half (default centre; one
+    /// player only).
+    #[arg(long, value_enum)]
+    aim: Option<AimArg>,
+    /// One player returning machine serves, or two sharing a volley (the stretch: each
+    /// return answered by the other player, aimed at the centre).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    players: u8,
     /// Whether the player calibrates its swings from its own hits.
     #[arg(long, value_enum, default_value = "on")]
     learn: OnOff,
@@ -47,6 +52,9 @@ pub fn run(args: &TableTennisArgs) -> anyhow::Result<()> {
             args.seconds
         );
     }
+    if args.players == 2 {
+        return volley(args);
+    }
     let swing = match &args.clip {
         Some(path) => {
             let (skeleton, example) = control::clip_library::ClipLibrary::load_example(path)?;
@@ -59,9 +67,9 @@ pub fn run(args: &TableTennisArgs) -> anyhow::Result<()> {
         None => None,
     };
     let aim = match args.aim {
-        AimArg::Left => Aim::Left,
-        AimArg::Centre => Aim::Centre,
-        AimArg::Right => Aim::Right,
+        Some(AimArg::Left) => Aim::Left,
+        Some(AimArg::Centre) | None => Aim::Centre,
+        Some(AimArg::Right) => Aim::Right,
     };
     let options = TableTennisOptions {
         seconds: args.seconds,
@@ -121,6 +129,55 @@ pub fn run(args: &TableTennisArgs) -> anyhow::Result<()> {
             r.net_touches,
             m(r.mean_paddle_miss_m, "m"),
             m(r.mean_hit_timing_s, "s"),
+        );
+    }
+    Ok(())
+}
+
+/// `--players 2`: the volley.
+fn volley(args: &TableTennisArgs) -> anyhow::Result<()> {
+    if args.clip.is_some() || args.aim.is_some() || args.learn == OnOff::Off {
+        bail!("--clip, --aim and --learn off are for one player; a volley is aimed at the centre");
+    }
+    let options = control::table_tennis::volley::VolleyOptions {
+        seconds: args.seconds,
+        seed: args.seed,
+        ..control::table_tennis::volley::VolleyOptions::default()
+    };
+    let r = control::table_tennis::volley::volley(&options)
+        .context("cannot set the table-tennis volley up")?;
+    if r.non_finite {
+        bail!("the simulation became unstable (NaN)");
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "seconds": r.seconds,
+                "seed": args.seed,
+                "players": 2,
+                "rallies": r.rallies,
+                "hits": r.hits,
+                "returns": r.returns,
+                "longest_rally": r.longest_rally,
+                "mean_rally": r.mean_rally,
+                "health_resets": r.health_resets,
+            })
+        );
+    } else {
+        println!(
+            "{:.1} s, seed {}: {} rallies; hits {} / {}, returns {} / {} (player 0 / 1); \
+             longest rally {} returns, mean {}",
+            r.seconds,
+            args.seed,
+            r.rallies,
+            r.hits[0],
+            r.hits[1],
+            r.returns[0],
+            r.returns[1],
+            r.longest_rally,
+            r.mean_rally
+                .map_or_else(|| "-".to_string(), |m| format!("{m:.2}")),
         );
     }
     Ok(())

@@ -1390,6 +1390,24 @@ fn scenario_table_tennis_prints_the_documented_keys() {
     for third in ["left", "centre", "right"] {
         assert!(v["landed"][third].is_u64(), "{v}");
     }
+    // Two players: the volley's keys.
+    let o = puppetry(&[
+        os("scenario"),
+        os("table-tennis"),
+        os("--players"),
+        os("2"),
+        os("--seconds"),
+        os("4"),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let v: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    for key in ["rallies", "hits", "returns", "longest_rally", "mean_rally"] {
+        assert!(v.get(key).is_some(), "{key}: {v}");
+    }
+    assert_eq!(v["hits"].as_array().map(Vec::len), Some(2), "{v}");
 }
 
 #[test]
@@ -1412,6 +1430,15 @@ fn scenario_table_tennis_bad_input_is_one_error_line_and_exit_2() {
             os("nan"),
         ],
         vec![os("scenario"), os("table-tennis"), os("--aim"), os("up")],
+        vec![os("scenario"), os("table-tennis"), os("--players"), os("3")],
+        vec![
+            os("scenario"),
+            os("table-tennis"),
+            os("--players"),
+            os("2"),
+            os("--aim"),
+            os("left"),
+        ],
         vec![
             os("scenario"),
             os("table-tennis"),
