@@ -104,7 +104,8 @@
 //! [`table_tennis`] returns served balls with a paddle: a table and a net as static shapes and
 //! a paddle held in the hand ([`scenery`], [`track::TrackOptions::scenery`]), a light ball with
 //! its own contact material ([`sim_core::material`]), and a swing built per ball by the action
-//! builder and aimed at a third of the far half (`puppetry scenario table-tennis`).
+//! builder and aimed at a third of the far half (`puppetry scenario table-tennis`);
+//! [`table_tennis::volley`] has two players rally (`--players 2`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
