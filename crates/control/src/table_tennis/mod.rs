@@ -365,6 +365,7 @@ impl TableTennis {
                 &rebound,
                 &self.calibration[side],
                 g,
+                f64::INFINITY,
             ) && let Ok(curve) = self.run.fit_clip(&swing.clip)
             {
                 self.pending = Some((curve, m.t - swing.keys[1] - self.options.lead_s));

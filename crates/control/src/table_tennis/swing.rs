@@ -27,6 +27,8 @@ use crate::table_tennis::rebound::{self, Rebound, heading};
 /// stretched past what the arm's servos follow.
 const ALPHA_MIN: f64 = 0.5;
 const ALPHA_MAX: f64 = 1.6;
+/// A wind-up shorter than this past the action's start is played at the fastest α, s.
+const WIND_UP_MIN_S: f64 = 0.05;
 
 /// The shipped ready stance.
 const READY_BVH: &str = include_str!("../../../../assets/clips/tt_ready.bvh");
@@ -260,7 +262,8 @@ impl Swings {
     /// The swing that puts the paddle's face centre on `target` (clip frame, m) at its hit,
     /// its face turned and its speed scaled (α) so that, by the `rebound` model, a ball
     /// arriving at `ball_velocity` (m/s) lands with its centre on `aim` (clip frame, m); `g`
-    /// is gravity (m/s², positive).
+    /// is gravity (m/s², positive). The swing takes at most `wind_up_s` from its start to its
+    /// hit (α is held fast enough; `f64::INFINITY` for no limit).
     pub fn build(
         &self,
         forehand: bool,
@@ -270,6 +273,7 @@ impl Swings {
         rebound: &Rebound,
         calibration: &Calibration,
         g: f64,
+        wind_up_s: f64,
     ) -> Result<Swing, SwingError> {
         let shots = self.side(forehand);
         let [low, high] = self.meets(forehand);
@@ -290,6 +294,13 @@ impl Swings {
         };
         let mut pose = Pose::new(self.skeleton.len());
         let mut action = Action::new(&self.skeleton, examples.clone(), params)?;
+        // α such that the hit, `s + (h − s)/α` after the start, comes within the wind-up.
+        let [s, h, _] = action.keys();
+        let alpha_min = if wind_up_s - s > WIND_UP_MIN_S {
+            ALPHA_MIN.max((h - s) / (wind_up_s - s)).min(ALPHA_MAX)
+        } else {
+            ALPHA_MAX
+        };
         // Corrections: the IK that carries the turned hand to the target turns it a little
         // more, and α changes the paddle's speed only roughly in proportion.
         for _ in 0..3 {
@@ -309,7 +320,7 @@ impl Swings {
                 target,
                 aim,
                 g,
-                (ALPHA_MIN / params.alpha, ALPHA_MAX / params.alpha),
+                (alpha_min / params.alpha, ALPHA_MAX / params.alpha),
             );
             params.effector_yaw_rad += psi - heading(n);
             params.alpha *= scale;

@@ -3,9 +3,13 @@
 //! its right hand. A machine serve from behind player 1's end starts each rally toward player
 //! 0, as in the one-player scenario; from then on, each time the ball leaves a paddle, its
 //! flight is predicted and the other player's swing is built for it (as [`super::swing`] does,
-//! in that player's own frame) and aimed at the middle third of the far half. A player's swing
-//! may cut into its last one's way back to ready (two swing states command each other), since
-//! a volley leaves less time than a swing and its recovery take.
+//! in that player's own frame) and aimed at the middle third of the far half. A volley leaves
+//! less time than a swing and its recovery take, so: a player's swing may cut into its last
+//! one's way back to ready (two swing states command each other); its α is held fast enough
+//! that its wind-up fits the time the ball gives ([`Swings::build`](crate::table_tennis::swing::Swings::build)'s `wind_up_s`); and the
+//! player moves across (footwork, up to [`MAX_SHIFT_M`]) so the ball comes where the side's
+//! examples meet it: the root slides in the clip, the legs follow kinematically, the feet
+//! glide rather than step.
 //!
 //! A rally ends when the ball touches the floor, bounces twice on one half, is hit onto the
 //! hitter's own half, or passes a player; the next serve comes
@@ -155,6 +159,14 @@ pub struct Volley {
 /// How long after the ball leaves a paddle its flight is predicted, s (its spin decays at some
 /// 230 /s, [`ball::DAMPING`]).
 const SPIN_SETTLE_S: f64 = 0.02;
+/// A swing is planned to start at least this long after the plan, s.
+const SWING_MARGIN_S: f64 = 0.01;
+/// The farthest a player moves across for one ball, m.
+pub const MAX_SHIFT_M: f64 = 0.35;
+/// A ball this close to where the examples meet it needs no footwork, m.
+const SHIFT_DEAD_M: f64 = 0.05;
+/// The footwork is over this long before the hit, s.
+const FOOTWORK_LEAD_S: f64 = 0.08;
 /// A rally with no hit for this long is over, s.
 const RALLY_TIMEOUT_S: f64 = 2.5;
 /// Returns are aimed this far into the far half (0 at the net, 1 at the end line).
@@ -352,17 +364,35 @@ impl Volley {
                 ..*s
             })
             .collect();
-        let [fh, _] = self.swings.meets(true);
-        let [bh, _] = self.swings.meets(false);
+        let [fh, fh_high] = self.swings.meets(true);
+        let [bh, bh_high] = self.swings.meets(false);
         let Some(first) = ball::crossing(&local, 0.5 * (fh.z + bh.z)) else {
             return;
         };
-        let forehand = first.position.x < 0.5 * (fh.x + bh.x);
+        let run = self.duel.run(i);
+        // Where the player stands now across its frame (earlier swings may have moved it).
+        let root = run.reference.joint_pose().translations.first().copied();
+        let stand = root.map_or(0.0, |r| p.local(r).x);
+        let forehand = first.position.x - stand < 0.5 * (fh.x + bh.x);
         let plane = if forehand { fh.z } else { bh.z };
         let Some(meet) = ball::crossing(&local, plane) else {
             return;
         };
-        let run = self.duel.run(i);
+        // Footwork: the player moves across so the ball comes where the side's examples meet
+        // it (up to `MAX_SHIFT_M`; within `SHIFT_DEAD_M` it stays).
+        let nominal = if forehand {
+            0.5 * (fh.x + fh_high.x)
+        } else {
+            0.5 * (bh.x + bh_high.x)
+        };
+        let want = meet.position.x - stand - nominal;
+        let shift = if want.abs() > SHIFT_DEAD_M {
+            want.clamp(-MAX_SHIFT_M, MAX_SHIFT_M)
+        } else {
+            0.0
+        };
+        // The swing's own frame: the player where it stands, shifted by the footwork.
+        let across = DVec3::X * (stand + shift);
         let lift = DVec3::Y * run.ground_offset();
         // The far half in the player's frame is where it is for player 0 in the world.
         let aim = DVec3::new(
@@ -377,17 +407,19 @@ impl Volley {
         };
         let g = -self.duel.world().model().gravity.y;
         let side = usize::from(!forehand);
-        let Ok(swing) = self.swings.build(
+        let Ok(mut swing) = self.swings.build(
             forehand,
-            meet.position - lift,
+            meet.position - lift - across,
             meet.velocity,
-            aim - lift,
+            aim - lift - across,
             &rebound,
             &p.calibration[side],
             g,
+            meet.t - SWING_MARGIN_S,
         ) else {
             return;
         };
+        step_across(&mut swing.clip, &self.swings.skeleton, shift, swing.keys[1]);
         let placed = place_clip(&swing.clip, &self.swings.skeleton, p.yaw, p.at);
         if let Ok(curve) = run.fit_clip(&placed) {
             self.players[i].pending = Some((curve, t + meet.t - swing.keys[1]));
@@ -555,6 +587,28 @@ impl Volley {
             r.non_finite |= m.non_finite;
         }
         r
+    }
+}
+
+/// The footwork of a swing: its root slides `shift` m along the clip's X (the player's left)
+/// from the clip's start until `FOOTWORK_LEAD_S` before its hit at `hit_s`, along a
+/// smoothstep, and stays there. The machine re-anchors each clip where the last one left the
+/// root, so the player stays where it went. The legs and the root follow the clip
+/// kinematically (upper-body mode): the feet glide, they do not step.
+fn step_across(clip: &mut mocap::Clip, skeleton: &mocap::Skeleton, shift: f64, hit_s: f64) {
+    if shift == 0.0 {
+        return;
+    }
+    let n = clip.num_joints;
+    let end = (hit_s - FOOTWORK_LEAD_S).max(clip.frame_time_s);
+    for f in 0..clip.num_frames() {
+        let u = (f as f64 * clip.frame_time_s / end).clamp(0.0, 1.0);
+        let w = u * u * (3.0 - 2.0 * u);
+        for (j, joint) in skeleton.joints.iter().enumerate().take(n) {
+            if joint.parent.is_none() {
+                clip.translations[f * n + j].x += w * shift;
+            }
+        }
     }
 }
 

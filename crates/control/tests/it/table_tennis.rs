@@ -175,18 +175,18 @@ fn the_effector_yaw_turns_the_paddle_face_and_keeps_it_on_the_target() {
 
 #[test]
 fn two_players_share_a_volley() {
-    // Measured (seed 1, 30 s): 9 rallies; hits 11 / 10, returns 10 / 4 (player 0 / 1); the
-    // longest rally 3 returns. Player 0 receives the machine serves; the returns it gets are
-    // faster and wider, and most rallies end there.
+    // Measured (seed 1, 30 s): 6 rallies; hits 13 / 11, returns 12 / 9 (player 0 / 1); the
+    // longest rally 13 returns. Without the footwork (MAX_SHIFT_M = 0) rallies were at most 6
+    // returns long over 60 s; with swings allowed to wind up longer than the ball's flight,
+    // at most 3.
     let options = control::table_tennis::volley::VolleyOptions {
         seconds: 30.0,
         ..Default::default()
     };
     let r = control::table_tennis::volley::volley(&options).expect("runs");
     assert!(!r.non_finite && r.health_resets == 0, "{r:?}");
-    assert!(r.rallies >= 8, "{r:?}");
-    assert!(r.hits[0] >= 8 && r.hits[1] >= 6, "{r:?}");
-    assert!(r.returns[0] >= 6 && r.returns[1] >= 2, "{r:?}");
-    // Some rally got back to the server's side and was hit again.
-    assert!(r.longest_rally >= 2 && r.hits[0] > r.rallies, "{r:?}");
+    assert!(r.rallies >= 4, "{r:?}");
+    assert!(r.hits[0] >= 9 && r.hits[1] >= 7, "{r:?}");
+    assert!(r.returns[0] >= 8 && r.returns[1] >= 5, "{r:?}");
+    assert!(r.longest_rally >= 6, "{r:?}");
 }
