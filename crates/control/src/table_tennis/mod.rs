@@ -21,7 +21,8 @@
 //!
 //! The viewer drives it frame by frame: [`TableTennis::new`], [`TableTennis::step`],
 //! [`TableTennis::run`] (its `world` holds every shape: floor, table, net, legs, the
-//! character with its paddle, the ball), [`TableTennis::report`].
+//! character with its paddle, the ball), [`TableTennis::report`]. Two players sharing a volley
+//! are [`volley::Volley`] (`new`, `step`, `duel().world()`, `report`).
 
 pub mod ball;
 pub mod paddle;
