@@ -25,6 +25,7 @@
 //! are [`volley::Volley`] (`new`, `step`, `duel().world()`, `report`).
 
 pub mod ball;
+pub mod footwork;
 pub mod paddle;
 pub mod rebound;
 pub mod report;

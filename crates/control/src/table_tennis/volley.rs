@@ -7,7 +7,7 @@
 //! less time than a swing and its recovery take, so: a player's swing may cut into its last
 //! one's way back to ready (two swing states command each other); its α is held fast enough
 //! that its wind-up fits the time the ball gives ([`Swings::build`](crate::table_tennis::swing::Swings::build)'s `wind_up_s`); and the
-//! player moves across (footwork, up to [`MAX_SHIFT_M`]) so the ball comes where the side's
+//! player moves across (footwork, up to [`MAX_SHIFT_M`], [`crate::table_tennis::footwork`]) so the ball comes where the side's
 //! examples meet it: the root slides in the clip, the legs follow kinematically, the feet
 //! glide rather than step.
 //!
@@ -25,6 +25,7 @@ use crate::rng::SplitMix64;
 use crate::scenery::Scenery;
 use crate::state_machine::{MachineBuilder, Play, StateId, Trigger};
 use crate::table_tennis::ball::{self, Predictor, Sample, ServeRange};
+use crate::table_tennis::footwork::{MAX_SHIFT_M, SHIFT_DEAD_M, step_across};
 use crate::table_tennis::rebound::Rebound;
 use crate::table_tennis::swing::{Calibration, Swings};
 use crate::table_tennis::table::{self, NET_SHAPE, TOP_SHAPE, Table, Third};
@@ -161,12 +162,6 @@ pub struct Volley {
 const SPIN_SETTLE_S: f64 = 0.02;
 /// A swing is planned to start at least this long after the plan, s.
 const SWING_MARGIN_S: f64 = 0.01;
-/// The farthest a player moves across for one ball, m.
-pub const MAX_SHIFT_M: f64 = 0.35;
-/// A ball this close to where the examples meet it needs no footwork, m.
-const SHIFT_DEAD_M: f64 = 0.05;
-/// The footwork is over this long before the hit, s.
-const FOOTWORK_LEAD_S: f64 = 0.08;
 /// A rally with no hit for this long is over, s.
 const RALLY_TIMEOUT_S: f64 = 2.5;
 /// Returns are aimed this far into the far half (0 at the net, 1 at the end line).
@@ -587,28 +582,6 @@ impl Volley {
             r.non_finite |= m.non_finite;
         }
         r
-    }
-}
-
-/// The footwork of a swing: its root slides `shift` m along the clip's X (the player's left)
-/// from the clip's start until `FOOTWORK_LEAD_S` before its hit at `hit_s`, along a
-/// smoothstep, and stays there. The machine re-anchors each clip where the last one left the
-/// root, so the player stays where it went. The legs and the root follow the clip
-/// kinematically (upper-body mode): the feet glide, they do not step.
-fn step_across(clip: &mut mocap::Clip, skeleton: &mocap::Skeleton, shift: f64, hit_s: f64) {
-    if shift == 0.0 {
-        return;
-    }
-    let n = clip.num_joints;
-    let end = (hit_s - FOOTWORK_LEAD_S).max(clip.frame_time_s);
-    for f in 0..clip.num_frames() {
-        let u = (f as f64 * clip.frame_time_s / end).clamp(0.0, 1.0);
-        let w = u * u * (3.0 - 2.0 * u);
-        for (j, joint) in skeleton.joints.iter().enumerate().take(n) {
-            if joint.parent.is_none() {
-                clip.translations[f * n + j].x += w * shift;
-            }
-        }
     }
 }
 
