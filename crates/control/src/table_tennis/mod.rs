@@ -21,14 +21,17 @@
 //!
 //! The viewer drives it frame by frame: [`TableTennis::new`], [`TableTennis::step`],
 //! [`TableTennis::run`] (its `world` holds every shape: floor, table, net, legs, the
-//! character with its paddle, the ball), [`TableTennis::report`].
+//! character with its paddle, the ball), [`TableTennis::report`]. Two players sharing a volley
+//! are [`volley::Volley`] (`new`, `step`, `duel().world()`, `report`).
 
 pub mod ball;
+pub mod footwork;
 pub mod paddle;
 pub mod rebound;
 pub mod report;
 pub mod swing;
 pub mod table;
+pub mod volley;
 
 use glam::DVec3;
 use mocap::{Clip, Skeleton};
@@ -364,6 +367,7 @@ impl TableTennis {
                 &rebound,
                 &self.calibration[side],
                 g,
+                f64::INFINITY,
             ) && let Ok(curve) = self.run.fit_clip(&swing.clip)
             {
                 self.pending = Some((curve, m.t - swing.keys[1] - self.options.lead_s));

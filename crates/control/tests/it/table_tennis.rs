@@ -172,3 +172,21 @@ fn the_effector_yaw_turns_the_paddle_face_and_keeps_it_on_the_target() {
     // The IK that carries the turned hand back to the target turns it a little more or less.
     assert!(((h1 - h0) - 0.2).abs() < 0.08, "turned {}", h1 - h0);
 }
+
+#[test]
+fn two_players_share_a_volley() {
+    // Measured (seed 1, 30 s): 6 rallies; hits 13 / 11, returns 12 / 9 (player 0 / 1); the
+    // longest rally 13 returns. Without the footwork (MAX_SHIFT_M = 0) rallies were at most 6
+    // returns long over 60 s; with swings allowed to wind up longer than the ball's flight,
+    // at most 3.
+    let options = control::table_tennis::volley::VolleyOptions {
+        seconds: 30.0,
+        ..Default::default()
+    };
+    let r = control::table_tennis::volley::volley(&options).expect("runs");
+    assert!(!r.non_finite && r.health_resets == 0, "{r:?}");
+    assert!(r.rallies >= 4, "{r:?}");
+    assert!(r.hits[0] >= 9 && r.hits[1] >= 7, "{r:?}");
+    assert!(r.returns[0] >= 8 && r.returns[1] >= 5, "{r:?}");
+    assert!(r.longest_rally >= 6, "{r:?}");
+}
