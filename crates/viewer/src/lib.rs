@@ -798,7 +798,7 @@ impl App {
             SceneKind::Push => {
                 scenes::push_scene(scene_options(Mode::Full).props).map(|run| (Some(run), None))
             }
-            SceneKind::Boxing | SceneKind::TableTennis => {
+            SceneKind::Boxing | SceneKind::TableTennis | SceneKind::Volley => {
                 scenes::Show::new(kind).map(|show| (None, show))
             }
         };
@@ -830,6 +830,13 @@ impl App {
                         yaw: -2.0,
                         pitch: 0.45,
                         distance: 4.8,
+                        ..Camera::default()
+                    },
+                    // The table from its side, a player at each end.
+                    SceneKind::Volley => Camera {
+                        yaw: -1.35,
+                        pitch: 0.4,
+                        distance: 6.5,
                         ..Camera::default()
                     },
                     _ => Camera::default(),

@@ -10,6 +10,7 @@
 use control::boxing::{Bout, BoxingOptions};
 use control::reactions::Push;
 use control::scenario::{self, Direction};
+use control::table_tennis::volley::{Volley, VolleyOptions};
 use control::table_tennis::{TableTennis, TableTennisOptions};
 use control::track::TrackRun;
 use sim_core::World;
@@ -25,15 +26,18 @@ pub enum SceneKind {
     Boxing,
     /// A player returning served balls over a table (`puppetry scenario table-tennis`).
     TableTennis,
+    /// Two players sharing a volley (`puppetry scenario table-tennis --players 2`).
+    Volley,
 }
 
 impl SceneKind {
     /// Every scene, in the order the panel lists them.
-    pub const ALL: [SceneKind; 4] = [
+    pub const ALL: [SceneKind; 5] = [
         SceneKind::Default,
         SceneKind::Push,
         SceneKind::Boxing,
         SceneKind::TableTennis,
+        SceneKind::Volley,
     ];
 
     /// The scene's name, as on the command line.
@@ -43,6 +47,7 @@ impl SceneKind {
             SceneKind::Push => "push",
             SceneKind::Boxing => "boxing",
             SceneKind::TableTennis => "table-tennis",
+            SceneKind::Volley => "volley",
         }
     }
 }
@@ -87,6 +92,8 @@ pub enum Show {
     Boxing(Box<Bout>),
     /// Table tennis ([`control::table_tennis`]) with its default options.
     TableTennis(Box<TableTennis>),
+    /// Two table-tennis players ([`control::table_tennis::volley`]) with its default options.
+    Volley(Box<Volley>),
 }
 
 impl Show {
@@ -104,6 +111,10 @@ impl Show {
                     ..TableTennisOptions::default()
                 },
             )?))),
+            SceneKind::Volley => Some(Show::Volley(Box::new(Volley::new(&VolleyOptions {
+                seconds: SHOW_S,
+                ..VolleyOptions::default()
+            })?))),
         })
     }
 
@@ -118,6 +129,12 @@ impl Show {
                 }
                 Ok(())
             }
+            Show::Volley(v) => {
+                if !v.finished() {
+                    v.step();
+                }
+                Ok(())
+            }
         }
     }
 
@@ -126,6 +143,7 @@ impl Show {
         match self {
             Show::Boxing(b) => b.duel().world(),
             Show::TableTennis(t) => &t.run().world,
+            Show::Volley(v) => v.duel().world(),
         }
     }
 
@@ -135,6 +153,7 @@ impl Show {
         match self {
             Show::Boxing(b) => vec![b.duel().run(0), b.duel().run(1)],
             Show::TableTennis(t) => vec![t.run()],
+            Show::Volley(v) => vec![v.duel().run(0), v.duel().run(1)],
         }
     }
 
@@ -179,6 +198,14 @@ impl Show {
                         r.returns, r.in_aimed_third
                     ),
                     format!("mean paddle miss {miss}"),
+                ]
+            }
+            Show::Volley(v) => {
+                let r = v.report();
+                vec![
+                    format!("rallies {}, longest {} returns", r.rallies, r.longest_rally),
+                    format!("hits {} / {}", r.hits[0], r.hits[1]),
+                    format!("returns {} / {}", r.returns[0], r.returns[1]),
                 ]
             }
         }
@@ -227,7 +254,7 @@ mod tests {
     }
 
     #[test]
-    fn the_table_tennis_show_has_its_table_and_steps() {
+    fn the_table_tennis_shows_have_their_table_and_step() {
         let mut show = Show::new(SceneKind::TableTennis)
             .expect("builds")
             .expect("a show");
@@ -246,5 +273,13 @@ mod tests {
         }
         assert!((show.time() - t0 - 10.0 * show.dt()).abs() < 1e-9);
         assert_eq!(show.runs().len(), 1);
+        let mut volley = Show::new(SceneKind::Volley)
+            .expect("builds")
+            .expect("a show");
+        assert_eq!(volley.runs().len(), 2);
+        for _ in 0..10 {
+            volley.step().expect("steps");
+        }
+        assert_eq!(volley.report().len(), 3);
     }
 }
