@@ -3,14 +3,18 @@
 //!
 //! The simulation runs on a fixed step decoupled from rendering: each frame adds the frame's
 //! (scaled) wall time to an accumulator and takes whole steps of `dt` from it, so the physics
-//! never sees the frame time. Drawing reads body poses from the library and projects the
-//! collision shapes with a small perspective camera onto egui's painter.
+//! never sees the frame time. Drawing reads body poses from the library: [`render`] draws the
+//! collision shapes (or a glTF clip's skinned mesh), the ghost, the ground and the shadows with
+//! wgpu in an egui paint callback, and [`overlays`] adds lines and arrows with egui's painter
+//! over them; without a wgpu device the shapes are drawn flat with the painter. [`scenes`] opens
+//! the library's scenarios (push, boxing, table tennis, the volley) as scenes.
 //!
 //! Poking: a click casts a ray from the camera through the cursor against the collision shapes
 //! ([`sim_core::World::ray_cast`]) and selects the body hit; dragging it pulls the point grabbed
 //! toward the cursor (kept at its depth) with the capped, damped spring of [`control::grab`],
 //! given to the run as a one-step push each step, so the reactions see it as any push. Dragging
-//! the background orbits the camera. [`plots`] draws the run's history live.
+//! the background orbits the camera, the right button pans it. [`plots`] draws the run's
+//! history live.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
