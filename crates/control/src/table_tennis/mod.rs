@@ -129,6 +129,25 @@ pub enum TableTennisError {
     Predictor(#[from] ball::PredictorError),
 }
 
+/// A table-tennis player's run options at step `dt` (s) beside `table`: upper body simulated,
+/// the ball as its prop, the table as scenery and the paddle held in the right hand; no gain
+/// scheduler (the ball's touches are not blows). Shared by one player and the volley.
+pub(crate) fn player_options(table: &Table, dt: f64) -> TrackOptions {
+    let mut track = TrackOptions {
+        mode: Mode::UpperBody,
+        dt,
+        props: vec![ball::prop()],
+        scenery: Scenery {
+            statics: table.shapes(),
+            held: vec![paddle::held()],
+            prop_surface: Some(ball::surface()),
+        },
+        ..TrackOptions::default()
+    };
+    track.reactions.scheduler = None;
+    track
+}
+
 /// A table-tennis session in progress.
 #[derive(Clone)]
 pub struct TableTennis {
@@ -198,20 +217,8 @@ impl TableTennis {
         let table = Table {
             near_z_m: options.table_near_z_m,
         };
-        let statics = table.shapes();
-        let mut track = TrackOptions {
-            mode: Mode::UpperBody,
-            dt: options.dt,
-            props: vec![ball::prop()],
-            scenery: Scenery {
-                statics: statics.clone(),
-                held: vec![paddle::held()],
-                prop_surface: Some(ball::surface()),
-            },
-            ..TrackOptions::default()
-        };
-        // The ball's touches are not blows: no impacts from it.
-        track.reactions.scheduler = None;
+        let track = player_options(&table, options.dt);
+        let statics = track.scenery.statics.clone();
         let custom = options.swing.as_ref().map(|(s, c, k)| (s, c, *k));
         let swings = Swings::new(&track.smoothing, custom)?;
         let mut run = TrackRun::new(&swings.skeleton, &swings.ready, track)?;

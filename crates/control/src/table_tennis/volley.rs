@@ -22,7 +22,6 @@ use sim_core::BodyId;
 
 use crate::duel::{Corner, Duel, place_clip};
 use crate::rng::SplitMix64;
-use crate::scenery::Scenery;
 use crate::state_machine::{MachineBuilder, Play, StateId, Trigger};
 use crate::table_tennis::ball::{self, Predictor, Sample, ServeRange};
 use crate::table_tennis::footwork::{MAX_SHIFT_M, SHIFT_DEAD_M, step_across};
@@ -30,7 +29,6 @@ use crate::table_tennis::rebound::Rebound;
 use crate::table_tennis::swing::{Calibration, Swings};
 use crate::table_tennis::table::{self, NET_SHAPE, TOP_SHAPE, Table, Third};
 use crate::table_tennis::{TableTennisError, TableTennisOptions, paddle};
-use crate::track::{Mode, TrackOptions};
 
 /// Settings of a volley session.
 #[derive(Clone, Debug, PartialEq)]
@@ -189,19 +187,8 @@ impl Volley {
         let table = Table {
             near_z_m: options.table_near_z_m,
         };
-        let statics = table.shapes();
-        let mut track = TrackOptions {
-            mode: Mode::UpperBody,
-            dt: options.dt,
-            props: vec![ball::prop()],
-            scenery: Scenery {
-                statics: statics.clone(),
-                held: vec![paddle::held()],
-                prop_surface: Some(ball::surface()),
-            },
-            ..TrackOptions::default()
-        };
-        track.reactions.scheduler = None;
+        let track = super::player_options(&table, options.dt);
+        let statics = track.scenery.statics.clone();
         let swings = Swings::new(&track.smoothing, None)?;
         let far = table.far_z() + options.table_near_z_m;
         let places = [
