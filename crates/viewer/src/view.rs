@@ -133,34 +133,25 @@ impl App {
         })
     }
 
-    /// The 3D view of a show: its world and each character's ghost and overlays; drag turns
-    /// the camera, the wheel zooms.
-    fn view_show(&mut self, ui: &mut egui::Ui) {
-        let Some(show) = self.show.as_ref() else {
-            return;
-        };
-        let (response, painter) =
-            ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
-        let rect = response.rect;
-        self.view_rect = rect;
-        let world = show.world();
-        let runs = show.runs();
-        let n = runs.len().max(1) as f64;
-        let centre = runs
-            .iter()
-            .map(|r| r.character.bodies().com(world))
-            .sum::<DVec3>()
-            / n;
+    /// Camera input shared by the views: follow `centre` (the characters' COM) when
+    /// following, pan on a right drag (which stops following), orbit on a left drag when
+    /// `orbit`, zoom on the wheel.
+    fn camera_input(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        centre: DVec3,
+        orbit: bool,
+    ) {
         if self.follow {
             self.camera.target = centre * DVec3::new(1.0, 0.0, 1.0) + DVec3::Y * 0.9;
         }
+        let d = response.drag_delta();
         if response.dragged_by(egui::PointerButton::Secondary) {
-            let d = response.drag_delta();
-            self.camera
-                .pan(f64::from(d.x), f64::from(d.y), f64::from(rect.height()));
+            let height = f64::from(response.rect.height());
+            self.camera.pan(f64::from(d.x), f64::from(d.y), height);
             self.follow = false;
-        } else if response.dragged() {
-            let d = response.drag_delta();
+        } else if orbit && response.dragged_by(egui::PointerButton::Primary) {
             self.camera
                 .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);
         }
@@ -168,6 +159,30 @@ impl App {
         if response.hovered() && scroll != 0.0 {
             self.camera.zoom((-f64::from(scroll) * 0.002).exp());
         }
+    }
+
+    /// The 3D view of a show: its world and each character's ghost and overlays; drag turns
+    /// the camera, the wheel zooms.
+    fn view_show(&mut self, ui: &mut egui::Ui) {
+        let (response, painter) =
+            ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
+        let rect = response.rect;
+        self.view_rect = rect;
+        let Some(show) = self.show.as_ref() else {
+            return;
+        };
+        let runs = show.runs();
+        let n = runs.len().max(1) as f64;
+        let centre = runs
+            .iter()
+            .map(|r| r.character.bodies().com(show.world()))
+            .sum::<DVec3>()
+            / n;
+        self.camera_input(ui, &response, centre, true);
+        let Some(show) = self.show.as_ref() else {
+            return;
+        };
+        let (world, runs) = (show.world(), show.runs());
         self.paint_worlds(ui, &painter, rect, world, &runs, None, None);
         for run in &runs {
             overlays::draw(&painter, &self.camera, rect, run, world, &self.overlays);
@@ -184,17 +199,6 @@ impl App {
             ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
         let rect = response.rect;
         self.view_rect = rect;
-        if self.follow {
-            self.camera.target = self.run.character.bodies().com(&self.run.world)
-                * DVec3::new(1.0, 0.0, 1.0)
-                + DVec3::Y * 0.9;
-        }
-        if response.dragged_by(egui::PointerButton::Secondary) {
-            let d = response.drag_delta();
-            self.camera
-                .pan(f64::from(d.x), f64::from(d.y), f64::from(rect.height()));
-            self.follow = false;
-        }
         if response.drag_started_by(egui::PointerButton::Primary) {
             let origin = ui
                 .input(|i| i.pointer.press_origin())
@@ -204,17 +208,14 @@ impl App {
             }
         }
         let pointer = response.interact_pointer_pos();
-        match (self.grab.is_some(), pointer) {
-            (true, Some(p)) if response.dragged_by(egui::PointerButton::Primary) => {
-                self.drag_to(p);
-            }
-            _ if response.dragged_by(egui::PointerButton::Primary) => {
-                let d = response.drag_delta();
-                self.camera
-                    .orbit(f64::from(d.x) * 0.01, f64::from(d.y) * 0.01);
-            }
-            _ => {}
+        if let (Some(_), Some(p)) = (self.grab, pointer)
+            && response.dragged_by(egui::PointerButton::Primary)
+        {
+            self.drag_to(p);
         }
+        // Dragging the background (nothing grabbed) turns the camera.
+        let centre = self.run.character.bodies().com(&self.run.world);
+        self.camera_input(ui, &response, centre, self.grab.is_none());
         if response.drag_stopped() {
             self.end_grab();
         }
@@ -226,10 +227,6 @@ impl App {
             && let Some(p) = response.hover_pos()
         {
             self.throw_from_camera(p);
-        }
-        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-        if response.hovered() && scroll != 0.0 {
-            self.camera.zoom((-f64::from(scroll) * 0.002).exp());
         }
         let skin = self.skin_draw();
         let runs = [&self.run];
