@@ -8,19 +8,41 @@
 //!
 //! `F_i = k (a_i − p_i) − b ṗ_i`
 //!
-//! at `p_i`, less the mean of the corners' vertical components (so the glue holds the sole in
-//! place and flat but carries no weight, which is the ground contact's job), with the reaction
-//! taken by the world (the ground). The glue lets go of a foot
-//! when its reference ankle rises more than `release_height_m` above where it is when that
+//! at `p_i`, less the mean of the corners' vertical components when that mean pushes up (so
+//! the glue holds the sole in place, flat and down on the ground, but never carries weight,
+//! which is the ground contact's job), with the reaction taken by the world (the ground).
+//! Holding down matters for a push from the side: the body tips over one foot and lifts the
+//! other, and only a glue that keeps the lifted foot down makes the stance wide enough to
+//! stop it.
+//!
+//! The corner springs are explicit, so their damping is bounded by the foot's own small mass
+//! (`4 b·dt/m < 2`), far below what the slow mode they hold needs: a body rocking from one
+//! glued foot to the other, whose inertia is the whole body's. So each foot glued flat (all its
+//! corners held; a foot rolling off its heel or toes moves as the reference has it) gets a
+//! semi-implicit damper on its velocity `v` (body axes, at the foot's origin),
+//!
+//! `f = −(I + dt b Λ⁻¹)⁻¹ b v`,
+//!
+//! the damper `−b v⁺` at the velocity `v⁺ = v + dt Λ⁻¹ f` it leaves after the step, with the
+//! foot's linear mobility `Λ⁻¹ = J M⁻¹ Jᵀ` (`J` the linear rows of its body Jacobian, `M` the
+//! character's joint-space inertia, refreshed every few steps). Against the foot's own mass it
+//! acts at most as "stop in one step", however large `b`; against the whole body it is the
+//! full damper. (The servos' implicit terms make the true mobility smaller than `Λ⁻¹`, so the
+//! force errs low.) It is not counted against the cap.
+//!
+//! The glue lets go of a foot when its reference ankle rises more than `release_height_m` above where it is when that
 //! foot stands flat (the mocap lifts it), when the COM is farther than `lost_m` from where it
 //! should be (holding the feet would only make a falling character pivot about them), or when
 //! the net glue force exceeds `cap_n` (the foot slips, and is glued again where it is on the
 //! next step, like static friction). A corner the reference lifts more than
-//! `corner_release_m` (a heel raised while the toes stay down) is let go, and anchored again
-//! where it is when the reference puts it back.
+//! `corner_release_m` above the reference foot's lowest corner (a heel raised while the toes
+//! stay down) is let go, and anchored again where it is when the reference puts it back. The
+//! lift is measured against the foot's own lowest corner, not the floor: a capture's floor is
+//! often a few centimetres off under one foot, and measured from the floor every corner of
+//! that foot would count as lifted and the glue would hold nothing.
 
-use glam::DVec3;
-use sim_core::{ShapeKind, World};
+use glam::{DMat3, DVec3};
+use sim_core::{BodyId, ShapeKind, World, jacobian::body_jacobian};
 
 use crate::Character;
 use crate::com_target::ComTarget;
@@ -39,24 +61,30 @@ pub struct GlueParams {
     pub release_height_m: f64,
     /// The COM this far (horizontally) from the desired COM releases both feet, m.
     pub lost_m: f64,
-    /// A sole corner the reference lifts this far above the foot's flat-stance sole is let
-    /// go, m.
+    /// A sole corner the reference lifts this far above the reference foot's lowest corner
+    /// is let go, m.
     pub corner_release_m: f64,
+    /// Semi-implicit damping of a glued foot's velocity, N·s/m (0: none).
+    pub hold_damping_ns_per_m: f64,
 }
 
 impl Default for GlueParams {
     /// 20 kN/m and 150 N·s/m per corner, four corners: a 1 cm slip is held with 800 N, and a
     /// foot of about 1 kg stays stable at a 1 ms step (`4 b·dt/m = 0.6`, `4 k·dt²/m = 0.08`);
-    /// released above 800 N, a 3 cm rise of the reference foot, or a COM 25 cm off its target;
-    /// a corner the reference raises 1.5 cm is let go.
+    /// a semi-implicit 20 kN·s/m on each glued foot's velocity (critical for the rocking of a
+    /// 70 kg body on feet 18 cm apart); released above 2 500 N (about 3.6 body weights of a 70 kg character: holding a lifting
+    /// foot down against SIMBICON's 350 N side push takes about 2 000 N), a 3 cm rise of the
+    /// reference foot, or a COM 25 cm off its target; a corner the reference raises 1.5 cm
+    /// above the foot's lowest is let go.
     fn default() -> GlueParams {
         GlueParams {
             stiffness_n_per_m: 2.0e4,
             damping_ns_per_m: 150.0,
-            cap_n: 800.0,
+            cap_n: 2500.0,
             release_height_m: 0.03,
             lost_m: 0.25,
             corner_release_m: 0.015,
+            hold_damping_ns_per_m: 20_000.0,
         }
     }
 }
@@ -97,11 +125,144 @@ pub struct FootGlue {
     /// Per foot: the height of the reference ankle (the foot's joint) when the foot stands
     /// flat, m.
     pub reference_floor: [f64; 2],
-    /// Per foot: the height of the reference sole when the foot stands flat, m (0 by
-    /// default: the reference is grounded with its flat soles at y = 0).
-    pub sole_floor: [f64; 2],
     /// Per foot: the sole corners, foot frame (empty: anchor the centre of pressure).
     sole: [Vec<DVec3>; 2],
+    hold: Hold,
+}
+
+/// Steps between two computations of the feet's mobilities (the pose of a glued stance
+/// changes little in this time).
+const HOLD_REFRESH_STEPS: u32 = 10;
+
+/// The semi-implicit hold of glued feet: each foot's mobility `Λ⁻¹ = J M⁻¹ Jᵀ` (body
+/// Jacobian `J`, the character's joint-space inertia `M`) and the scratch to compute it
+/// (sized once: allocation-free).
+#[derive(Clone, Debug)]
+struct Hold {
+    /// The model's joint-space inertia, `nv × nv`.
+    full: Vec<f64>,
+    /// The character's block of it, `n × n`, then its Cholesky factor (lower) in place.
+    m: Vec<f64>,
+    /// A foot's body Jacobian, `6 × nv`.
+    jacobian: Vec<f64>,
+    /// `M⁻¹ Jᵀ` over the character's columns and the Jacobian's linear rows, `n × 3`.
+    y: Vec<f64>,
+    /// Per foot: the linear block of its mobility, body axes; `None` until computed.
+    mobility: [Option<DMat3>; 2],
+    /// Steps since the mobilities were computed.
+    age: u32,
+    /// The character's first velocity index and its number of velocities.
+    v0: usize,
+    n: usize,
+}
+
+impl Hold {
+    fn new(world: &World, character: &Character) -> Hold {
+        let model = world.model();
+        let nv = model.nv();
+        let v0 = model.body(character.first_body).v_offset;
+        let n = (0..character.body_count())
+            .map(|b| model.body(character.body_id(b)).nv())
+            .sum();
+        Hold {
+            full: vec![0.0; nv * nv],
+            m: vec![0.0; n * n],
+            jacobian: vec![0.0; 6 * nv],
+            y: vec![0.0; n * 3],
+            mobility: [None; 2],
+            age: 0,
+            v0,
+            n,
+        }
+    }
+
+    /// Computes the mobility of each foot in `feet` (`None`: skipped) at the current pose;
+    /// `false` if the inertia was not positive definite (nothing is changed then).
+    fn refresh(&mut self, world: &mut World, feet: [Option<BodyId>; 2]) -> bool {
+        let nv = world.model().nv();
+        let (v0, n) = (self.v0, self.n);
+        world.mass_matrix_into(&mut self.full);
+        for i in 0..n {
+            for j in 0..n {
+                self.m[i * n + j] = self.full[(v0 + i) * nv + v0 + j];
+            }
+        }
+        if !cholesky_in_place(&mut self.m, n) {
+            return false;
+        }
+        for (side, foot) in feet.into_iter().enumerate() {
+            let Some(foot) = foot else {
+                continue;
+            };
+            body_jacobian(world.model(), world.workspace(), foot, &mut self.jacobian);
+            // The linear rows (3..6) of the body Jacobian.
+            for c in 0..3 {
+                let row = 3 + c;
+                // Forward then back substitution: y = M⁻¹ Jᵀ e_row.
+                for i in 0..n {
+                    let mut z = self.jacobian[row * nv + v0 + i];
+                    for k in 0..i {
+                        z -= self.m[i * n + k] * self.y[k * 3 + c];
+                    }
+                    self.y[i * 3 + c] = z / self.m[i * n + i];
+                }
+                for i in (0..n).rev() {
+                    let mut z = self.y[i * 3 + c];
+                    for k in i + 1..n {
+                        z -= self.m[k * n + i] * self.y[k * 3 + c];
+                    }
+                    self.y[i * 3 + c] = z / self.m[i * n + i];
+                }
+            }
+            let entry = |r: usize, c: usize| -> f64 {
+                (0..n)
+                    .map(|i| self.jacobian[(3 + r) * nv + v0 + i] * self.y[i * 3 + c])
+                    .sum()
+            };
+            let cols = [0, 1, 2].map(|c| DVec3::new(entry(0, c), entry(1, c), entry(2, c)));
+            self.mobility[side] = Some(DMat3::from_cols(cols[0], cols[1], cols[2]));
+        }
+        self.age = 0;
+        true
+    }
+}
+
+/// The semi-implicit damping force `f = −(I + dt b Λ⁻¹)⁻¹ b v` (N, body axes, at the body
+/// origin) on a body origin moving at `v` (m/s, body axes) with linear mobility `Λ⁻¹` (m/(N·s²),
+/// the 3 × 3 block of `J M⁻¹ Jᵀ`), for the damping `b` (N·s/m) and step `dt` (s): the damper
+/// `f = −b v⁺` evaluated at the velocity `v⁺ = v + dt Λ⁻¹ f` it leaves after the step.
+/// However large `b`, it at most stops the point in one step, so it never overshoots.
+pub fn hold_force(mobility: DMat3, v: DVec3, b: f64, dt: f64) -> DVec3 {
+    let a = DMat3::IDENTITY + mobility * (dt * b);
+    if a.determinant().abs() > 1e-12 {
+        a.inverse() * (-b * v)
+    } else {
+        DVec3::ZERO
+    }
+}
+
+/// Cholesky factor (lower) of the symmetric `n × n` matrix `m` (row-major), in place; `false`
+/// if it is not positive definite.
+fn cholesky_in_place(m: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = m[j * n + j];
+        for k in 0..j {
+            d -= m[j * n + k] * m[j * n + k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        m[j * n + j] = d;
+        for i in j + 1..n {
+            let mut x = m[i * n + j];
+            for k in 0..j {
+                x -= m[i * n + k] * m[j * n + k];
+            }
+            m[i * n + j] = x / d;
+        }
+    }
+    true
 }
 
 impl FootGlue {
@@ -139,8 +300,8 @@ impl FootGlue {
             force: [DVec3::ZERO; 2],
             torque: [DVec3::ZERO; 2],
             reference_floor,
-            sole_floor: [0.0; 2],
             sole,
+            hold: Hold::new(world, character),
         }
     }
 
@@ -153,6 +314,7 @@ impl FootGlue {
         reference: &World,
         character: &Character,
         params: &GlueParams,
+        dt: f64,
     ) {
         self.support.update(world);
         let desired = ComTarget::compute(reference, world, character).desired;
@@ -169,6 +331,7 @@ impl FootGlue {
                 > params.release_height_m;
             if lifted || lost {
                 self.anchor[side] = None;
+                self.hold.mobility[side] = None;
                 continue;
             }
             let world_from_foot = world.world_from_body(foot);
@@ -199,9 +362,10 @@ impl FootGlue {
             // Corners the reference lifts (a heel raised, a toe-off) are let go; one that
             // comes back down is anchored again where it is.
             let reference_foot = reference.world_from_body(foot);
+            let corner_y = |i: usize| reference_foot.transform_point(anchor.foot[i]).y;
+            let lowest = (0..anchor.len).map(corner_y).fold(f64::INFINITY, f64::min);
             for i in 0..anchor.len {
-                let up = reference_foot.transform_point(anchor.foot[i]).y - self.sole_floor[side]
-                    > params.corner_release_m;
+                let up = corner_y(i) - lowest > params.corner_release_m;
                 if up {
                     anchor.active[i] = false;
                 } else if !anchor.active[i] {
@@ -231,6 +395,9 @@ impl FootGlue {
                 );
                 mean_y += forces[i].y / active as f64;
             }
+            // Only an upward mean comes off: the glue may hold a foot down (the body tipping
+            // over the other foot lifts it) but never carries the weight.
+            mean_y = mean_y.max(0.0);
             let (mut net, mut torque) = (DVec3::ZERO, DVec3::ZERO);
             for i in (0..anchor.len).filter(|&i| anchor.active[i]) {
                 forces[i].y -= mean_y;
@@ -240,6 +407,7 @@ impl FootGlue {
             // A NaN force fails the comparison and releases the foot too.
             if net.length().is_nan() || net.length() > params.cap_n {
                 self.anchor[side] = None;
+                self.hold.mobility[side] = None;
                 continue;
             }
             for i in (0..anchor.len).filter(|&i| anchor.active[i]) {
@@ -248,6 +416,42 @@ impl FootGlue {
             }
             self.force[side] = net;
             self.torque[side] = torque;
+        }
+        self.hold_feet(world, params, dt);
+    }
+
+    /// Adds the semi-implicit damping of each glued foot's velocity (see the module docs) to
+    /// `world` and to the reported force and torque.
+    fn hold_feet(&mut self, world: &mut World, params: &GlueParams, dt: f64) {
+        let b = params.hold_damping_ns_per_m.max(0.0);
+        if b == 0.0 || dt.is_nan() || dt <= 0.0 {
+            return;
+        }
+        // Only a foot held flat (every corner anchored): a foot rolling off its heel or toes
+        // moves as the reference has it, and damping it cost the corpus 12 s of standing.
+        let glued = [0, 1].map(|side| {
+            let flat = self.anchor[side].is_some_and(|a| a.active[..a.len].iter().all(|&x| x));
+            flat.then_some(self.support.feet[side]).flatten()
+        });
+        if glued.iter().all(Option::is_none) {
+            return;
+        }
+        self.hold.age += 1;
+        let stale = self.hold.age > HOLD_REFRESH_STEPS
+            || (0..2).any(|side| glued[side].is_some() && self.hold.mobility[side].is_none());
+        if stale && !self.hold.refresh(world, glued) {
+            return;
+        }
+        for side in 0..2 {
+            let (Some(foot), Some(mobility)) = (glued[side], self.hold.mobility[side]) else {
+                continue;
+            };
+            let v = world.body_velocity(foot).linear;
+            let x = world.world_from_body(foot);
+            let force = x.rotation * hold_force(mobility, v, b, dt);
+            if world.apply_force(foot, x.translation, force).is_ok() {
+                self.force[side] += force;
+            }
         }
     }
 
@@ -269,6 +473,25 @@ mod tests {
     use crate::track::{Mode, TrackOptions, TrackRun};
 
     #[test]
+    fn the_hold_damper_is_the_full_damper_on_a_heavy_body_and_at_most_stops_a_light_one() {
+        let v = DVec3::new(0.1, -0.2, 0.05);
+        // 70 kg: Λ⁻¹ = 1/70; b dt / m ≪ 1, so nearly −b v.
+        let heavy = hold_force(DMat3::from_diagonal(DVec3::splat(1.0 / 70.0)), v, 2e4, 1e-3);
+        let full = -2e4 * v;
+        assert!((heavy - full).length() < 0.25 * full.length(), "{heavy}");
+        // 0.1 kg: the explicit damper −b v would reverse it (b dt / m = 200); this one leaves
+        // v⁺ = v + dt f / m with the same direction and a smaller speed.
+        let m = 0.1;
+        let light = hold_force(DMat3::from_diagonal(DVec3::splat(1.0 / m)), v, 2e4, 1e-3);
+        let after = v + 1e-3 * light / m;
+        assert!(
+            after.dot(v) >= 0.0 && after.length() < 0.01 * v.length(),
+            "{after}"
+        );
+        assert_eq!(hold_force(DMat3::IDENTITY, v, 0.0, 1e-3), DVec3::ZERO);
+    }
+
+    #[test]
     fn the_glue_force_is_a_spring_damper_toward_the_anchor() {
         let p = GlueParams::default();
         let f = glue_force(&p, DVec3::ZERO, DVec3::new(0.01, 0.0, 0.0), DVec3::ZERO);
@@ -280,7 +503,13 @@ mod tests {
     fn glue_step(run: &mut TrackRun, glue: &mut FootGlue, params: &GlueParams) {
         run.step();
         let ghost = run.ghost().clone();
-        glue.apply(&mut run.world, &ghost, &run.character, params);
+        glue.apply(
+            &mut run.world,
+            &ghost,
+            &run.character,
+            params,
+            run.options.dt,
+        );
     }
 
     #[test]
@@ -319,6 +548,99 @@ mod tests {
         assert!(glue.anchor[0].is_some());
     }
 
+    /// The idle run glued on both feet after 50 steps, with its glue and the reference ankle
+    /// floors.
+    fn glued_idle() -> (TrackRun, FootGlue, [f64; 2]) {
+        let mut run = idle_run(TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        });
+        run.step();
+        let floor = crate::support::foot_bodies(&run.character).map(|f| {
+            let foot = run.character.body_id(f.expect("two feet"));
+            run.ghost().world_from_body(foot).translation.y
+        });
+        let mut glue = FootGlue::new(&run.world, &run.character, floor);
+        for _ in 0..50 {
+            glue_step(&mut run, &mut glue, &GlueParams::default());
+        }
+        assert!(glue.anchor.iter().all(Option::is_some));
+        (run, glue, floor)
+    }
+
+    #[test]
+    fn the_glue_holds_a_lifting_foot_down_but_never_carries_weight() {
+        let (run, glue, _) = glued_idle();
+        // The corner springs alone (the hold damper acts on the foot's velocity).
+        let params = GlueParams {
+            hold_damping_ns_per_m: 0.0,
+            ..GlueParams::default()
+        };
+        let ghost = run.ghost().clone();
+        // Anchors 1 cm under the sole: the foot is held down with the full spring force.
+        let mut down = glue.clone();
+        let mut up = glue.clone();
+        for side in 0..2 {
+            for p in down.anchor[side].as_mut().expect("glued").world.iter_mut() {
+                p.y -= 0.01;
+            }
+            for p in up.anchor[side].as_mut().expect("glued").world.iter_mut() {
+                p.y += 0.01;
+            }
+        }
+        down.apply(
+            &mut run.world.clone(),
+            &ghost,
+            &run.character,
+            &params,
+            1e-3,
+        );
+        up.apply(
+            &mut run.world.clone(),
+            &ghost,
+            &run.character,
+            &params,
+            1e-3,
+        );
+        for side in 0..2 {
+            // The four springs' extra pull, less what they pushed up at rest (the soles sink a
+            // little into the penalty ground).
+            let pull = 4.0 * 0.01 * params.stiffness_n_per_m;
+            assert!(
+                down.force[side].y < -0.25 * pull,
+                "held down: {}",
+                down.force[side]
+            );
+            // Anchors above the sole would lift the foot: the upward mean comes off.
+            assert!(up.force[side].y.abs() < 1e-9, "no lift: {}", up.force[side]);
+        }
+    }
+
+    #[test]
+    fn a_reference_foot_above_the_floor_but_flat_keeps_every_corner_glued() {
+        // A capture whose floor is 2 cm off under a foot: the whole reference foot floats, flat.
+        // Measured from the foot's own lowest corner no corner is lifted, and all four hold
+        // (measured from the floor, all four were let go and the glue held nothing).
+        let (run, mut glue, _) = glued_idle();
+        let mut ghost = run.ghost().clone();
+        let root = ghost.model().body(run.character.first_body).q_offset;
+        let mut q = ghost.state().q.clone();
+        q[root + 1] += 0.02;
+        ghost.set_q(&q).expect("finite");
+        glue.apply(
+            &mut run.world.clone(),
+            &ghost,
+            &run.character,
+            &GlueParams::default(),
+            1e-3,
+        );
+        for side in 0..2 {
+            let a = glue.anchor[side].expect("still glued: below the release height");
+            assert!(a.active[..a.len].iter().all(|&x| x), "{a:?}");
+            assert!(glue.torque[side].is_finite());
+        }
+    }
+
     #[test]
     fn a_lost_com_or_a_tiny_cap_glues_nothing() {
         let mut run = idle_run(TrackOptions {
@@ -339,8 +661,8 @@ mod tests {
         for _ in 0..50 {
             run.step();
             let ghost = run.ghost().clone();
-            a.apply(&mut run.world.clone(), &ghost, &run.character, &lost);
-            b.apply(&mut run.world.clone(), &ghost, &run.character, &weak);
+            a.apply(&mut run.world.clone(), &ghost, &run.character, &lost, 1e-3);
+            b.apply(&mut run.world.clone(), &ghost, &run.character, &weak, 1e-3);
             assert!(a.anchor.iter().all(Option::is_none) && a.force_magnitude() == 0.0);
             // Glued, then let go in the same step: the force is over the cap.
             assert!(b.anchor.iter().all(Option::is_none) && b.force_magnitude() == 0.0);

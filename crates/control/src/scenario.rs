@@ -338,10 +338,16 @@ mod tests {
     }
 
     #[test]
-    fn glued_feet_hold_the_simbicon_push_from_the_front_and_the_back() {
-        // 350 N for 0.2 s on the chest (SIMBICON's test). Side pushes still topple the
-        // character: the glue's corners are 9 cm apart across the foot (see the closing note).
-        for dir in [Direction::Front, Direction::Back] {
+    fn glued_feet_hold_the_simbicon_push_from_every_side() {
+        // Issue 6: 350 N for 0.2 s on the chest (SIMBICON's test) with glue: no fall from any
+        // side. From the side the body tips over one foot and lifts the other; the glue holds
+        // that foot down (before it could only hold it flat, and the side pushes toppled it).
+        for dir in [
+            Direction::Front,
+            Direction::Back,
+            Direction::Left,
+            Direction::Right,
+        ] {
             let r = push(
                 &Setup {
                     scheduler: None,
@@ -357,7 +363,15 @@ mod tests {
                 r.fell, r.max_deflection_deg, r.recovery_s
             );
             assert!(!r.fell && !r.non_finite, "{dir:?}: {r:?}");
-            assert!(r.recovery_s.is_some_and(|s| s <= 1.0), "{dir:?}: {r:?}");
+            // The joints are back within 1.5 s (1 s from the front and the back).
+            let bound = match dir {
+                Direction::Front | Direction::Back => 1.0,
+                Direction::Left | Direction::Right => 1.5,
+            };
+            assert!(r.recovery_s.is_some_and(|s| s <= bound), "{dir:?}: {r:?}");
+            // The glue's hold damper stops the rocking from foot to foot (without it, body
+            // speeds were still ~1 m/s at the end of a side push).
+            assert!(r.final_max_speed < 0.5, "{dir:?}: {r:?}");
         }
     }
 

@@ -271,8 +271,8 @@ pub struct TrackRun {
     /// Per foot (left, right): plan index, sole up in the foot frame, height of the
     /// reference ankle when the foot stands flat (m).
     feet: [Option<(usize, DVec3, f64)>; 2],
-    /// The glue's floors: per foot, the flat-stance ankle height and sole height, m.
-    floors: ([f64; 2], [f64; 2]),
+    /// The glue's floors: per foot, the flat-stance ankle height, m.
+    floors: [f64; 2],
     /// Impact windows, the scheduler and the balance watch ([`crate::reactions`]).
     pub reactions: Reactions,
     /// The sim-core bodies of the props, in [`TrackOptions::props`] order.
@@ -534,20 +534,10 @@ impl TrackRun {
         let stance = StanceGains::new(&world, &character);
         let balance = options.balance.map(|_| Balance::new(&world, &character));
         let hand_of_god = options.hand_of_god.map(|_| HandOfGod::default());
-        let sole_floor = raw_floor.map(|h| {
-            if h.is_finite() {
-                h + ground_offset
-            } else {
-                0.0
-            }
-        });
-        let glue = options.glue.map(|_| {
-            let mut glue = FootGlue::new(&world, &character, foot_floor);
-            glue.sole_floor = sole_floor;
-            glue
-        });
+        let glue = options
+            .glue
+            .map(|_| FootGlue::new(&world, &character, foot_floor));
         let markers = options.markers.map(|_| MarkerSprings::new(&character));
-        let floors = (foot_floor, sole_floor);
         let plan_feet = crate::support::foot_bodies(&character);
         let feet = [0, 1].map(|side| {
             let b = plan_feet[side]?;
@@ -583,7 +573,7 @@ impl TrackRun {
             ground_offset,
             repairs,
             feet,
-            floors,
+            floors: foot_floor,
             reactions,
             props,
             held,
@@ -900,7 +890,7 @@ impl TrackRun {
             assist += hog.force.length();
         }
         if let (Some(glue), Some(params)) = (&mut self.glue, &self.options.glue) {
-            glue.apply(&mut self.world, &self.ghost, &self.character, params);
+            glue.apply(&mut self.world, &self.ghost, &self.character, params, dt);
             assist += glue.force_magnitude();
             self.acc.glue_torque_sum += glue.torque_magnitude();
         }
@@ -1367,9 +1357,7 @@ impl TrackRun {
             self.hand_of_god = Some(HandOfGod::default());
         }
         if self.options.glue.is_some() && self.glue.is_none() {
-            let mut glue = FootGlue::new(&self.world, &self.character, self.floors.0);
-            glue.sole_floor = self.floors.1;
-            self.glue = Some(glue);
+            self.glue = Some(FootGlue::new(&self.world, &self.character, self.floors));
         }
         if self.options.markers.is_some() && self.markers.is_none() {
             self.markers = Some(MarkerSprings::new(&self.character));

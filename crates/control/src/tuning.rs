@@ -83,8 +83,10 @@ pub const BALANCE_MAX_FORCE_N: Range = Range::linear(0.0, 1000.0);
 pub const GLUE_STIFFNESS_N_M: Range = Range::log(0.0, 100.0, 100_000.0);
 /// Foot glue damping per sole corner, N·s/m (the default is 150).
 pub const GLUE_DAMPING_NS_M: Range = Range::log(0.0, 1.0, 1000.0);
-/// Net glue force that releases a foot, N (the default is 800).
-pub const GLUE_CAP_N: Range = Range::linear(0.0, 3000.0);
+/// Semi-implicit damping of a foot glued flat, N·s/m (the default is 20 000).
+pub const GLUE_HOLD_DAMPING_NS_M: Range = Range::log(0.0, 100.0, 200_000.0);
+/// Net glue force that releases a foot, N (the default is 2 500).
+pub const GLUE_CAP_N: Range = Range::linear(0.0, 5000.0);
 /// Marker spring stiffness per unit mass, 1/s² (the default is (2π·10)²).
 pub const MARKER_STIFFNESS: Range = Range::log(0.0, 1.0, 20_000.0);
 /// Marker spring damping per unit mass, 1/s (the default is 2·2π·10).

@@ -496,8 +496,14 @@ impl World {
     pub fn mass_matrix(&mut self) -> Vec<f64> {
         let nv = self.model.nv();
         let mut m = vec![0.0; nv * nv];
-        crba::mass_matrix(&self.model, &mut self.ws, &mut m);
+        self.mass_matrix_into(&mut m);
         m
+    }
+
+    /// [`World::mass_matrix`] into `out` (row-major, at least `nv × nv`); allocation-free.
+    pub fn mass_matrix_into(&mut self, out: &mut [f64]) {
+        let nv = self.model.nv();
+        crba::mass_matrix(&self.model, &mut self.ws, &mut out[..nv * nv]);
     }
 
     /// ω·dt of every servoed degree of freedom at the current pose for step `dt`, with

@@ -46,6 +46,10 @@ impl App {
             ui.add(
                 log_slider(&mut g.damping_ns_per_m, tuning::GLUE_DAMPING_NS_M).text("b (N·s/m)"),
             );
+            ui.add(
+                log_slider(&mut g.hold_damping_ns_per_m, tuning::GLUE_HOLD_DAMPING_NS_M)
+                    .text("hold b, per foot (N·s/m)"),
+            );
             ui.add(linear(&mut g.cap_n, tuning::GLUE_CAP_N).text("release above (N)"));
         }
         if let Some(m) = o.markers.as_mut() {
