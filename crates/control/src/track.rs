@@ -1023,16 +1023,20 @@ impl TrackRun {
     /// Switches the subtree rooted at plan body `body` (not the root) to simulated
     /// (`dynamic`) or played from the mocap. Going dynamic starts from the kinematic pose and
     /// velocity (the state already holds them); going kinematic blends from where the physics
-    /// left each joint onto the reference over [`HYBRID_BLEND_S`], position and velocity
-    /// continuous. Returns `false` for the root, a body the character lacks, or while the run
-    /// sleeps (the whole character, root included, switches with [`TrackRun::sleep`] and
-    /// [`TrackRun::wake`]).
+    /// left each joint onto the reference over [`HYBRID_BLEND_S`], position, velocity and
+    /// acceleration continuous. Returns `false` for the root, a body the character lacks, or
+    /// while the run sleeps (the whole character, root included, switches with
+    /// [`TrackRun::sleep`] and [`TrackRun::wake`]).
     pub fn set_dynamic(&mut self, body: usize, dynamic: bool) -> bool {
         let n = self.character.body_count();
         if body == 0 || body >= n || self.asleep {
             return false;
         }
         let t = self.world.state().t;
+        // The blends start now: measure them against the reference of now (the targets hold
+        // the last step's, one step behind, which put a step of the clip's motion into the
+        // blend's start).
+        self.reference.sample(&self.character, t, &mut self.targets);
         let model = self.world.model();
         self.character
             .write_q(model, &self.targets.pose, &mut self.ref_q);
@@ -1041,9 +1045,9 @@ impl TrackRun {
         // Going dynamic: the torques the joints were exerting (inverse dynamics of the
         // reference accelerations at this state) carry on and fade over the blend window, so
         // the servos take the load over gradually instead of the limb sagging at once.
+        self.character
+            .write_qacc(model, &self.targets, &mut self.qacc);
         if dynamic {
-            self.character
-                .write_qacc(model, &self.targets, &mut self.qacc);
             self.world.inverse_dynamics(&self.qacc, &mut self.tau);
             for b in 0..n {
                 if self.character.in_subtree(b, body) && !self.dynamic[b] {
@@ -1116,8 +1120,8 @@ impl TrackRun {
         self.feedforward[b] = Some((t, ff));
     }
 
-    /// The blend of body `b` from its simulated state onto the reference in `ref_q`, `ref_v`,
-    /// starting at `t`.
+    /// The blend of body `b` from its simulated state (and the last step's acceleration) onto
+    /// the reference in `ref_q`, `ref_v` and `qacc`, starting at `t`.
     fn blend_from_state(&self, b: usize, t: f64) -> Blend {
         let s = self.slices[b];
         let joint = self.world.model().body(self.character.body_id(b)).joint;
@@ -1133,10 +1137,12 @@ impl TrackRun {
             start: t,
             dq: [0.0; 6],
             dv: [0.0; 6],
+            da: [0.0; 6],
         };
         for k in 0..s.nv {
             blend.dq[k] = dq[k];
             blend.dv[k] = state.v[s.v + k] - self.ref_v[s.v + k];
+            blend.da[k] = self.world.qacc()[s.v + k] - self.qacc[s.v + k];
         }
         blend
     }
@@ -1160,25 +1166,22 @@ impl TrackRun {
             };
             let s = self.slices[b];
             // A body switched back to kinematic eases from where the physics left it onto
-            // the reference: q = q_ref ⊕ e(t) with e a cubic Hermite from (Δq, Δv) at the
-            // switch to (0, 0) after the blend window, so the velocity does not jump.
+            // the reference: q = q_ref ⊕ e(t) with e a quintic Hermite from (Δq, Δv, Δa) at
+            // the switch to (0, 0, 0) after the blend window, so neither the velocity nor the
+            // acceleration jumps.
             let u = ((t - blend.start) / HYBRID_BLEND_S).clamp(0.0, 1.0);
             if u >= 1.0 {
                 self.blends[b] = None;
                 continue;
             }
             let w = HYBRID_BLEND_S;
-            let (h00, h10) = (
-                2.0 * u.powi(3) - 3.0 * u * u + 1.0,
-                u.powi(3) - 2.0 * u * u + u,
-            );
-            let (d00, d10) = ((6.0 * u * u - 6.0 * u) / w, 3.0 * u * u - 4.0 * u + 1.0);
-            let (a00, a10) = ((12.0 * u - 6.0) / (w * w), (6.0 * u - 4.0) / w);
+            let [p, v, a] = quintic_blend(u);
             let mut e = [0.0; 6];
             for k in 0..s.nv {
-                e[k] = h00 * blend.dq[k] + h10 * w * blend.dv[k];
-                self.ref_v[s.v + k] += d00 * blend.dq[k] + d10 * blend.dv[k];
-                self.qacc[s.v + k] += a00 * blend.dq[k] + a10 * blend.dv[k];
+                let (dq, dv, da) = (blend.dq[k], blend.dv[k], blend.da[k]);
+                e[k] = p[0] * dq + p[1] * w * dv + p[2] * w * w * da;
+                self.ref_v[s.v + k] += v[0] * dq / w + v[1] * dv + v[2] * w * da;
+                self.qacc[s.v + k] += a[0] * dq / (w * w) + a[1] * dv / w + a[2] * da;
             }
             let joint = self.world.model().body(self.character.body_id(b)).joint;
             offset_joint(&joint, &mut self.ref_q[s.q..s.q + s.nq], &e);
@@ -1188,8 +1191,8 @@ impl TrackRun {
     /// Puts the whole character, root included, to sleep: from now on it plays the reference
     /// kinematically and [`TrackRun::step`] only advances the clock (no dynamics, contact or
     /// controllers: a sleeping character costs almost nothing). The pose eases from where the
-    /// physics left it onto the reference over [`HYBRID_BLEND_S`] (a cubic Hermite per joint,
-    /// position and velocity continuous); [`TrackRun::sleeping_pose`] evaluates it when
+    /// physics left it onto the reference over [`HYBRID_BLEND_S`] (a quintic Hermite per joint,
+    /// position, velocity and acceleration continuous); [`TrackRun::sleeping_pose`] evaluates it when
     /// something needs it. The metrics count the simulated steps only. Returns `false` if the
     /// run already sleeps.
     pub fn sleep(&mut self) -> bool {
@@ -1203,6 +1206,8 @@ impl TrackRun {
             .write_q(model, &self.targets.pose, &mut self.ref_q);
         self.character
             .write_v(model, &self.targets, &mut self.ref_v);
+        self.character
+            .write_qacc(model, &self.targets, &mut self.qacc);
         for b in 0..self.character.body_count() {
             self.feedforward[b] = None;
             if self.dynamic[b] || self.blends[b].is_none() {
@@ -1580,17 +1585,43 @@ impl TrackRun {
     }
 }
 
+/// The quintic Hermite basis at `u` in [0, 1] and its first and second derivatives in `u`:
+/// `[h0, h1, h2]` weigh the start's value, slope and curvature, each going to zero with its
+/// slope and curvature at `u = 1`.
+fn quintic_blend(u: f64) -> [[f64; 3]; 3] {
+    let (u2, u3) = (u * u, u * u * u);
+    let (u4, u5) = (u3 * u, u3 * u2);
+    [
+        [
+            1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5,
+            u - 6.0 * u3 + 8.0 * u4 - 3.0 * u5,
+            0.5 * u2 - 1.5 * u3 + 1.5 * u4 - 0.5 * u5,
+        ],
+        [
+            -30.0 * u2 + 60.0 * u3 - 30.0 * u4,
+            1.0 - 18.0 * u2 + 32.0 * u3 - 15.0 * u4,
+            u - 4.5 * u2 + 6.0 * u3 - 2.5 * u4,
+        ],
+        [
+            -60.0 * u + 180.0 * u2 - 120.0 * u3,
+            -36.0 * u + 96.0 * u2 - 60.0 * u3,
+            1.0 - 9.0 * u + 18.0 * u2 - 10.0 * u3,
+        ],
+    ]
+}
+
 /// Length of the blend from the simulated pose onto the mocap when a body goes back to
 /// kinematic, s.
 pub const HYBRID_BLEND_S: f64 = 0.3;
 
-/// A switch back to kinematic: when, and the offset (rotation vector, body axes) and velocity
-/// difference from the reference it started with.
+/// A switch back to kinematic: when, and the offset (rotation vector, body axes), velocity and
+/// acceleration difference from the reference it started with.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Blend {
     start: f64,
     dq: [f64; 6],
     dv: [f64; 6],
+    da: [f64; 6],
 }
 
 /// Moves the joint coordinates `q` by `e` (velocity coordinates: a body-axis rotation vector
@@ -2026,9 +2057,10 @@ mod tests {
         assert!(!run.seek(1.0));
     }
 
-    #[test]
-    fn switching_the_right_arm_kinematic_dynamic_kinematic_makes_no_velocity_jump() {
-        let mut run = crate::test_skeletons::idle_run(TrackOptions::default());
+    /// Switches `run`'s right arm kinematic → dynamic at `at[0]` and back at `at[1]` (s) over
+    /// `seconds`; per window of ±0.15 s around each switch, the largest step-to-step change of
+    /// the arm's joint velocities, simulated and in the clip (rad/s).
+    fn arm_switch_jumps(mut run: TrackRun, at: [f64; 2], seconds: f64) -> ([f64; 2], [f64; 2]) {
         let arm = run
             .character
             .body_with_part(Part::UpperArm(crate::anatomy::Side::Right))
@@ -2049,13 +2081,13 @@ mod tests {
         // Per window around a switch: the largest step-to-step change of the arm's joint
         // velocities, simulated and in the clip.
         let (mut sim_jump, mut clip_jump) = ([0.0f64; 2], [0.0f64; 2]);
-        let steps = (3.0 / dt) as usize;
+        let steps = (seconds / dt) as usize;
         for i in 0..steps {
             let t = i as f64 * dt;
-            if i == (1.0 / dt) as usize {
+            if i == (at[0] / dt) as usize {
                 assert!(run.set_dynamic(arm, true));
             }
-            if i == (2.0 / dt) as usize {
+            if i == (at[1] / dt) as usize {
                 assert!(run.set_dynamic(arm, false));
             }
             run.step();
@@ -2064,7 +2096,7 @@ mod tests {
             run.character
                 .write_v(run.world.model(), run.targets(), &mut rv);
             let r: Vec<f64> = dofs.iter().map(|&k| rv[k]).collect();
-            for (w, at) in [1.0, 2.0].into_iter().enumerate() {
+            for (w, at) in at.into_iter().enumerate() {
                 if (t - at).abs() <= 0.15
                     && let (Some(lv), Some(lr)) = (&last_v, &last_ref)
                 {
@@ -2081,6 +2113,13 @@ mod tests {
             "largest joint velocity change per step around the switches: simulated {sim_jump:?} rad/s, clip {clip_jump:?} rad/s"
         );
         assert!(!run.metrics().non_finite);
+        (sim_jump, clip_jump)
+    }
+
+    #[test]
+    fn switching_the_right_arm_kinematic_dynamic_kinematic_makes_no_velocity_jump() {
+        let run = crate::test_skeletons::idle_run(TrackOptions::default());
+        let (sim_jump, clip_jump) = arm_switch_jumps(run, [3.2, 6.6], 7.5);
         // The idle clip's arms barely move (a few 1e-5 rad/s per step), so the bound is the
         // clip's own change or 1e-3 rad/s per step (1 rad/s² of acceleration), whichever is
         // larger; without the held torques the switch to dynamic sagged by 0.025 rad/s in a
@@ -2090,6 +2129,38 @@ mod tests {
                 sim_jump[w] <= clip_jump[w].max(1e-3),
                 "{sim_jump:?} vs {clip_jump:?}"
             );
+        }
+    }
+
+    #[test]
+    fn switching_a_waving_arm_jumps_no_more_than_the_clip_itself() {
+        // Issue 6: the dance phrase waves its arms, so the clip's own joint velocities change
+        // from step to step. Over seven pairs of switch times (to dynamic, back to kinematic),
+        // the largest per-step change of the simulated arm's velocities within 0.15 s of each
+        // switch stays within the clip's own in the same window (5 % for the dynamics' own
+        // noise: measured up to 0.5 % above going dynamic, below coming back). Before the blend
+        // started against the reference of the switch's own time (not the step before) and
+        // matched the acceleration, coming back jumped by up to twice the clip's change.
+        let anim = crate::dance::dance_phrase();
+        for at in [
+            [1.5, 4.5],
+            [3.0, 4.5],
+            [3.5, 4.5],
+            [4.0, 5.0],
+            [2.0, 3.0],
+            [5.0, 6.0],
+            [6.0, 7.0],
+        ] {
+            let run =
+                TrackRun::new(&anim.skeleton, &anim.clip, TrackOptions::default()).expect("builds");
+            let (sim_jump, clip_jump) = arm_switch_jumps(run, at, at[1] + 0.5);
+            for w in 0..2 {
+                assert!(clip_jump[w] > 1e-4, "the arm moves: {at:?} {clip_jump:?}");
+                assert!(
+                    sim_jump[w] <= 1.05 * clip_jump[w],
+                    "{at:?}: {sim_jump:?} vs {clip_jump:?}"
+                );
+            }
         }
     }
 
