@@ -246,6 +246,22 @@ pub enum Event {
         /// Whether the reset switched the servos from explicit to stable PD.
         stable_pd: bool,
     },
+    /// A limb played from the mocap until touched ([`crate::track::TrackRun::kinematic_until_touched`])
+    /// was touched and is simulated from now on.
+    LimbDynamic {
+        /// Simulated time (after the step), s.
+        t: f64,
+        /// The limb's root (plan index).
+        body: usize,
+    },
+    /// Such a limb has settled (untouched for its settling time) and blends back onto the
+    /// mocap.
+    LimbKinematic {
+        /// Simulated time (after the step), s.
+        t: f64,
+        /// The limb's root (plan index).
+        body: usize,
+    },
     /// A prop broke the health check (non-finite, or far too fast) and was parked.
     PropParked {
         /// Simulated time (after the step), s.
@@ -259,7 +275,7 @@ pub enum Event {
 
 impl Event {
     /// A short name: `impact`, `lose_balance`, `fallen`, `recovered`, `health_reset`,
-    /// `prop_parked`.
+    /// `limb_dynamic`, `limb_kinematic`, `prop_parked`.
     pub fn name(&self) -> &'static str {
         match self {
             Event::Impact { .. } => "impact",
@@ -267,6 +283,8 @@ impl Event {
             Event::Fallen { .. } => "fallen",
             Event::Recovered { .. } => "recovered",
             Event::HealthReset { .. } => "health_reset",
+            Event::LimbDynamic { .. } => "limb_dynamic",
+            Event::LimbKinematic { .. } => "limb_kinematic",
             Event::PropParked { .. } => "prop_parked",
         }
     }
@@ -279,6 +297,8 @@ impl Event {
             | Event::Fallen { t }
             | Event::Recovered { t }
             | Event::HealthReset { t, .. }
+            | Event::LimbDynamic { t, .. }
+            | Event::LimbKinematic { t, .. }
             | Event::PropParked { t, .. } => t,
         }
     }

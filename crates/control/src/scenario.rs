@@ -311,6 +311,75 @@ mod tests {
     use crate::reactions::Curve;
 
     #[test]
+    fn an_arm_kinematic_until_touched_goes_dynamic_on_the_ball_and_back_once_settled() {
+        // Issue 6's policy: the right arm plays the mocap until something touches it.
+        let mut run = idle_run(
+            &Setup::default(),
+            vec![PropDef {
+                mass_kg: 1.0,
+                radius_m: 0.06,
+            }],
+        )
+        .expect("builds");
+        let arm = run
+            .character
+            .body_with_part(Part::UpperArm(Side::Right))
+            .expect("a right arm");
+        let forearm = run
+            .character
+            .body_with_part(Part::Forearm(Side::Right))
+            .expect("a right forearm");
+        assert!(run.kinematic_until_touched(arm, 0.5));
+        assert!(
+            !run.kinematic_until_touched(forearm, 0.5),
+            "inside a watched limb"
+        );
+        assert!(!run.dynamic[arm] && !run.dynamic[forearm]);
+        let dt = run.options.dt;
+        let mut names: Vec<(&str, f64)> = Vec::new();
+        let mut kinematic_before_hit = true;
+        for i in 0..(4.0 / dt) as usize {
+            if i == (1.0 / dt) as usize {
+                // 1.5 m at 6 m/s: the ball arrives at about 1.25 s.
+                assert!(throw_ball(&mut run, Part::Forearm(Side::Right), 1.5, 6.0));
+            }
+            run.step();
+            let t = run.time();
+            if t < 1.2 {
+                kinematic_before_hit &= !run.dynamic[arm];
+            }
+            names.extend(
+                run.events()
+                    .iter()
+                    .filter(|e| {
+                        matches!(e, Event::LimbDynamic { .. } | Event::LimbKinematic { .. })
+                    })
+                    .map(|e| (e.name(), e.time())),
+            );
+        }
+        eprintln!("{names:?}");
+        assert!(kinematic_before_hit, "untouched, the arm plays the mocap");
+        let (first, t_dyn) = names[0];
+        assert_eq!(first, "limb_dynamic");
+        assert!(
+            (1.15..1.45).contains(&t_dyn),
+            "on the ball's arrival: {t_dyn}"
+        );
+        let back = names
+            .iter()
+            .find(|(n, _)| *n == "limb_kinematic")
+            .expect("settles and goes back");
+        assert!(back.1 >= t_dyn + 0.5, "{names:?}");
+        assert!(
+            !run.dynamic[arm] && !run.dynamic[forearm],
+            "kinematic at the end"
+        );
+        let m = run.metrics();
+        assert!(!m.non_finite && !m.fell, "{m:?}");
+        assert!(run.stop_watching_touches(arm) && !run.stop_watching_touches(arm));
+    }
+
+    #[test]
     fn light_pushes_from_every_side_leave_the_character_standing_and_it_recovers() {
         // What the balance holds today without stepping or a hip strategy: 60 N for 0.2 s (the
         // issue's 200 N is beyond it; see the issue's closing note).

@@ -285,6 +285,8 @@ pub struct TrackRun {
     blends: Vec<Option<Blend>>,
     /// Per body: the joint torques held over from a switch to dynamic (start time, N·m).
     feedforward: Vec<Option<(f64, [f64; 3])>>,
+    /// Limbs played from the mocap until touched ([`TrackRun::kinematic_until_touched`]).
+    touch_limbs: Vec<TouchLimb>,
     /// Whether the whole character sleeps ([`TrackRun::sleep`]): steps only advance time.
     asleep: bool,
     /// Inverse-dynamics scratch (`nv`), N·m.
@@ -580,6 +582,7 @@ impl TrackRun {
             pushes: Vec::new(),
             blends: vec![None; n],
             feedforward: vec![None; n],
+            touch_limbs: Vec::new(),
             asleep: false,
             tau: vec![0.0; nv],
             feedforward_tau: vec![0.0; nv],
@@ -935,10 +938,75 @@ impl TrackRun {
         }
     }
 
-    /// The second half of [`TrackRun::step`], after the world has stepped: the health check.
+    /// The second half of [`TrackRun::step`], after the world has stepped: the health check
+    /// and the limbs kinematic until touched.
     pub(crate) fn after_step(&mut self) {
         if let Some(limits) = self.options.health {
             self.check_health(&limits);
+        }
+        if !self.touch_limbs.is_empty() {
+            self.update_touch_limbs();
+        }
+    }
+
+    /// Plays the subtree rooted at plan body `body` (not the root) from the mocap until
+    /// something touches it (a contact between one of its bodies and anything outside it:
+    /// a prop, the ground, another character, the rest of its own), simulates it from then
+    /// on, and blends it back onto the mocap once it has gone `settle_s` untouched: the seed's
+    /// "simulate only the arm in contact". Each switch is an event ([`Event::LimbDynamic`],
+    /// [`Event::LimbKinematic`]). Returns `false` for the root, a body the character lacks, a
+    /// limb already watched or inside one, or while the run sleeps.
+    pub fn kinematic_until_touched(&mut self, body: usize, settle_s: f64) -> bool {
+        let inside = |l: &TouchLimb| {
+            self.character.in_subtree(body, l.body) || self.character.in_subtree(l.body, body)
+        };
+        if self.touch_limbs.iter().any(inside) || !self.set_dynamic(body, false) {
+            return false;
+        }
+        self.touch_limbs.push(TouchLimb {
+            body,
+            settle_s: settle_s.max(0.0),
+            last_touch: None,
+        });
+        true
+    }
+
+    /// Stops watching the limb rooted at `body` (it stays as it is now, simulated or
+    /// kinematic); `false` if it was not watched.
+    pub fn stop_watching_touches(&mut self, body: usize) -> bool {
+        let before = self.touch_limbs.len();
+        self.touch_limbs.retain(|l| l.body != body);
+        self.touch_limbs.len() != before
+    }
+
+    /// Switches the watched limbs on this step's contacts (see
+    /// [`TrackRun::kinematic_until_touched`]).
+    fn update_touch_limbs(&mut self) {
+        let t = self.world.state().t;
+        for i in 0..self.touch_limbs.len() {
+            let limb = self.touch_limbs[i];
+            let inside = |id: BodyId| {
+                self.character
+                    .plan_index(id)
+                    .is_some_and(|b| self.character.in_subtree(b, limb.body))
+            };
+            let touched = self
+                .world
+                .contacts()
+                .iter()
+                .any(|c| inside(c.body_a) != inside(c.body_b));
+            if touched {
+                self.touch_limbs[i].last_touch = Some(t);
+                if !self.dynamic[limb.body] && self.set_dynamic(limb.body, true) {
+                    self.events.push(Event::LimbDynamic { t, body: limb.body });
+                }
+            } else if self.dynamic[limb.body]
+                && limb.last_touch.is_none_or(|last| t - last >= limb.settle_s)
+                && self.set_dynamic(limb.body, false)
+            {
+                self.events
+                    .push(Event::LimbKinematic { t, body: limb.body });
+            }
         }
     }
 
@@ -1613,6 +1681,15 @@ fn quintic_blend(u: f64) -> [[f64; 3]; 3] {
 /// Length of the blend from the simulated pose onto the mocap when a body goes back to
 /// kinematic, s.
 pub const HYBRID_BLEND_S: f64 = 0.3;
+
+/// A limb played from the mocap until touched: its root (plan index), how long it must go
+/// untouched before it goes back, and when it was last touched (s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TouchLimb {
+    body: usize,
+    settle_s: f64,
+    last_touch: Option<f64>,
+}
 
 /// A switch back to kinematic: when, and the offset (rotation vector, body axes), velocity and
 /// acceleration difference from the reference it started with.
