@@ -428,8 +428,8 @@ mod tests {
             )
             .expect("runs");
             eprintln!(
-                "{dir:?}: fell {} tilt {:.1}° recovery {:?}",
-                r.fell, r.max_deflection_deg, r.recovery_s
+                "{dir:?}: fell {} tilt {:.1}° recovery {:?} fastest body in the last second {:.3} m/s",
+                r.fell, r.max_deflection_deg, r.recovery_s, r.final_max_speed
             );
             assert!(!r.fell && !r.non_finite, "{dir:?}: {r:?}");
             // The joints are back within 1.5 s (1 s from the front and the back).
