@@ -46,6 +46,7 @@ use sim_core::{BodyId, ShapeKind, World, jacobian::body_jacobian};
 
 use crate::Character;
 use crate::com_target::ComTarget;
+use crate::marker_solve::linalg::{cholesky_factor, cholesky_substitute};
 use crate::support::Support;
 
 /// Parameters of the foot glue.
@@ -145,7 +146,8 @@ struct Hold {
     m: Vec<f64>,
     /// A foot's body Jacobian, `6 × nv`.
     jacobian: Vec<f64>,
-    /// `M⁻¹ Jᵀ` over the character's columns and the Jacobian's linear rows, `n × 3`.
+    /// `M⁻¹ Jᵀ` over the character's columns and the Jacobian's linear rows: three columns of
+    /// `n`, one after the other.
     y: Vec<f64>,
     /// Per foot: the linear block of its mobility, body axes; `None` until computed.
     mobility: [Option<DMat3>; 2],
@@ -187,7 +189,7 @@ impl Hold {
                 self.m[i * n + j] = self.full[(v0 + i) * nv + v0 + j];
             }
         }
-        if !cholesky_in_place(&mut self.m, n) {
+        if !cholesky_factor(&mut self.m, n) {
             return false;
         }
         for (side, foot) in feet.into_iter().enumerate() {
@@ -195,28 +197,22 @@ impl Hold {
                 continue;
             };
             body_jacobian(world.model(), world.workspace(), foot, &mut self.jacobian);
-            // The linear rows (3..6) of the body Jacobian.
+            // y_c = M⁻¹ Jᵀ e_c over the linear rows (3..6) of the body Jacobian.
+            let row = |r: usize| (3 + r) * nv + v0..(3 + r) * nv + v0 + n;
             for c in 0..3 {
-                let row = 3 + c;
-                // Forward then back substitution: y = M⁻¹ Jᵀ e_row.
-                for i in 0..n {
-                    let mut z = self.jacobian[row * nv + v0 + i];
-                    for k in 0..i {
-                        z -= self.m[i * n + k] * self.y[k * 3 + c];
-                    }
-                    self.y[i * 3 + c] = z / self.m[i * n + i];
-                }
-                for i in (0..n).rev() {
-                    let mut z = self.y[i * 3 + c];
-                    for k in i + 1..n {
-                        z -= self.m[k * n + i] * self.y[k * 3 + c];
-                    }
-                    self.y[i * 3 + c] = z / self.m[i * n + i];
-                }
+                cholesky_substitute(
+                    &self.m,
+                    &self.jacobian[row(c)],
+                    &mut self.y[c * n..(c + 1) * n],
+                    n,
+                );
             }
             let entry = |r: usize, c: usize| -> f64 {
-                (0..n)
-                    .map(|i| self.jacobian[(3 + r) * nv + v0 + i] * self.y[i * 3 + c])
+                let y = &self.y[c * n..(c + 1) * n];
+                self.jacobian[row(r)]
+                    .iter()
+                    .zip(y)
+                    .map(|(j, y)| j * y)
                     .sum()
             };
             let cols = [0, 1, 2].map(|c| DVec3::new(entry(0, c), entry(1, c), entry(2, c)));
@@ -239,30 +235,6 @@ pub fn hold_force(mobility: DMat3, v: DVec3, b: f64, dt: f64) -> DVec3 {
     } else {
         DVec3::ZERO
     }
-}
-
-/// Cholesky factor (lower) of the symmetric `n × n` matrix `m` (row-major), in place; `false`
-/// if it is not positive definite.
-fn cholesky_in_place(m: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let mut d = m[j * n + j];
-        for k in 0..j {
-            d -= m[j * n + k] * m[j * n + k];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        m[j * n + j] = d;
-        for i in j + 1..n {
-            let mut x = m[i * n + j];
-            for k in 0..j {
-                x -= m[i * n + k] * m[j * n + k];
-            }
-            m[i * n + j] = x / d;
-        }
-    }
-    true
 }
 
 impl FootGlue {
@@ -514,21 +486,8 @@ mod tests {
 
     #[test]
     fn standing_feet_are_glued_at_their_sole_corners_and_released_when_the_reference_lifts() {
-        let mut run = idle_run(TrackOptions {
-            mode: Mode::Full,
-            ..TrackOptions::default()
-        });
-        // The idle clip stands flat: its ankles' heights now are their flat-stance heights.
-        run.step();
-        let floor = crate::support::foot_bodies(&run.character).map(|f| {
-            let foot = run.character.body_id(f.expect("two feet"));
-            run.ghost().world_from_body(foot).translation.y
-        });
-        let mut glue = FootGlue::new(&run.world, &run.character, floor);
+        let (mut run, mut glue, floor) = glued_idle();
         let params = GlueParams::default();
-        for _ in 0..50 {
-            glue_step(&mut run, &mut glue, &params);
-        }
         for side in 0..2 {
             let a = glue.anchor[side].expect("both idle feet glued");
             assert_eq!(a.len, 4, "four sole corners of the box foot");
@@ -555,6 +514,7 @@ mod tests {
             mode: Mode::Full,
             ..TrackOptions::default()
         });
+        // The idle clip stands flat: its ankles' heights now are their flat-stance heights.
         run.step();
         let floor = crate::support::foot_bodies(&run.character).map(|f| {
             let foot = run.character.body_id(f.expect("two feet"));

@@ -77,6 +77,17 @@ fn best_rotation(h: DMat3) -> DQuat {
 /// Solves `A x = b` for symmetric positive definite `A` (`n × n`, row-major, overwritten by its
 /// Cholesky factor). False when `A` is not positive definite.
 pub(super) fn cholesky_solve(a: &mut [f64], b: &[f64], x: &mut [f64], n: usize) -> bool {
+    if !cholesky_factor(a, n) {
+        return false;
+    }
+    cholesky_substitute(a, b, x, n);
+    true
+}
+
+/// Overwrites the symmetric `n × n` matrix `a` (row-major) with its lower Cholesky factor `L`
+/// (`A = L Lᵀ`; the upper triangle is left as it was). False when `A` is not positive
+/// definite.
+pub(crate) fn cholesky_factor(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
@@ -95,21 +106,26 @@ pub(super) fn cholesky_solve(a: &mut [f64], b: &[f64], x: &mut [f64], n: usize) 
             a[i * n + j] = s / d;
         }
     }
+    true
+}
+
+/// Solves `L Lᵀ x = b` with the factor `l` of [`cholesky_factor`] (forward, then back
+/// substitution).
+pub(crate) fn cholesky_substitute(l: &[f64], b: &[f64], x: &mut [f64], n: usize) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= a[i * n + k] * x[k];
+            s -= l[i * n + k] * x[k];
         }
-        x[i] = s / a[i * n + i];
+        x[i] = s / l[i * n + i];
     }
     for i in (0..n).rev() {
         let mut s = x[i];
         for k in i + 1..n {
-            s -= a[k * n + i] * x[k];
+            s -= l[k * n + i] * x[k];
         }
-        x[i] = s / a[i * n + i];
+        x[i] = s / l[i * n + i];
     }
-    true
 }
 
 #[cfg(test)]

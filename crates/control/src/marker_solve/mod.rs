@@ -26,7 +26,7 @@ use crate::joint_map::BodyPose;
 use crate::marker_set::MarkerSet;
 
 mod calibrate;
-mod linalg;
+pub(crate) mod linalg;
 
 use linalg::{cholesky_solve, rigid_fit};
 
