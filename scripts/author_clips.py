@@ -23,6 +23,9 @@ leaves it, and the hand is turned to give the face its orientation. Their .keys 
 paddle effector and its tip (the face's centre in the hand joint's frame, m), which must match
 the paddle shape of the table-tennis scenario (crates/control/src/table_tennis/paddle.rs).
 
+The get-up (assets/get_up.bvh) rises from lying on the back to the idle's first pose
+and plays once: its keys are held at the ends instead of looping.
+
 The dance phrase (assets/dance.bvh) is keyed like the idle: weight shifts on the beat, arm
 waves, the feet planted.
 
@@ -104,8 +107,35 @@ def catmull_rom_periodic(keys, t, period):
     return tuple(out)
 
 
-def write_bvh(path, duration, keys):
-    """keys: joint -> list of (time, (z, x, y)) or for Hips (time, (px, py, pz, z, x, y))."""
+def catmull_rom_clamped(keys, t):
+    """Catmull-Rom through (time, value-tuple) keys, held at the first and last key (for clips
+    that play once)."""
+    n = len(keys)
+    if n == 1 or t <= keys[0][0]:
+        return keys[0][1]
+    if t >= keys[-1][0]:
+        return keys[-1][1]
+    i = max(k for k in range(n) if keys[k][0] <= t)
+    tm, vm = keys[max(i - 1, 0)]
+    t0, v0 = keys[i]
+    t1, v1 = keys[i + 1]
+    t2, v2 = keys[min(i + 2, n - 1)]
+    s = (t - t0) / (t1 - t0)
+    out = []
+    for a, b, c, d in zip(vm, v0, v1, v2):
+        m0 = (c - a) / max(t1 - tm, 1e-9) * (t1 - t0)
+        m1 = (d - b) / max(t2 - t0, 1e-9) * (t1 - t0)
+        h00 = 2 * s**3 - 3 * s**2 + 1
+        h10 = s**3 - 2 * s**2 + s
+        h01 = -2 * s**3 + 3 * s**2
+        h11 = s**3 - s**2
+        out.append(h00 * b + h10 * m0 + h01 * c + h11 * m1)
+    return tuple(out)
+
+
+def write_bvh(path, duration, keys, periodic=True):
+    """keys: joint -> list of (time, (z, x, y)) or for Hips (time, (px, py, pz, z, x, y)).
+    A clip that is not periodic is held at its first and last keys instead of looping."""
     lines = ["HIERARCHY"]
     children = {}
     for name, parent, _ in SKELETON:
@@ -150,10 +180,9 @@ def write_bvh(path, duration, keys):
         t = f / FPS
         row = []
         for name in order:
-            if name == "Hips":
-                v = catmull_rom_periodic(keys.get(name, [(0.0, (0, 95, 0, 0, 0, 0))]), t, duration)
-            else:
-                v = catmull_rom_periodic(keys.get(name, [(0.0, (0, 0, 0))]), t, duration)
+            default = [(0.0, (0, 95, 0, 0, 0, 0))] if name == "Hips" else [(0.0, (0, 0, 0))]
+            k = keys.get(name, default)
+            v = catmull_rom_periodic(k, t, duration) if periodic else catmull_rom_clamped(k, t)
             row.extend(f"{x:.4f}" for x in v)
         lines.append(" ".join(row))
     with open(path, "w", newline="\n") as fh:
@@ -617,6 +646,39 @@ def write_keys(path, effector, times=None, tip=None):
             fh.write(f"tip {tip[0]:.4f} {tip[1]:.4f} {tip[2]:.4f}\n")
 
 
+def get_up():
+    """Getting up from lying on the back: sit up, draw the knees in with the feet planted,
+    rise through a crouch over the feet and stand in the idle's first pose. Plays once, 4 s;
+    the feet stay where the knees planted them (the ankles at (±9, 5.2, 26) cm from 2 s on)."""
+
+    def pose(hips, hip_flex, knee, ankle, arm_down, arm_fwd):
+        return {
+            "Hips": hips,
+            "LeftUpLeg": (0.0, hip_flex, 0.0),
+            "RightUpLeg": (0.0, hip_flex, 0.0),
+            "LeftLeg": (0.0, knee, 0.0),
+            "RightLeg": (0.0, knee, 0.0),
+            "LeftFoot": (0.0, ankle, 0.0),
+            "RightFoot": (0.0, ankle, 0.0),
+            "LeftArm": (-arm_down, arm_fwd, 0.0),
+            "RightArm": (arm_down, arm_fwd, 0.0),
+            "LeftForeArm": (0.0, 0.0, -15.0),
+            "RightForeArm": (0.0, 0.0, 15.0),
+        }
+
+    lying = pose((0.0, 12.0, 0.0, 0.0, -90.0, 0.0), 0.0, 0.0, 0.0, 75.0, 0.0)
+    sitting = pose((0.0, 12.0, 0.0, 0.0, -20.0, 0.0), -70.0, 0.0, 0.0, 60.0, -30.0)
+    knees = pose((0.0, 23.5, 0.1, 0.0, -10.0, 0.0), -120.0, 140.0, -20.0, 60.0, -60.0)
+    crouch = pose((0.0, 40.8, 1.2, 0.0, 30.0, 0.0), -130.0, 120.0, -20.0, 60.0, -60.0)
+    standing = pose((0.0, 93.0, 25.9, 0.0, 0.0, 0.0), -4.0, 8.0, -4.0, 75.0, 0.0)
+    timed = [(0.0, lying), (0.4, lying), (1.2, sitting), (2.0, knees), (2.8, crouch), (3.6, standing), (4.0, standing)]
+    keys = {}
+    for t, p in timed:
+        for joint, v in p.items():
+            keys.setdefault(joint, []).append((t, v))
+    return 4.0, keys
+
+
 def main():
     root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "assets")
     d, keys = idle()
@@ -625,6 +687,9 @@ def main():
     d, keys = dance()
     write_bvh(os.path.join(root, "dance.bvh"), d, keys)
     print("wrote assets/dance.bvh")
+    d, keys = get_up()
+    write_bvh(os.path.join(root, "get_up.bvh"), d, keys, periodic=False)
+    print("wrote assets/get_up.bvh")
     clips = os.path.join(root, "clips")
     os.makedirs(clips, exist_ok=True)
     clip_list = (

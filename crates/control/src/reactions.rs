@@ -23,9 +23,11 @@
 //!   `fall_speed_m_s`) for `window_s`, the run cuts its assists and the balance term, lowers
 //!   the servos' stiffness toward `limp_gain` of it over `limp_s` (the damping stays, so the
 //!   body comes to rest), and reports it; once the pelvis is down it reports the fall.
-//!   A lost run stays limp (no get-up yet).
-//! - **Events** ([`Event`]): impact, lose balance, fallen, recovered, as a list per step
-//!   ([`crate::track::TrackRun::events`]).
+//!   A lost run stays limp, unless it has a get-up clip
+//!   ([`crate::track::TrackRun::set_get_up`]): then it plays it from where it lies,
+//!   kinematically, and stands again with its controllers back.
+//! - **Events** ([`Event`]): impact, lose balance, fallen, recovered, got up, limbs switched
+//!   on touch, as a list per step ([`crate::track::TrackRun::events`]).
 
 use glam::DVec3;
 use sim_core::{BodyId, World};
@@ -262,6 +264,12 @@ pub enum Event {
         /// The limb's root (plan index).
         body: usize,
     },
+    /// A fallen character played its get-up clip and stands again
+    /// ([`crate::track::TrackRun::set_get_up`]).
+    GotUp {
+        /// Simulated time, s.
+        t: f64,
+    },
     /// A prop broke the health check (non-finite, or far too fast) and was parked.
     PropParked {
         /// Simulated time (after the step), s.
@@ -275,7 +283,7 @@ pub enum Event {
 
 impl Event {
     /// A short name: `impact`, `lose_balance`, `fallen`, `recovered`, `health_reset`,
-    /// `limb_dynamic`, `limb_kinematic`, `prop_parked`.
+    /// `limb_dynamic`, `limb_kinematic`, `got_up`, `prop_parked`.
     pub fn name(&self) -> &'static str {
         match self {
             Event::Impact { .. } => "impact",
@@ -285,6 +293,7 @@ impl Event {
             Event::HealthReset { .. } => "health_reset",
             Event::LimbDynamic { .. } => "limb_dynamic",
             Event::LimbKinematic { .. } => "limb_kinematic",
+            Event::GotUp { .. } => "got_up",
             Event::PropParked { .. } => "prop_parked",
         }
     }
@@ -299,6 +308,7 @@ impl Event {
             | Event::HealthReset { t, .. }
             | Event::LimbDynamic { t, .. }
             | Event::LimbKinematic { t, .. }
+            | Event::GotUp { t }
             | Event::PropParked { t, .. } => t,
         }
     }

@@ -109,6 +109,10 @@ pub fn idle_run(setup: &Setup, props: Vec<PropDef>) -> Result<TrackRun, TrackErr
     TrackRun::new(&anim.skeleton, &anim.clip, options)
 }
 
+/// The project's get-up clip, on the idle skeleton: from lying on the back to standing, 4 s
+/// (`scripts/author_clips.py`), for [`TrackRun::set_get_up`].
+pub const GET_UP_BVH: &str = include_str!("../../../assets/get_up.bvh");
+
 /// The character's forward and left directions on the ground (unit), from its hips.
 pub fn facing(run: &TrackRun) -> (DVec3, DVec3) {
     let c = &run.character;
@@ -309,6 +313,74 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
 mod tests {
     use super::*;
     use crate::reactions::Curve;
+
+    #[test]
+    fn a_fallen_character_with_a_get_up_clip_gets_up_and_stands() {
+        // Issue 6's optional get-up: 1500 N × 0.3 s from the front lays the character on its
+        // back; 1 s after the fall it plays the project's get-up clip and stands again.
+        let mut run = idle_run(&Setup::default(), Vec::new()).expect("builds");
+        let clip = mocap::parse_bvh(GET_UP_BVH, &mocap::BvhOptions::default()).expect("parses");
+        run.set_get_up(&clip.clip, 1.0)
+            .expect("the idle skeleton's clip");
+        let chest = run.character.chest();
+        let point = run.world.model().body(run.character.body_id(chest)).com;
+        let dt = run.options.dt;
+        let mut events: Vec<(&str, f64)> = Vec::new();
+        let standing = run
+            .world
+            .world_from_body(run.character.body_id(0))
+            .translation
+            .y;
+        let mut low_after = f64::INFINITY;
+        for i in 0..(14.0 / dt) as usize {
+            if i == (2.0 / dt) as usize {
+                let (fwd, _) = facing(&run);
+                let push = Push {
+                    body: chest,
+                    point,
+                    force: -1500.0 * fwd,
+                    start_s: run.time(),
+                    duration_s: 0.3,
+                };
+                assert!(run.push(push).is_ok());
+            }
+            run.step();
+            events.extend(run.events().iter().map(|e| (e.name(), e.time())));
+            if let Some(&(_, up)) = events.iter().find(|(n, _)| *n == "got_up")
+                && run.time() > up + 1.0
+            {
+                let y = run
+                    .world
+                    .world_from_body(run.character.body_id(0))
+                    .translation
+                    .y;
+                low_after = low_after.min(y);
+            }
+        }
+        let names: Vec<&str> = events
+            .iter()
+            .map(|(n, _)| *n)
+            .filter(|n| *n != "impact")
+            .collect();
+        eprintln!(
+            "{events:?}\nstanding pelvis {standing:.3} m, lowest from 1 s after getting up {low_after:.3} m"
+        );
+        assert_eq!(names, ["lose_balance", "fallen", "got_up"], "{events:?}");
+        let fallen = events.iter().find(|(n, _)| *n == "fallen").expect("fell").1;
+        let up = events
+            .iter()
+            .find(|(n, _)| *n == "got_up")
+            .expect("got up")
+            .1;
+        // 1 s lying, then the 4 s clip.
+        assert!((up - fallen - 5.0).abs() < 0.05, "fell {fallen}, up {up}");
+        assert!(
+            low_after > 0.8 * standing,
+            "stands: {low_after} of {standing}"
+        );
+        let m = run.metrics();
+        assert!(m.fell && !m.non_finite, "the fall is kept: {m:?}");
+    }
 
     #[test]
     fn an_arm_kinematic_until_touched_goes_dynamic_on_the_ball_and_back_once_settled() {

@@ -520,6 +520,21 @@ impl StateMachine {
         self.last_t = t;
     }
 
+    /// [`StateMachine::restart`], with the clip's root at its start turned and moved on the
+    /// ground to the heading and horizontal position of a root at `rotation`, `position`
+    /// (the clip's frame, before the ground offset): a clip started where a character lies.
+    pub fn restart_at_root(&mut self, initial: StateId, t: f64, rotation: DQuat, position: DVec3) {
+        self.restart(initial, t);
+        let start = &mut self.scratch[1];
+        self.states[self.current.state.index()]
+            .curve
+            .evaluate_into(0.0, start);
+        if !start.is_empty() && rotation.is_finite() && position.is_finite() {
+            self.current.anchor = Anchor::of_root(rotation, position)
+                .then(Anchor::of_root(start.rotations[0], start.translations[0]).inverse());
+        }
+    }
+
     /// Asks for the transition of the current state whose trigger is `Command(name)`; it fires
     /// at the next [`StateMachine::advance`] (after the running blend, if any). Returns false,
     /// and does nothing, when the current state has no such transition or too many requests

@@ -17,7 +17,7 @@ use crate::reactions::{Event, PARK_X_M, PropDef, Push, ReactionParams, Reactions
 use crate::reference::{BodyTargets, Reference};
 use crate::scenery::Scenery;
 use crate::stance_gains::StanceGains;
-use crate::state_machine::StateMachine;
+use crate::state_machine::{MachineBuilder, Play, StateMachine};
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
 
 /// Which joints the physics drives.
@@ -287,6 +287,10 @@ pub struct TrackRun {
     feedforward: Vec<Option<(f64, [f64; 3])>>,
     /// Limbs played from the mocap until touched ([`TrackRun::kinematic_until_touched`]).
     touch_limbs: Vec<TouchLimb>,
+    /// The get-up clip and where its playing is ([`TrackRun::set_get_up`]).
+    get_up: Option<Box<GetUp>>,
+    /// When the get-up ended, until the next step's events report it, s.
+    got_up_at: Option<f64>,
     /// Whether the whole character sleeps ([`TrackRun::sleep`]): steps only advance time.
     asleep: bool,
     /// Inverse-dynamics scratch (`nv`), N·m.
@@ -328,6 +332,8 @@ struct Accumulators {
     non_finite: bool,
     low_since: Option<f64>,
     fall_time: Option<f64>,
+    /// The first fall of a run that has got up since (the metrics keep it).
+    first_fall: Option<f64>,
     assist_sum: f64,
     assist_max: f64,
     balance_sum: f64,
@@ -583,6 +589,8 @@ impl TrackRun {
             blends: vec![None; n],
             feedforward: vec![None; n],
             touch_limbs: Vec::new(),
+            get_up: None,
+            got_up_at: None,
             asleep: false,
             tau: vec![0.0; nv],
             feedforward_tau: vec![0.0; nv],
@@ -704,6 +712,14 @@ impl TrackRun {
     /// push wakes it ([`TrackRun::wake`]) and the step is simulated.
     pub fn step(&mut self) {
         let t = self.world.state().t;
+        if let Some(GetUp {
+            phase: GetUpPhase::Playing { until },
+            ..
+        }) = self.get_up.as_deref()
+            && t + 0.5 * self.options.dt >= *until
+        {
+            self.finish_get_up(t);
+        }
         if self.asleep {
             if !self.pushes.iter().any(|p| p.active(t)) {
                 self.world.state_mut().t = t + self.options.dt;
@@ -758,6 +774,10 @@ impl TrackRun {
         // Reactions: impacts of the last step's contacts and this step's pushes, the
         // scheduler, and the balance watch.
         self.events.clear();
+        // A get-up that ended at the top of this step ([`TrackRun::step`]) reports here.
+        if let Some(t) = self.got_up_at.take() {
+            self.events.push(Event::GotUp { t });
+        }
         let plan_feet = crate::support::foot_bodies(&self.character);
         self.reactions.update_impacts(
             &self.world,
@@ -947,6 +967,9 @@ impl TrackRun {
         if !self.touch_limbs.is_empty() {
             self.update_touch_limbs();
         }
+        if self.get_up.is_some() {
+            self.maybe_get_up();
+        }
     }
 
     /// Plays the subtree rooted at plan body `body` (not the root) from the mocap until
@@ -1073,6 +1096,14 @@ impl TrackRun {
         // The state has the model's sizes.
         let ok = self.world.set_state(state);
         debug_assert!(ok.is_ok());
+        self.restart_controllers();
+        self.blends.iter_mut().for_each(|b| *b = None);
+        self.feedforward.iter_mut().for_each(|f| *f = None);
+    }
+
+    /// Gives back what losing balance switched off and restarts the balance, assist, stance
+    /// and reaction states.
+    fn restart_controllers(&mut self) {
         if let Some(r) = self.released.take() {
             self.options.hand_of_god = r.hand_of_god;
             self.options.glue = r.glue;
@@ -1083,9 +1114,75 @@ impl TrackRun {
         (self.balance, self.hand_of_god, self.glue, self.markers) = (None, None, None, None);
         self.ensure_states();
         self.reactions = Reactions::new(&self.character);
-        self.blends.iter_mut().for_each(|b| *b = None);
-        self.feedforward.iter_mut().for_each(|f| *f = None);
         self.acc.low_since = None;
+    }
+
+    /// Supplies a get-up clip (on this run's skeleton): `wait_s` after the run has fallen
+    /// ([`Event::Fallen`]), the character plays it from where it lies, kinematically: the clip
+    /// is turned and moved on the ground to the fallen body's heading and position, the body
+    /// eases onto it ([`TrackRun::sleep`]) and follows it to its end, then wakes standing in
+    /// its last pose with the balance, the assists and the gains back ([`Event::GotUp`]); the
+    /// reference then holds that pose. The clip should start lying as the character does
+    /// (on its back after a push from the front). The metrics keep the fall.
+    pub fn set_get_up(&mut self, clip: &Clip, wait_s: f64) -> Result<(), TrackError> {
+        let curve = self.fit_clip(clip)?;
+        self.get_up = Some(Box::new(GetUp {
+            curve,
+            wait_s: if wait_s.is_finite() {
+                wait_s.max(0.0)
+            } else {
+                0.0
+            },
+            phase: GetUpPhase::Waiting,
+        }));
+        Ok(())
+    }
+
+    /// Starts the get-up clip once the run has lain `wait_s` (see [`TrackRun::set_get_up`]).
+    fn maybe_get_up(&mut self) {
+        let t = self.world.state().t;
+        let Some(g) = self.get_up.as_deref() else {
+            return;
+        };
+        let due = matches!(g.phase, GetUpPhase::Waiting)
+            && self.acc.fall_time.is_some_and(|fell| t - fell >= g.wait_s);
+        if !due || self.asleep {
+            return;
+        }
+        let curve = g.curve.clone();
+        let duration = curve.duration_s();
+        let (mut rotations, mut translations) = (Vec::new(), Vec::new());
+        self.simulated_frame(&mut rotations, &mut translations);
+        let (Some(&rotation), Some(&position)) = (rotations.first(), translations.first()) else {
+            return;
+        };
+        let mut b = MachineBuilder::new();
+        let state = b.state("get_up", curve, Play::Once);
+        let Ok(mut machine) = b.build(state) else {
+            return;
+        };
+        machine.set_ground_offset(self.ground_offset);
+        machine.restart_at_root(state, t, rotation, position);
+        self.reference = Reference::from_machine(machine);
+        self.sleep();
+        if let Some(g) = self.get_up.as_deref_mut() {
+            g.phase = GetUpPhase::Playing {
+                until: t + duration,
+            };
+        }
+    }
+
+    /// Ends the get-up: the character wakes in the clip's last pose, the controllers come back
+    /// and the run counts as standing again.
+    fn finish_get_up(&mut self, t: f64) {
+        self.wake();
+        self.restart_controllers();
+        self.acc.first_fall = self.acc.first_fall.or(self.acc.fall_time);
+        self.acc.fall_time = None;
+        if let Some(g) = self.get_up.as_deref_mut() {
+            g.phase = GetUpPhase::Done;
+        }
+        self.got_up_at = Some(t);
     }
 
     /// Switches the subtree rooted at plan body `body` (not the root) to simulated
@@ -1609,8 +1706,8 @@ impl TrackRun {
         };
         TrackMetrics {
             sim_seconds: self.world.state().t,
-            fell: a.fall_time.is_some() || a.non_finite,
-            fall_time_s: a.fall_time,
+            fell: a.fall_time.is_some() || a.first_fall.is_some() || a.non_finite,
+            fall_time_s: a.first_fall.or(a.fall_time),
             joint_rms_deg: rms(a.joint_sq, a.joint_n),
             upper_joint_rms_deg: rms(a.upper_sq, a.upper_n),
             com_rms_m: rms(a.com_sq, a.steps),
@@ -1681,6 +1778,24 @@ fn quintic_blend(u: f64) -> [[f64; 3]; 3] {
 /// Length of the blend from the simulated pose onto the mocap when a body goes back to
 /// kinematic, s.
 pub const HYBRID_BLEND_S: f64 = 0.3;
+
+/// A get-up clip, fitted, and where its playing is.
+#[derive(Clone, Debug)]
+struct GetUp {
+    curve: MotionCurve,
+    wait_s: f64,
+    phase: GetUpPhase,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum GetUpPhase {
+    /// Not fallen yet, or not for long enough.
+    Waiting,
+    /// Playing until this time, s.
+    Playing { until: f64 },
+    /// Got up (it does not get up twice).
+    Done,
+}
 
 /// A limb played from the mocap until touched: its root (plan index), how long it must go
 /// untouched before it goes back, and when it was last touched (s).
