@@ -380,6 +380,10 @@ mod tests {
         );
         let m = run.metrics();
         assert!(m.fell && !m.non_finite, "the fall is kept: {m:?}");
+        assert!(
+            run.options.balance.is_some() && !run.reactions.lost && !run.is_asleep(),
+            "the balance is back, the gains too, and the body is simulated"
+        );
     }
 
     #[test]

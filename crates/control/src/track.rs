@@ -723,6 +723,14 @@ impl TrackRun {
         if self.asleep {
             if !self.pushes.iter().any(|p| p.active(t)) {
                 self.world.state_mut().t = t + self.options.dt;
+                // A get-up is watched: its pose is the world's at every step.
+                if self
+                    .get_up
+                    .as_deref()
+                    .is_some_and(|g| matches!(g.phase, GetUpPhase::Playing { .. }))
+                {
+                    self.sleeping_pose();
+                }
                 return;
             }
             self.wake();
@@ -1123,7 +1131,8 @@ impl TrackRun {
     /// eases onto it ([`TrackRun::sleep`]) and follows it to its end, then wakes standing in
     /// its last pose with the balance, the assists and the gains back ([`Event::GotUp`]); the
     /// reference then holds that pose. The clip should start lying as the character does
-    /// (on its back after a push from the front). The metrics keep the fall.
+    /// (on its back after a push from the front). While it plays, each step poses the world
+    /// at the clip ([`TrackRun::sleeping_pose`]). The metrics keep the fall.
     pub fn set_get_up(&mut self, clip: &Clip, wait_s: f64) -> Result<(), TrackError> {
         let curve = self.fit_clip(clip)?;
         self.get_up = Some(Box::new(GetUp {

@@ -58,11 +58,17 @@ pub const PUSH_FORCE_N: f64 = 200.0;
 /// How long the push scene's push lasts, s.
 pub const PUSH_DURATION_S: f64 = 0.2;
 
+/// How long the push scene's character lies after its fall before it gets up, s.
+pub const GET_UP_AFTER_S: f64 = 1.0;
+
 /// The push scene: the scenario's idle character (balance, the balance watch, the scheduler)
-/// with `props` to throw and its push scheduled.
+/// with `props` to throw and its push scheduled; once fallen it gets up
+/// (`assets/get_up.bvh`, [`scenario::GET_UP_BVH`]).
 pub fn push_scene(props: Vec<control::reactions::PropDef>) -> anyhow::Result<TrackRun> {
     let setup = scenario::Setup::default();
     let mut run = scenario::idle_run(&setup, props)?;
+    let get_up = mocap::parse_bvh(scenario::GET_UP_BVH, &mocap::BvhOptions::default())?;
+    run.set_get_up(&get_up.clip, GET_UP_AFTER_S)?;
     let chest = run.character.chest();
     let point = run.world.model().body(run.character.body_id(chest)).com;
     let (forward, left) = scenario::facing(&run);
