@@ -93,12 +93,18 @@ def catmull_rom_periodic(keys, t, period):
         t2 += period
     if t < t0:
         t += period
+    return hermite_segment((tm, vm), (t0, v0), (t1, v1), (t2, v2), t)
+
+
+def hermite_segment(km, k0, k1, k2, t):
+    """The Catmull-Rom segment from key k0 to k1 at time t, its tangents from the neighbours
+    km and k2 (non-uniform, scaled to the segment)."""
+    (tm, vm), (t0, v0), (t1, v1), (t2, v2) = km, k0, k1, k2
     s = (t - t0) / (t1 - t0)
     out = []
     for a, b, c, d in zip(vm, v0, v1, v2):
-        # Non-uniform Catmull-Rom tangents scaled to the segment.
-        m0 = (c - a) / (t1 - tm) * (t1 - t0)
-        m1 = (d - b) / (t2 - t0) * (t1 - t0)
+        m0 = (c - a) / max(t1 - tm, 1e-9) * (t1 - t0)
+        m1 = (d - b) / max(t2 - t0, 1e-9) * (t1 - t0)
         h00 = 2 * s**3 - 3 * s**2 + 1
         h10 = s**3 - 2 * s**2 + s
         h01 = -2 * s**3 + 3 * s**2
@@ -116,21 +122,7 @@ def catmull_rom_clamped(keys, t):
     if t >= keys[-1][0]:
         return keys[-1][1]
     i = max(k for k in range(n) if keys[k][0] <= t)
-    tm, vm = keys[max(i - 1, 0)]
-    t0, v0 = keys[i]
-    t1, v1 = keys[i + 1]
-    t2, v2 = keys[min(i + 2, n - 1)]
-    s = (t - t0) / (t1 - t0)
-    out = []
-    for a, b, c, d in zip(vm, v0, v1, v2):
-        m0 = (c - a) / max(t1 - tm, 1e-9) * (t1 - t0)
-        m1 = (d - b) / max(t2 - t0, 1e-9) * (t1 - t0)
-        h00 = 2 * s**3 - 3 * s**2 + 1
-        h10 = s**3 - 2 * s**2 + s
-        h01 = -2 * s**3 + 3 * s**2
-        h11 = s**3 - s**2
-        out.append(h00 * b + h10 * m0 + h01 * c + h11 * m1)
-    return tuple(out)
+    return hermite_segment(keys[max(i - 1, 0)], keys[i], keys[i + 1], keys[min(i + 2, n - 1)], t)
 
 
 def write_bvh(path, duration, keys, periodic=True):
