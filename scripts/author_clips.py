@@ -23,8 +23,9 @@ leaves it, and the hand is turned to give the face its orientation. Their .keys 
 paddle effector and its tip (the face's centre in the hand joint's frame, m), which must match
 the paddle shape of the table-tennis scenario (crates/control/src/table_tennis/paddle.rs).
 
-The get-up (assets/get_up.bvh) rises from lying on the back to the idle's first pose
-and plays once: its keys are held at the ends instead of looping.
+The get-ups (assets/get_up.bvh from lying on the back, assets/get_up_front.bvh from lying face
+down) rise to the idle's first pose and play once: their keys are held at the ends instead of
+looping.
 
 The dance phrase (assets/dance.bvh) is keyed like the idle: weight shifts on the beat, arm
 waves, the feet planted.
@@ -638,37 +639,66 @@ def write_keys(path, effector, times=None, tip=None):
             fh.write(f"tip {tip[0]:.4f} {tip[1]:.4f} {tip[2]:.4f}\n")
 
 
-def get_up():
-    """Getting up from lying on the back: sit up, draw the knees in with the feet planted,
-    rise through a crouch over the feet and stand in the idle's first pose. Plays once, 4 s;
-    the feet stay where the knees planted them (the ankles at (±9, 5.2, 26) cm from 2 s on)."""
+def lying_pose(hips, hip_flex, knee, ankle, left_arm, right_arm):
+    """A whole-body key for the get-ups: the hips (position cm, Z X Y deg), both legs alike
+    (hip flexion, knee, ankle about X), the upper arms' Z X Y, the elbows a little bent."""
+    return {
+        "Hips": hips,
+        "LeftUpLeg": (0.0, hip_flex, 0.0),
+        "RightUpLeg": (0.0, hip_flex, 0.0),
+        "LeftLeg": (0.0, knee, 0.0),
+        "RightLeg": (0.0, knee, 0.0),
+        "LeftFoot": (0.0, ankle, 0.0),
+        "RightFoot": (0.0, ankle, 0.0),
+        "LeftArm": left_arm,
+        "RightArm": right_arm,
+        "LeftForeArm": (0.0, 0.0, -15.0),
+        "RightForeArm": (0.0, 0.0, 15.0),
+    }
 
-    def pose(hips, hip_flex, knee, ankle, arm_down, arm_fwd):
-        return {
-            "Hips": hips,
-            "LeftUpLeg": (0.0, hip_flex, 0.0),
-            "RightUpLeg": (0.0, hip_flex, 0.0),
-            "LeftLeg": (0.0, knee, 0.0),
-            "RightLeg": (0.0, knee, 0.0),
-            "LeftFoot": (0.0, ankle, 0.0),
-            "RightFoot": (0.0, ankle, 0.0),
-            "LeftArm": (-arm_down, arm_fwd, 0.0),
-            "RightArm": (arm_down, arm_fwd, 0.0),
-            "LeftForeArm": (0.0, 0.0, -15.0),
-            "RightForeArm": (0.0, 0.0, 15.0),
-        }
 
-    lying = pose((0.0, 12.0, 0.0, 0.0, -90.0, 0.0), 0.0, 0.0, 0.0, 75.0, 0.0)
-    sitting = pose((0.0, 12.0, 0.0, 0.0, -20.0, 0.0), -70.0, 0.0, 0.0, 60.0, -30.0)
-    knees = pose((0.0, 23.5, 0.1, 0.0, -10.0, 0.0), -120.0, 140.0, -20.0, 60.0, -60.0)
-    crouch = pose((0.0, 40.8, 1.2, 0.0, 30.0, 0.0), -130.0, 120.0, -20.0, 60.0, -60.0)
-    standing = pose((0.0, 93.0, 25.9, 0.0, 0.0, 0.0), -4.0, 8.0, -4.0, 75.0, 0.0)
-    timed = [(0.0, lying), (0.4, lying), (1.2, sitting), (2.0, knees), (2.8, crouch), (3.6, standing), (4.0, standing)]
+def timed_keys(duration, timed):
+    """Per-joint keys from whole-body keys at times."""
     keys = {}
     for t, p in timed:
         for joint, v in p.items():
             keys.setdefault(joint, []).append((t, v))
-    return 4.0, keys
+    return duration, keys
+
+
+def get_up():
+    """Getting up from lying on the back: sit up, draw the knees in with the feet planted,
+    rise through a crouch over the feet and stand in the idle's first pose. Plays once, 4 s;
+    the feet stay where the knees planted them (the ankles at (±9, 5.2, 26) cm from 2 s on)."""
+    arms = lambda down, fwd: ((-down, fwd, 0.0), (down, fwd, 0.0))  # noqa: E731
+    lying = lying_pose((0.0, 12.0, 0.0, 0.0, -90.0, 0.0), 0.0, 0.0, 0.0, *arms(75.0, 0.0))
+    sitting = lying_pose((0.0, 12.0, 0.0, 0.0, -20.0, 0.0), -70.0, 0.0, 0.0, *arms(60.0, -30.0))
+    knees = lying_pose((0.0, 23.5, 0.1, 0.0, -10.0, 0.0), -120.0, 140.0, -20.0, *arms(60.0, -60.0))
+    crouch = lying_pose((0.0, 40.8, 1.2, 0.0, 30.0, 0.0), -130.0, 120.0, -20.0, *arms(60.0, -60.0))
+    standing = lying_pose((0.0, 93.0, 25.9, 0.0, 0.0, 0.0), -4.0, 8.0, -4.0, *arms(75.0, 0.0))
+    return timed_keys(
+        4.0,
+        [(0.0, lying), (0.4, lying), (1.2, sitting), (2.0, knees), (2.8, crouch), (3.6, standing), (4.0, standing)],
+    )
+
+
+def get_up_front():
+    """Getting up from lying face down (head toward +Z): push up onto hands and knees, kneel
+    upright, step the feet under into a crouch and stand in the idle's first pose. Plays once,
+    4 s; the ankles end at (±9, 5.2, 0) cm, under where the knees were."""
+    down = ((-75.0, 0.0, 0.0), (75.0, 0.0, 0.0))
+    hands = ((0.0, 0.0, -90.0), (0.0, 0.0, 90.0))
+    prone = lying_pose((0.0, 12.0, 0.0, 0.0, 90.0, 0.0), 0.0, 0.0, 40.0, *down)
+    fours = lying_pose((0.0, 52.0, 0.0, 0.0, 90.0, 0.0), -90.0, 90.0, 40.0, *hands)
+    kneel = lying_pose((0.0, 50.0, 0.0, 0.0, 0.0, 0.0), 0.0, 90.0, 70.0, *down)
+    crouch = lying_pose(
+        (0.0, 40.8, -24.8, 0.0, 30.0, 0.0), -130.0, 120.0, -20.0, (-60.0, -60.0, 0.0), (60.0, -60.0, 0.0)
+    )
+    standing = lying_pose((0.0, 93.0, -0.1, 0.0, 0.0, 0.0), -4.0, 8.0, -4.0, *down)
+    return timed_keys(
+        4.0,
+        [(0.0, prone), (0.4, prone), (1.2, fours), (2.0, kneel), (2.8, crouch), (3.6, standing), (4.0, standing)],
+    )
 
 
 def main():
@@ -679,9 +709,10 @@ def main():
     d, keys = dance()
     write_bvh(os.path.join(root, "dance.bvh"), d, keys)
     print("wrote assets/dance.bvh")
-    d, keys = get_up()
-    write_bvh(os.path.join(root, "get_up.bvh"), d, keys, periodic=False)
-    print("wrote assets/get_up.bvh")
+    for name, make in (("get_up", get_up), ("get_up_front", get_up_front)):
+        d, keys = make()
+        write_bvh(os.path.join(root, name + ".bvh"), d, keys, periodic=False)
+        print(f"wrote assets/{name}.bvh")
     clips = os.path.join(root, "clips")
     os.makedirs(clips, exist_ok=True)
     clip_list = (

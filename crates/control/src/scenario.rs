@@ -112,6 +112,18 @@ pub fn idle_run(setup: &Setup, props: Vec<PropDef>) -> Result<TrackRun, TrackErr
 /// The project's get-up clip, on the idle skeleton: from lying on the back to standing, 4 s
 /// (`scripts/author_clips.py`), for [`TrackRun::set_get_up`].
 pub const GET_UP_BVH: &str = include_str!("../../../assets/get_up.bvh");
+/// The same from lying face down.
+pub const GET_UP_FRONT_BVH: &str = include_str!("../../../assets/get_up_front.bvh");
+
+/// Gives `run` (on the idle skeleton) the project's two get-up clips, `wait_s` after a fall.
+pub fn give_get_up(run: &mut TrackRun, wait_s: f64) -> Result<(), TrackError> {
+    let parse = |text| match mocap::parse_bvh(text, &mocap::BvhOptions::default()) {
+        Ok(anim) => anim.clip,
+        // The files ship with the crate and the tests parse them.
+        Err(e) => unreachable!("the get-up clips in assets/ are valid: {e}"),
+    };
+    run.set_get_up(&parse(GET_UP_BVH), Some(&parse(GET_UP_FRONT_BVH)), wait_s)
+}
 
 /// The character's forward and left directions on the ground (unit), from its hips.
 pub fn facing(run: &TrackRun) -> (DVec3, DVec3) {
@@ -316,12 +328,17 @@ mod tests {
 
     #[test]
     fn a_fallen_character_with_a_get_up_clip_gets_up_and_stands() {
-        // Issue 6's optional get-up: 1500 N × 0.3 s from the front lays the character on its
-        // back; 1 s after the fall it plays the project's get-up clip and stands again.
+        // Issue 6's optional get-up, on the back and on the front.
+        for from in [Direction::Front, Direction::Back] {
+            get_up_after_a_fall(from);
+        }
+    }
+
+    /// 1500 N × 0.3 s from `from` lays the character on its back (from the front) or its
+    /// face (from the back); 1 s after the fall it gets up with the matching clip and stands.
+    fn get_up_after_a_fall(from: Direction) {
         let mut run = idle_run(&Setup::default(), Vec::new()).expect("builds");
-        let clip = mocap::parse_bvh(GET_UP_BVH, &mocap::BvhOptions::default()).expect("parses");
-        run.set_get_up(&clip.clip, 1.0)
-            .expect("the idle skeleton's clip");
+        give_get_up(&mut run, 1.0).expect("the idle skeleton's clips");
         let chest = run.character.chest();
         let point = run.world.model().body(run.character.body_id(chest)).com;
         let dt = run.options.dt;
@@ -335,10 +352,11 @@ mod tests {
         for i in 0..(14.0 / dt) as usize {
             if i == (2.0 / dt) as usize {
                 let (fwd, _) = facing(&run);
+                let sign = if from == Direction::Front { -1.0 } else { 1.0 };
                 let push = Push {
                     body: chest,
                     point,
-                    force: -1500.0 * fwd,
+                    force: sign * 1500.0 * fwd,
                     start_s: run.time(),
                     duration_s: 0.3,
                 };
@@ -363,7 +381,7 @@ mod tests {
             .filter(|n| *n != "impact")
             .collect();
         eprintln!(
-            "{events:?}\nstanding pelvis {standing:.3} m, lowest from 1 s after getting up {low_after:.3} m"
+            "{from:?}: {events:?}\nstanding pelvis {standing:.3} m, lowest from 1 s after getting up {low_after:.3} m"
         );
         assert_eq!(names, ["lose_balance", "fallen", "got_up"], "{events:?}");
         let fallen = events.iter().find(|(n, _)| *n == "fallen").expect("fell").1;

@@ -1125,18 +1125,27 @@ impl TrackRun {
         self.acc.low_since = None;
     }
 
-    /// Supplies a get-up clip (on this run's skeleton): `wait_s` after the run has fallen
-    /// ([`Event::Fallen`]), the character plays it from where it lies, kinematically: the clip
-    /// is turned and moved on the ground to the fallen body's heading and position, the body
+    /// Supplies get-up clips (on this run's skeleton), one that starts lying on the back and
+    /// optionally one that starts face down: `wait_s` after the run has fallen
+    /// ([`Event::Fallen`]), the character plays the one whose first pose lies as it does
+    /// (the root's axes tilted most alike), from where it lies, kinematically: the clip is
+    /// turned and moved on the ground to the fallen body's heading and position, the body
     /// eases onto it ([`TrackRun::sleep`]) and follows it to its end, then wakes standing in
     /// its last pose with the balance, the assists and the gains back ([`Event::GotUp`]); the
-    /// reference then holds that pose. The clip should start lying as the character does
-    /// (on its back after a push from the front). While it plays, each step poses the world
-    /// at the clip ([`TrackRun::sleeping_pose`]). The metrics keep the fall.
-    pub fn set_get_up(&mut self, clip: &Clip, wait_s: f64) -> Result<(), TrackError> {
-        let curve = self.fit_clip(clip)?;
+    /// reference then holds that pose. While it plays, each step poses the world at the clip
+    /// ([`TrackRun::sleeping_pose`]). The metrics keep the fall.
+    pub fn set_get_up(
+        &mut self,
+        from_back: &Clip,
+        from_front: Option<&Clip>,
+        wait_s: f64,
+    ) -> Result<(), TrackError> {
+        let mut curves = vec![self.fit_clip(from_back)?];
+        if let Some(clip) = from_front {
+            curves.push(self.fit_clip(clip)?);
+        }
         self.get_up = Some(Box::new(GetUp {
-            curve,
+            curves,
             wait_s: if wait_s.is_finite() {
                 wait_s.max(0.0)
             } else {
@@ -1158,13 +1167,31 @@ impl TrackRun {
         if !due || self.asleep {
             return;
         }
-        let curve = g.curve.clone();
-        let duration = curve.duration_s();
         let (mut rotations, mut translations) = (Vec::new(), Vec::new());
         self.simulated_frame(&mut rotations, &mut translations);
         let (Some(&rotation), Some(&position)) = (rotations.first(), translations.first()) else {
             return;
         };
+        // The root's axes' heights say how it lies, whatever its heading.
+        let tilt = |r: DQuat| [DVec3::X, DVec3::Y, DVec3::Z].map(|a| (r * a).y);
+        let lying = tilt(rotation);
+        let unlike = |c: &MotionCurve| {
+            let start = c.evaluate(0.0);
+            let t = tilt(start.rotations.first().copied().unwrap_or(DQuat::IDENTITY));
+            (0..3).map(|k| (t[k] - lying[k]).powi(2)).sum::<f64>()
+        };
+        let Some(g) = self.get_up.as_deref() else {
+            return;
+        };
+        let Some(curve) = g
+            .curves
+            .iter()
+            .min_by(|a, b| unlike(a).total_cmp(&unlike(b)))
+            .cloned()
+        else {
+            return;
+        };
+        let duration = curve.duration_s();
         let mut b = MachineBuilder::new();
         let state = b.state("get_up", curve, Play::Once);
         let Ok(mut machine) = b.build(state) else {
@@ -1433,6 +1460,8 @@ impl TrackRun {
         self.asleep = false;
         let t = self.world.state().t;
         self.world.state_mut().anchors.clear();
+        // The contacts of before the sleep are not where the body is now.
+        self.world.forget_contacts();
         self.world.update_kinematics();
         self.world.inverse_dynamics(&self.qacc, &mut self.tau);
         for b in 0..self.character.body_count() {
@@ -1788,10 +1817,11 @@ fn quintic_blend(u: f64) -> [[f64; 3]; 3] {
 /// kinematic, s.
 pub const HYBRID_BLEND_S: f64 = 0.3;
 
-/// A get-up clip, fitted, and where its playing is.
+/// The get-up clips, fitted, and where the playing is.
 #[derive(Clone, Debug)]
 struct GetUp {
-    curve: MotionCurve,
+    /// From lying on the back, then (optionally) from lying face down.
+    curves: Vec<MotionCurve>,
     wait_s: f64,
     phase: GetUpPhase,
 }

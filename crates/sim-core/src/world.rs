@@ -316,6 +316,12 @@ impl World {
         &self.ws.contacts
     }
 
+    /// Forgets the last step's contacts (until the next step finds them again): for a state
+    /// set by hand, whose old contacts no longer hold.
+    pub fn forget_contacts(&mut self) {
+        self.ws.contacts.clear();
+    }
+
     /// The first shape hit by the ray from `origin` along `dir` (world frame, m; `dir` need not
     /// be unit), over every shape of the model, the ground included, at the current poses.
     /// `None` when it hits nothing or `dir` is zero or not finite.

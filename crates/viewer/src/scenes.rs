@@ -63,12 +63,11 @@ pub const GET_UP_AFTER_S: f64 = 1.0;
 
 /// The push scene: the scenario's idle character (balance, the balance watch, the scheduler)
 /// with `props` to throw and its push scheduled; once fallen it gets up
-/// (`assets/get_up.bvh`, [`scenario::GET_UP_BVH`]).
+/// ([`scenario::give_get_up`]).
 pub fn push_scene(props: Vec<control::reactions::PropDef>) -> anyhow::Result<TrackRun> {
     let setup = scenario::Setup::default();
     let mut run = scenario::idle_run(&setup, props)?;
-    let get_up = mocap::parse_bvh(scenario::GET_UP_BVH, &mocap::BvhOptions::default())?;
-    run.set_get_up(&get_up.clip, GET_UP_AFTER_S)?;
+    scenario::give_get_up(&mut run, GET_UP_AFTER_S)?;
     let chest = run.character.chest();
     let point = run.world.model().body(run.character.body_id(chest)).com;
     let (forward, left) = scenario::facing(&run);
