@@ -92,7 +92,8 @@ impl World {
         &mut self.state
     }
 
-    /// Replaces the state (scrubbing, loading a save) and recomputes the kinematics.
+    /// Replaces the state (scrubbing, loading a save) and recomputes the kinematics. The last
+    /// step's contacts are forgotten ([`World::forget_contacts`]): they were of another state.
     pub fn set_state(&mut self, state: State) -> Result<(), WorldError> {
         if state.q.len() != self.model.nq() {
             return Err(WorldError::BadLength {
@@ -109,6 +110,7 @@ impl World {
             });
         }
         self.state = state;
+        self.forget_contacts();
         self.update_kinematics();
         Ok(())
     }
@@ -188,9 +190,11 @@ impl World {
     }
 
     /// Sets the configuration `q` (`nq`; quaternions are normalised) and recomputes the
-    /// kinematics, without stepping. Velocities are kept.
+    /// kinematics, without stepping. Velocities are kept; the last step's contacts are
+    /// forgotten.
     pub fn set_q(&mut self, q: &[f64]) -> Result<(), WorldError> {
         check_len("q", self.model.nq(), q)?;
+        self.forget_contacts();
         self.state.q.copy_from_slice(q);
         normalize_quaternions(&self.model, &mut self.state.q);
         self.update_kinematics();
@@ -317,7 +321,8 @@ impl World {
     }
 
     /// Forgets the last step's contacts (until the next step finds them again): for a state
-    /// set by hand, whose old contacts no longer hold.
+    /// set by hand, whose old contacts no longer hold ([`World::set_state`] and
+    /// [`World::set_q`] do it; a state written through [`World::state_mut`] should too).
     pub fn forget_contacts(&mut self) {
         self.ws.contacts.clear();
     }

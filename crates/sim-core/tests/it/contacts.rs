@@ -186,6 +186,13 @@ fn contacts_beyond_capacity_are_dropped_and_counted() {
     assert_eq!(world.contacts().len(), 2);
     assert_eq!(world.workspace().contacts_dropped, 2);
     assert_eq!(world.state().anchors.as_slice().len(), 2);
+    // A state set by hand forgets the last step's contacts; the next step finds them again.
+    world.set_q(&q).unwrap();
+    assert!(world.contacts().is_empty());
+    world.step(1e-3);
+    assert_eq!(world.contacts().len(), 2);
+    world.set_state(world.state().clone()).unwrap();
+    assert!(world.contacts().is_empty());
 }
 
 /// Drops a sphere of `mass` kg with `material` from `drop_m` above a box (a static shape on
