@@ -7,23 +7,10 @@
 
 use glam::{DMat3, DVec3};
 
+use crate::kinematics::BALL_AXES as BALL;
 use crate::model::Model;
 use crate::spatial::{Force, Motion, SpatialInertia, transpose_mul};
 use crate::workspace::Workspace;
-
-/// The unit axes of a ball joint: angular x, y, z.
-const BALL: &[Option<u8>] = &[Some(0), Some(1), Some(2)];
-
-/// A 3×3 block as the top-left of the `D⁻¹` storage, `[k][l]` = row k, column l.
-fn block3(m: &DMat3) -> [[f64; 6]; 6] {
-    let mut d = [[0.0; 6]; 6];
-    for (l, col) in m.to_cols_array_2d().iter().enumerate() {
-        for (k, x) in col.iter().enumerate() {
-            d[k][l] = *x;
-        }
-    }
-    d
-}
 
 /// Forward (hybrid) dynamics. Reads from `ws` the current kinematics, `external_force`
 /// (world coordinates), `joint_force` (τ) and `armature`; writes `qacc` and, for joints
@@ -73,26 +60,36 @@ pub fn forward_dynamics(
             pA += IA.mul_motion(a_j);
         } else if unit == BALL {
             // A ball joint, S = [1; 0]: with IA = [A B; Bᵀ C], U = IA S = [A; Bᵀ] and
-            // D = A + armature, so IA − U D⁻¹ Uᵀ = [A − A D⁻¹A, B − A D⁻¹B; ·, C − Bᵀ D⁻¹B] and
-            // U D⁻¹ u = [A y; Bᵀ y] with y = D⁻¹ u: five 3×3 products instead of the loops.
+            // D = A + Λ (Λ the diagonal armature), so IA − U D⁻¹ Uᵀ = [A − A D⁻¹A, B − A D⁻¹B;
+            // ·, C − Bᵀ D⁻¹B] and U D⁻¹ u = [A y; Bᵀ y] with y = D⁻¹ u. With A = D − Λ the first
+            // two blocks are Λ − Λ D⁻¹ Λ and Λ D⁻¹ B: scalings instead of 3×3 products, and no
+            // cancellation between A and A D⁻¹ A when the armature is small.
             let (A, B, C) = (IA.ang_ang, IA.ang_lin, IA.lin_lin);
             let arm = &ws.armature[o..o + 3];
-            let D_inv = (A + DMat3::from_diagonal(DVec3::new(arm[0], arm[1], arm[2]))).inverse();
+            let lam = DVec3::new(arm[0], arm[1], arm[2]);
+            let D_inv = (A + DMat3::from_diagonal(lam)).inverse();
             let tau = &ws.joint_force[o..o + 3];
             let u = DVec3::new(tau[0], tau[1], tau[2]) - pA.angular;
             for k in 0..3 {
                 ws.u_cols[o + k] = IA.column(k);
                 ws.u[o + k] = u[k];
             }
-            ws.d_inv[i] = block3(&D_inv);
+            ws.d_inv3[i] = D_inv;
             if p == 0 {
                 continue;
             }
-            let (DA, DB) = (D_inv * A, D_inv * B);
+            let DB = D_inv * B;
             let y = D_inv * u;
+            let scale_rows =
+                |m: DMat3| DMat3::from_cols(m.x_axis * lam, m.y_axis * lam, m.z_axis * lam);
+            let lam_d_lam = DMat3::from_cols(
+                D_inv.x_axis * (lam * lam.x),
+                D_inv.y_axis * (lam * lam.y),
+                D_inv.z_axis * (lam * lam.z),
+            );
             IA = SpatialInertia {
-                ang_ang: A - A * DA,
-                ang_lin: B - A * DB,
+                ang_ang: DMat3::from_diagonal(lam) - lam_d_lam,
+                ang_lin: scale_rows(DB),
                 lin_lin: C - B.transpose() * DB,
             };
             pA += IA.mul_motion(c);
@@ -173,6 +170,19 @@ pub fn forward_dynamics(
             for k in 0..n {
                 kinematic_force[k] = S[k].dot(f);
             }
+        } else if &model.unit_axes()[o..o + n] == BALL {
+            // D⁻¹ (u − Uᵀ a) with the 3×3 D⁻¹ of pass 2, and S q̈ is q̈ itself: the same sums in
+            // the same order as the general case below.
+            let (U, u) = (&ws.u_cols[o..o + 3], &ws.u[o..o + 3]);
+            let r = DVec3::new(
+                u[0] - U[0].linear.dot(a.linear) - U[0].angular.dot(a.angular),
+                u[1] - U[1].linear.dot(a.linear) - U[1].angular.dot(a.angular),
+                u[2] - U[2].linear.dot(a.linear) - U[2].angular.dot(a.angular),
+            );
+            let qdd = ws.d_inv3[i] * r;
+            qacc.copy_from_slice(&qdd.to_array());
+            kinematic_force.iter_mut().for_each(|f| *f = 0.0);
+            a.angular += qdd;
         } else {
             let (U, u) = (&ws.u_cols[o..o + n], &ws.u[o..o + n]);
             let mut r = [0.0; 6];

@@ -103,21 +103,30 @@ pub fn update_contacts(model: &Model, ws: &mut Workspace, anchors: &ContactAncho
     };
     for (pair_index, pair) in model.pairs().iter().enumerate() {
         let (sa, sb) = (&shapes[pair.a as usize], &shapes[pair.b as usize]);
-        let pose_a = ws.world_from_body[sa.body.index()] * sa.body_from_shape;
-        let pose_b = ws.world_from_body[sb.body.index()] * sb.body_from_shape;
-        // Broadphase: bounding spheres, or the bounding sphere's height above a plane.
+        let (body_a, body_b) = (
+            ws.world_from_body[sa.body.index()],
+            ws.world_from_body[sb.body.index()],
+        );
+        // Broadphase on the shapes' centres (the translation of the poses below): bounding
+        // spheres, or the bounding sphere's height above a plane.
+        let (centre_a, centre_b) = (
+            body_a.transform_point(sa.body_from_shape.translation),
+            body_b.transform_point(sb.body_from_shape.translation),
+        );
         let radius_a = sa.kind.bounding_radius();
         if sb.kind == ShapeKind::Plane {
-            let n = pose_b.rotation * DVec3::Y;
-            if (pose_a.translation - pose_b.translation).dot(n) > radius_a {
+            let n = (body_b.rotation * sb.body_from_shape.rotation) * DVec3::Y;
+            if (centre_a - centre_b).dot(n) > radius_a {
                 continue;
             }
         } else {
             let reach = radius_a + sb.kind.bounding_radius();
-            if (pose_a.translation - pose_b.translation).length_squared() > reach * reach {
+            if (centre_a - centre_b).length_squared() > reach * reach {
                 continue;
             }
         }
+        let pose_a = body_a * sa.body_from_shape;
+        let pose_b = body_b * sb.body_from_shape;
         touches.len = 0;
         collide(&sa.kind, &pose_a, &sb.kind, &pose_b, &mut touches);
         let (ia, ib) = (sa.body.index(), sb.body.index());

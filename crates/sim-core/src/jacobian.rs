@@ -29,6 +29,29 @@ fn for_each_ancestor_column(
     }
 }
 
+/// Calls `f(k, ṗ_k)` for each degree of freedom `k` of `body` and its ancestors below `above`
+/// (exclusive; [`BodyId::WORLD`] for all of them): `ṗ_k` is the world velocity of the point
+/// `point_in_world` (m) moving with `body` per unit `v[k]`, the column `k` of
+/// [`point_jacobian`], without the 3 × nv matrix. Poses must be current.
+pub fn for_each_point_column(
+    model: &Model,
+    ws: &Workspace,
+    body: BodyId,
+    above: BodyId,
+    point_in_world: DVec3,
+    mut f: impl FnMut(usize, DVec3),
+) {
+    let mut j = body.index();
+    while j != 0 && j != above.index() {
+        let b = &model.bodies()[j];
+        for k in 0..b.nv() {
+            let s = ws.world_from_body_x[j].apply_motion(model.axes()[b.v_offset + k]);
+            f(b.v_offset + k, s.point_velocity(point_in_world));
+        }
+        j = b.parent.index();
+    }
+}
+
 /// Jacobian (3 × nv) of the world-frame velocity of the point `point_in_world` (m) moving with
 /// `body`: `ṗ = J v`. Poses must be current.
 pub fn point_jacobian(

@@ -38,13 +38,27 @@ pub fn update_poses(model: &Model, q: &[f64], ws: &mut Workspace) {
     ws.composites_valid = false;
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
         let qi = &q[body.q_offset..body.q_offset + body.nq()];
-        let parent_from_body = body.parent_from_joint * joint_transform(&body.joint, qi);
+        let joint = joint_transform(&body.joint, qi);
+        // A joint frame that only moves the origin (a mocap skeleton's offsets): the composed
+        // rotation is the joint's own; the identity's products are exact, so this is the same
+        // to the bit, without a quaternion product and a rotation.
+        let parent_from_body = if body.parent_from_joint.rotation == DQuat::IDENTITY {
+            Transform::new(
+                joint.rotation,
+                joint.translation + body.parent_from_joint.translation,
+            )
+        } else {
+            body.parent_from_joint * joint
+        };
         let world_from_body = ws.world_from_body[body.parent.index()] * parent_from_body;
         ws.parent_from_body[i] = parent_from_body.into();
         ws.world_from_body[i] = world_from_body;
         ws.world_from_body_x[i] = world_from_body.into();
     }
 }
+
+/// The unit axes of a ball joint (see [`Model::unit_axes`]).
+pub(crate) const BALL_AXES: &[Option<u8>] = &[Some(0), Some(1), Some(2)];
 
 /// Body velocities from `v` (poses must be current): fills `body_velocity` and
 /// `bias_acceleration`. Because every joint's motion subspace is constant in body
@@ -53,7 +67,13 @@ pub fn update_poses(model: &Model, q: &[f64], ws: &mut Workspace) {
 pub fn update_velocities(model: &Model, v: &[f64], ws: &mut Workspace) {
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
         let o = body.v_offset;
-        let vj = joint_velocity(&model.axes()[o..o + body.nv()], &v[o..o + body.nv()]);
+        // A ball joint's axes are the body's own: S q̇ is the rates themselves (the products
+        // with ones and zeros are exact, so this is the same to the bit).
+        let vj = if &model.unit_axes()[o..o + body.nv()] == BALL_AXES {
+            Motion::new(DVec3::new(v[o], v[o + 1], v[o + 2]), DVec3::ZERO)
+        } else {
+            joint_velocity(&model.axes()[o..o + body.nv()], &v[o..o + body.nv()])
+        };
         let vi =
             ws.parent_from_body[i].inv_apply_motion(ws.body_velocity[body.parent.index()]) + vj;
         ws.body_velocity[i] = vi;

@@ -516,7 +516,16 @@ impl SpatialTransform {
 #[inline]
 pub fn quat_exp(w: DVec3) -> DQuat {
     let angle = w.length();
-    if angle < 1e-8 {
+    if angle < SERIES_ANGLE {
+        // A step's rotation is small: sin(θ/2)/θ and cos(θ/2) from their series, to below
+        // an ulp (the next terms are θ⁸/92897280 and θ⁸/10321920), without sin, cos and a
+        // division.
+        let a2 = angle * angle;
+        let half_sinc = 0.5 + a2 * (-1.0 / 48.0 + a2 * (1.0 / 3840.0 - a2 / 645_120.0));
+        let cos = 1.0 + a2 * (-1.0 / 8.0 + a2 * (1.0 / 384.0 - a2 / 46_080.0));
+        let v = w * half_sinc;
+        DQuat::from_xyzw(v.x, v.y, v.z, cos).normalize()
+    } else if angle < 1e-8 {
         // Second-order Taylor expansion keeps the map smooth at zero.
         let q = DQuat::from_xyzw(0.5 * w.x, 0.5 * w.y, 0.5 * w.z, 1.0 - angle * angle / 8.0);
         q.normalize()
@@ -533,10 +542,22 @@ pub fn quat_log(q: DQuat) -> DVec3 {
     let s = v.length();
     if s < 1e-10 {
         v * 2.0
+    } else if s < SERIES_ANGLE * q.w {
+        // A small rotation (a servo's error): atan(r)/r for r = s/w < 0.05 from its series,
+        // to below an ulp (the next term is r¹²/13), without atan2.
+        let r = s / q.w;
+        let r2 = r * r;
+        let atan_over_r = 1.0
+            + r2 * (-1.0 / 3.0
+                + r2 * (1.0 / 5.0 + r2 * (-1.0 / 7.0 + r2 * (1.0 / 9.0 - r2 / 11.0))));
+        v * (2.0 * atan_over_r / q.w)
     } else {
         v * (2.0 * s.atan2(q.w) / s)
     }
 }
+
+/// Below this angle (rad) [`quat_exp`] and [`quat_log`] use series instead of trigonometry.
+const SERIES_ANGLE: f64 = 0.05;
 
 #[cfg(test)]
 mod tests {
@@ -576,5 +597,37 @@ mod tests {
         assert!((quat_log(quat_exp(w)) - w).length() < 1e-12);
         let small = DVec3::new(1e-10, 0.0, -2e-10);
         assert!((quat_log(quat_exp(small)) - small).length() < 1e-18);
+    }
+
+    #[test]
+    fn the_small_angle_series_match_the_trigonometric_forms_to_an_ulp() {
+        // Axes in every octant, angles from 1e-7 rad to past the series' range.
+        let (mut worst_exp, mut worst_log) = (0.0_f64, 0.0_f64);
+        for i in 0..2000 {
+            let u = i as f64;
+            let axis = DVec3::new(
+                (0.37 * u).sin(),
+                (0.71 * u + 1.0).cos(),
+                (1.3 * u).sin() - 0.2,
+            )
+            .normalize();
+            let angle = 1e-7 * 1.01_f64.powi(i % 1600);
+            let w = axis * angle;
+            let q = quat_exp(w);
+            let reference = DQuat::from_axis_angle(axis, angle);
+            let d = (glam::DVec4::from(q) - glam::DVec4::from(reference))
+                .abs()
+                .max_element();
+            worst_exp = worst_exp.max(d);
+            let back = quat_log(reference);
+            let exact = {
+                let v = DVec3::new(reference.x, reference.y, reference.z);
+                v * (2.0 * v.length().atan2(reference.w) / v.length())
+            };
+            worst_log = worst_log.max((back - exact).length() / angle);
+        }
+        eprintln!("worst: exp {worst_exp:e}, log {worst_log:e} (relative to the angle)");
+        assert!(worst_exp < 4.0 * f64::EPSILON, "exp: {worst_exp:e}");
+        assert!(worst_log < 4.0 * f64::EPSILON, "log: {worst_log:e}");
     }
 }

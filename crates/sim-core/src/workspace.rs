@@ -51,6 +51,8 @@ pub struct Workspace {
     pub u_cols: Vec<Force>,
     /// `nb`: `D⁻¹` of each joint (top-left `nv×nv` block used).
     pub d_inv: Vec<[[f64; 6]; 6]>,
+    /// `nb`: `D⁻¹` of each ball joint (3×3; its `d_inv` is not written).
+    pub d_inv3: Vec<glam::DMat3>,
     /// `nv`: `u = τ − Sᵀ pA`.
     pub u: Vec<f64>,
     /// `nb`: spatial acceleration of each body, body coordinates, with gravity folded in
@@ -100,6 +102,7 @@ impl Workspace {
             bias_force: vec![Force::ZERO; nb],
             u_cols: vec![Force::ZERO; nv],
             d_inv: vec![[[0.0; 6]; 6]; nb],
+            d_inv3: vec![glam::DMat3::ZERO; nb],
             u: vec![0.0; nv],
             body_acceleration: vec![Motion::ZERO; nb],
             qacc: vec![0.0; nv],

@@ -422,17 +422,32 @@ impl World {
             limits.max_angular_speed_rad_s * limits.max_angular_speed_rad_s,
         );
         let (mut energy, mut mass) = (0.0, 0.0);
-        for i in bodies.clone() {
-            let b = &self.model.bodies()[i];
-            let (q, v) = (&self.state.q, &self.state.v);
-            let (nq, nv) = (b.nq(), b.nv());
-            for (velocity, values, at) in [(false, q, b.q_offset), (true, v, b.v_offset)] {
-                let n = if velocity { nv } else { nq };
-                if let Some(k) = values[at..at + n].iter().position(|x| !x.is_finite()) {
-                    return Err(HealthIssue::NonFinite {
-                        velocity,
-                        index: at + k,
-                    });
+        if bodies.is_empty() {
+            return Ok(());
+        }
+        // The bodies' coordinates are contiguous (the builder lays them out in body order): one
+        // pass over each slice, and the per-body search only to name a culprit.
+        let (first, last) = (
+            &self.model.bodies()[bodies.start],
+            &self.model.bodies()[bodies.end - 1],
+        );
+        let (q, v) = (&self.state.q, &self.state.v);
+        let finite = q[first.q_offset..last.q_offset + last.nq()]
+            .iter()
+            .chain(&v[first.v_offset..last.v_offset + last.nv()])
+            .all(|x| x.is_finite());
+        if !finite {
+            for i in bodies.clone() {
+                let b = &self.model.bodies()[i];
+                let (nq, nv) = (b.nq(), b.nv());
+                for (velocity, values, at) in [(false, q, b.q_offset), (true, v, b.v_offset)] {
+                    let n = if velocity { nv } else { nq };
+                    if let Some(k) = values[at..at + n].iter().position(|x| !x.is_finite()) {
+                        return Err(HealthIssue::NonFinite {
+                            velocity,
+                            index: at + k,
+                        });
+                    }
                 }
             }
         }

@@ -3,7 +3,7 @@
 use sim_core::scenes;
 
 /// Pinned FNV-1a state hash after 500 steps of the dropped ragdoll.
-const GOLDEN_HASH: u64 = 0x201d_8868_57a1_bee6;
+const GOLDEN_HASH: u64 = 0x326e_d598_6875_1b55;
 
 fn run() -> u64 {
     let scene = scenes::ragdoll(0.3).unwrap();
