@@ -33,7 +33,7 @@
 //! tracking servo's ankle torque of the last step.
 
 use glam::{DVec2, DVec3};
-use sim_core::{BodyId, World, jacobian::point_jacobian};
+use sim_core::{BodyId, World, jacobian::for_each_point_column};
 
 use crate::Character;
 use crate::com_shift::{ComShift, ComShiftParams};
@@ -123,10 +123,10 @@ pub struct Balance {
     pub ankle_limited: [bool; 2],
     /// The COM shift's state: its joint target offsets go to the tracker.
     pub shift: ComShift,
-    /// Bodies of each leg (left, right), foot first, up to and excluding the root.
-    legs: [Vec<BodyId>; 2],
-    /// Point Jacobian scratch, 3 × nv.
-    jacobian: Vec<f64>,
+    /// Per degree of freedom: 1 on the left leg's, 2 on the right's (bit flags), 0 elsewhere.
+    leg_mask: Vec<u8>,
+    /// The character's root body (the legs end below it).
+    root: BodyId,
     /// Joint torques of the last step (`nv`), N·m.
     torque: Vec<f64>,
     rate: TargetRate,
@@ -139,10 +139,20 @@ impl Balance {
     /// A balance term for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> Balance {
         let support = Support::new(world, character);
-        let legs = character
+        // Each leg (left, right): its bodies, foot first, up to and excluding the root.
+        let legs: [Vec<BodyId>; 2] = character
             .leg_chains()
             .map(|chain| chain.into_iter().map(|i| character.body_id(i)).collect());
         let nv = world.model().nv();
+        let mut leg_mask = vec![0u8; nv];
+        for (side, leg) in legs.iter().enumerate() {
+            for &id in leg {
+                let body = world.model().body(id);
+                for k in body.v_offset..body.v_offset + body.nv() {
+                    leg_mask[k] |= 1 << side;
+                }
+            }
+        }
         let shift = ComShift::new(world, character);
         Balance {
             shift,
@@ -150,8 +160,8 @@ impl Balance {
             target: ComTarget::default(),
             force: DVec3::ZERO,
             ankle_limited: [false; 2],
-            legs,
-            jacobian: vec![0.0; 3 * nv],
+            leg_mask,
+            root: character.body_id(0),
             torque: vec![0.0; nv],
             rate: TargetRate::default(),
             normalized_sq: (DVec2::ZERO, 0),
@@ -258,28 +268,21 @@ impl Balance {
             return;
         }
         let (model, ws) = (world.model(), world.workspace());
-        let nv = model.nv();
         let com = s.bodies.com(world);
         for side in 0..2 {
             let (Some(foot), true) = (s.feet[side], s.stance[side]) else {
                 continue;
             };
             let share = s.foot_force[side] / load;
-            point_jacobian(model, ws, foot, com, &mut self.jacobian);
-            for &id in &self.legs[side] {
-                let body = model.body(id);
-                let (o, n) = (body.v_offset, body.nv());
-                for k in o..o + n {
-                    let column = DVec3::new(
-                        self.jacobian[k],
-                        self.jacobian[nv + k],
-                        self.jacobian[2 * nv + k],
-                    );
-                    // `+=`: a body shared by both legs (none in a usual plan) gets both shares.
-                    self.torque[k] -= share * column.dot(force);
+            // The point Jacobian's leg columns, foot to hip; `-=`: a body shared by both legs
+            // (none in a usual plan) gets both shares.
+            let (torque, mask) = (&mut self.torque, &self.leg_mask);
+            for_each_point_column(model, ws, foot, self.root, com, |k, column| {
+                if mask[k] & (1 << side) != 0 {
+                    torque[k] -= share * column.dot(force);
                 }
-            }
-            // Ankle cap: the ankle is the foot's own joint (legs[side][0]).
+            });
+            // Ankle cap: the ankle is the foot's own joint (the first body of its leg).
             let body = model.body(foot);
             let (o, n) = (body.v_offset, body.nv());
             let world_from_foot = world.world_from_body(foot).rotation;

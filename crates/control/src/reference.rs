@@ -11,6 +11,8 @@
 //! `p = Σ A_{i-1} t_i` over the root chain differentiates the same way; its free joint takes the
 //! body-axis linear velocity `R⁻¹ ṗ`, whose derivative is `R⁻¹ (p̈ − Ω × ṗ)`.
 
+use std::sync::Arc;
+
 use glam::{DQuat, DVec3};
 use mocap::{MotionCurve, Pose};
 use sim_core::{JointKind, Model};
@@ -59,8 +61,9 @@ pub struct Reference {
 /// Where the reference's mocap pose comes from.
 #[derive(Clone, Debug)]
 enum Source {
-    /// One clip, played once.
-    Curve(MotionCurve),
+    /// One clip, played once; shared by clones (a crowd of one clip holds one copy of its
+    /// knots, which keeps the crowd's working set in cache).
+    Curve(Arc<MotionCurve>),
     /// Clips chained by a state machine, played without end.
     Machine(Box<StateMachine>),
 }
@@ -68,6 +71,15 @@ enum Source {
 /// Angular velocity and acceleration of a chain relative to its base, in the base frame, and
 /// the chain's rotation.
 fn chain_motion(chain: &[usize], pose: &Pose) -> (DQuat, DVec3, DVec3) {
+    // One joint (most bodies): the loop's first turn, with the identity's products left out
+    // (they are exact, so this is the same to the bit).
+    if let [j] = *chain {
+        return (
+            pose.rotations[j].normalize(),
+            pose.angular_velocities[j],
+            pose.angular_accelerations[j],
+        );
+    }
     let mut a = DQuat::IDENTITY;
     let mut w = DVec3::ZERO;
     let mut wd = DVec3::ZERO;
@@ -85,7 +97,7 @@ impl Reference {
     pub fn new(curve: MotionCurve) -> Reference {
         let scratch = curve.new_pose();
         Reference {
-            source: Source::Curve(curve),
+            source: Source::Curve(Arc::new(curve)),
             scratch,
         }
     }
@@ -298,5 +310,22 @@ mod tests {
             );
         }
         let _ = model;
+    }
+
+    #[test]
+    fn clones_share_the_curve_and_sample_alike() {
+        let s = test_skeleton();
+        let (_, ch) = Character::standalone(&s, &CharacterParams::default()).expect("builds");
+        let curve = MotionCurve::fit(&moving_clip(&s), &CurveOptions::default()).expect("fits");
+        let mut a = Reference::new(curve);
+        let mut b = a.clone();
+        let (ca, cb) = (a.curve().expect("a curve"), b.curve().expect("a curve"));
+        assert!(std::ptr::eq(ca, cb), "one copy of the knots");
+        let n = ch.body_count();
+        let (mut ta, mut tb) = (BodyTargets::new(n), BodyTargets::new(n));
+        a.sample(&ch, 0.6, &mut ta);
+        b.sample(&ch, 0.6, &mut tb);
+        assert_eq!(ta.pose.rotations, tb.pose.rotations);
+        assert_eq!(ta.angular_velocity, tb.angular_velocity);
     }
 }
