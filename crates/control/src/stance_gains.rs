@@ -131,7 +131,12 @@ impl StanceGains {
                     let a = (root_from_body.rotation * axis.angular).normalize();
                     let s = Motion::new(a, p.cross(a));
                     let total = s.dot(whole.mul_motion(s));
-                    let own = axis.dot(below.mul_motion(axis));
+                    // A unit axis (a ball joint's) picks the diagonal entry; the general
+                    // product gives the same bits.
+                    let own = match model.unit_axes()[k] {
+                        Some(j) if j < 3 => below.ang_ang.col(j as usize)[j as usize],
+                        _ => axis.dot(below.mul_motion(axis)),
+                    };
                     self.extra[k] = share * (total - own).max(0.0);
                 }
             }

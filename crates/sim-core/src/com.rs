@@ -21,8 +21,9 @@ pub fn center_of_mass(model: &Model, ws: &Workspace) -> DVec3 {
 pub fn center_of_mass_velocity(model: &Model, ws: &Workspace) -> DVec3 {
     let mut sum = DVec3::ZERO;
     for (i, b) in model.bodies().iter().enumerate().skip(1) {
-        let v = ws.world_from_body_x[i].apply_motion(ws.body_velocity[i]);
-        sum += v.point_velocity(ws.world_from_body[i].transform_point(b.com)) * b.mass;
+        // The body's COM velocity in its own axes, v + ω × c, turned into the world's.
+        let v = ws.body_velocity[i];
+        sum += ws.world_from_body_x[i].rot * (v.linear + v.angular.cross(b.com)) * b.mass;
     }
     sum / model.total_mass()
 }

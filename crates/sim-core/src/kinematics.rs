@@ -23,6 +23,7 @@ pub fn write_quat(q: &mut [f64], i: usize, r: DQuat) {
 }
 
 /// The joint's motion: transform from the moved joint frame (= body frame) to the joint frame.
+#[inline]
 pub fn joint_transform(kind: &JointKind, q: &[f64]) -> Transform {
     match *kind {
         JointKind::Free => Transform::new(read_quat(q, 3), DVec3::new(q[0], q[1], q[2])),
