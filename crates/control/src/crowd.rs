@@ -97,6 +97,17 @@ impl Crowd {
     /// thread takes whole characters, so a character's steps stay on one core).
     pub fn advance(&mut self, steps: u64) {
         let runs = &mut self.runs;
+        // One character or one thread: no parallelism to gain, so the caller steps them
+        // itself rather than handing each batch to a pool thread and waiting for it (a
+        // thread wake-up per batch, several per cent of a character's step time).
+        if runs.len() == 1 || self.pool.current_num_threads() == 1 {
+            for run in runs.iter_mut() {
+                for _ in 0..steps {
+                    run.step();
+                }
+            }
+            return;
+        }
         self.pool.install(|| {
             runs.par_iter_mut().with_max_len(1).for_each(|run| {
                 for _ in 0..steps {
