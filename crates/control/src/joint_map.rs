@@ -104,10 +104,13 @@ impl JointMap {
         out.rotations.resize(self.chains.len(), DQuat::IDENTITY);
         out.rotations[0] = DQuat::IDENTITY;
         for b in 1..self.chains.len() {
-            let mut r = DQuat::IDENTITY;
-            for &j in &self.chains[b] {
-                r *= rotations[j];
-            }
+            // One joint (most bodies): its rotation, without the identity's (exact) product.
+            let r = match self.chains[b][..] {
+                [j] => rotations[j],
+                _ => self.chains[b]
+                    .iter()
+                    .fold(DQuat::IDENTITY, |r, &j| r * rotations[j]),
+            };
             let r = r.normalize();
             out.rotations[b] = match self.kinds[b] {
                 PlannedJoint::Hinge(axis) => DQuat::from_axis_angle(axis, twist_angle(r, axis)),
