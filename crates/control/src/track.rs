@@ -345,6 +345,24 @@ struct Accumulators {
     health_resets: u32,
 }
 
+/// The angle between two rotations, rad: `DQuat::angle_between` (`2 acos |a·b|`), with the
+/// arcsine's series of `sin(θ/2) = √(1 − (a·b)²)` below 0.1 (a tracking error, every joint
+/// every step) in place of `acos`; the two agree to the conditioning of either form.
+fn rotation_angle(a: DQuat, b: DQuat) -> f64 {
+    let d = a.dot(b).abs().min(1.0);
+    let s = (1.0 - d * d).max(0.0).sqrt();
+    if s < 0.1 {
+        let s2 = s * s;
+        2.0 * s
+            * (1.0
+                + s2 * (1.0 / 6.0
+                    + s2 * (3.0 / 40.0
+                        + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0 + s2 * 63.0 / 2816.0)))))
+    } else {
+        2.0 * d.acos()
+    }
+}
+
 fn is_upper(part: Part) -> bool {
     matches!(part.group(), Group::Arms | Group::Head) || matches!(part, Part::Spine | Part::Chest)
 }
@@ -1667,8 +1685,7 @@ impl TrackRun {
         let (mut step_sq, mut step_n) = (0.0, 0u32);
         for b in 1..self.character.body_count() {
             let part = self.character.plan.bodies[b].part;
-            let err = self.sim_pose.rotations[b]
-                .angle_between(self.targets.pose.rotations[b])
+            let err = rotation_angle(self.sim_pose.rotations[b], self.targets.pose.rotations[b])
                 .to_degrees();
             a.joint_sq += err * err;
             a.joint_n += 1;
@@ -2624,5 +2641,25 @@ mod tests {
             b.step();
         }
         assert_eq!(a.world.state_hash(), b.world.state_hash());
+    }
+
+    #[test]
+    fn rotation_angle_matches_glams_angle_between() {
+        let axis = DVec3::new(0.3, -0.8, 0.52).normalize();
+        let base = DQuat::from_euler(glam::EulerRot::YXZ, 0.4, -1.1, 0.25);
+        // 1e-6 rad to 2 rad.
+        for i in 0..370 {
+            let angle = 1e-6 * 1.04_f64.powi(i);
+            let other = base * DQuat::from_axis_angle(axis, angle);
+            let (ours, glams) = (rotation_angle(base, other), base.angle_between(other));
+            // Both read a dot product near 1 that is good to a few 1e-16: the angle's error is
+            // about 1e-15 / sin(θ/2) either way.
+            let tolerance = 4e-15 / (0.5 * angle).sin() + 1e-12 * angle;
+            assert!((ours - angle).abs() < tolerance, "{angle}: {ours}");
+            assert!(
+                (ours - glams).abs() < 2.0 * tolerance,
+                "{angle}: {ours} vs {glams}"
+            );
+        }
     }
 }
