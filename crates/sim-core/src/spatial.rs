@@ -519,16 +519,12 @@ pub fn quat_exp(w: DVec3) -> DQuat {
     if angle < SERIES_ANGLE {
         // A step's rotation is small: sin(θ/2)/θ and cos(θ/2) from their series, to below
         // an ulp (the next terms are θ⁸/92897280 and θ⁸/10321920), without sin, cos and a
-        // division.
+        // division; smooth through zero.
         let a2 = angle * angle;
         let half_sinc = 0.5 + a2 * (-1.0 / 48.0 + a2 * (1.0 / 3840.0 - a2 / 645_120.0));
         let cos = 1.0 + a2 * (-1.0 / 8.0 + a2 * (1.0 / 384.0 - a2 / 46_080.0));
         let v = w * half_sinc;
         DQuat::from_xyzw(v.x, v.y, v.z, cos).normalize()
-    } else if angle < 1e-8 {
-        // Second-order Taylor expansion keeps the map smooth at zero.
-        let q = DQuat::from_xyzw(0.5 * w.x, 0.5 * w.y, 0.5 * w.z, 1.0 - angle * angle / 8.0);
-        q.normalize()
     } else {
         DQuat::from_axis_angle(w / angle, angle)
     }
