@@ -99,7 +99,7 @@ impl Crowd {
         let runs = &mut self.runs;
         // One character or one thread: no parallelism to gain, so the caller steps them
         // itself rather than handing each batch to a pool thread and waiting for it (a
-        // thread wake-up per batch, several per cent of a character's step time).
+        // thread wake-up per batch: about 6 µs a step on the development VM, a third of it).
         if runs.len() == 1 || self.pool.current_num_threads() == 1 {
             for run in runs.iter_mut() {
                 for _ in 0..steps {

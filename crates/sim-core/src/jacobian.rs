@@ -8,16 +8,18 @@ use crate::model::{BodyId, Model};
 use crate::spatial::Motion;
 use crate::workspace::Workspace;
 
-/// Calls `f(column, S_column_in_world)` for every degree of freedom that moves body `i`;
+/// Calls `f(column, S_column_in_world)` for every degree of freedom that moves body `i`, up to
+/// and excluding body `above` (0: every one);
 /// the motion is a world-frame spatial vector about the world origin.
 fn for_each_ancestor_column(
     model: &Model,
     ws: &Workspace,
     i: usize,
+    above: usize,
     mut f: impl FnMut(usize, Motion),
 ) {
     let mut j = i;
-    while j != 0 {
+    while j != 0 && j != above {
         let b = &model.bodies()[j];
         for k in 0..b.nv() {
             f(
@@ -41,15 +43,9 @@ pub fn for_each_point_column(
     point_in_world: DVec3,
     mut f: impl FnMut(usize, DVec3),
 ) {
-    let mut j = body.index();
-    while j != 0 && j != above.index() {
-        let b = &model.bodies()[j];
-        for k in 0..b.nv() {
-            let s = ws.world_from_body_x[j].apply_motion(model.axes()[b.v_offset + k]);
-            f(b.v_offset + k, s.point_velocity(point_in_world));
-        }
-        j = b.parent.index();
-    }
+    for_each_ancestor_column(model, ws, body.index(), above.index(), |c, s| {
+        f(c, s.point_velocity(point_in_world));
+    });
 }
 
 /// Jacobian (3 × nv) of the world-frame velocity of the point `point_in_world` (m) moving with
@@ -63,8 +59,7 @@ pub fn point_jacobian(
 ) {
     let nv = model.nv();
     out[..3 * nv].iter_mut().for_each(|x| *x = 0.0);
-    for_each_ancestor_column(model, ws, body.index(), |c, s| {
-        let v = s.point_velocity(point_in_world);
+    for_each_point_column(model, ws, body, BodyId::WORLD, point_in_world, |c, v| {
         for r in 0..3 {
             out[r * nv + c] = v[r];
         }
@@ -77,7 +72,7 @@ pub fn body_jacobian(model: &Model, ws: &Workspace, body: BodyId, out: &mut [f64
     let nv = model.nv();
     out[..6 * nv].iter_mut().for_each(|x| *x = 0.0);
     let x = ws.world_from_body_x[body.index()];
-    for_each_ancestor_column(model, ws, body.index(), |c, s| {
+    for_each_ancestor_column(model, ws, body.index(), 0, |c, s| {
         let m = x.inv_apply_motion(s);
         for r in 0..6 {
             out[r * nv + c] = m.get(r);
@@ -93,7 +88,7 @@ pub fn com_jacobian(model: &Model, ws: &Workspace, out: &mut [f64]) {
     for (i, b) in model.bodies().iter().enumerate().skip(1) {
         let com = ws.world_from_body[i].transform_point(b.com);
         let w = b.mass / total;
-        for_each_ancestor_column(model, ws, i, |c, s| {
+        for_each_ancestor_column(model, ws, i, 0, |c, s| {
             let v = s.point_velocity(com);
             for r in 0..3 {
                 out[r * nv + c] += w * v[r];

@@ -49,7 +49,7 @@ pub struct Workspace {
     pub bias_force: Vec<Force>,
     /// `nv`: `U = IA S`, one column per degree of freedom.
     pub u_cols: Vec<Force>,
-    /// `nb`: `D⁻¹` of each joint (top-left `nv×nv` block used).
+    /// `nb`: `D⁻¹` of each joint but the ball joints (top-left `nv×nv` block used).
     pub d_inv: Vec<[[f64; 6]; 6]>,
     /// `nb`: `D⁻¹` of each ball joint (3×3; its `d_inv` is not written).
     pub d_inv3: Vec<glam::DMat3>,
