@@ -100,6 +100,9 @@ struct DanceArgs {
     /// Assists: hand of God, foot glue, both, or none.
     #[arg(long, value_enum, default_value = "none")]
     assist: AssistArg,
+    /// How the glue holds a foot: springs at the sole's corners, or welded (see `track --help`).
+    #[arg(long, value_enum, default_value = "springs")]
+    glue: crate::track::GlueArg,
     /// Write the normalised COM trace as CSV: t_s, then s and p of the mocap and of the
     /// simulation, then the support margin.
     #[arg(long)]
@@ -331,7 +334,7 @@ fn dance(args: &DanceArgs) -> anyhow::Result<()> {
     let options = control::dance::DanceOptions {
         seconds: args.seconds,
         balance: matches!(args.balance, BalanceArg::Virtual),
-        glue: matches!(args.assist, AssistArg::Glue | AssistArg::Both),
+        glue: matches!(args.assist, AssistArg::Glue | AssistArg::Both).then(|| args.glue.params()),
         hand_of_god: matches!(args.assist, AssistArg::HandOfGod | AssistArg::Both),
         ..control::dance::DanceOptions::default()
     };

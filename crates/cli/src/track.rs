@@ -26,6 +26,12 @@ pub struct TrackArgs {
     /// its target (hand of God), stance feet held where they landed (glue), or both.
     #[arg(long, value_enum)]
     pub assist: Option<AssistArg>,
+    /// How the glue holds a foot: springs at the sole's corners where it landed (springs), or
+    /// the whole foot held as one rigid body that follows the mocap's foot, pivots and heel
+    /// raises included, until the mocap lifts it (weld: keeps dancers up, with a glue force of
+    /// several body weights).
+    #[arg(long, value_enum, default_value = "springs")]
+    pub glue: GlueArg,
     /// Largest hand-of-God force, N (default 200).
     #[arg(long)]
     pub hog_cap: Option<f64>,
@@ -98,6 +104,25 @@ pub enum BalanceArg {
     Virtual,
     /// No balance control.
     None,
+}
+
+/// `--glue` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GlueArg {
+    /// Spring-dampers at the sole's corners, anchored where the foot landed.
+    Springs,
+    /// The whole foot held as a rigid body following the mocap's foot.
+    Weld,
+}
+
+impl GlueArg {
+    /// The glue parameters this value names.
+    pub fn params(self) -> control::glue::GlueParams {
+        match self {
+            GlueArg::Springs => control::glue::GlueParams::default(),
+            GlueArg::Weld => control::glue::GlueParams::weld(),
+        }
+    }
 }
 
 /// `--assist` values.
@@ -193,7 +218,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         options.hand_of_god = Some(hog);
     }
     if matches!(assist, AssistArg::Glue | AssistArg::Both) {
-        options.glue = Some(control::glue::GlueParams::default());
+        options.glue = Some(args.glue.params());
     }
     if let Some(parts) = &args.parts {
         let text = std::fs::read_to_string(parts)

@@ -31,8 +31,8 @@ pub struct DanceOptions {
     pub dt: f64,
     /// The virtual-actuator balance term.
     pub balance: bool,
-    /// The foot glue assist.
-    pub glue: bool,
+    /// The foot glue assist (`None`: no glue); dances want [`GlueParams::weld`].
+    pub glue: Option<GlueParams>,
     /// The hand of God assist.
     pub hand_of_god: bool,
     /// Trace samples per second.
@@ -46,7 +46,7 @@ impl Default for DanceOptions {
             seconds: None,
             dt: 1e-3,
             balance: true,
-            glue: false,
+            glue: None,
             hand_of_god: false,
             trace_hz: 20.0,
         }
@@ -86,7 +86,7 @@ pub fn dance(
         mode: Mode::Full,
         dt: options.dt,
         balance: options.balance.then(BalanceParams::default),
-        glue: options.glue.then(GlueParams::default),
+        glue: options.glue,
         hand_of_god: options.hand_of_god.then(HandOfGodParams::default),
         ..TrackOptions::default()
     };

@@ -18,17 +18,34 @@
 //! The corner springs are explicit, so their damping is bounded by the foot's own small mass
 //! (`4 b·dt/m < 2`), far below what the slow mode they hold needs: a body rocking from one
 //! glued foot to the other, whose inertia is the whole body's. So each foot glued flat (all its
-//! corners held; a foot rolling off its heel or toes moves as the reference has it) gets a
-//! semi-implicit damper on its velocity `v` (body axes, at the foot's origin),
+//! corners held; a foot rolling off its heel or toes moves as the reference has it) is *held*:
+//! a semi-implicit spring-damper on its pose. With `e` the held feet's pose errors to their
+//! targets and `v` their velocities relative to the targets' (body axes, angular then linear,
+//! six rows a foot), the wrench `w` solves
 //!
-//! `f = −(I + dt b Λ⁻¹)⁻¹ b v`,
+//! `(I + dt D Λ⁻¹) w = −K e − D v`,   `D = dt K + B`,
 //!
-//! the damper `−b v⁺` at the velocity `v⁺ = v + dt Λ⁻¹ f` it leaves after the step, with the
-//! foot's linear mobility `Λ⁻¹ = J M⁻¹ Jᵀ` (`J` the linear rows of its body Jacobian, `M` the
-//! character's joint-space inertia, refreshed every few steps). Against the foot's own mass it
-//! acts at most as "stop in one step", however large `b`; against the whole body it is the
-//! full damper. (The servos' implicit terms make the true mobility smaller than `Λ⁻¹`, so the
-//! force errs low.) It is not counted against the cap.
+//! the spring-damper `−K (e + dt v⁺) − B v⁺` evaluated at the velocity `v⁺ = v + dt Λ⁻¹ w` it
+//! leaves after the step, with the feet's mobility `Λ⁻¹ = J M⁻¹ Jᵀ` (`J` both feet's body
+//! Jacobians, `M` the character's joint-space inertia plus the servos' and joints' implicit
+//! terms, `dt kd + dt² kp + dt d` on its diagonal, exactly what sim-core's step integrates;
+//! refreshed every few steps). Against a foot's own mass it acts at most as "stop in one
+//! step", however large the gains; against the whole body it is the full spring-damper. The
+//! two feet are solved together: standing on both is one closed loop, and two holds that each
+//! took the other foot for free would both correct the same rocking and overshoot. By default
+//! only the linear damping `hold_damping_ns_per_m` is on; it is not counted against the cap.
+//! (An explicit corner damper beside a stiff hold makes it chatter, one step to the next: the
+//! hold's prediction misses the corner's force. [`GlueParams::weld`] turns the corners off.)
+//!
+//! The *welded* glue ([`GlueParams::weld`]) holds the whole pose, stiffly, and follows the
+//! mocap (`follow_reference`): the target is the pose where the foot landed, moved as the
+//! reference foot has moved since, in the foot's own axes (a heel raise, a pivot on the ball
+//! of the foot), never lower than where it landed; the glue then lets go only when the
+//! reference sole's lowest point rises (`release_on_sole`: a dancer up on her toes keeps her
+//! foot), and the run steers the ankle targets (`steer_ankles`) so the shank above a held foot
+//! stands as the mocap's in the world ([`FootGlue::target_rotation`]): mocap feet are often
+//! pitched several degrees from the flat foot the glue holds, and tracking the ankle's angle
+//! would tilt the whole body by the difference.
 //!
 //! The glue lets go of a foot when its reference ankle rises more than `release_height_m` above where it is when that
 //! foot stands flat (the mocap lifts it), when the COM is farther than `lost_m` from where it
@@ -41,7 +58,7 @@
 //! often a few centimetres off under one foot, and measured from the floor every corner of
 //! that foot would count as lifted and the glue would hold nothing.
 
-use glam::{DMat3, DVec3};
+use glam::{DQuat, DVec3};
 use sim_core::{BodyId, ShapeKind, World, jacobian::body_jacobian};
 
 use crate::Character;
@@ -65,15 +82,37 @@ pub struct GlueParams {
     /// A sole corner the reference lifts this far above the reference foot's lowest corner
     /// is let go, m.
     pub corner_release_m: f64,
-    /// Semi-implicit damping of a glued foot's velocity, N·s/m (0: none).
+    /// Semi-implicit damping of a held foot's velocity, N·s/m (0: none).
     pub hold_damping_ns_per_m: f64,
+    /// Semi-implicit stiffness holding a held foot's origin at its target, N/m (0: none). A
+    /// foot is held when every corner is glued (or, following the reference, any).
+    pub weld_stiffness_n_per_m: f64,
+    /// Semi-implicit stiffness holding a held foot's orientation at its target, N·m/rad (0:
+    /// none).
+    pub weld_stiffness_nm_per_rad: f64,
+    /// Semi-implicit damping of a held foot's angular velocity, N·m·s/rad (0: none).
+    pub weld_damping_nms_per_rad: f64,
+    /// Whether a glued foot is held where the reference foot has moved it since touchdown
+    /// (turned and shifted as the mocap's foot, in the foot's own axes, never lower than where
+    /// it landed), rather than where it landed; a foot with some corners still held is held.
+    pub follow_reference: bool,
+    /// Whether a foot is let go only once the reference sole's lowest point rises
+    /// `release_height_m` too (a dancer up on the toes keeps the foot), rather than on the
+    /// ankle's rise alone.
+    pub release_on_sole: bool,
+    /// Whether a glued foot's ankle target turns the shank as the reference's in the world,
+    /// from the held foot (see [`FootGlue::target_rotation`]), so a foot held flat where the
+    /// mocap's is pitched does not tilt the body above it.
+    pub steer_ankles: bool,
 }
 
 impl Default for GlueParams {
     /// 20 kN/m and 150 N·s/m per corner, four corners: a 1 cm slip is held with 800 N, and a
     /// foot of about 1 kg stays stable at a 1 ms step (`4 b·dt/m = 0.6`, `4 k·dt²/m = 0.08`);
-    /// a semi-implicit 20 kN·s/m on each glued foot's velocity (critical for the rocking of a
-    /// 70 kg body on feet 18 cm apart); released above 2 500 N (about 3.6 body weights of a 70 kg character: holding a lifting
+    /// a semi-implicit 10 kN·s/m on each glued flat foot's velocity (about critical for the
+    /// rocking of a 70 kg body on feet 18 cm apart; until the hold's mobility counted the
+    /// servos' implicit terms it was 20 kN·s/m, which acted about as this does now); no weld;
+    /// released above 2 500 N (about 3.6 body weights of a 70 kg character: holding a lifting
     /// foot down against SIMBICON's 350 N side push takes about 2 000 N), a 3 cm rise of the
     /// reference foot, or a COM 25 cm off its target; a corner the reference raises 1.5 cm
     /// above the foot's lowest is let go.
@@ -85,7 +124,38 @@ impl Default for GlueParams {
             release_height_m: 0.03,
             lost_m: 0.25,
             corner_release_m: 0.015,
+            hold_damping_ns_per_m: 10_000.0,
+            weld_stiffness_n_per_m: 0.0,
+            weld_stiffness_nm_per_rad: 0.0,
+            weld_damping_nms_per_rad: 0.0,
+            follow_reference: false,
+            release_on_sole: false,
+            steer_ankles: false,
+        }
+    }
+}
+
+impl GlueParams {
+    /// The welded glue: a glued foot is held as one rigid body, not by springs at its sole
+    /// corners: a semi-implicit spring-damper on its whole pose (100 kN/m and 400 kN·m/rad,
+    /// 20 kN·s/m and 3 kN·m·s/rad) that follows the mocap's foot since touchdown (a heel
+    /// raised, a pivot on the ball of the foot), released only once the reference sole leaves
+    /// the floor, with the ankle targets steered so the shank stands as the mocap's. It keeps
+    /// dancers up that the corner springs let tip over their feet, at the price of a large glue
+    /// force (several body weights on the corpus' salsa, see BENCHMARKS.md); it has no cap.
+    pub fn weld() -> GlueParams {
+        GlueParams {
+            stiffness_n_per_m: 0.0,
+            damping_ns_per_m: 0.0,
+            corner_release_m: 0.04,
+            weld_stiffness_n_per_m: 1.0e5,
+            weld_stiffness_nm_per_rad: 4.0e5,
+            weld_damping_nms_per_rad: 3.0e3,
             hold_damping_ns_per_m: 20_000.0,
+            follow_reference: true,
+            release_on_sole: true,
+            steer_ankles: true,
+            ..GlueParams::default()
         }
     }
 }
@@ -110,6 +180,14 @@ pub struct Anchor {
     pub len: usize,
     /// Which points hold (a point the reference lifts is let go).
     pub active: [bool; MAX_POINTS],
+    /// The foot's orientation and origin when it was anchored (or last re-anchored), world.
+    pub rotation: DQuat,
+    /// See `rotation`, m.
+    pub origin: DVec3,
+    /// The reference foot's orientation at the same time, world.
+    pub reference_rotation: DQuat,
+    /// The reference foot's origin at the same time, world, m.
+    pub reference_origin: DVec3,
 }
 
 /// The foot glue's state across steps (sized once; [`FootGlue::apply`] allocates nothing).
@@ -126,6 +204,12 @@ pub struct FootGlue {
     /// Per foot: the height of the reference ankle (the foot's joint) when the foot stands
     /// flat, m.
     pub reference_floor: [f64; 2],
+    /// Per foot: the height of the reference sole's lowest point when the foot stands, m.
+    pub sole_floor: [f64; 2],
+    /// Per foot: the orientation the hold drives a glued foot to in the last step.
+    pub target_rotation: [Option<DQuat>; 2],
+    /// Per foot: the hold's target pose of the last step (rotation, origin), world.
+    last_target: [Option<(DQuat, DVec3)>; 2],
     /// Per foot: the sole corners, foot frame (empty: anchor the centre of pressure).
     sole: [Vec<DVec3>; 2],
     hold: Hold,
@@ -135,9 +219,11 @@ pub struct FootGlue {
 /// changes little in this time).
 const HOLD_REFRESH_STEPS: u32 = 10;
 
-/// The semi-implicit hold of glued feet: each foot's mobility `Λ⁻¹ = J M⁻¹ Jᵀ` (body
-/// Jacobian `J`, the character's joint-space inertia `M`) and the scratch to compute it
-/// (sized once: allocation-free).
+/// The semi-implicit hold of glued feet: the feet's joint mobility `Λ⁻¹ = J M⁻¹ Jᵀ` (`J` the
+/// two feet's body Jacobians stacked, `M` the character's joint-space inertia with the servos'
+/// implicit terms) and the scratch to compute it (sized once: allocation-free). The two feet
+/// are held together: a body standing on both is one closed loop, and two holds that each
+/// assumed the other foot free would both correct the same rocking and overshoot.
 #[derive(Clone, Debug)]
 struct Hold {
     /// The model's joint-space inertia, `nv × nv`.
@@ -146,12 +232,14 @@ struct Hold {
     m: Vec<f64>,
     /// A foot's body Jacobian, `6 × nv`.
     jacobian: Vec<f64>,
-    /// `M⁻¹ Jᵀ` over the character's columns and the Jacobian's linear rows: three columns of
-    /// `n`, one after the other.
+    /// The feet's Jacobian rows over the character's columns, `12 × n` (left, then right).
+    j: Vec<f64>,
+    /// `M⁻¹ Jᵀ`: twelve columns of `n`, one after the other.
     y: Vec<f64>,
-    /// Per foot: the linear block of its mobility, body axes; `None` until computed.
-    mobility: [Option<DMat3>; 2],
-    /// Steps since the mobilities were computed.
+    /// The feet's mobility `J M⁻¹ Jᵀ`, 12 × 12 row-major, body axes of each foot (angular
+    /// rows first); `None` until computed.
+    mobility: Option<[f64; 144]>,
+    /// Steps since the mobility was computed.
     age: u32,
     /// The character's first velocity index and its number of velocities.
     v0: usize,
@@ -170,17 +258,18 @@ impl Hold {
             full: vec![0.0; nv * nv],
             m: vec![0.0; n * n],
             jacobian: vec![0.0; 6 * nv],
-            y: vec![0.0; n * 3],
-            mobility: [None; 2],
+            j: vec![0.0; 12 * n],
+            y: vec![0.0; 12 * n],
+            mobility: None,
             age: 0,
             v0,
             n,
         }
     }
 
-    /// Computes the mobility of each foot in `feet` (`None`: skipped) at the current pose;
-    /// `false` if the inertia was not positive definite (nothing is changed then).
-    fn refresh(&mut self, world: &mut World, feet: [Option<BodyId>; 2]) -> bool {
+    /// Computes the feet's mobility at the current pose for the step `dt` (a missing foot's
+    /// rows are zero); `false` if the inertia was not positive definite (nothing is changed).
+    fn refresh(&mut self, world: &mut World, feet: [Option<BodyId>; 2], dt: f64) -> bool {
         let nv = world.model().nv();
         let (v0, n) = (self.v0, self.n);
         world.mass_matrix_into(&mut self.full);
@@ -189,52 +278,90 @@ impl Hold {
                 self.m[i * n + j] = self.full[(v0 + i) * nv + v0 + j];
             }
         }
+        // The servos' and joints' implicit terms: the armature sim-core adds to the diagonal
+        // (`dt kd + dt² kp + dt d`), so the mobility is the one the step sees.
+        let (pd, model) = (world.pd(), world.model());
+        for body in &model.bodies()[1..] {
+            for k in body.v_offset..body.v_offset + body.nv() {
+                if (v0..v0 + n).contains(&k) {
+                    let i = k - v0;
+                    self.m[i * n + i] += dt * (pd.kd()[k] + body.damping) + dt * dt * pd.kp()[k];
+                }
+            }
+        }
         if !cholesky_factor(&mut self.m, n) {
             return false;
         }
+        self.j.iter_mut().for_each(|x| *x = 0.0);
         for (side, foot) in feet.into_iter().enumerate() {
             let Some(foot) = foot else {
                 continue;
             };
             body_jacobian(world.model(), world.workspace(), foot, &mut self.jacobian);
-            // y_c = M⁻¹ Jᵀ e_c over the linear rows (3..6) of the body Jacobian.
-            let row = |r: usize| (3 + r) * nv + v0..(3 + r) * nv + v0 + n;
-            for c in 0..3 {
-                cholesky_substitute(
-                    &self.m,
-                    &self.jacobian[row(c)],
-                    &mut self.y[c * n..(c + 1) * n],
-                    n,
-                );
+            for r in 0..6 {
+                let row = side * 6 + r;
+                self.j[row * n..(row + 1) * n]
+                    .copy_from_slice(&self.jacobian[r * nv + v0..r * nv + v0 + n]);
             }
-            let entry = |r: usize, c: usize| -> f64 {
-                let y = &self.y[c * n..(c + 1) * n];
-                self.jacobian[row(r)]
-                    .iter()
-                    .zip(y)
-                    .map(|(j, y)| j * y)
-                    .sum()
-            };
-            let cols = [0, 1, 2].map(|c| DVec3::new(entry(0, c), entry(1, c), entry(2, c)));
-            self.mobility[side] = Some(DMat3::from_cols(cols[0], cols[1], cols[2]));
         }
+        // y_c = M⁻¹ Jᵀ e_c.
+        for c in 0..12 {
+            cholesky_substitute(
+                &self.m,
+                &self.j[c * n..(c + 1) * n],
+                &mut self.y[c * n..(c + 1) * n],
+                n,
+            );
+        }
+        let mut m = [0.0; 144];
+        for r in 0..12 {
+            for c in 0..12 {
+                m[r * 12 + c] = self.j[r * n..(r + 1) * n]
+                    .iter()
+                    .zip(&self.y[c * n..(c + 1) * n])
+                    .map(|(j, y)| j * y)
+                    .sum();
+            }
+        }
+        self.mobility = Some(m);
         self.age = 0;
         true
     }
 }
 
-/// The semi-implicit damping force `f = −(I + dt b Λ⁻¹)⁻¹ b v` (N, body axes, at the body
-/// origin) on a body origin moving at `v` (m/s, body axes) with linear mobility `Λ⁻¹` (m/(N·s²),
-/// the 3 × 3 block of `J M⁻¹ Jᵀ`), for the damping `b` (N·s/m) and step `dt` (s): the damper
-/// `f = −b v⁺` evaluated at the velocity `v⁺ = v + dt Λ⁻¹ f` it leaves after the step.
-/// However large `b`, it at most stops the point in one step, so it never overshoots.
-pub fn hold_force(mobility: DMat3, v: DVec3, b: f64, dt: f64) -> DVec3 {
-    let a = DMat3::IDENTITY + mobility * (dt * b);
-    if a.determinant().abs() > 1e-12 {
-        a.inverse() * (-b * v)
-    } else {
-        DVec3::ZERO
+/// Solves `a x = b` in place (`b` becomes `x`) for a row-major `m × m` matrix `a` by Gaussian
+/// elimination with partial pivoting; `false` when `a` is singular or not finite.
+fn solve_dense(a: &mut [f64], b: &mut [f64], m: usize) -> bool {
+    for col in 0..m {
+        let mut p = col;
+        for r in col + 1..m {
+            if a[r * m + col].abs() > a[p * m + col].abs() {
+                p = r;
+            }
+        }
+        let pivot = a[p * m + col].abs();
+        if pivot.is_nan() || pivot <= 1e-12 {
+            return false;
+        }
+        if p != col {
+            for c in 0..m {
+                a.swap(p * m + c, col * m + c);
+            }
+            b.swap(p, col);
+        }
+        for r in col + 1..m {
+            let f = a[r * m + col] / a[col * m + col];
+            for c in col..m {
+                a[r * m + c] -= f * a[col * m + c];
+            }
+            b[r] -= f * b[col];
+        }
     }
+    for r in (0..m).rev() {
+        let s: f64 = (r + 1..m).map(|c| a[r * m + c] * b[c]).sum();
+        b[r] = (b[r] - s) / a[r * m + r];
+    }
+    b.iter().all(|x| x.is_finite())
 }
 
 impl FootGlue {
@@ -272,6 +399,9 @@ impl FootGlue {
             force: [DVec3::ZERO; 2],
             torque: [DVec3::ZERO; 2],
             reference_floor,
+            sole_floor: [0.0; 2],
+            target_rotation: [None; 2],
+            last_target: [None; 2],
             sole,
             hold: Hold::new(world, character),
         }
@@ -300,10 +430,15 @@ impl FootGlue {
                 continue;
             };
             let lifted = reference.world_from_body(foot).translation.y - self.reference_floor[side]
-                > params.release_height_m;
+                > params.release_height_m
+                && (!params.release_on_sole
+                    || crate::character::lowest_shape_point(reference, |b| b == foot)
+                        - self.sole_floor[side]
+                        > params.release_height_m);
             if lifted || lost {
                 self.anchor[side] = None;
-                self.hold.mobility[side] = None;
+                self.last_target[side] = None;
+                self.hold.mobility = None;
                 continue;
             }
             let world_from_foot = world.world_from_body(foot);
@@ -313,6 +448,10 @@ impl FootGlue {
                     foot: [DVec3::ZERO; MAX_POINTS],
                     len: 0,
                     active: [true; MAX_POINTS],
+                    rotation: world_from_foot.rotation,
+                    origin: world_from_foot.translation,
+                    reference_rotation: reference.world_from_body(foot).rotation,
+                    reference_origin: reference.world_from_body(foot).translation,
                 };
                 if self.sole[side].is_empty() {
                     let cop = self.support.foot_cop[side];
@@ -343,6 +482,11 @@ impl FootGlue {
                 } else if !anchor.active[i] {
                     anchor.active[i] = true;
                     anchor.world[i] = world_from_foot.transform_point(anchor.foot[i]);
+                    anchor.rotation = world_from_foot.rotation;
+                    anchor.origin = world_from_foot.translation;
+                    anchor.reference_rotation = reference_foot.rotation;
+                    anchor.reference_origin = reference_foot.translation;
+                    self.last_target[side] = None;
                 }
             }
             let anchor = *anchor;
@@ -379,7 +523,8 @@ impl FootGlue {
             // A NaN force fails the comparison and releases the foot too.
             if net.length().is_nan() || net.length() > params.cap_n {
                 self.anchor[side] = None;
-                self.hold.mobility[side] = None;
+                self.last_target[side] = None;
+                self.hold.mobility = None;
                 continue;
             }
             for i in (0..anchor.len).filter(|&i| anchor.active[i]) {
@@ -389,42 +534,142 @@ impl FootGlue {
             self.force[side] = net;
             self.torque[side] = torque;
         }
-        self.hold_feet(world, params, dt);
+        self.hold_feet(world, reference, params, dt);
     }
 
-    /// Adds the semi-implicit damping of each glued foot's velocity (see the module docs) to
-    /// `world` and to the reported force and torque.
-    fn hold_feet(&mut self, world: &mut World, params: &GlueParams, dt: f64) {
+    /// Adds the semi-implicit hold of the glued feet (see the module docs; `reference` is the
+    /// world posed at the reference) to `world` and to the reported force and torque.
+    fn hold_feet(&mut self, world: &mut World, reference: &World, params: &GlueParams, dt: f64) {
         let b = params.hold_damping_ns_per_m.max(0.0);
-        if b == 0.0 || dt.is_nan() || dt <= 0.0 {
+        let kl = params.weld_stiffness_n_per_m.max(0.0);
+        let ka = params.weld_stiffness_nm_per_rad.max(0.0);
+        let ba = params.weld_damping_nms_per_rad.max(0.0);
+        if (b == 0.0 && kl == 0.0 && ka == 0.0 && ba == 0.0) || dt.is_nan() || dt <= 0.0 {
             return;
         }
+        self.target_rotation = [None; 2];
+        let last_target = std::mem::take(&mut self.last_target);
+        let mut next_target = [None; 2];
+        let follow = params.follow_reference;
         // Only a foot held flat (every corner anchored): a foot rolling off its heel or toes
-        // moves as the reference has it, and damping it cost the corpus 12 s of standing.
+        // moves as the reference has it, and damping it cost the corpus 12 s of standing. A
+        // hold that follows the reference rolls with it, and holds any foot still glued.
         let glued = [0, 1].map(|side| {
-            let flat = self.anchor[side].is_some_and(|a| a.active[..a.len].iter().all(|&x| x));
-            flat.then_some(self.support.feet[side]).flatten()
+            let held = self.anchor[side].is_some_and(|a| {
+                let active = &a.active[..a.len];
+                active.iter().all(|&x| x) || (follow && active.iter().any(|&x| x))
+            });
+            held.then_some(self.support.feet[side]).flatten()
         });
         if glued.iter().all(Option::is_none) {
             return;
         }
         self.hold.age += 1;
-        let stale = self.hold.age > HOLD_REFRESH_STEPS
-            || (0..2).any(|side| glued[side].is_some() && self.hold.mobility[side].is_none());
-        if stale && !self.hold.refresh(world, glued) {
+        let stale = self.hold.age > HOLD_REFRESH_STEPS || self.hold.mobility.is_none();
+        if stale && !self.hold.refresh(world, self.support.feet, dt) {
             return;
         }
+        let Some(mobility) = self.hold.mobility else {
+            return;
+        };
+        // The rows of the glued feet: six per foot (angular, then linear, body axes).
+        let (mut rows, mut m) = ([0usize; 12], 0);
+        let mut a = [0.0; 144];
+        let mut rhs = [0.0; 12];
+        let k = [ka, kl];
+        let d = [dt * ka + ba, dt * kl + b];
         for side in 0..2 {
-            let (Some(foot), Some(mobility)) = (glued[side], self.hold.mobility[side]) else {
+            let (Some(foot), Some(anchor)) = (glued[side], self.anchor[side]) else {
                 continue;
             };
-            let v = world.body_velocity(foot).linear;
             let x = world.world_from_body(foot);
-            let force = x.rotation * hold_force(mobility, v, b, dt);
-            if world.apply_force(foot, x.translation, force).is_ok() {
-                self.force[side] += force;
+            let vel = world.body_velocity(foot);
+            // The target: where the foot landed, or (following the reference) moved from
+            // there as the reference foot has moved since, in the foot's own axes.
+            let (target_rotation, target_origin) = if follow {
+                let rf = reference.world_from_body(foot);
+                let turned = anchor.reference_rotation.inverse() * rf.rotation;
+                let moved = anchor.reference_rotation.inverse()
+                    * (rf.translation - anchor.reference_origin);
+                let mut origin = anchor.origin + anchor.rotation * moved;
+                // Never into the ground: a reference foot still settling would press it there.
+                origin.y = origin.y.max(anchor.origin.y);
+                ((anchor.rotation * turned).normalize(), origin)
+            } else {
+                (anchor.rotation, anchor.origin)
+            };
+            self.target_rotation[side] = Some(target_rotation);
+            // The target's own velocity (body axes of the foot), by difference with the last
+            // step's target of the same anchor: the damping acts on the velocity relative to it.
+            let (mut w_t, mut v_t) = (DVec3::ZERO, DVec3::ZERO);
+            if let Some((r0, o0)) = last_target[side] {
+                let mut dq = r0.inverse() * target_rotation;
+                if dq.w < 0.0 {
+                    dq = -dq;
+                }
+                let w_world = r0 * dq.to_scaled_axis() / dt;
+                w_t = x.rotation.inverse() * w_world;
+                v_t = x.rotation.inverse() * ((target_origin - o0) / dt);
+            }
+            next_target[side] = Some((target_rotation, target_origin));
+            let mut turn = target_rotation.inverse() * x.rotation;
+            if turn.w < 0.0 {
+                turn = -turn;
+            }
+            let error = [
+                turn.to_scaled_axis(),
+                x.rotation.inverse() * (x.translation - target_origin),
+            ];
+            for r in 0..6 {
+                let (g, i) = (r / 3, r % 3);
+                let v = if g == 0 {
+                    vel.angular[i] - w_t[i]
+                } else {
+                    vel.linear[i] - v_t[i]
+                };
+                rows[m] = side * 6 + r;
+                rhs[m] = -k[g] * error[g][i] - d[g] * v;
+                m += 1;
             }
         }
+        if m == 0 {
+            return;
+        }
+        for (r, &row) in rows[..m].iter().enumerate() {
+            let g = (row % 6) / 3;
+            for (c, &col) in rows[..m].iter().enumerate() {
+                a[r * m + c] = f64::from(u8::from(r == c)) + dt * d[g] * mobility[row * 12 + col];
+            }
+        }
+        if !solve_dense(&mut a[..m * m], &mut rhs[..m], m) {
+            return;
+        }
+        for (block, side) in (0..2)
+            .filter(|&s| glued[s].is_some() && self.anchor[s].is_some())
+            .enumerate()
+        {
+            let Some(foot) = glued[side] else {
+                continue;
+            };
+            let w = &rhs[block * 6..block * 6 + 6];
+            let x = world.world_from_body(foot);
+            let torque = x.rotation * DVec3::new(w[0], w[1], w[2]);
+            let mut force = x.rotation * DVec3::new(w[3], w[4], w[5]);
+            // A held pose holds the foot down, but never carries weight (a damper alone may
+            // push up against a falling foot: it carries nothing at rest).
+            if kl > 0.0 {
+                force.y = force.y.min(0.0);
+            }
+            if force.is_finite()
+                && torque.is_finite()
+                && world.apply_force(foot, x.translation, force).is_ok()
+                && world.apply_torque(foot, torque).is_ok()
+            {
+                self.force[side] += force;
+                self.torque[side] += torque;
+            }
+        }
+        self.last_target = next_target;
     }
 
     /// Sum of the net glue force magnitudes of the last step, N.
@@ -445,22 +690,107 @@ mod tests {
     use crate::track::{Mode, TrackOptions, TrackRun};
 
     #[test]
-    fn the_hold_damper_is_the_full_damper_on_a_heavy_body_and_at_most_stops_a_light_one() {
-        let v = DVec3::new(0.1, -0.2, 0.05);
-        // 70 kg: Λ⁻¹ = 1/70; b dt / m ≪ 1, so nearly −b v.
-        let heavy = hold_force(DMat3::from_diagonal(DVec3::splat(1.0 / 70.0)), v, 2e4, 1e-3);
-        let full = -2e4 * v;
-        assert!((heavy - full).length() < 0.25 * full.length(), "{heavy}");
-        // 0.1 kg: the explicit damper −b v would reverse it (b dt / m = 200); this one leaves
-        // v⁺ = v + dt f / m with the same direction and a smaller speed.
-        let m = 0.1;
-        let light = hold_force(DMat3::from_diagonal(DVec3::splat(1.0 / m)), v, 2e4, 1e-3);
-        let after = v + 1e-3 * light / m;
+    fn the_hold_mobility_is_the_feet_one_step_response_to_a_push() {
+        // J M⁻¹ Jᵀ with the servos' implicit terms is what one step does to the feet: a unit
+        // wrench on the left foot changes both feet's velocities by dt times its column.
+        let (run, mut glue, _) = glued_idle();
+        let mut world = run.world.clone();
+        let dt = run.options.dt;
+        let feet = glue.support.feet;
+        assert!(glue.hold.refresh(&mut world, feet, dt));
+        let mobility = glue.hold.mobility.expect("computed");
+        let [Some(left), Some(right)] = feet else {
+            panic!("two feet");
+        };
+        let x = world.world_from_body(left);
+        for axis in 0..6 {
+            let (mut free, mut pushed) = (world.clone(), world.clone());
+            let mut unit = DVec3::ZERO;
+            unit[axis % 3] = 1.0;
+            let ok = if axis < 3 {
+                pushed.apply_torque(left, x.rotation * unit)
+            } else {
+                pushed.apply_force(left, x.translation, x.rotation * unit)
+            };
+            assert!(ok.is_ok());
+            free.step(dt);
+            pushed.step(dt);
+            for (f, foot) in [left, right].into_iter().enumerate() {
+                let (a, b) = (free.body_velocity(foot), pushed.body_velocity(foot));
+                let dv = [b.angular - a.angular, b.linear - a.linear];
+                for row in 0..6 {
+                    let seen = dv[row / 3][row % 3];
+                    let said = dt * mobility[(f * 6 + row) * 12 + axis];
+                    assert!(
+                        (seen - said).abs() <= 1e-6 + 1e-3 * said.abs(),
+                        "foot {f} row {row}, wrench axis {axis}: {seen} seen, {said} said"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_welded_foot_keeps_its_pose_under_a_hard_push_where_the_corner_springs_let_it_roll() {
+        // 250 N on the chest from the side for a second: the corner springs let the stance
+        // foot roll over its edge; the weld holds it (it turns only as the idle mocap's foot
+        // does, about 1.4°) and does not chatter.
+        let turn = |params: GlueParams| {
+            let anim = crate::crowd::default_animation();
+            let mut run = TrackRun::new(
+                &anim.skeleton,
+                &anim.clip,
+                TrackOptions {
+                    mode: Mode::Full,
+                    balance: Some(crate::balance::BalanceParams::default()),
+                    glue: Some(params),
+                    ..TrackOptions::default()
+                },
+            )
+            .expect("builds");
+            let feet = crate::support::foot_bodies(&run.character)
+                .map(|f| run.character.body_id(f.expect("two feet")));
+            let chest = run.character.chest();
+            let (mut turn, mut spin) = (0.0_f64, 0.0_f64);
+            let mut start = None;
+            for i in 0..3000 {
+                if i == 1000 {
+                    let push = crate::reactions::Push {
+                        body: chest,
+                        point: DVec3::ZERO,
+                        force: DVec3::new(250.0, 0.0, 0.0),
+                        start_s: run.time(),
+                        duration_s: 1.0,
+                    };
+                    assert!(run.push(push).is_ok());
+                }
+                run.step();
+                let now = feet.map(|f| run.world.world_from_body(f).rotation);
+                let r0 = *start.get_or_insert(now);
+                if i < 500 {
+                    start = Some(now);
+                    continue;
+                }
+                for k in 0..2 {
+                    let mut d = now[k] * r0[k].inverse();
+                    if d.w < 0.0 {
+                        d = -d;
+                    }
+                    turn = turn.max(d.to_scaled_axis().length().to_degrees());
+                    spin = spin.max(run.world.body_velocity(feet[k]).angular.length());
+                }
+            }
+            assert!(!run.metrics().non_finite);
+            (turn, spin, run.metrics().fell)
+        };
+        let (springs, _, _) = turn(GlueParams::default());
+        let (weld, spin, fell) = turn(GlueParams::weld());
+        assert!(!fell, "the welded character stands the push");
         assert!(
-            after.dot(v) >= 0.0 && after.length() < 0.01 * v.length(),
-            "{after}"
+            weld < 2.5 && springs > 3.0 * weld,
+            "weld {weld}°, springs {springs}°"
         );
-        assert_eq!(hold_force(DMat3::IDENTITY, v, 0.0, 1e-3), DVec3::ZERO);
+        assert!(spin < 0.2, "the held foot spins at {spin} rad/s");
     }
 
     #[test]
@@ -533,7 +863,7 @@ mod tests {
         let (run, glue, _) = glued_idle();
         // The corner springs alone (the hold damper acts on the foot's velocity).
         let params = GlueParams {
-            hold_damping_ns_per_m: 0.0,
+            hold_damping_ns_per_m: 10_000.0,
             ..GlueParams::default()
         };
         let ghost = run.ghost().clone();
@@ -555,11 +885,15 @@ mod tests {
             &params,
             1e-3,
         );
+        // (Without the hold's damper, which pushes against any velocity, up or down.)
         up.apply(
             &mut run.world.clone(),
             &ghost,
             &run.character,
-            &params,
+            &GlueParams {
+                hold_damping_ns_per_m: 0.0,
+                ..params
+            },
             1e-3,
         );
         for side in 0..2 {

@@ -273,6 +273,8 @@ pub struct TrackRun {
     feet: [Option<(usize, DVec3, f64)>; 2],
     /// The glue's floors: per foot, the flat-stance ankle height, m.
     floors: [f64; 2],
+    /// The glue's sole floors: per foot, the flat-stance lowest point, m.
+    sole_floors: [f64; 2],
     /// Impact windows, the scheduler and the balance watch ([`crate::reactions`]).
     pub reactions: Reactions,
     /// The sim-core bodies of the props, in [`TrackOptions::props`] order.
@@ -560,9 +562,18 @@ impl TrackRun {
         let stance = StanceGains::new(&world, &character);
         let balance = options.balance.map(|_| Balance::new(&world, &character));
         let hand_of_god = options.hand_of_god.map(|_| HandOfGod::default());
-        let glue = options
-            .glue
-            .map(|_| FootGlue::new(&world, &character, foot_floor));
+        let sole_floors = raw_floor.map(|h| {
+            if h.is_finite() {
+                h + ground_offset
+            } else {
+                0.0
+            }
+        });
+        let glue = options.glue.map(|_| {
+            let mut glue = FootGlue::new(&world, &character, foot_floor);
+            glue.sole_floor = sole_floors;
+            glue
+        });
         let markers = options.markers.map(|_| MarkerSprings::new(&character));
         let plan_feet = crate::support::foot_bodies(&character);
         let feet = [0, 1].map(|side| {
@@ -600,6 +611,7 @@ impl TrackRun {
             repairs,
             feet,
             floors: foot_floor,
+            sole_floors,
             reactions,
             props,
             held,
@@ -770,6 +782,9 @@ impl TrackRun {
         self.measure(t);
         if self.options.mode == Mode::Full && self.options.flat_feet {
             self.flatten_planted_feet();
+        }
+        if self.options.mode == Mode::Full && self.options.glue.is_some_and(|g| g.steer_ankles) {
+            self.steer_glued_ankles();
         }
 
         // Kinematic bodies follow the reference exactly: their coordinates are set to it and
@@ -1583,7 +1598,9 @@ impl TrackRun {
             self.hand_of_god = Some(HandOfGod::default());
         }
         if self.options.glue.is_some() && self.glue.is_none() {
-            self.glue = Some(FootGlue::new(&self.world, &self.character, self.floors));
+            let mut glue = FootGlue::new(&self.world, &self.character, self.floors);
+            glue.sole_floor = self.sole_floors;
+            self.glue = Some(glue);
         }
         if self.options.markers.is_some() && self.markers.is_none() {
             self.markers = Some(MarkerSprings::new(&self.character));
@@ -1644,6 +1661,31 @@ impl TrackRun {
             let local = &mut self.targets.pose.rotations[b];
             let target = (shin.inverse() * flat).normalize();
             *local = local.slerp(target, w).normalize();
+        }
+    }
+
+    /// Turns the ankle target of each foot the glue holds so the shank above it takes the
+    /// reference shank's orientation in the world from the foot as the glue holds it (see
+    /// [`GlueParams::steer_ankles`]): a foot held flat where the mocap's is pitched would
+    /// otherwise tilt the whole body by the difference. Uses the ghost, posed at the
+    /// reference, and the glue's hold of the last step.
+    fn steer_glued_ankles(&mut self) {
+        let Some(glue) = self.glue.as_ref() else {
+            return;
+        };
+        for side in 0..2 {
+            let (Some((b, _, _)), Some(foot)) = (self.feet[side], glue.target_rotation[side])
+            else {
+                continue;
+            };
+            let Some(shin) = self.character.plan.bodies[b].parent else {
+                continue;
+            };
+            let shin = self
+                .ghost
+                .world_from_body(self.character.body_id(shin))
+                .rotation;
+            self.targets.pose.rotations[b] = (shin.inverse() * foot).normalize();
         }
     }
 

@@ -39,6 +39,20 @@ impl App {
             ui.add(linear(&mut b.max_force_n, tuning::BALANCE_MAX_FORCE_N).text("max force (N)"));
         }
         if let Some(g) = o.glue.as_mut() {
+            let mut welded = g.follow_reference;
+            if ui
+                .checkbox(
+                    &mut welded,
+                    "welded glue (the foot held whole, as the mocap's)",
+                )
+                .changed()
+            {
+                *g = if welded {
+                    control::glue::GlueParams::weld()
+                } else {
+                    control::glue::GlueParams::default()
+                };
+            }
             ui.label("foot glue (per sole corner)");
             ui.add(
                 log_slider(&mut g.stiffness_n_per_m, tuning::GLUE_STIFFNESS_N_M).text("k (N/m)"),

@@ -2,12 +2,13 @@
 //! corpus salsa clip when `PUPPETRY_CORPUS` points at the corpus.
 
 use control::dance::{DanceOptions, dance, dance_phrase};
+use control::glue::GlueParams;
 
 #[test]
 fn the_dance_phrase_on_balance_and_glue_does_not_fall_and_traces_the_normalised_com() {
     let anim = dance_phrase();
     let options = DanceOptions {
-        glue: true,
+        glue: Some(GlueParams::default()),
         ..DanceOptions::default()
     };
     let r = dance(&anim.skeleton, &anim.clip, &options).expect("the phrase builds");
@@ -63,26 +64,59 @@ fn the_dance_phrase_without_assists_runs_and_reports() {
 }
 
 #[test]
-fn a_corpus_salsa_clip_runs_and_reports() {
+fn the_corpus_salsa_clips_stand_to_the_end_on_the_welded_glue() {
     let Some(root) = std::env::var_os("PUPPETRY_CORPUS") else {
-        eprintln!("PUPPETRY_CORPUS is not set: the corpus salsa clip is not tracked");
+        eprintln!("PUPPETRY_CORPUS is not set: the corpus salsa clips are not tracked");
         return;
     };
-    let path = std::path::Path::new(&root).join("cmu-asf-amc/60_01.amc");
-    let loaded = mocap::load_any(&path, None).expect("60_01 loads");
-    let anim = loaded.animation;
-    for glue in [false, true] {
-        let options = DanceOptions {
-            seconds: Some(5.0),
-            glue,
-            ..DanceOptions::default()
+    // Issue 7: a corpus dance clip with balance alone (reported: it falls), and with glue (no
+    // fall). The corner springs let the dancer roll off her feet (four of the five fall within
+    // 5 s); the welded glue holds every CMU 60/61 salsa clip up for its whole length.
+    for name in ["60_01", "60_05", "60_12", "61_05", "61_12"] {
+        let path = std::path::Path::new(&root).join(format!("cmu-asf-amc/{name}.amc"));
+        let anim = mocap::load_any(&path, None)
+            .expect("the salsa clip loads")
+            .animation;
+        let run = |glue: Option<GlueParams>, seconds: Option<f64>| {
+            let options = DanceOptions {
+                seconds,
+                glue,
+                ..DanceOptions::default()
+            };
+            dance(&anim.skeleton, &anim.clip, &options).expect("the salsa clip builds")
         };
-        let r = dance(&anim.skeleton, &anim.clip, &options).expect("60_01 builds");
-        let m = &r.metrics;
-        // TODO(dance balance): both fall (at 1.4 s) today; this pins that it runs and reports.
-        eprintln!("60_01, glue {glue}: fell {} at {:?}", m.fell, m.fall_time_s);
-        assert!(!m.non_finite);
-        assert!((m.sim_seconds - 5.0).abs() < 0.01);
-        assert!(!r.trace.is_empty());
+        let alone = run(None, Some(5.0));
+        let springs = run(Some(GlueParams::default()), Some(5.0));
+        let weld = run(Some(GlueParams::weld()), None);
+        let m = &weld.metrics;
+        eprintln!(
+            "{name}: balance alone fell {:?}, corner springs fell {:?}; welded glue: fell {:?} \
+             over {:.2} s, joint RMS {:.2}°, glue mean {:.0} N ({:.1} body weights)",
+            alone.metrics.fall_time_s,
+            springs.metrics.fall_time_s,
+            m.fall_time_s,
+            m.sim_seconds,
+            m.joint_rms_deg,
+            m.assist_mean_n,
+            m.assist_mean_n / m.body_weight_n
+        );
+        for r in [&alone, &springs, &weld] {
+            assert!(
+                !r.metrics.non_finite && !r.trace.is_empty(),
+                "{name}: {:?}",
+                r.metrics
+            );
+        }
+        assert!(
+            !m.fell,
+            "{name} on the welded glue fell at {:?}",
+            m.fall_time_s
+        );
+        assert!(
+            m.sim_seconds + 0.01 >= anim.clip.duration_s(),
+            "{name}: the whole clip, {} s",
+            m.sim_seconds
+        );
+        assert!(m.joint_rms_deg < 6.0, "{name}: {m:?}");
     }
 }
