@@ -329,41 +329,6 @@ impl Hold {
     }
 }
 
-/// Solves `a x = b` in place (`b` becomes `x`) for a row-major `m × m` matrix `a` by Gaussian
-/// elimination with partial pivoting; `false` when `a` is singular or not finite.
-fn solve_dense(a: &mut [f64], b: &mut [f64], m: usize) -> bool {
-    for col in 0..m {
-        let mut p = col;
-        for r in col + 1..m {
-            if a[r * m + col].abs() > a[p * m + col].abs() {
-                p = r;
-            }
-        }
-        let pivot = a[p * m + col].abs();
-        if pivot.is_nan() || pivot <= 1e-12 {
-            return false;
-        }
-        if p != col {
-            for c in 0..m {
-                a.swap(p * m + c, col * m + c);
-            }
-            b.swap(p, col);
-        }
-        for r in col + 1..m {
-            let f = a[r * m + col] / a[col * m + col];
-            for c in col..m {
-                a[r * m + c] -= f * a[col * m + c];
-            }
-            b[r] -= f * b[col];
-        }
-    }
-    for r in (0..m).rev() {
-        let s: f64 = (r + 1..m).map(|c| a[r * m + c] * b[c]).sum();
-        b[r] = (b[r] - s) / a[r * m + r];
-    }
-    b.iter().all(|x| x.is_finite())
-}
-
 impl FootGlue {
     /// Foot glue for `character` in worlds of `world`'s model; `reference_floor` is the height
     /// of each reference ankle (left, right) when its foot stands flat, m.
@@ -572,10 +537,12 @@ impl FootGlue {
         let Some(mobility) = self.hold.mobility else {
             return;
         };
-        // The rows of the glued feet: six per foot (angular, then linear, body axes).
+        // The rows of the glued feet: six per foot (angular, then linear, body axes), those
+        // with a gain (a row without one gets no wrench: `w = −K e − D v = 0`).
         let (mut rows, mut m) = ([0usize; 12], 0);
         let mut a = [0.0; 144];
         let mut rhs = [0.0; 12];
+        let mut wrench = [[0.0; 6]; 2];
         let k = [ka, kl];
         let d = [dt * ka + ba, dt * kl + b];
         for side in 0..2 {
@@ -622,36 +589,44 @@ impl FootGlue {
             ];
             for r in 0..6 {
                 let (g, i) = (r / 3, r % 3);
+                if d[g] <= 0.0 {
+                    continue;
+                }
                 let v = if g == 0 {
                     vel.angular[i] - w_t[i]
                 } else {
                     vel.linear[i] - v_t[i]
                 };
                 rows[m] = side * 6 + r;
-                rhs[m] = -k[g] * error[g][i] - d[g] * v;
+                // Divided by the row's D: the system below is then symmetric.
+                rhs[m] = (-k[g] * error[g][i]) / d[g] - v;
                 m += 1;
             }
         }
         if m == 0 {
             return;
         }
+        // (I + dt D Λ⁻¹) w = −K e − D v, multiplied by D⁻¹: (D⁻¹ + dt Λ⁻¹) w = D⁻¹(−K e) − v,
+        // symmetric positive definite.
         for (r, &row) in rows[..m].iter().enumerate() {
-            let g = (row % 6) / 3;
             for (c, &col) in rows[..m].iter().enumerate() {
-                a[r * m + c] = f64::from(u8::from(r == c)) + dt * d[g] * mobility[row * 12 + col];
+                a[r * m + c] = dt * mobility[row * 12 + col];
             }
+            a[r * m + r] += 1.0 / d[(row % 6) / 3];
         }
-        if !solve_dense(&mut a[..m * m], &mut rhs[..m], m) {
+        let mut w = [0.0; 12];
+        if !cholesky_factor(&mut a[..m * m], m) {
             return;
         }
-        for (block, side) in (0..2)
-            .filter(|&s| glued[s].is_some() && self.anchor[s].is_some())
-            .enumerate()
-        {
-            let Some(foot) = glued[side] else {
+        cholesky_substitute(&a[..m * m], &rhs[..m], &mut w[..m], m);
+        for (r, &row) in rows[..m].iter().enumerate() {
+            wrench[row / 6][row % 6] = w[r];
+        }
+        for side in 0..2 {
+            let Some(foot) = glued[side].filter(|_| self.anchor[side].is_some()) else {
                 continue;
             };
-            let w = &rhs[block * 6..block * 6 + 6];
+            let w = wrench[side];
             let x = world.world_from_body(foot);
             let torque = x.rotation * DVec3::new(w[0], w[1], w[2]);
             let mut force = x.rotation * DVec3::new(w[3], w[4], w[5]);

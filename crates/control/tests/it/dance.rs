@@ -70,8 +70,8 @@ fn the_corpus_salsa_clips_stand_to_the_end_on_the_welded_glue() {
         return;
     };
     // Issue 7: a corpus dance clip with balance alone (reported: it falls), and with glue (no
-    // fall). The corner springs let the dancer roll off her feet (four of the five fall within
-    // 5 s); the welded glue holds every CMU 60/61 salsa clip up for its whole length.
+    // fall). The corner springs let the dancer roll off her feet (each of the five falls
+    // within 3.1 s); the welded glue holds every CMU 60/61 salsa clip up for its whole length.
     for name in ["60_01", "60_05", "60_12", "61_05", "61_12"] {
         let path = std::path::Path::new(&root).join(format!("cmu-asf-amc/{name}.amc"));
         let anim = mocap::load_any(&path, None)
