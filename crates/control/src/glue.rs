@@ -110,8 +110,9 @@ impl Default for GlueParams {
     /// 20 kN/m and 150 N·s/m per corner, four corners: a 1 cm slip is held with 800 N, and a
     /// foot of about 1 kg stays stable at a 1 ms step (`4 b·dt/m = 0.6`, `4 k·dt²/m = 0.08`);
     /// a semi-implicit 10 kN·s/m on each glued flat foot's velocity (about critical for the
-    /// rocking of a 70 kg body on feet 18 cm apart; until the hold's mobility counted the
-    /// servos' implicit terms it was 20 kN·s/m, which acted about as this does now); no weld;
+    /// rocking of a 70 kg body on feet 18 cm apart; it was 20 kN·s/m while the hold's mobility
+    /// left out the servos' implicit terms, and with them 10 kN·s/m keeps the corpus table's
+    /// standing time, see BENCHMARKS.md); no weld;
     /// released above 2 500 N (about 3.6 body weights of a 70 kg character: holding a lifting
     /// foot down against SIMBICON's 350 N side push takes about 2 000 N), a 3 cm rise of the
     /// reference foot, or a COM 25 cm off its target; a corner the reference raises 1.5 cm
