@@ -1,7 +1,8 @@
-//! Full-body balance over the corpus (issue 5): every clip with `--balance virtual` alone and
-//! with both assists, in a table (clip, fell, joint RMS, assist as a share of the weight). It
-//! never breaks a run numerically, the assists keep characters up longer in total, and the
-//! in-place clips stand on balance alone.
+//! Full-body balance over the corpus (issue 5): every clip with `--balance virtual` alone, with
+//! both assists, and with both on the welded glue (`GlueParams::weld`), in a table (clip, fell,
+//! joint RMS, assist as a share of the weight). It never breaks a run numerically, the assists
+//! keep characters up longer in total (the welded glue longer still), and the in-place clips
+//! stand on balance alone.
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -29,15 +30,15 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
     let Some(dir) = puppetry_tests::corpus_or_skip("balance_full_mode") else {
         return;
     };
-    let run = |anim: &mocap::Animation, assists: bool, upright: bool| -> TrackMetrics {
+    let run = |anim: &mocap::Animation, glue: Option<GlueParams>, upright: bool| -> TrackMetrics {
         let options = TrackOptions {
             mode: Mode::Full,
             balance: Some(BalanceParams::default()),
-            hand_of_god: assists.then_some(HandOfGodParams {
+            hand_of_god: glue.is_some().then_some(HandOfGodParams {
                 upright,
                 ..HandOfGodParams::default()
             }),
-            glue: assists.then(GlueParams::default),
+            glue,
             ..TrackOptions::default()
         };
         let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
@@ -45,11 +46,11 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         run.metrics()
     };
     eprintln!(
-        "{:<58} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7}",
-        "clip", "s", "fall", "RMS°", "fall+as", "RMS°", "assist"
+        "{:<58} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7} | {:>7} {:>6} {:>7}",
+        "clip", "s", "fall", "RMS°", "fall+as", "RMS°", "assist", "welded", "RMS°", "assist"
     );
-    let (mut up_balance, mut up_assisted, mut total) = (0.0, 0.0, 0.0);
-    let (mut clips, mut whole, mut meeting) = (0, 0, 0);
+    let (mut up_balance, mut up_assisted, mut up_welded, mut total) = (0.0, 0.0, 0.0, 0.0);
+    let (mut clips, mut whole, mut whole_welded, mut meeting) = (0, 0, 0, 0);
     for path in puppetry_tests::corpus_files(&dir, &["bvh", "amc"]) {
         let anim = mocap::load_any(&path, None)
             .expect("corpus loads")
@@ -62,8 +63,10 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         // The acrobatic clip gets the upright torque on top of the assists (the issue allows
         // it there); its row is reported whatever it shows.
         let acrobatic = name.contains(ACROBATIC);
-        let [alone, assisted] = [false, true].map(|a| run(&anim, a, a && acrobatic));
-        for m in [&alone, &assisted] {
+        let alone = run(&anim, None, false);
+        let assisted = run(&anim, Some(GlueParams::default()), acrobatic);
+        let welded = run(&anim, Some(GlueParams::weld()), acrobatic);
+        for m in [&alone, &assisted, &welded] {
             assert!(
                 !m.non_finite && m.max_body_speed < MAX_SPEED,
                 "{name}: {m:?}"
@@ -74,18 +77,22 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
                 .map_or_else(|| "-".to_string(), |t| format!("{t:.2}"))
         };
         let share = assisted.assist_mean_n / assisted.body_weight_n;
+        let welded_share = welded.assist_mean_n / welded.body_weight_n;
         let meets = !assisted.fell
             && assisted.joint_rms_deg <= ACCEPT_RMS_DEG
             && share <= ACCEPT_ASSIST_SHARE;
         meeting += usize::from(meets && !acrobatic);
         eprintln!(
-            "{name:<58} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% {}",
+            "{name:<58} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% | {:>7} {:>6.2} {:>6.0}% {}",
             alone.sim_seconds,
             fall(&alone),
             alone.joint_rms_deg,
             fall(&assisted),
             assisted.joint_rms_deg,
             100.0 * share,
+            fall(&welded),
+            welded.joint_rms_deg,
+            100.0 * welded_share,
             if acrobatic {
                 "(upright torque)"
             } else if meets {
@@ -100,12 +107,15 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         total += alone.sim_seconds;
         up_balance += alone.fall_time_s.unwrap_or(alone.sim_seconds);
         up_assisted += assisted.fall_time_s.unwrap_or(assisted.sim_seconds);
+        up_welded += welded.fall_time_s.unwrap_or(welded.sim_seconds);
         whole += usize::from(!assisted.fell);
+        whole_welded += usize::from(!welded.fell);
         clips += 1;
     }
     eprintln!(
         "{clips} clips, {total:.1} s: standing {up_balance:.1} s on balance alone, \
-         {up_assisted:.1} s with both assists; {whole} clips stand to the end with the assists; \
+         {up_assisted:.1} s with both assists, {up_welded:.1} s with both on the welded glue; \
+         {whole} clips stand to the end with the assists, {whole_welded} on the welded glue; \
          {meeting} of the non-acrobatic clips meet the issue's bar (no fall, joint RMS ≤ \
          {ACCEPT_RMS_DEG}°, mean assist ≤ {:.0} % of the weight)",
         100.0 * ACCEPT_ASSIST_SHARE
@@ -114,5 +124,9 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
     assert!(
         up_assisted > up_balance,
         "{up_assisted} s with assists vs {up_balance} s without"
+    );
+    assert!(
+        up_welded > up_assisted,
+        "{up_welded} s on the welded glue vs {up_assisted} s on the corner springs"
     );
 }
