@@ -100,8 +100,9 @@ struct DanceArgs {
     /// Assists: hand of God, foot glue, both, or none.
     #[arg(long, value_enum, default_value = "none")]
     assist: AssistArg,
-    /// How the glue holds a foot: springs at the sole's corners, or welded (see `track --help`).
-    #[arg(long, value_enum, default_value = "springs")]
+    /// How the glue holds a foot: springs at the sole's corners, or welded, the whole foot
+    /// following the mocap's (see `track --help`); dances default to the weld.
+    #[arg(long, value_enum, default_value = "weld")]
     glue: crate::track::GlueArg,
     /// Write the normalised COM trace as CSV: t_s, then s and p of the mocap and of the
     /// simulation, then the support margin.

@@ -1198,6 +1198,31 @@ fn scenario_boxing_and_dance_print_the_documented_keys() {
 }
 
 #[test]
+fn scenario_dance_glue_defaults_to_the_weld_and_takes_the_springs_on_request() {
+    let glue = |style: Option<&str>| {
+        let mut args = vec!["scenario", "dance", "--seconds", "1", "--assist", "glue"];
+        if let Some(s) = style {
+            args.extend(["--glue", s]);
+        }
+        args.push("--json");
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
+        let o = puppetry(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        let v: serde_json::Value =
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+        assert_eq!(v["fell"], false, "{v}");
+        v["assist_mean_n"].as_f64().unwrap_or(f64::NAN)
+    };
+    let (default, weld, springs) = (glue(None), glue(Some("weld")), glue(Some("springs")));
+    assert_eq!(default, weld);
+    assert!(
+        weld > 0.0 && springs > 0.0 && weld != springs,
+        "{weld} {springs}"
+    );
+}
+
+#[test]
 fn scenario_dance_writes_the_normalised_com_trace() {
     let dir = temp_dir("dance-trace");
     let trace = dir.join("com.csv");
@@ -1239,6 +1264,7 @@ fn scenario_boxing_and_dance_bad_input_is_one_error_line_and_exit_2() {
         vec![os("scenario"), os("dance"), os("--clip"), empty.as_os_str()],
         vec![os("scenario"), os("dance"), os("--seconds"), os("inf")],
         vec![os("scenario"), os("dance"), os("--assist"), os("wings")],
+        vec![os("scenario"), os("dance"), os("--glue"), os("sticky")],
     ] {
         let o = puppetry(&args);
         let err = stderr(&o);
