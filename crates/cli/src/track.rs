@@ -29,7 +29,7 @@ pub struct TrackArgs {
     /// How the glue holds a foot: springs at the sole's corners where it landed (springs), or
     /// the whole foot held as one rigid body that follows the mocap's foot, pivots and heel
     /// raises included, until the mocap lifts it (weld: keeps dancers up, with a glue force of
-    /// several body weights).
+    /// one to three body weights).
     #[arg(long, value_enum, default_value = "springs")]
     pub glue: GlueArg,
     /// Largest hand-of-God force, N (default 200).

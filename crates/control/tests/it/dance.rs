@@ -112,6 +112,8 @@ fn the_corpus_salsa_clips_stand_to_the_end_on_the_welded_glue() {
             "{name} on the welded glue fell at {:?}",
             m.fall_time_s
         );
+        // Standing on its own, not by being reset to the mocap after a blow-up.
+        assert_eq!(m.health_resets, 0, "{name}: {m:?}");
         assert!(
             m.sim_seconds + 0.01 >= anim.clip.duration_s(),
             "{name}: the whole clip, {} s",
