@@ -29,8 +29,9 @@
 //! leaves after the step, with the feet's mobility `Λ⁻¹ = J M⁻¹ Jᵀ` (`J` both feet's body
 //! Jacobians, `M` the character's joint-space inertia plus the servos' and joints' implicit
 //! terms, `dt kd + dt² kp + dt d` on its diagonal, exactly what sim-core's step integrates;
-//! refreshed every ten steps, and every step for a weld's stiff gains). Against a foot's own mass it acts at most as "stop in one
-//! step", however large the gains; against the whole body it is the full spring-damper. The
+//! refreshed every ten steps, and every step for a weld's stiff gains). Against a foot's own
+//! mass it acts at most as "stop in one step", however large the gains; against the whole
+//! body it is the full spring-damper. The
 //! two feet are solved together: standing on both is one closed loop, and two holds that each
 //! took the other foot for free would both correct the same rocking and overshoot. By default
 //! only the linear damping `hold_damping_ns_per_m` is on; it is not counted against the cap.
