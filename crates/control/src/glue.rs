@@ -341,8 +341,14 @@ impl Hold {
 
 impl FootGlue {
     /// Foot glue for `character` in worlds of `world`'s model; `reference_floor` is the height
-    /// of each reference ankle (left, right) when its foot stands flat, m.
-    pub fn new(world: &World, character: &Character, reference_floor: [f64; 2]) -> FootGlue {
+    /// of each reference ankle (left, right) when its foot stands flat, and `sole_floor` that
+    /// of the reference sole's lowest point, m.
+    pub fn new(
+        world: &World,
+        character: &Character,
+        reference_floor: [f64; 2],
+        sole_floor: [f64; 2],
+    ) -> FootGlue {
         let support = Support::new(world, character);
         let sole = support.feet.map(|foot| {
             let Some(foot) = foot else {
@@ -374,7 +380,7 @@ impl FootGlue {
             force: [DVec3::ZERO; 2],
             torque: [DVec3::ZERO; 2],
             reference_floor,
-            sole_floor: [0.0; 2],
+            sole_floor,
             target_rotation: [None; 2],
             last_target: [None; 2],
             sole,
@@ -638,7 +644,7 @@ impl FootGlue {
             wrench[row / 6][row % 6] = w[r];
         }
         for side in 0..2 {
-            let Some(foot) = glued[side].filter(|_| self.anchor[side].is_some()) else {
+            let Some(foot) = glued[side] else {
                 continue;
             };
             let w = wrench[side];
@@ -844,7 +850,7 @@ mod tests {
             let foot = run.character.body_id(f.expect("two feet"));
             run.ghost().world_from_body(foot).translation.y
         });
-        let mut glue = FootGlue::new(&run.world, &run.character, floor);
+        let mut glue = FootGlue::new(&run.world, &run.character, floor, [0.0; 2]);
         for _ in 0..50 {
             glue_step(&mut run, &mut glue, &GlueParams::default());
         }
@@ -857,7 +863,7 @@ mod tests {
         let (run, glue, _) = glued_idle();
         // The corner springs alone (the hold damper acts on the foot's velocity).
         let params = GlueParams {
-            hold_damping_ns_per_m: 10_000.0,
+            hold_damping_ns_per_m: 0.0,
             ..GlueParams::default()
         };
         let ghost = run.ghost().clone();
@@ -879,15 +885,11 @@ mod tests {
             &params,
             1e-3,
         );
-        // (Without the hold's damper, which pushes against any velocity, up or down.)
         up.apply(
             &mut run.world.clone(),
             &ghost,
             &run.character,
-            &GlueParams {
-                hold_damping_ns_per_m: 0.0,
-                ..params
-            },
+            &params,
             1e-3,
         );
         for side in 0..2 {
@@ -944,7 +946,7 @@ mod tests {
             cap_n: 0.0,
             ..GlueParams::default()
         };
-        let mut a = FootGlue::new(&run.world, &run.character, [1.0; 2]);
+        let mut a = FootGlue::new(&run.world, &run.character, [1.0; 2], [0.0; 2]);
         let mut b = a.clone();
         for _ in 0..50 {
             run.step();

@@ -569,11 +569,9 @@ impl TrackRun {
                 0.0
             }
         });
-        let glue = options.glue.map(|_| {
-            let mut glue = FootGlue::new(&world, &character, foot_floor);
-            glue.sole_floor = sole_floors;
-            glue
-        });
+        let glue = options
+            .glue
+            .map(|_| FootGlue::new(&world, &character, foot_floor, sole_floors));
         let markers = options.markers.map(|_| MarkerSprings::new(&character));
         let plan_feet = crate::support::foot_bodies(&character);
         let feet = [0, 1].map(|side| {
@@ -1598,9 +1596,12 @@ impl TrackRun {
             self.hand_of_god = Some(HandOfGod::default());
         }
         if self.options.glue.is_some() && self.glue.is_none() {
-            let mut glue = FootGlue::new(&self.world, &self.character, self.floors);
-            glue.sole_floor = self.sole_floors;
-            self.glue = Some(glue);
+            self.glue = Some(FootGlue::new(
+                &self.world,
+                &self.character,
+                self.floors,
+                self.sole_floors,
+            ));
         }
         if self.options.markers.is_some() && self.markers.is_none() {
             self.markers = Some(MarkerSprings::new(&self.character));
