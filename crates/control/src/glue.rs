@@ -60,7 +60,7 @@
 //! that foot would count as lifted and the glue would hold nothing.
 
 use glam::{DQuat, DVec3};
-use sim_core::{BodyId, ShapeKind, World, jacobian::body_jacobian};
+use sim_core::{BodyId, World, jacobian::body_jacobian, spatial::Transform};
 
 use crate::Character;
 use crate::com_target::ComTarget;
@@ -192,6 +192,34 @@ pub struct Anchor {
     pub reference_rotation: DQuat,
     /// The reference foot's origin at the same time, world, m.
     pub reference_origin: DVec3,
+}
+
+impl Anchor {
+    /// An anchor with no points, based at the foot's pose `foot` and the reference foot's
+    /// `reference` (world).
+    fn based(foot: Transform, reference: Transform) -> Anchor {
+        let mut a = Anchor {
+            world: [DVec3::ZERO; MAX_POINTS],
+            foot: [DVec3::ZERO; MAX_POINTS],
+            len: 0,
+            active: [true; MAX_POINTS],
+            rotation: DQuat::IDENTITY,
+            origin: DVec3::ZERO,
+            reference_rotation: DQuat::IDENTITY,
+            reference_origin: DVec3::ZERO,
+        };
+        a.rebase(foot, reference);
+        a
+    }
+
+    /// Takes the foot's pose `foot` and the reference foot's `reference` (world) as the ones
+    /// the held pose is measured from (at touchdown, and when a corner comes back down).
+    fn rebase(&mut self, foot: Transform, reference: Transform) {
+        self.rotation = foot.rotation;
+        self.origin = foot.translation;
+        self.reference_rotation = reference.rotation;
+        self.reference_origin = reference.translation;
+    }
 }
 
 /// The foot glue's state across steps (sized once; [`FootGlue::apply`] allocates nothing).
@@ -351,28 +379,8 @@ impl FootGlue {
     ) -> FootGlue {
         let support = Support::new(world, character);
         let sole = support.feet.map(|foot| {
-            let Some(foot) = foot else {
-                return Vec::new();
-            };
-            let shape = world
-                .model()
-                .shapes()
-                .iter()
-                .find(|s| s.body == foot && matches!(s.kind, ShapeKind::Box { .. }));
-            match shape {
-                Some(s) => {
-                    let ShapeKind::Box { half_extents: h } = s.kind else {
-                        return Vec::new();
-                    };
-                    [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
-                        .map(|(x, z)| {
-                            s.body_from_shape
-                                .transform_point(DVec3::new(x * h.x, -h.y, z * h.z))
-                        })
-                        .to_vec()
-                }
-                None => Vec::new(),
-            }
+            foot.and_then(|f| crate::support::sole_corners(world.model(), f))
+                .map_or_else(Vec::new, |c| c.to_vec())
         });
         FootGlue {
             support,
@@ -424,16 +432,7 @@ impl FootGlue {
             }
             let world_from_foot = world.world_from_body(foot);
             if self.anchor[side].is_none() && self.support.stance[side] {
-                let mut a = Anchor {
-                    world: [DVec3::ZERO; MAX_POINTS],
-                    foot: [DVec3::ZERO; MAX_POINTS],
-                    len: 0,
-                    active: [true; MAX_POINTS],
-                    rotation: world_from_foot.rotation,
-                    origin: world_from_foot.translation,
-                    reference_rotation: reference.world_from_body(foot).rotation,
-                    reference_origin: reference.world_from_body(foot).translation,
-                };
+                let mut a = Anchor::based(world_from_foot, reference.world_from_body(foot));
                 if self.sole[side].is_empty() {
                     let cop = self.support.foot_cop[side];
                     a.world[0] = cop;
@@ -454,19 +453,19 @@ impl FootGlue {
             // Corners the reference lifts (a heel raised, a toe-off) are let go; one that
             // comes back down is anchored again where it is.
             let reference_foot = reference.world_from_body(foot);
-            let corner_y = |i: usize| reference_foot.transform_point(anchor.foot[i]).y;
-            let lowest = (0..anchor.len).map(corner_y).fold(f64::INFINITY, f64::min);
+            let corner_y = anchor.foot.map(|p| reference_foot.transform_point(p).y);
+            let lowest = corner_y[..anchor.len]
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min);
             for i in 0..anchor.len {
-                let up = corner_y(i) - lowest > params.corner_release_m;
+                let up = corner_y[i] - lowest > params.corner_release_m;
                 if up {
                     anchor.active[i] = false;
                 } else if !anchor.active[i] {
                     anchor.active[i] = true;
                     anchor.world[i] = world_from_foot.transform_point(anchor.foot[i]);
-                    anchor.rotation = world_from_foot.rotation;
-                    anchor.origin = world_from_foot.translation;
-                    anchor.reference_rotation = reference_foot.rotation;
-                    anchor.reference_origin = reference_foot.translation;
+                    anchor.rebase(world_from_foot, reference_foot);
                     self.last_target[side] = None;
                 }
             }

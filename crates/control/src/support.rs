@@ -152,6 +152,25 @@ pub fn side_index(side: Side) -> usize {
     }
 }
 
+/// The four bottom corners of the first box shape on `foot` (its sole), in the foot's frame,
+/// m; `None` for a foot without a box.
+pub fn sole_corners(model: &sim_core::Model, foot: BodyId) -> Option<[DVec3; 4]> {
+    let shape = model
+        .shapes()
+        .iter()
+        .find(|s| s.body == foot && matches!(s.kind, sim_core::ShapeKind::Box { .. }))?;
+    let sim_core::ShapeKind::Box { half_extents: h } = shape.kind else {
+        return None;
+    };
+    Some(
+        [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(x, z)| {
+            shape
+                .body_from_shape
+                .transform_point(DVec3::new(x * h.x, -h.y, z * h.z))
+        }),
+    )
+}
+
 /// Plan indices of the left and right feet of `character` (the first body of each side labelled
 /// [`Part::Foot`]).
 pub fn foot_bodies(character: &Character) -> [Option<usize>; 2] {
@@ -311,6 +330,41 @@ mod tests {
     use super::*;
 
     const EPS: f64 = 1e-12;
+
+    #[test]
+    fn a_standing_foots_sole_corners_are_where_its_contacts_are() {
+        let mut run = crate::test_skeletons::idle_run(crate::track::TrackOptions {
+            mode: crate::track::Mode::Full,
+            ..crate::track::TrackOptions::default()
+        });
+        for _ in 0..300 {
+            run.step();
+        }
+        let mut support = Support::new(&run.world, &run.character);
+        support.update(&run.world);
+        for side in 0..2 {
+            let foot = support.feet[side].expect("a foot");
+            let corners = sole_corners(run.world.model(), foot).expect("a box foot");
+            let x = run.world.world_from_body(foot);
+            let world: Vec<DVec3> = corners.iter().map(|&p| x.transform_point(p)).collect();
+            // The corners are the sole's: on the floor, a foot's length and width apart.
+            for p in &world {
+                assert!(p.y.abs() < 0.01, "{side}: {p:?}");
+            }
+            let bounds = |points: &mut dyn Iterator<Item = DVec2>| {
+                points.fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p), hi.max(p))
+                })
+            };
+            let (lo, hi) = bounds(&mut world.iter().map(|&p| ground_point(p)));
+            let (clo, chi) = bounds(&mut support.foot_hull(side).iter().copied());
+            assert!(
+                lo.distance(clo) < 0.005 && hi.distance(chi) < 0.005,
+                "{side}: sole {lo:?}..{hi:?}, contacts {clo:?}..{chi:?}"
+            );
+            assert!(hi.y - lo.y > 0.15, "a foot's length: {lo:?}..{hi:?}");
+        }
+    }
 
     fn hull_of(points: &[[f64; 2]]) -> Vec<DVec2> {
         let mut pts: Vec<DVec2> = points.iter().map(|&p| DVec2::from(p)).collect();
