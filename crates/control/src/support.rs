@@ -331,15 +331,21 @@ mod tests {
 
     const EPS: f64 = 1e-12;
 
-    #[test]
-    fn a_standing_foots_sole_corners_are_where_its_contacts_are() {
+    /// The idle character in full mode after `steps` steps.
+    fn standing(steps: usize) -> crate::track::TrackRun {
         let mut run = crate::test_skeletons::idle_run(crate::track::TrackOptions {
             mode: crate::track::Mode::Full,
             ..crate::track::TrackOptions::default()
         });
-        for _ in 0..300 {
+        for _ in 0..steps {
             run.step();
         }
+        run
+    }
+
+    #[test]
+    fn a_standing_foots_sole_corners_are_where_its_contacts_are() {
+        let run = standing(300);
         let mut support = Support::new(&run.world, &run.character);
         support.update(&run.world);
         for side in 0..2 {
@@ -530,13 +536,7 @@ mod tests {
 
     #[test]
     fn a_lifted_character_or_a_high_threshold_has_no_stance() {
-        let mut run = crate::test_skeletons::idle_run(crate::track::TrackOptions {
-            mode: crate::track::Mode::Full,
-            ..crate::track::TrackOptions::default()
-        });
-        for _ in 0..200 {
-            run.step();
-        }
+        let mut run = standing(200);
         let mut support = Support::new(&run.world, &run.character);
         support.stance_force_n = 1e6;
         support.update(&run.world);
