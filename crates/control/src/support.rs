@@ -8,7 +8,7 @@
 //! A foot is in stance when the normal force of its ground contacts exceeds a threshold.
 
 use glam::{DVec2, DVec3};
-use sim_core::{BodyId, World};
+use sim_core::{BodyId, Model, ShapeKind, World};
 
 use crate::Character;
 use crate::anatomy::{Part, Side};
@@ -154,12 +154,12 @@ pub fn side_index(side: Side) -> usize {
 
 /// The four bottom corners of the first box shape on `foot` (its sole), in the foot's frame,
 /// m; `None` for a foot without a box.
-pub fn sole_corners(model: &sim_core::Model, foot: BodyId) -> Option<[DVec3; 4]> {
+pub fn sole_corners(model: &Model, foot: BodyId) -> Option<[DVec3; 4]> {
     let shape = model
         .shapes()
         .iter()
-        .find(|s| s.body == foot && matches!(s.kind, sim_core::ShapeKind::Box { .. }))?;
-    let sim_core::ShapeKind::Box { half_extents: h } = shape.kind else {
+        .find(|s| s.body == foot && matches!(s.kind, ShapeKind::Box { .. }))?;
+    let ShapeKind::Box { half_extents: h } = shape.kind else {
         return None;
     };
     Some(
@@ -369,6 +369,7 @@ mod tests {
                 "{side}: sole {lo:?}..{hi:?}, contacts {clo:?}..{chi:?}"
             );
             assert!(hi.y - lo.y > 0.15, "a foot's length: {lo:?}..{hi:?}");
+            assert!(hi.x - lo.x > 0.05, "a foot's width: {lo:?}..{hi:?}");
         }
     }
 
