@@ -1,8 +1,8 @@
 //! Full-body balance over the corpus (issue 5): every clip with `--balance virtual` alone, with
 //! both assists, and with both on the welded glue (`GlueParams::weld`), in a table (clip, fell,
-//! joint RMS, assist as a share of the weight). It never breaks a run numerically, the assists
-//! keep characters up longer in total (the welded glue longer still), and the in-place clips
-//! stand on balance alone.
+//! joint RMS, assist as a share of the weight and the hand of God's part of it). It never
+//! breaks a run numerically, the assists keep characters up longer in total (the welded glue
+//! longer still), and two of the issue's in-place clips stand on balance alone.
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -19,7 +19,8 @@ const ACCEPT_RMS_DEG: f64 = 6.0;
 /// …and mean assist force as a share of the body weight.
 const ACCEPT_ASSIST_SHARE: f64 = 0.10;
 
-/// In-place clips that must stand on balance alone (the issue names these, among others).
+/// In-place clips that must stand on balance alone. The issue names these and two more, the
+/// Bandai punch and CMU 18_15, which still fall on balance alone (the table shows when).
 const IN_PLACE: [&str; 2] = [
     "bvh-games105/idle.bvh",
     "bvh-bandai-namco/dataset-2_raise-up-both-hands_normal_001.bvh",
@@ -46,8 +47,19 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         run.metrics()
     };
     eprintln!(
-        "{:<58} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7} | {:>7} {:>6} {:>7}",
-        "clip", "s", "fall", "RMS°", "fall+as", "RMS°", "assist", "welded", "RMS°", "assist"
+        "{:<58} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6}",
+        "clip",
+        "s",
+        "fall",
+        "RMS°",
+        "fall+as",
+        "RMS°",
+        "assist",
+        "HoG",
+        "welded",
+        "RMS°",
+        "assist",
+        "HoG"
     );
     let (mut up_balance, mut up_assisted, mut up_welded, mut total) = (0.0, 0.0, 0.0, 0.0);
     let (mut clips, mut whole, mut whole_welded, mut meeting) = (0, 0, 0, 0);
@@ -83,16 +95,18 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
             && share <= ACCEPT_ASSIST_SHARE;
         meeting += usize::from(meets && !acrobatic);
         eprintln!(
-            "{name:<58} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% | {:>7} {:>6.2} {:>6.0}% {}",
+            "{name:<58} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% {:>5.1}% | {:>7} {:>6.2} {:>6.0}% {:>5.0}% {}",
             alone.sim_seconds,
             fall(&alone),
             alone.joint_rms_deg,
             fall(&assisted),
             assisted.joint_rms_deg,
             100.0 * share,
+            100.0 * assisted.hand_of_god_mean_n / assisted.body_weight_n,
             fall(&welded),
             welded.joint_rms_deg,
             100.0 * welded_share,
+            100.0 * welded.hand_of_god_mean_n / welded.body_weight_n,
             if acrobatic {
                 "(upright torque)"
             } else if meets {

@@ -329,6 +329,8 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             obj.insert("assist_max_n".into(), m.assist_max_n.into());
             obj.insert("body_weight_n".into(), m.body_weight_n.into());
             obj.insert("balance_mean_nm".into(), m.balance_mean_nm.into());
+            obj.insert("hand_of_god_mean_n".into(), m.hand_of_god_mean_n.into());
+            obj.insert("glue_mean_n".into(), m.glue_mean_n.into());
             obj.insert("glue_torque_mean_nm".into(), m.glue_torque_mean_nm.into());
         }
         if args.markers {
@@ -363,9 +365,14 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         );
         if assisted {
             println!(
-                "assist: mean {:.1} N, max {:.1} N (body weight {:.1} N); balance torque mean \
-                 {:.1} N·m",
-                m.assist_mean_n, m.assist_max_n, m.body_weight_n, m.balance_mean_nm
+                "assist: mean {:.1} N (hand of God {:.1} N, glue {:.1} N), max {:.1} N (body \
+                 weight {:.1} N); balance torque mean {:.1} N·m",
+                m.assist_mean_n,
+                m.hand_of_god_mean_n,
+                m.glue_mean_n,
+                m.assist_max_n,
+                m.body_weight_n,
+                m.balance_mean_nm
             );
         }
         if args.markers {

@@ -191,6 +191,12 @@ pub struct TrackMetrics {
     /// Mean over steps of the magnitude (Euclidean norm over the degrees of freedom) of the
     /// balance term's joint torques, N·m; 0 without balance.
     pub balance_mean_nm: f64,
+    /// Mean over steps of the hand of God's force magnitude, N (counted in `assist_mean_n`);
+    /// 0 without it.
+    pub hand_of_god_mean_n: f64,
+    /// Mean over steps of the summed net glue force magnitudes of the feet, N (counted in
+    /// `assist_mean_n`); 0 without glue.
+    pub glue_mean_n: f64,
     /// Mean over steps of the glue's net torque on the feet, N·m; 0 without glue.
     pub glue_torque_mean_nm: f64,
     /// Largest horizontal distance a foot moved while it stayed in stance, m (from where its
@@ -339,6 +345,8 @@ struct Accumulators {
     assist_sum: f64,
     assist_max: f64,
     balance_sum: f64,
+    hand_of_god_sum: f64,
+    glue_sum: f64,
     glue_torque_sum: f64,
     /// Per foot: where its current stance began (horizontal), m.
     stance_start: [Option<DVec2>; 2],
@@ -950,10 +958,12 @@ impl TrackRun {
         if let (Some(hog), Some(params)) = (&mut self.hand_of_god, &self.options.hand_of_god) {
             hog.apply(&mut self.world, &self.ghost, &self.character, params, dt);
             assist += hog.force.length();
+            self.acc.hand_of_god_sum += hog.force.length();
         }
         if let (Some(glue), Some(params)) = (&mut self.glue, &self.options.glue) {
             glue.apply(&mut self.world, &self.ghost, &self.character, params, dt);
             assist += glue.force_magnitude();
+            self.acc.glue_sum += glue.force_magnitude();
             self.acc.glue_torque_sum += glue.torque_magnitude();
         }
         if let (Some(markers), Some(params)) = (&mut self.markers, &self.options.markers) {
@@ -1822,6 +1832,8 @@ impl TrackRun {
             body_weight_n: self.character.bodies().mass(&self.world)
                 * self.world.model().gravity.length(),
             balance_mean_nm: mean(a.balance_sum),
+            hand_of_god_mean_n: mean(a.hand_of_god_sum),
+            glue_mean_n: mean(a.glue_sum),
             glue_torque_mean_nm: mean(a.glue_torque_sum),
             foot_slide_m: a.foot_slide,
             marker_mean_n: mean(a.marker_sum),
@@ -2547,6 +2559,12 @@ mod tests {
         assert!((m.sim_seconds - 5.0).abs() < 1e-6);
         assert!(m.body_weight_n > 300.0, "{m:?}");
         assert!(m.assist_mean_n > 0.0, "the assists did something: {m:?}");
+        // The total is the two terms' own means, each of which did something.
+        assert!(m.hand_of_god_mean_n > 0.0 && m.glue_mean_n > 0.0, "{m:?}");
+        assert!(
+            (m.hand_of_god_mean_n + m.glue_mean_n - m.assist_mean_n).abs() < 1e-9 * m.assist_mean_n,
+            "{m:?}"
+        );
         assert!(
             m.assist_mean_n < 0.1 * m.body_weight_n,
             "mean assist below 10 % of the body weight: {m:?}"
@@ -2559,6 +2577,11 @@ mod tests {
         assert!(!hog.fell, "{hog:?}");
         assert!(
             hog.assist_max_n < HandOfGodParams::default().cap_n,
+            "{hog:?}"
+        );
+        assert_eq!(hog.glue_mean_n, 0.0);
+        assert!(
+            (hog.hand_of_god_mean_n - hog.assist_mean_n).abs() < 1e-9,
             "{hog:?}"
         );
     }

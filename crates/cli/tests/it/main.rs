@@ -405,6 +405,11 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
     let weight = v["body_weight_n"].as_f64().unwrap_or(-1.0);
     assert!(weight > 300.0, "{v}");
     assert!(mean > 0.0 && mean < 0.1 * weight && max >= mean, "{v}");
+    // Each assist reports its own share of the mean.
+    let hog = v["hand_of_god_mean_n"].as_f64().unwrap_or(-1.0);
+    let glue = v["glue_mean_n"].as_f64().unwrap_or(-1.0);
+    assert!(hog > 0.0 && glue > 0.0, "{v}");
+    assert!((hog + glue - mean).abs() <= 1e-9 * mean, "{v}");
 
     // A bad cap is refused.
     let o = puppetry(&[
