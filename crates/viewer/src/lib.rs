@@ -953,6 +953,10 @@ impl App {
             m.assist_mean_n,
             100.0 * m.assist_mean_n / m.body_weight_n.max(1e-9)
         ));
+        ui.label(format!(
+            "of which hand of God {:.1} N, glue {:.1} N",
+            m.hand_of_god_mean_n, m.glue_mean_n
+        ));
         ui.label(format!("balance torque {:.0} N·m", step.balance_nm));
         if step.support_margin.is_finite() {
             ui.label(format!(

@@ -96,6 +96,13 @@ fn toggling_the_hand_of_god_changes_the_reported_assist() {
         h.state().run.metrics().assist_mean_n,
         100.0 * h.state().run.metrics().assist_mean_n / h.state().run.metrics().body_weight_n
     ));
+    // All of it from the hand of God: the glue is off.
+    let m = h.state().run.metrics();
+    assert_eq!(m.glue_mean_n, 0.0);
+    h.get_by_label(&format!(
+        "of which hand of God {:.1} N, glue 0.0 N",
+        m.hand_of_god_mean_n
+    ));
     h.get_by_label("hand of God").click();
     frames(&mut h, 2);
     assert!(h.state().run.options.hand_of_god.is_none());
