@@ -1,8 +1,9 @@
 //! Full-body balance over the corpus (issue 5): every clip with `--balance virtual` alone, with
 //! both assists, and with both on the welded glue (`GlueParams::weld`), in a table (clip, fell,
-//! joint RMS, assist as a share of the weight and the hand of God's part of it). It never
-//! breaks a run numerically, the assists keep characters up longer in total (the welded glue
-//! longer still), and two of the issue's in-place clips stand on balance alone.
+//! joint RMS, assist as a share of the weight and the hand of God's part of it, and how long
+//! the mocap's own COM is outside its own feet, `unsup`, in seconds). It never breaks a run
+//! numerically, the assists keep characters up longer in total (the welded glue longer still),
+//! and two of the issue's in-place clips stand on balance alone.
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -47,9 +48,10 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         run.metrics()
     };
     eprintln!(
-        "{:<58} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6}",
+        "{:<58} {:>6} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6}",
         "clip",
         "s",
+        "unsup",
         "fall",
         "RMS°",
         "fall+as",
@@ -95,8 +97,9 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
             && share <= ACCEPT_ASSIST_SHARE;
         meeting += usize::from(meets && !acrobatic);
         eprintln!(
-            "{name:<58} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% {:>5.1}% | {:>7} {:>6.2} {:>6.0}% {:>5.0}% {}",
+            "{name:<58} {:>6.2} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% {:>5.1}% | {:>7} {:>6.2} {:>6.0}% {:>5.0}% {}",
             alone.sim_seconds,
+            alone.reference_unsupported_s,
             fall(&alone),
             alone.joint_rms_deg,
             fall(&assisted),

@@ -338,6 +338,10 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         }
         if mode == Mode::Full {
             obj.insert("foot_slide_m".into(), m.foot_slide_m.into());
+            obj.insert(
+                "reference_unsupported_s".into(),
+                m.reference_unsupported_s.into(),
+            );
         }
     }
     if args.json {

@@ -325,6 +325,72 @@ impl Support {
     }
 }
 
+/// A standing reference foot's sole corner more than this above the foot's lowest corner is
+/// off the ground (a raised heel, a toe-off), m: the corner springs' default
+/// `corner_release_m` (see [`crate::glue`]).
+pub const RAISED_CORNER_M: f64 = 0.015;
+
+/// The mocap's own support: the convex hull of the sole corners of the reference pose's
+/// standing feet (a foot whose ankle is within `lifted_m` of its flat-stance height, less the
+/// corners it raises [`RAISED_CORNER_M`] above its lowest one), and the reference COM's signed
+/// distance to it. Negative means the capture itself is not statically balanced on this body
+/// (its rigid box soles) at that moment: it steps, lunges or jumps, and a character tracking
+/// it has to balance dynamically too. Sized once; [`ReferenceSupport::margin`] allocates
+/// nothing.
+#[derive(Clone, Debug)]
+pub struct ReferenceSupport {
+    feet: [Option<BodyId>; 2],
+    /// Per foot: its sole's four corners in the foot's frame, m.
+    corners: [Option<[DVec3; 4]>; 2],
+    points: Vec<DVec2>,
+    hull: Vec<DVec2>,
+}
+
+impl ReferenceSupport {
+    /// The reference support of `character`, whose feet's sole boxes are in `model`.
+    pub fn new(model: &Model, character: &Character) -> ReferenceSupport {
+        let feet = foot_bodies(character).map(|f| f.map(|b| character.body_id(b)));
+        ReferenceSupport {
+            feet,
+            corners: feet.map(|f| f.and_then(|f| sole_corners(model, f))),
+            points: Vec::with_capacity(8),
+            hull: Vec::with_capacity(9),
+        }
+    }
+
+    /// Signed distance, m, of the COM of `bodies` in `reference` (a world posed at the
+    /// reference) to the reference's support, with `ankle_floors[side]` each foot's ankle
+    /// height when it stands flat and a foot standing while its ankle is within `lifted_m`
+    /// of that, m; `−∞` when no foot stands.
+    pub fn margin(
+        &mut self,
+        reference: &World,
+        bodies: &BodySet,
+        ankle_floors: [f64; 2],
+        lifted_m: f64,
+    ) -> f64 {
+        self.points.clear();
+        for side in 0..2 {
+            let (Some(foot), Some(corners)) = (self.feet[side], self.corners[side]) else {
+                continue;
+            };
+            let x = reference.world_from_body(foot);
+            if x.translation.y - ankle_floors[side] > lifted_m {
+                continue;
+            }
+            let world = corners.map(|c| x.transform_point(c));
+            let lowest = world.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+            for p in world {
+                if p.y <= lowest + RAISED_CORNER_M {
+                    self.points.push(ground_point(p));
+                }
+            }
+        }
+        convex_hull(&mut self.points, &mut self.hull);
+        signed_distance(&self.hull, ground_point(bodies.com(reference)))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -18,6 +18,7 @@ use crate::reference::{BodyTargets, Reference};
 use crate::scenery::Scenery;
 use crate::stance_gains::StanceGains;
 use crate::state_machine::{MachineBuilder, Play, StateMachine};
+use crate::support::ReferenceSupport;
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
 
 /// Which joints the physics drives.
@@ -202,6 +203,11 @@ pub struct TrackMetrics {
     /// Largest horizontal distance a foot moved while it stayed in stance, m (from where its
     /// stance began; full mode only).
     pub foot_slide_m: f64,
+    /// Time the mocap's own COM spent outside the mocap's own support, s: the sole corners of
+    /// the reference pose's standing feet ([`crate::support::ReferenceSupport`]). A clip
+    /// with time here steps, lunges or jumps and cannot be tracked as a statue (full mode
+    /// only; 0 otherwise).
+    pub reference_unsupported_s: f64,
     /// Mean over steps of the summed marker spring force magnitudes, N (also counted in
     /// `assist_mean_n`); 0 without markers.
     pub marker_mean_n: f64,
@@ -223,6 +229,9 @@ pub struct StepReport {
     /// Signed distance of the COM to the support polygon's edge, m (positive inside; −∞
     /// without ground contact; full mode only, else NaN).
     pub support_margin: f64,
+    /// The same for the mocap: the reference COM to the reference's own support
+    /// ([`crate::support::ReferenceSupport`]), m (full mode only, else NaN).
+    pub reference_margin: f64,
     /// Total assist force magnitude, N.
     pub assist_n: f64,
     /// Magnitude of the balance torques, N·m.
@@ -263,6 +272,8 @@ pub struct TrackRun {
     /// Stance inertias of the leg joints ([`crate::stance_gains`]), updated every step while
     /// [`TrackOptions::stance_gains`] is on.
     pub stance: StanceGains,
+    /// The mocap's own support, measured every step in full mode.
+    reference_support: ReferenceSupport,
     targets: BodyTargets,
     tracker: Tracker,
     ghost: World,
@@ -351,6 +362,7 @@ struct Accumulators {
     /// Per foot: where its current stance began (horizontal), m.
     stance_start: [Option<DVec2>; 2],
     foot_slide: f64,
+    reference_unsupported: f64,
     marker_sum: f64,
     health_resets: u32,
 }
@@ -568,6 +580,7 @@ impl TrackRun {
         let tracker = Tracker::new(&world);
         let reactions = Reactions::new(&character);
         let stance = StanceGains::new(&world, &character);
+        let reference_support = ReferenceSupport::new(world.model(), &character);
         let balance = options.balance.map(|_| Balance::new(&world, &character));
         let hand_of_god = options.hand_of_god.map(|_| HandOfGod::default());
         let sole_floors = raw_floor.map(|h| {
@@ -602,6 +615,7 @@ impl TrackRun {
         Ok(TrackRun {
             tracker,
             stance,
+            reference_support,
             balance,
             hand_of_god,
             glue,
@@ -980,6 +994,21 @@ impl TrackRun {
         }
         self.acc.assist_sum += assist;
         self.acc.assist_max = self.acc.assist_max.max(assist);
+        // The ghost was posed at the reference of time t by `measure`.
+        let reference_margin = if full {
+            let m = self.reference_support.margin(
+                &self.ghost,
+                &self.character.bodies(),
+                self.floors,
+                LIFTED_REFERENCE_FOOT_M,
+            );
+            if m < 0.0 {
+                self.acc.reference_unsupported += dt;
+            }
+            m
+        } else {
+            f64::NAN
+        };
         self.last = StepReport {
             t,
             com_reference: target.reference,
@@ -989,6 +1018,7 @@ impl TrackRun {
             } else {
                 f64::NAN
             },
+            reference_margin,
             assist_n: assist,
             balance_nm,
             joint_rms_deg: self.last.joint_rms_deg,
@@ -1836,6 +1866,7 @@ impl TrackRun {
             glue_mean_n: mean(a.glue_sum),
             glue_torque_mean_nm: mean(a.glue_torque_sum),
             foot_slide_m: a.foot_slide,
+            reference_unsupported_s: a.reference_unsupported,
             marker_mean_n: mean(a.marker_sum),
             health_resets: a.health_resets,
         }
@@ -2616,6 +2647,70 @@ mod tests {
         limp.run_for(Some(3.0), |_| {});
         let l = limp.metrics();
         assert!(l.fell && l.marker_mean_n == 0.0, "{l:?}");
+    }
+
+    #[test]
+    fn the_mocaps_own_support_tells_a_clip_on_one_leg_from_one_on_two() {
+        // The idle clip on both feet keeps its COM well inside them. The same clip with the
+        // left leg drawn up from 4 s on (hip flexed 70°, knee bent 90°) stands on the right
+        // foot alone with its COM between the feet: outside the mocap's own support.
+        let anim = crate::crowd::default_animation();
+        let full = TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        };
+        let mut run = TrackRun::new(&anim.skeleton, &anim.clip, full.clone()).expect("builds");
+        run.run_for(Some(1.0), |_| {});
+        assert!(
+            run.last_step().reference_margin > 0.03,
+            "{:?}",
+            run.last_step()
+        );
+        assert_eq!(run.metrics().reference_unsupported_s, 0.0);
+
+        let mut clip = anim.clip.clone();
+        let n = clip.num_joints;
+        let hip = anim
+            .skeleton
+            .find("LeftUpLeg")
+            .expect("the idle skeleton has it");
+        let knee = anim
+            .skeleton
+            .find("LeftLeg")
+            .expect("the idle skeleton has it");
+        let half = clip.num_frames() / 2;
+        for f in half..clip.num_frames() {
+            clip.rotations[f * n + hip] = DQuat::from_rotation_x((-70.0f64).to_radians());
+            clip.rotations[f * n + knee] = DQuat::from_rotation_x(90f64.to_radians());
+        }
+        let mut run = TrackRun::new(&anim.skeleton, &clip, full).expect("builds");
+        run.run_for(Some(3.5), |_| {});
+        assert!(
+            run.last_step().reference_margin > 0.03,
+            "{:?}",
+            run.last_step()
+        );
+        let end = run.reference.duration_s();
+        run.run_for(Some(end - run.time()), |_| {});
+        assert!(
+            run.last_step().reference_margin < 0.0,
+            "{:?}",
+            run.last_step()
+        );
+        // The lifted half, give or take the smoothed reference's way up.
+        let m = run.metrics();
+        let lifted = m.sim_seconds - half as f64 * clip.frame_time_s;
+        assert!(
+            (m.reference_unsupported_s - lifted).abs() < 0.3,
+            "{} s of {lifted} s: {m:?}",
+            m.reference_unsupported_s
+        );
+
+        // Upper-body mode does not measure it.
+        let mut run = crate::test_skeletons::idle_run(TrackOptions::default());
+        run.run_for(Some(0.1), |_| {});
+        assert!(run.last_step().reference_margin.is_nan());
+        assert_eq!(run.metrics().reference_unsupported_s, 0.0);
     }
 
     #[test]
