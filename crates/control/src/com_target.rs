@@ -152,6 +152,8 @@ pub struct ComTarget {
     /// the simulated feet ([`FeetFrame::carry`]), at the reference COM's height (the reference
     /// COM itself when either frame is missing).
     pub desired: DVec3,
+    /// The reference COM, world frame, m.
+    pub reference_com: DVec3,
 }
 
 impl ComTarget {
@@ -175,6 +177,7 @@ impl ComTarget {
             reference: ref_sp,
             simulated: sim_sp,
             desired,
+            reference_com: ref_com,
         }
     }
 }

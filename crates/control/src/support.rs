@@ -358,14 +358,14 @@ impl ReferenceSupport {
         }
     }
 
-    /// Signed distance, m, of the COM of `bodies` in `reference` (a world posed at the
-    /// reference) to the reference's support, with `ankle_floors[side]` each foot's ankle
-    /// height when it stands flat and a foot standing while its ankle is within `lifted_m`
-    /// of that, m; `−∞` when no foot stands.
+    /// Signed distance, m, of the reference COM `com` (world frame, m) to the support of
+    /// `reference` (a world posed at the reference), with `ankle_floors[side]` each foot's
+    /// ankle height when it stands flat and a foot standing while its ankle is within
+    /// `lifted_m` of that, m; `−∞` when no foot stands.
     pub fn margin(
         &mut self,
         reference: &World,
-        bodies: &BodySet,
+        com: DVec3,
         ankle_floors: [f64; 2],
         lifted_m: f64,
     ) -> f64 {
@@ -387,7 +387,7 @@ impl ReferenceSupport {
             }
         }
         convex_hull(&mut self.points, &mut self.hull);
-        signed_distance(&self.hull, ground_point(bodies.com(reference)))
+        signed_distance(&self.hull, ground_point(com))
     }
 }
 

@@ -994,11 +994,11 @@ impl TrackRun {
         }
         self.acc.assist_sum += assist;
         self.acc.assist_max = self.acc.assist_max.max(assist);
-        // The ghost was posed at the reference of time t by `measure`.
+        // The ghost was posed at the reference of time t by `measure`; the target has its COM.
         let reference_margin = if full {
             let m = self.reference_support.margin(
                 &self.ghost,
-                &self.character.bodies(),
+                target.reference_com,
                 self.floors,
                 LIFTED_REFERENCE_FOOT_M,
             );
