@@ -120,6 +120,8 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         );
         if IN_PLACE.contains(&name.as_str()) {
             assert!(!alone.fell, "{name} stands on balance alone: {alone:?}");
+            // And its mocap never takes its COM off its own feet.
+            assert_eq!(alone.reference_unsupported_s, 0.0, "{name}: {alone:?}");
         }
         total += alone.sim_seconds;
         up_balance += alone.fall_time_s.unwrap_or(alone.sim_seconds);

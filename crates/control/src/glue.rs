@@ -65,7 +65,7 @@ use sim_core::{BodyId, World, jacobian::body_jacobian, spatial::Transform};
 use crate::Character;
 use crate::com_target::ComTarget;
 use crate::marker_solve::linalg::{cholesky_factor, cholesky_substitute};
-use crate::support::Support;
+use crate::support::{RAISED_CORNER_M, Support};
 
 /// Parameters of the foot glue.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -125,7 +125,7 @@ impl Default for GlueParams {
             cap_n: 2500.0,
             release_height_m: 0.03,
             lost_m: 0.25,
-            corner_release_m: 0.015,
+            corner_release_m: RAISED_CORNER_M,
             hold_damping_ns_per_m: 10_000.0,
             weld_stiffness_n_per_m: 0.0,
             weld_stiffness_nm_per_rad: 0.0,

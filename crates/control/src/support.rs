@@ -326,8 +326,8 @@ impl Support {
 }
 
 /// A standing reference foot's sole corner more than this above the foot's lowest corner is
-/// off the ground (a raised heel, a toe-off), m: the corner springs' default
-/// `corner_release_m` (see [`crate::glue`]).
+/// off the ground (a raised heel, a toe-off), m; also the corner springs' default
+/// `corner_release_m` ([`crate::glue::GlueParams`]).
 pub const RAISED_CORNER_M: f64 = 0.015;
 
 /// The mocap's own support: the convex hull of the sole corners of the reference pose's
