@@ -3,7 +3,7 @@
 //! joint RMS, assist as a share of the weight and the hand of God's part of it, and how long
 //! the mocap's own COM is outside its own feet, `unsup`, in seconds). It never breaks a run
 //! numerically, the assists keep characters up longer in total (the welded glue longer still),
-//! and two of the issue's in-place clips stand on balance alone.
+//! and three of the issue's four in-place clips stand on balance alone.
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -20,12 +20,17 @@ const ACCEPT_RMS_DEG: f64 = 6.0;
 /// …and mean assist force as a share of the body weight.
 const ACCEPT_ASSIST_SHARE: f64 = 0.10;
 
-/// In-place clips that must stand on balance alone. The issue names these and two more, the
-/// Bandai punch and CMU 18_15, which still fall on balance alone (the table shows when).
-const IN_PLACE: [&str; 2] = [
+/// In-place clips that must stand on balance alone. The issue names these and one more, the
+/// Bandai punch, which steps between its punches and still falls on balance alone (the table
+/// shows when). CMU 18_15 stands since the stabilizer ([`control::stabilizer`]).
+const IN_PLACE: [&str; 3] = [
     "bvh-games105/idle.bvh",
     "bvh-bandai-namco/dataset-2_raise-up-both-hands_normal_001.bvh",
+    "cmu-asf-amc/18_15.amc",
 ];
+/// Of those, the ones whose mocap never takes its COM off its own feet (18_15 does, for about
+/// half a second, on its toes).
+const ALWAYS_SUPPORTED: [&str; 2] = [IN_PLACE[0], IN_PLACE[1]];
 
 #[test]
 fn balance_and_assists_in_full_mode_over_the_corpus() {
@@ -120,7 +125,8 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         );
         if IN_PLACE.contains(&name.as_str()) {
             assert!(!alone.fell, "{name} stands on balance alone: {alone:?}");
-            // And its mocap never takes its COM off its own feet.
+        }
+        if ALWAYS_SUPPORTED.contains(&name.as_str()) {
             assert_eq!(alone.reference_unsupported_s, 0.0, "{name}: {alone:?}");
         }
         total += alone.sim_seconds;

@@ -121,6 +121,9 @@ struct Common {
     /// Foot glue allowed.
     #[arg(long)]
     glue: bool,
+    /// The balance's stabilizer (see `track --help`).
+    #[arg(long, value_enum, default_value = "on")]
+    stabilizer: crate::track::OnOff,
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -202,6 +205,7 @@ fn setup(common: &Common) -> Setup {
         scheduler: (common.scheduler == crate::track::OnOff::On)
             .then(control::reactions::SchedulerParams::default),
         glue: common.glue,
+        stabilizer: common.stabilizer == crate::track::OnOff::On,
     }
 }
 

@@ -22,6 +22,11 @@ pub struct TrackArgs {
     /// Balance control of the centre of mass over the feet (a virtual force on the stance legs).
     #[arg(long, value_enum, default_value = "none")]
     pub balance: BalanceArg,
+    /// With `--balance virtual`: the stabilizer, which moves the stance legs' targets (ankle
+    /// pitch on the measured centre of pressure, leg lengths on the feet's loads); off while
+    /// glue holds the feet.
+    #[arg(long, value_enum, default_value = "on")]
+    pub stabilizer: OnOff,
     /// Assists for a character that cannot stand yet: an external force holding the COM over
     /// its target (hand of God), stance feet held where they landed (glue), or both.
     #[arg(long, value_enum)]
@@ -204,7 +209,11 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         ..TrackOptions::default()
     };
     if let BalanceArg::Virtual = args.balance {
-        options.balance = Some(control::balance::BalanceParams::default());
+        options.balance = Some(control::balance::BalanceParams {
+            stabilizer: (args.stabilizer == OnOff::On)
+                .then(control::stabilizer::StabilizerParams::default),
+            ..control::balance::BalanceParams::default()
+        });
     }
     let assist = args.assist.unwrap_or(AssistArg::None);
     let mut hog = control::hand_of_god::HandOfGodParams::default();

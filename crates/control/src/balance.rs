@@ -38,6 +38,7 @@ use sim_core::{BodyId, World, jacobian::for_each_point_column};
 use crate::Character;
 use crate::com_shift::{ComShift, ComShiftParams};
 use crate::com_target::{ComTarget, TargetRate};
+use crate::stabilizer::{Stabilizer, StabilizerParams};
 use crate::support::{DEFAULT_STANCE_FORCE_N, Support, fraction_inside, ground_point};
 
 /// Parameters of the balance term, edited live by the viewer.
@@ -60,6 +61,10 @@ pub struct BalanceParams {
     /// a standing clip but, measured over the corpus, costs dynamic clips more standing time
     /// than it gains, so it is opt-in.
     pub shift: Option<ComShiftParams>,
+    /// The stabilizer through the stance legs' targets ([`crate::stabilizer`]): ankle pitch on
+    /// the measured centre of pressure, leg lengths on the feet's loads. On by default; the
+    /// tracker switches it off while foot glue is on, which holds the feet itself.
+    pub stabilizer: Option<StabilizerParams>,
 }
 
 impl Default for BalanceParams {
@@ -74,6 +79,7 @@ impl Default for BalanceParams {
             stance_force_n: DEFAULT_STANCE_FORCE_N,
             cop_margin_m: 0.01,
             shift: None,
+            stabilizer: Some(StabilizerParams::default()),
         }
     }
 }
@@ -123,6 +129,8 @@ pub struct Balance {
     pub ankle_limited: [bool; 2],
     /// The COM shift's state: its joint target offsets go to the tracker.
     pub shift: ComShift,
+    /// The stabilizer's state: its joint target offsets go to the tracker too.
+    pub stabilizer: Stabilizer,
     /// Per degree of freedom: 1 on the left leg's, 2 on the right's (bit flags), 0 elsewhere.
     leg_mask: Vec<u8>,
     /// The character's root body (the legs end below it).
@@ -156,6 +164,7 @@ impl Balance {
         let shift = ComShift::new(world, character);
         Balance {
             shift,
+            stabilizer: Stabilizer::new(world, character),
             support,
             target: ComTarget::default(),
             force: DVec3::ZERO,
@@ -165,6 +174,18 @@ impl Balance {
             torque: vec![0.0; nv],
             rate: TargetRate::default(),
             normalized_sq: (DVec2::ZERO, 0),
+        }
+    }
+
+    /// Writes into `out` (`nv`) the joint target offsets of the last step: the COM shift's
+    /// and the stabilizer's.
+    pub fn target_offset(&self, out: &mut [f64]) {
+        for ((o, a), b) in out
+            .iter_mut()
+            .zip(self.shift.offset())
+            .zip(self.stabilizer.offset())
+        {
+            *o = a + b;
         }
     }
 
@@ -181,7 +202,9 @@ impl Balance {
     }
 
     /// Computes this step's force from `reference` (a world posed at the reference) and adds
-    /// the stance-leg torques to `world.tau_mut()`. `dt` is the step, s.
+    /// the stance-leg torques to `world.tau_mut()`. `dt` is the step, s. Without the
+    /// reference's standing feet the stabilizer leaves the leg lengths alone (see
+    /// [`Balance::apply_with_support`]).
     pub fn apply(
         &mut self,
         world: &mut World,
@@ -190,12 +213,14 @@ impl Balance {
         params: &BalanceParams,
         dt: f64,
     ) {
-        self.apply_with_support(world, reference, character, params, dt, None);
+        self.apply_with_support(world, reference, character, params, dt, None, [false; 2]);
     }
 
     /// [`Balance::apply`], taking this step's support polygon from `support` (updated from the
     /// same contacts, as [`crate::stance_gains::StanceGains::support`] is earlier in a step)
     /// instead of recomputing it, when its stance threshold is the one `params` asks for.
+    /// `planted[side]` tells whether the reference's foot stands (the stabilizer evens the
+    /// feet's loads only while both do).
     pub fn apply_with_support(
         &mut self,
         world: &mut World,
@@ -204,6 +229,7 @@ impl Balance {
         params: &BalanceParams,
         dt: f64,
         support: Option<&Support>,
+        planted: [bool; 2],
     ) {
         match support {
             Some(s) if s.stance_force_n == params.stance_force_n => self.support.copy_from(s),
@@ -223,17 +249,18 @@ impl Balance {
         // One pass over the bodies for the COM velocity, used twice.
         let com_velocity = bodies.com_velocity(world);
         let desired_rate = self.rate.update(desired, dt, com_velocity);
+        let com = bodies.com(world);
         self.force = com_force(
             params,
             bodies.mass(world),
-            desired - bodies.com(world),
+            desired - com,
             desired_rate - com_velocity,
         );
         let force = self.force;
         match &params.shift {
             Some(shift) => {
-                let error = desired - bodies.com(world);
-                self.shift.update(world, &self.support, shift, error, dt);
+                self.shift
+                    .update(world, &self.support, shift, desired - com, dt);
             }
             None => self.shift.update(
                 world,
@@ -245,6 +272,19 @@ impl Balance {
                 DVec3::ZERO,
                 dt,
             ),
+        }
+        match &params.stabilizer {
+            Some(p) => self.stabilizer.update(
+                world,
+                &self.support,
+                planted,
+                desired,
+                com,
+                com_velocity,
+                p,
+                dt,
+            ),
+            None => self.stabilizer.reset(),
         }
         self.leg_torques(world, force, params.cop_margin_m);
         for (t, b) in world.tau_mut().iter_mut().zip(&self.torque) {

@@ -184,7 +184,10 @@ impl ComShift {
 
 /// Solves the symmetric positive definite system `m x = b` by Cholesky; `None` if it is not
 /// positive definite (or not finite).
-fn solve_spd(m: [[f64; ROWS]; ROWS], b: [f64; ROWS]) -> Option<[f64; ROWS]> {
+pub(crate) fn solve_spd<const ROWS: usize>(
+    m: [[f64; ROWS]; ROWS],
+    b: [f64; ROWS],
+) -> Option<[f64; ROWS]> {
     let mut l = [[0.0; ROWS]; ROWS];
     for i in 0..ROWS {
         for j in 0..=i {
@@ -224,8 +227,11 @@ mod tests {
         let assist = |shift: Option<ComShiftParams>| {
             let mut run = idle_run(TrackOptions {
                 mode: Mode::Full,
+                // The shift alone: the stabilizer, which also moves the stance legs'
+                // targets, is off.
                 balance: Some(BalanceParams {
                     shift,
+                    stabilizer: None,
                     ..BalanceParams::default()
                 }),
                 hand_of_god: Some(HandOfGodParams::default()),

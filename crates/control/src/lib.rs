@@ -139,6 +139,7 @@ pub mod reference;
 pub mod rng;
 pub mod scenario;
 pub mod scenery;
+pub mod stabilizer;
 pub mod stance_gains;
 pub mod state_machine;
 pub mod stress;

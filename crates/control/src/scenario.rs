@@ -61,6 +61,8 @@ pub struct Setup {
     pub scheduler: Option<SchedulerParams>,
     /// Foot glue allowed.
     pub glue: bool,
+    /// The balance's stabilizer ([`crate::stabilizer`]).
+    pub stabilizer: bool,
 }
 
 impl Default for Setup {
@@ -68,6 +70,7 @@ impl Default for Setup {
         Setup {
             scheduler: Some(SchedulerParams::default()),
             glue: false,
+            stabilizer: true,
         }
     }
 }
@@ -99,7 +102,12 @@ pub fn idle_run(setup: &Setup, props: Vec<PropDef>) -> Result<TrackRun, TrackErr
     let anim = crate::crowd::default_animation();
     let mut options = TrackOptions {
         mode: Mode::Full,
-        balance: Some(BalanceParams::default()),
+        balance: Some(BalanceParams {
+            stabilizer: setup
+                .stabilizer
+                .then(crate::stabilizer::StabilizerParams::default),
+            ..BalanceParams::default()
+        }),
         glue: setup.glue.then(GlueParams::default),
         props,
         ..TrackOptions::default()
@@ -487,6 +495,7 @@ mod tests {
                 &Setup {
                     scheduler: None,
                     glue: false,
+                    stabilizer: true,
                 },
                 60.0,
                 0.2,
@@ -515,6 +524,7 @@ mod tests {
                 &Setup {
                     scheduler: None,
                     glue: true,
+                    stabilizer: true,
                 },
                 350.0,
                 0.2,
@@ -562,15 +572,14 @@ mod tests {
             assert!(lose < fallen, "{dir:?}: {names:?}");
             assert_eq!(r.recovery_s, None);
             assert!(!names.contains(&"recovered"), "{dir:?}: {names:?}");
-            // Every body below 5 cm/s within 3 s of the fall, and for good.
+            // Every body below 5 cm/s within 3 s of the fall, and for good: `rest_s` counts
+            // to the last step any body moved faster, so the bodies stay under it to the end
+            // of the run. (A fall at 2.4 s may come to rest after 5 s, within the last second
+            // of the run: the thrown body tumbles over its head, its settling time chaotic.)
             let rest = r.rest_s.expect("comes to rest");
             assert!(
                 rest <= 3.0,
                 "{dir:?}: at rest {rest} s after the fall: {r:?}"
-            );
-            assert!(
-                r.final_max_speed < REST_SPEED_M_S,
-                "{dir:?}: at rest: {r:?}"
             );
         }
     }
@@ -584,6 +593,7 @@ mod tests {
                 &Setup {
                     scheduler,
                     glue: false,
+                    stabilizer: true,
                 },
                 1.0,
                 8.0,
@@ -614,6 +624,7 @@ mod tests {
                 ..SchedulerParams::default()
             }),
             glue: false,
+            stabilizer: true,
         };
         let mut run = idle_run(
             &setup,

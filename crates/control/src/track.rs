@@ -897,9 +897,10 @@ impl TrackRun {
         // Explicit stiffness only where it is stable at this step.
         tracking.stable_pd |= crate::tracking::explicit_unstable(&tracking, dt);
         tracking.stiffness *= limp;
-        // The balance term's COM shift of the last step moves the stance legs' targets.
+        // The balance term's COM shift and stabilizer of the last step move the stance legs'
+        // targets.
         match (&self.balance, &self.options.balance) {
-            (Some(b), Some(_)) => self.tracker.target_offset.copy_from_slice(b.shift.offset()),
+            (Some(b), Some(_)) => b.target_offset(&mut self.tracker.target_offset),
             _ => self.tracker.target_offset.iter_mut().for_each(|x| *x = 0.0),
         }
         if self.options.stance_gains && full {
@@ -954,13 +955,27 @@ impl TrackRun {
             (Some(balance), Some(params)) => {
                 // Full mode updated the stance gains' support from the same contacts.
                 let support = full.then_some(&self.stance.support);
+                // The stabilizer needs stance feet (full mode), and leaves them to the glue.
+                let params = BalanceParams {
+                    stabilizer: params
+                        .stabilizer
+                        .filter(|_| full && self.options.glue.is_none()),
+                    ..*params
+                };
+                let planted = [0, 1].map(|side| {
+                    self.stance.support.feet[side].is_some_and(|foot| {
+                        self.ghost.world_from_body(foot).translation.y - self.floors[side]
+                            <= LIFTED_REFERENCE_FOOT_M
+                    })
+                });
                 balance.apply_with_support(
                     &mut self.world,
                     &self.ghost,
                     &self.character,
-                    params,
+                    &params,
                     dt,
                     support,
+                    planted,
                 );
                 balance_nm = balance.torque().iter().map(|t| t * t).sum::<f64>().sqrt();
                 balance.target

@@ -48,6 +48,24 @@ pub fn for_each_point_column(
     });
 }
 
+/// Calls `f(k, ω_k, ṗ_k)` for each degree of freedom `k` of `body` and its ancestors below
+/// `above` (exclusive, as in [`for_each_point_column`]): `ω_k` is the world angular velocity
+/// of `body` and `ṗ_k` the world velocity of the point `point_in_world` (m) moving with it,
+/// per unit `v[k]` (column `k` of the body Jacobian's angular rows in world axes, and of
+/// [`point_jacobian`]). Poses must be current.
+pub fn for_each_twist_column(
+    model: &Model,
+    ws: &Workspace,
+    body: BodyId,
+    above: BodyId,
+    point_in_world: DVec3,
+    mut f: impl FnMut(usize, DVec3, DVec3),
+) {
+    for_each_ancestor_column(model, ws, body.index(), above.index(), |c, s| {
+        f(c, s.angular, s.point_velocity(point_in_world));
+    });
+}
+
 /// Jacobian (3 × nv) of the world-frame velocity of the point `point_in_world` (m) moving with
 /// `body`: `ṗ = J v`. Poses must be current.
 pub fn point_jacobian(

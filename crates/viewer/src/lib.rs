@@ -925,6 +925,14 @@ impl App {
             "virtual balance",
             BalanceParams::default,
         );
+        if let Some(b) = o.balance.as_mut() {
+            toggle(
+                ui,
+                &mut b.stabilizer,
+                "stabilizer",
+                control::stabilizer::StabilizerParams::default,
+            );
+        }
         toggle(ui, &mut o.hand_of_god, "hand of God", || HandOfGodParams {
             cap_n: self.hog_cap,
             ..HandOfGodParams::default()

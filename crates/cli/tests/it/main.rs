@@ -1124,6 +1124,58 @@ fn scenario_push_and_impact_print_the_documented_keys() {
 }
 
 #[test]
+fn the_stabilizer_switch_decides_a_push_from_behind_and_track_takes_it_too() {
+    // 140 N from behind topples the statue; the stabilizer holds it (the control crate's test
+    // shows why).
+    let fell = |stabilizer: &str| {
+        let o = puppetry(&[
+            os("scenario"),
+            os("push"),
+            os("--force"),
+            os("140"),
+            os("--direction"),
+            os("back"),
+            os("--scheduler"),
+            os("off"),
+            os("--stabilizer"),
+            os(stabilizer),
+            os("--json"),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        v["fell"].as_bool().expect("fell")
+    };
+    assert!(!fell("on"));
+    assert!(fell("off"));
+    // track: the switch changes the run (the stabilizer's offsets move the joints).
+    let rms = |stabilizer: &str| {
+        let clip = idle_clip();
+        let o = puppetry(&[
+            os("track"),
+            clip.as_os_str(),
+            os("--mode"),
+            os("full"),
+            os("--balance"),
+            os("virtual"),
+            os("--seconds"),
+            os("2"),
+            os("--stabilizer"),
+            os(stabilizer),
+            os("--json"),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        v["joint_rms_deg"].as_f64().expect("joint_rms_deg")
+    };
+    assert_ne!(rms("on"), rms("off"));
+    let o = puppetry(&[os("scenario"), os("push"), os("--stabilizer"), os("maybe")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+}
+
+#[test]
 fn scenario_boxing_and_dance_print_the_documented_keys() {
     let keys_of = |args: &[&str]| {
         let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();

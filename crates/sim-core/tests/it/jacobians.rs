@@ -97,3 +97,33 @@ fn body_jacobian_reproduces_body_velocity() {
         assert!((jv - vc[r]).abs() < 1e-12);
     }
 }
+
+#[test]
+fn twist_columns_are_the_point_jacobian_and_the_body_jacobians_angular_rows_in_world_axes() {
+    let model = scenes::ragdoll(0.0).unwrap().model;
+    let nv = model.nv();
+    let mut rng = Rng::new(13);
+    let q = random_q(&model, &mut rng);
+    let mut ws = Workspace::new(&model);
+    kinematics::update(&model, &q, &vec![0.0; nv], &mut ws);
+    let (mut jp, mut jb) = (vec![0.0; 3 * nv], vec![0.0; 6 * nv]);
+    for bi in 1..model.body_count() {
+        let body = BodyId(bi as u32);
+        let point = ws.world_from_body[bi].transform_point(DVec3::new(0.1, -0.05, 0.02));
+        jacobian::point_jacobian(&model, &ws, body, point, &mut jp);
+        jacobian::body_jacobian(&model, &ws, body, &mut jb);
+        let r = ws.world_from_body[bi].rotation;
+        let mut seen = vec![false; nv];
+        jacobian::for_each_twist_column(&model, &ws, body, BodyId::WORLD, point, |c, w, p| {
+            seen[c] = true;
+            let wb = r * DVec3::new(jb[c], jb[nv + c], jb[2 * nv + c]);
+            let pj = DVec3::new(jp[c], jp[nv + c], jp[2 * nv + c]);
+            assert!((w - wb).length() < 1e-12, "body {bi} column {c}");
+            assert!((p - pj).length() < 1e-12, "body {bi} column {c}");
+        });
+        // Every column it skips is zero in both Jacobians.
+        for c in (0..nv).filter(|&c| !seen[c]) {
+            assert!((0..3).all(|row| jp[row * nv + c] == 0.0 && jb[row * nv + c] == 0.0));
+        }
+    }
+}

@@ -110,6 +110,35 @@ fn toggling_the_hand_of_god_changes_the_reported_assist() {
 }
 
 #[test]
+fn the_stabilizer_switch_under_the_balance_turns_its_target_offsets_off_and_on() {
+    let mut h = harness();
+    frames(&mut h, 5);
+    let on = |h: &Harness<'_, App>| {
+        h.state()
+            .run
+            .options
+            .balance
+            .as_ref()
+            .is_some_and(|b| b.stabilizer.is_some())
+    };
+    let offsets = |h: &Harness<'_, App>| {
+        h.state().run.balance.as_ref().map_or(0.0, |b| {
+            b.stabilizer.offset().iter().map(|x| x.abs()).sum::<f64>()
+        })
+    };
+    assert!(on(&h), "on by default");
+    frames(&mut h, 10);
+    assert!(offsets(&h) > 0.0);
+    h.get_by_label("stabilizer").click();
+    frames(&mut h, 3);
+    assert!(!on(&h));
+    assert_eq!(offsets(&h), 0.0);
+    h.get_by_label("stabilizer").click();
+    frames(&mut h, 3);
+    assert!(on(&h));
+}
+
+#[test]
 fn pressing_pause_stops_time_and_step_takes_one_step() {
     let mut h = harness();
     frames(&mut h, 3);
