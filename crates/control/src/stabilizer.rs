@@ -149,7 +149,7 @@ impl Stabilizer {
     /// `planted[side]` whether the reference foot stands, `desired` the desired COM and `com`,
     /// `com_velocity` the character's (world frame, m and m/s), and recomputes the offsets at
     /// the current pose.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments)] // one fact each: contacts, stance, targets, state, step
     pub fn update(
         &mut self,
         world: &World,

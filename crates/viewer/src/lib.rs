@@ -966,6 +966,9 @@ impl App {
             m.hand_of_god_mean_n, m.glue_mean_n
         ));
         ui.label(format!("balance torque {:.0} N·m", step.balance_nm));
+        if let (Some(b), Some(_)) = (&self.run.balance, &self.run.options.balance) {
+            ui.label(stabilizer_label(&b.stabilizer));
+        }
         if step.support_margin.is_finite() {
             ui.label(format!(
                 "support margin {:.1} cm",
@@ -973,6 +976,16 @@ impl App {
             ));
         }
     }
+}
+
+/// The stabilizer's state as the balance panel shows it: the stance feet's pitch relative to
+/// the pelvis and the legs' length difference.
+pub fn stabilizer_label(s: &control::stabilizer::Stabilizer) -> String {
+    format!(
+        "stabilizer: ankles {:.1}°, legs {:.1} cm apart",
+        s.ankle.length().to_degrees(),
+        100.0 * s.length.abs()
+    )
 }
 
 /// The limbs the panel switches and the plan body each starts at (the clavicle where the

@@ -129,6 +129,16 @@ fn the_stabilizer_switch_under_the_balance_turns_its_target_offsets_off_and_on()
     assert!(on(&h), "on by default");
     frames(&mut h, 10);
     assert!(offsets(&h) > 0.0);
+    // The panel shows the library's state.
+    let label = puppetry_viewer::stabilizer_label(
+        &h.state()
+            .run
+            .balance
+            .as_ref()
+            .expect("a balance")
+            .stabilizer,
+    );
+    h.get_by_label(&label);
     h.get_by_label("stabilizer").click();
     frames(&mut h, 3);
     assert!(!on(&h));
