@@ -24,7 +24,7 @@ pub struct TrackArgs {
     pub balance: BalanceArg,
     /// With `--balance virtual`: the stabilizer, which moves the stance legs' targets (ankle
     /// pitch on the measured centre of pressure, leg lengths on the feet's loads); off while
-    /// glue holds the feet.
+    /// glue is on.
     #[arg(long, value_enum, default_value = "on")]
     pub stabilizer: OnOff,
     /// Assists for a character that cannot stand yet: an external force holding the COM over

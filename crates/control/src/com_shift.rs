@@ -23,11 +23,8 @@
 //! stance (standing, shifting weight); in single stance or flight, where the mocap's own
 //! motion carries the COM beyond the support, it decays.
 
-use glam::{DMat3, DVec3};
-use sim_core::{
-    BodyId, World,
-    jacobian::{body_jacobian, point_jacobian},
-};
+use glam::DVec3;
+use sim_core::{BodyId, World, jacobian::for_each_twist_column};
 
 use crate::Character;
 use crate::support::Support;
@@ -74,30 +71,25 @@ pub struct ComShift {
     pub commanded: DVec3,
     /// Joint target offsets (`nv`, velocity coordinates): nonzero on stance legs.
     offset: Vec<f64>,
-    legs: [Vec<BodyId>; 2],
-    point: Vec<f64>,
-    body: Vec<f64>,
-    /// Per leg, scratch: the 5 × n system, row-major, and its columns' velocity indices.
-    a: Vec<f64>,
+    /// The character's root body (the legs end below it).
+    root: BodyId,
+    /// Per leg, scratch: each of its columns' velocity index and its rows (the foot's angular
+    /// velocity, the horizontal velocity of the COM point moving with the foot).
     columns: Vec<usize>,
+    rows: Vec<[f64; ROWS]>,
 }
 
 impl ComShift {
     /// A COM shift for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> ComShift {
-        let legs = character
-            .leg_chains()
-            .map(|chain| chain.into_iter().map(|i| character.body_id(i)).collect());
         let nv = world.model().nv();
         ComShift {
             shift: DVec3::ZERO,
             commanded: DVec3::ZERO,
             offset: vec![0.0; nv],
-            legs,
-            point: vec![0.0; 3 * nv],
-            body: vec![0.0; 6 * nv],
-            a: vec![0.0; ROWS * nv],
+            root: character.body_id(0),
             columns: Vec::with_capacity(nv),
+            rows: Vec::with_capacity(nv),
         }
     }
 
@@ -139,55 +131,61 @@ impl ComShift {
             return;
         }
         let (model, ws) = (world.model(), world.workspace());
-        let nv = model.nv();
+        // A clone copies lengths, not capacities: make sure the scratch never grows mid-run.
+        self.columns.reserve(model.nv());
+        self.rows.reserve(model.nv());
         let com = support.bodies.com(world);
         let b = [0.0, 0.0, 0.0, -self.commanded.x, -self.commanded.z];
-        let lambda2 = params.damping_m * params.damping_m;
         for side in 0..2 {
             let (Some(foot), true) = (support.feet[side], support.stance[side]) else {
                 continue;
             };
-            point_jacobian(model, ws, foot, com, &mut self.point);
-            body_jacobian(model, ws, foot, &mut self.body);
-            let r = DMat3::from_quat(world.world_from_body(foot).rotation);
             self.columns.clear();
-            for &id in &self.legs[side] {
-                let body = model.body(id);
-                self.columns
-                    .extend(body.v_offset..body.v_offset + body.nv());
-            }
-            let n = self.columns.len();
-            for (j, &k) in self.columns.iter().enumerate() {
-                let w = r * DVec3::new(self.body[k], self.body[nv + k], self.body[2 * nv + k]);
-                let col = [w.x, w.y, w.z, self.point[k], self.point[2 * nv + k]];
-                for (i, v) in col.into_iter().enumerate() {
-                    self.a[i * n + j] = v;
-                }
-            }
-            // (A Aᵀ + λ² I) y = b, then Δq = Aᵀ y.
-            let mut m = [[0.0; ROWS]; ROWS];
-            for (i, row) in m.iter_mut().enumerate() {
-                for (k, x) in row.iter_mut().enumerate() {
-                    *x = (0..n).map(|j| self.a[i * n + j] * self.a[k * n + j]).sum();
-                }
-                row[i] += lambda2;
-            }
-            let Some(y) = solve_spd(m, b) else {
+            self.rows.clear();
+            let (columns, rows) = (&mut self.columns, &mut self.rows);
+            for_each_twist_column(model, ws, foot, self.root, com, |c, w, p| {
+                columns.push(c);
+                rows.push([w.x, w.y, w.z, p.x, p.z]);
+            });
+            let Some(y) = damped_least_squares(&self.rows, b, params.damping_m) else {
                 continue;
             };
-            for (j, &k) in self.columns.iter().enumerate() {
-                self.offset[k] = (0..ROWS).map(|i| self.a[i * n + j] * y[i]).sum();
+            for (&k, row) in self.columns.iter().zip(&self.rows) {
+                self.offset[k] = (0..ROWS).map(|i| row[i] * y[i]).sum();
             }
         }
     }
 }
 
+/// Damped least squares over the columns of a matrix: with `A` the `R × n` matrix whose
+/// columns are `columns`, the `y` of `(A Aᵀ + λ² I) y = b` with `λ = damping`, so that
+/// `Δq = Aᵀ y` is the smallest joint motion with `A Δq ≈ b`; `None` when the system is not
+/// positive definite (or not finite).
+pub(crate) fn damped_least_squares<const R: usize>(
+    columns: &[[f64; R]],
+    b: [f64; R],
+    damping: f64,
+) -> Option<[f64; R]> {
+    let mut m = [[0.0; R]; R];
+    for col in columns {
+        for i in 0..R {
+            for k in 0..=i {
+                m[i][k] += col[i] * col[k];
+            }
+        }
+    }
+    for i in 0..R {
+        m[i][i] += damping * damping;
+        for k in 0..i {
+            m[k][i] = m[i][k];
+        }
+    }
+    solve_spd(m, b)
+}
+
 /// Solves the symmetric positive definite system `m x = b` by Cholesky; `None` if it is not
 /// positive definite (or not finite).
-pub(crate) fn solve_spd<const ROWS: usize>(
-    m: [[f64; ROWS]; ROWS],
-    b: [f64; ROWS],
-) -> Option<[f64; ROWS]> {
+fn solve_spd<const ROWS: usize>(m: [[f64; ROWS]; ROWS], b: [f64; ROWS]) -> Option<[f64; ROWS]> {
     let mut l = [[0.0; ROWS]; ROWS];
     for i in 0..ROWS {
         for j in 0..=i {

@@ -29,15 +29,16 @@
 //!
 //! The offsets reach the servos on the next step through
 //! [`crate::tracking::Tracker::target_offset`], like the COM shift's ([`crate::com_shift`]):
-//! per stance leg, the joint motion that turns its foot by `θ` and moves it by the leg's
-//! shortening relative to the pelvis, the damped least-squares solution over the leg's joints.
-//! Everything decays to zero without stance feet.
+//! per leg, the joint motion that turns its foot by `θ` (a foot in stance only) and moves it
+//! up by the leg's shortening relative to the pelvis, the damped least-squares solution over
+//! the leg's joints. Everything decays to zero without stance feet. `h`, in `ω`, is the COM's
+//! height above the lowest sole corner in stance.
 
 use glam::{DVec2, DVec3};
 use sim_core::{BodyId, World, jacobian::for_each_twist_column};
 
 use crate::Character;
-use crate::com_shift::solve_spd;
+use crate::com_shift::damped_least_squares;
 use crate::support::{
     Support, centroid, convex_hull, foot_bodies, ground_point, signed_distance, sole_corners,
 };
@@ -96,9 +97,9 @@ pub struct Stabilizer {
     pub ankle: DVec3,
     /// Leg length difference `z`, right minus left, m.
     pub length: f64,
-    /// Desired CoP of the last update, on the ground (`y = 0`), m.
+    /// Desired CoP of the last update that had feet in stance, on the ground (`y = 0`), m.
     pub desired_cop: DVec3,
-    /// Joint target offsets (`nv`, velocity coordinates): nonzero on stance legs.
+    /// Joint target offsets (`nv`, velocity coordinates): nonzero on the legs only.
     offset: Vec<f64>,
     feet: [Option<BodyId>; 2],
     /// Per foot: its sole's four corners in the foot's frame, m.
@@ -162,11 +163,19 @@ impl Stabilizer {
         dt: f64,
     ) {
         self.offset.iter_mut().for_each(|x| *x = 0.0);
+        // A clone copies lengths, not capacities: make sure the scratch never grows mid-run.
+        let nv = world.model().nv();
+        self.points.reserve(8);
+        self.hull.reserve(9);
+        self.columns.reserve(nv);
+        self.twist.reserve(nv);
         let (Some(left), Some(right)) = (self.feet[0], self.feet[1]) else {
             return;
         };
-        // The soles of the feet in stance, whole.
+        // The soles of the feet in stance, whole, and the lowest of their corners (the floor
+        // the COM height is measured from).
         self.points.clear();
+        let mut floor = f64::INFINITY;
         for side in 0..2 {
             let (Some(foot), Some(corners), true) =
                 (self.feet[side], self.corners[side], support.stance[side])
@@ -174,14 +183,21 @@ impl Stabilizer {
                 continue;
             };
             let x = world.world_from_body(foot);
-            self.points
-                .extend(corners.iter().map(|&c| ground_point(x.transform_point(c))));
+            for c in corners {
+                let p = x.transform_point(c);
+                floor = floor.min(p.y);
+                self.points.push(ground_point(p));
+            }
         }
         convex_hull(&mut self.points, &mut self.hull);
         let total = support.foot_force[0] + support.foot_force[1];
         let decay = (1.0 - DECAY_PER_S * dt).clamp(0.0, 1.0);
         let centre = centroid(&self.hull);
-        let ok = self.hull.len() >= 3 && total > 0.0 && (com + com_velocity + desired).is_finite();
+        let w = (world.model().gravity.length() / (com.y - floor).max(0.3)).sqrt();
+        let ok = self.hull.len() >= 3
+            && total > 0.0
+            && w > 0.0
+            && (com + com_velocity + desired).is_finite();
         let Some(centre) = centre.filter(|_| ok) else {
             self.ankle *= decay;
             self.length *= decay;
@@ -191,8 +207,9 @@ impl Stabilizer {
         let al = ground_point(world.world_from_body(left).translation);
         let ar = ground_point(world.world_from_body(right).translation);
         let across = (ar - al).normalize_or_zero();
-        let forward = DVec2::new(-across.y, across.x);
-        let w = (world.model().gravity.length() / com.y.max(0.3)).sqrt();
+        // The facing direction on the ground, (x, z): the line between the ankles turned by
+        // a right angle, as `scenario::facing` has it (left × up).
+        let forward = DVec2::new(across.y, -across.x);
         let xi = ground_point(com) + ground_point(com_velocity) / w;
         let wish = xi + (params.capture_gain_per_s / w) * (xi - ground_point(desired));
         let p = if signed_distance(&self.hull, wish) < params.margin_m {
@@ -210,9 +227,11 @@ impl Stabilizer {
         error -= cut * error.dot(cut).min(0.0);
         let axis = DVec3::Y.cross(DVec3::new(forward.x, 0.0, forward.y));
         let pitch = self.ankle.dot(axis);
+        let max = params.max_ankle_rad.max(0.0);
         let pitch = (pitch
-            + dt * (params.ankle_gain * error.dot(forward) - pitch / params.ankle_return_s))
-            .clamp(-params.max_ankle_rad, params.max_ankle_rad);
+            + dt * (params.ankle_gain * error.dot(forward)
+                - pitch / params.ankle_return_s.max(dt)))
+        .clamp(-max, max);
         self.ankle = axis * pitch;
         // 3. Leg length difference on the load difference, both reference feet standing.
         if planted[0] && planted[1] {
@@ -220,10 +239,11 @@ impl Stabilizer {
             let s = ((p - al).dot(across) / width).clamp(0.0, 1.0);
             let wanted = (2.0 * s - 1.0) * total;
             let measured = support.foot_force[1] - support.foot_force[0];
+            let max = params.max_length_m.max(0.0);
             self.length = (self.length
                 + dt * (params.load_gain * (wanted - measured)
-                    - self.length / params.load_return_s))
-                .clamp(-params.max_length_m, params.max_length_m);
+                    - self.length / params.load_return_s.max(dt)))
+            .clamp(-max, max);
         } else {
             self.length *= decay;
         }
@@ -265,23 +285,7 @@ impl Stabilizer {
                 twist.push([w.x, w.y, w.z, p.x, p.y, p.z]);
             });
             let b = [turn.x, turn.y, turn.z, 0.0, shorten[side], 0.0];
-            // With A the 6 × n matrix of the columns: (A Aᵀ + λ² I) y = b, then Δq = Aᵀ y.
-            let lambda2 = damping * damping;
-            let mut m = [[0.0; ROWS]; ROWS];
-            for col in &self.twist {
-                for i in 0..ROWS {
-                    for k in 0..=i {
-                        m[i][k] += col[i] * col[k];
-                    }
-                }
-            }
-            for i in 0..ROWS {
-                m[i][i] += lambda2;
-                for k in 0..i {
-                    m[k][i] = m[i][k];
-                }
-            }
-            let Some(y) = solve_spd(m, b) else {
+            let Some(y) = damped_least_squares(&self.twist, b, damping) else {
                 continue;
             };
             for (&k, col) in self.columns.iter().zip(&self.twist) {
@@ -293,8 +297,9 @@ impl Stabilizer {
 
 /// A point `margin` inside the counter-clockwise convex `hull`, near `p`: `p` moved onto each
 /// edge's line drawn `margin` inside whose wrong side it is on, a few passes over the edges
-/// (the nearest such point for a box sole or two); toward `centre` where the hull is too
-/// narrow for that.
+/// (the nearest such point when one or two edges are crossed, as past a box sole's side or
+/// corner); toward `centre` where the passes do not get inside (a hull too narrow for the
+/// margin).
 fn nearest_inside(hull: &[DVec2], p: DVec2, margin: f64, centre: DVec2) -> DVec2 {
     let n = hull.len();
     let mut q = p;
@@ -366,15 +371,19 @@ mod tests {
         assert!((q - c).length() < 1e-6, "{q:?} vs {c:?}");
     }
 
-    /// The scenario's character with or without the stabilizer, pushed on the chest from
-    /// `direction` with `force_n` for 0.2 s at [`ACT_AT_S`].
-    fn pushed(stabilizer: bool, force_n: f64, direction: Direction) -> crate::scenario::Report {
-        let setup = Setup {
+    /// The scenarios' setup without the gain scheduler, with or without the stabilizer.
+    fn setup(stabilizer: bool) -> Setup {
+        Setup {
             scheduler: None,
             glue: false,
             stabilizer,
-        };
-        push(&setup, force_n, 0.2, direction).expect("runs")
+        }
+    }
+
+    /// The scenario's character with or without the stabilizer, pushed on the chest from
+    /// `direction` with `force_n` for 0.2 s at [`ACT_AT_S`].
+    fn pushed(stabilizer: bool, force_n: f64, direction: Direction) -> crate::scenario::Report {
+        push(&setup(stabilizer), force_n, 0.2, direction).expect("runs")
     }
 
     #[test]
@@ -397,15 +406,7 @@ mod tests {
         // rocking (a slender rocking block keeps most of its energy at each landing). Over the
         // last two seconds, count the time a foot carries no load and the lateral COM speed.
         let rocking = |stabilizer: bool| {
-            let mut run = idle_run(
-                &Setup {
-                    scheduler: None,
-                    glue: false,
-                    stabilizer,
-                },
-                Vec::new(),
-            )
-            .expect("builds");
+            let mut run = idle_run(&setup(stabilizer), Vec::new()).expect("builds");
             let chest = run.character.chest();
             let point = run.world.model().body(run.character.body_id(chest)).com;
             let (mut unloaded, mut speed_sq, mut n) = (0.0, 0.0, 0);
@@ -446,15 +447,7 @@ mod tests {
     #[test]
     fn quiet_standing_costs_the_stabilizer_little_and_its_offsets_stay_small() {
         let run = |stabilizer: bool| {
-            let mut run = idle_run(
-                &Setup {
-                    scheduler: None,
-                    glue: false,
-                    stabilizer,
-                },
-                Vec::new(),
-            )
-            .expect("builds");
+            let mut run = idle_run(&setup(stabilizer), Vec::new()).expect("builds");
             let mut largest: f64 = 0.0;
             while run.time() < 6.0 {
                 run.step();

@@ -898,10 +898,22 @@ impl TrackRun {
         tracking.stable_pd |= crate::tracking::explicit_unstable(&tracking, dt);
         tracking.stiffness *= limp;
         // The balance term's COM shift and stabilizer of the last step move the stance legs'
-        // targets.
-        match (&self.balance, &self.options.balance) {
-            (Some(b), Some(_)) => b.target_offset(&mut self.tracker.target_offset),
-            _ => self.tracker.target_offset.iter_mut().for_each(|x| *x = 0.0),
+        // targets. The stabilizer needs stance feet (full mode) and leaves them to the glue;
+        // switched off, it lets go at once and starts afresh when it comes back.
+        let stabilized = full && self.options.glue.is_none();
+        match (&mut self.balance, &self.options.balance) {
+            (Some(b), Some(p)) => {
+                if p.stabilizer.is_none() || !stabilized {
+                    b.stabilizer.reset();
+                }
+                b.target_offset(&mut self.tracker.target_offset);
+            }
+            (b, _) => {
+                if let Some(b) = b {
+                    b.stabilizer.reset();
+                }
+                self.tracker.target_offset.iter_mut().for_each(|x| *x = 0.0);
+            }
         }
         if self.options.stance_gains && full {
             self.tracker
@@ -955,11 +967,8 @@ impl TrackRun {
             (Some(balance), Some(params)) => {
                 // Full mode updated the stance gains' support from the same contacts.
                 let support = full.then_some(&self.stance.support);
-                // The stabilizer needs stance feet (full mode), and leaves them to the glue.
                 let params = BalanceParams {
-                    stabilizer: params
-                        .stabilizer
-                        .filter(|_| full && self.options.glue.is_none()),
+                    stabilizer: params.stabilizer.filter(|_| stabilized),
                     ..*params
                 };
                 let planted = [0, 1].map(|side| {

@@ -1124,11 +1124,17 @@ fn scenario_push_and_impact_print_the_documented_keys() {
 }
 
 #[test]
-fn the_stabilizer_switch_decides_a_push_from_behind_and_track_takes_it_too() {
+fn the_stabilizer_switch_decides_a_push_from_behind_and_the_dance_phrase() {
+    // One JSON object from a run of the CLI that succeeds.
+    let json = |args: &[&std::ffi::OsStr]| -> serde_json::Value {
+        let o = puppetry(args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"))
+    };
     // 140 N from behind topples the statue; the stabilizer holds it (the control crate's test
     // shows why).
-    let fell = |stabilizer: &str| {
-        let o = puppetry(&[
+    let pushed = |stabilizer: &str| {
+        json(&[
             os("scenario"),
             os("push"),
             os("--force"),
@@ -1140,36 +1146,31 @@ fn the_stabilizer_switch_decides_a_push_from_behind_and_track_takes_it_too() {
             os("--stabilizer"),
             os(stabilizer),
             os("--json"),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value =
-            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
-        v["fell"].as_bool().expect("fell")
+        ])["fell"]
+            .as_bool()
+            .expect("fell")
     };
-    assert!(!fell("on"));
-    assert!(fell("off"));
-    // track: the switch changes the run (the stabilizer's offsets move the joints).
-    let rms = |stabilizer: &str| {
-        let clip = idle_clip();
-        let o = puppetry(&[
+    assert!(!pushed("on"));
+    assert!(pushed("off"));
+    // track: the project's dance phrase stands on balance alone with it and falls without.
+    let clip = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/dance.bvh");
+    let danced = |stabilizer: &str| {
+        json(&[
             os("track"),
             clip.as_os_str(),
             os("--mode"),
             os("full"),
             os("--balance"),
             os("virtual"),
-            os("--seconds"),
-            os("2"),
             os("--stabilizer"),
             os(stabilizer),
             os("--json"),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value =
-            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
-        v["joint_rms_deg"].as_f64().expect("joint_rms_deg")
+        ])["fell"]
+            .as_bool()
+            .expect("fell")
     };
-    assert_ne!(rms("on"), rms("off"));
+    assert!(!danced("on"));
+    assert!(danced("off"));
     let o = puppetry(&[os("scenario"), os("push"), os("--stabilizer"), os("maybe")]);
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));

@@ -125,5 +125,23 @@ fn twist_columns_are_the_point_jacobian_and_the_body_jacobians_angular_rows_in_w
         for c in (0..nv).filter(|&c| !seen[c]) {
             assert!((0..3).all(|row| jp[row * nv + c] == 0.0 && jb[row * nv + c] == 0.0));
         }
+        // Below an ancestor: the same columns, less that ancestor's and those above it.
+        let parent = model.bodies()[bi].parent;
+        let above: Vec<usize> = (0..nv).filter(|&c| seen[c]).collect();
+        let mut below = Vec::new();
+        jacobian::for_each_twist_column(&model, &ws, body, parent, point, |c, _, _| {
+            below.push(c);
+        });
+        let own =
+            model.bodies()[bi].v_offset..model.bodies()[bi].v_offset + model.bodies()[bi].nv();
+        if parent == BodyId::WORLD {
+            assert_eq!(below.len(), above.len());
+        } else {
+            assert!(
+                below.iter().all(|c| own.contains(c)),
+                "body {bi}: {below:?}"
+            );
+            assert_eq!(below.len(), own.len(), "body {bi}");
+        }
     }
 }

@@ -144,8 +144,9 @@ fn the_stabilizer_switch_under_the_balance_turns_its_target_offsets_off_and_on()
     assert!(!on(&h));
     assert_eq!(offsets(&h), 0.0);
     h.get_by_label("stabilizer").click();
-    frames(&mut h, 3);
+    frames(&mut h, 10);
     assert!(on(&h));
+    assert!(offsets(&h) > 0.0, "back on, it acts again");
 }
 
 #[test]
