@@ -147,6 +147,21 @@ impl HandOfGod {
         params: &HandOfGodParams,
         dt: f64,
     ) {
+        let desired = ComTarget::compute(reference, world, character).desired;
+        self.apply_toward(world, reference, desired, character, params, dt);
+    }
+
+    /// [`HandOfGod::apply`] toward `desired`, the desired COM (world frame, m) of this step's
+    /// [`ComTarget`] when the caller has it already (the balance term computed it).
+    pub fn apply_toward(
+        &mut self,
+        world: &mut World,
+        reference: &World,
+        desired: DVec3,
+        character: &Character,
+        params: &HandOfGodParams,
+        dt: f64,
+    ) {
         self.force = DVec3::ZERO;
         self.torque = DVec3::ZERO;
         let pelvis = character.body_id(0);
@@ -167,7 +182,6 @@ impl HandOfGod {
             }
             return;
         }
-        let desired = ComTarget::compute(reference, world, character).desired;
         // The first step takes the reference COM's own velocity as the target's rate (a
         // character that starts walking must not be braked, nor the assist cut off, at once).
         let bodies = character.bodies();

@@ -994,7 +994,15 @@ impl TrackRun {
         self.acc.balance_sum += balance_nm;
         let mut assist = 0.0;
         if let (Some(hog), Some(params)) = (&mut self.hand_of_god, &self.options.hand_of_god) {
-            hog.apply(&mut self.world, &self.ghost, &self.character, params, dt);
+            // Toward the step's desired COM (the balance term's, or computed above).
+            hog.apply_toward(
+                &mut self.world,
+                &self.ghost,
+                target.desired,
+                &self.character,
+                params,
+                dt,
+            );
             assist += hog.force.length();
             self.acc.hand_of_god_sum += hog.force.length();
         }
