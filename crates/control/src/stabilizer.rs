@@ -339,17 +339,18 @@ mod tests {
     use crate::reactions::Push;
     use crate::scenario::{ACT_AT_S, Direction, Setup, facing, idle_run, push};
 
-    #[test]
-    fn the_nearest_point_inside_keeps_the_along_edge_coordinate() {
-        let mut points = vec![
-            DVec2::new(0.0, 0.0),
-            DVec2::new(0.1, 0.0),
-            DVec2::new(0.1, 0.25),
-            DVec2::new(0.0, 0.25),
-        ];
+    /// The convex hull of `points` and its centroid.
+    fn hull_of(points: &[[f64; 2]]) -> (Vec<DVec2>, DVec2) {
+        let mut points: Vec<DVec2> = points.iter().map(|&p| DVec2::from(p)).collect();
         let mut hull = Vec::new();
         convex_hull(&mut points, &mut hull);
         let centre = centroid(&hull).expect("a hull");
+        (hull, centre)
+    }
+
+    #[test]
+    fn the_nearest_point_inside_keeps_the_along_edge_coordinate() {
+        let (hull, centre) = hull_of(&[[0.0, 0.0], [0.1, 0.0], [0.1, 0.25], [0.0, 0.25]]);
         // Beyond the side x = 0.1: back to 2 cm inside it, y unchanged.
         let q = nearest_inside(&hull, DVec2::new(0.3, 0.05), 0.02, centre);
         assert!((q - DVec2::new(0.08, 0.05)).length() < 1e-12, "{q:?}");
@@ -359,14 +360,7 @@ mod tests {
         // Inside already: unchanged; a hull narrower than twice the margin: its centre.
         let p = DVec2::new(0.05, 0.2);
         assert_eq!(nearest_inside(&hull, p, 0.02, centre), p);
-        let mut thin = vec![
-            DVec2::new(0.0, 0.0),
-            DVec2::new(0.2, 0.0),
-            DVec2::new(0.1, 0.01),
-        ];
-        let mut narrow = Vec::new();
-        convex_hull(&mut thin, &mut narrow);
-        let c = centroid(&narrow).expect("a hull");
+        let (narrow, c) = hull_of(&[[0.0, 0.0], [0.2, 0.0], [0.1, 0.01]]);
         let q = nearest_inside(&narrow, DVec2::new(0.1, -0.5), 0.02, c);
         assert!((q - c).length() < 1e-6, "{q:?} vs {c:?}");
     }

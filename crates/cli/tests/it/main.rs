@@ -1125,52 +1125,36 @@ fn scenario_push_and_impact_print_the_documented_keys() {
 
 #[test]
 fn the_stabilizer_switch_decides_a_push_from_behind_and_the_dance_phrase() {
-    // One JSON object from a run of the CLI that succeeds.
-    let json = |args: &[&std::ffi::OsStr]| -> serde_json::Value {
-        let o = puppetry(args);
+    // Whether the character fell, from a CLI run with `args` and the stabilizer on or off.
+    let fell = |args: &[&str], stabilizer: &str| -> bool {
+        let mut all: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
+        all.extend([os("--stabilizer"), os(stabilizer), os("--json")]);
+        let o = puppetry(&all);
         assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"))
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        v["fell"].as_bool().expect("fell")
     };
     // 140 N from behind topples the statue; the stabilizer holds it (the control crate's test
     // shows why).
-    let pushed = |stabilizer: &str| {
-        json(&[
-            os("scenario"),
-            os("push"),
-            os("--force"),
-            os("140"),
-            os("--direction"),
-            os("back"),
-            os("--scheduler"),
-            os("off"),
-            os("--stabilizer"),
-            os(stabilizer),
-            os("--json"),
-        ])["fell"]
-            .as_bool()
-            .expect("fell")
-    };
-    assert!(!pushed("on"));
-    assert!(pushed("off"));
+    let push = [
+        "scenario",
+        "push",
+        "--force",
+        "140",
+        "--direction",
+        "back",
+        "--scheduler",
+        "off",
+    ];
+    assert!(!fell(&push, "on"));
+    assert!(fell(&push, "off"));
     // track: the project's dance phrase stands on balance alone with it and falls without.
     let clip = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/dance.bvh");
-    let danced = |stabilizer: &str| {
-        json(&[
-            os("track"),
-            clip.as_os_str(),
-            os("--mode"),
-            os("full"),
-            os("--balance"),
-            os("virtual"),
-            os("--stabilizer"),
-            os(stabilizer),
-            os("--json"),
-        ])["fell"]
-            .as_bool()
-            .expect("fell")
-    };
-    assert!(!danced("on"));
-    assert!(danced("off"));
+    let clip = clip.to_str().expect("a UTF-8 path");
+    let dance = ["track", clip, "--mode", "full", "--balance", "virtual"];
+    assert!(!fell(&dance, "on"));
+    assert!(fell(&dance, "off"));
     let o = puppetry(&[os("scenario"), os("push"), os("--stabilizer"), os("maybe")]);
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
