@@ -54,10 +54,10 @@ fn track_speeds(prev: Option<&Pose>, p: &Pose, top: &mut f64, jump: &mut f64) {
 #[test]
 fn sixty_seconds_of_idle_random_punches_and_idle_without_falling_or_reference_jumps() {
     let turned = play_sixty_seconds(full_stack_options(DT));
-    // TODO(heading control): nothing but the feet's friction holds the character's heading; a
-    // few crosses turn it on its feet by several degrees each (10° over this run, 13–24° with
-    // other seeds).
-    // Pinned so it gets no worse.
+    // TODO(heading control): nothing but the feet's friction holds the character's heading.
+    // Since the stabilizer keeps both feet loaded it turns 3.3° over this run (and with seeds
+    // 1–3); before, a few crosses turned it on its feet by several degrees each (10°, 13–24°
+    // with other seeds). Pinned so it gets no worse.
     assert!(
         turned < 30.0,
         "the character turned {turned}° away from the reference"
