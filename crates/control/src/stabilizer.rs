@@ -101,8 +101,8 @@ pub struct Stabilizer {
     pub desired_cop: DVec3,
     /// Joint target offsets (`nv`, velocity coordinates): nonzero on the legs only.
     offset: Vec<f64>,
-    feet: [Option<BodyId>; 2],
-    /// Per foot: its sole's four corners in the foot's frame, m.
+    /// Per foot (left, right, as `Support::feet`): its sole's four corners in the foot's frame,
+    /// m.
     corners: [Option<[DVec3; 4]>; 2],
     points: Vec<DVec2>,
     hull: Vec<DVec2>,
@@ -124,7 +124,6 @@ impl Stabilizer {
             length: 0.0,
             desired_cop: DVec3::ZERO,
             offset: vec![0.0; nv],
-            feet,
             corners: feet.map(|f| f.and_then(|f| sole_corners(world.model(), f))),
             points: Vec::with_capacity(8),
             hull: Vec::with_capacity(9),
@@ -169,7 +168,7 @@ impl Stabilizer {
         self.hull.reserve(9);
         self.columns.reserve(nv);
         self.twist.reserve(nv);
-        let (Some(left), Some(right)) = (self.feet[0], self.feet[1]) else {
+        let (Some(left), Some(right)) = (support.feet[0], support.feet[1]) else {
             return;
         };
         // The soles of the feet in stance, whole, and the lowest of their corners (the floor
@@ -178,7 +177,7 @@ impl Stabilizer {
         let mut floor = f64::INFINITY;
         for side in 0..2 {
             let (Some(foot), Some(corners), true) =
-                (self.feet[side], self.corners[side], support.stance[side])
+                (support.feet[side], self.corners[side], support.stance[side])
             else {
                 continue;
             };
@@ -262,7 +261,7 @@ impl Stabilizer {
         // A straight leg cannot lengthen: z > 0 shortens the left leg, z < 0 the right.
         let shorten = [self.length.max(0.0), (-self.length).max(0.0)];
         for side in 0..2 {
-            let (Some(foot), Some(corners)) = (self.feet[side], self.corners[side]) else {
+            let (Some(foot), Some(corners)) = (support.feet[side], self.corners[side]) else {
                 continue;
             };
             let turn = if support.stance[side] {

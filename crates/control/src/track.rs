@@ -963,6 +963,7 @@ impl TrackRun {
         }
         // The ghost was posed at the reference of time t by `measure`.
         let mut balance_nm = 0.0;
+        let planted = [0, 1].map(|side| self.reference_lifts(side) == Some(false));
         let target = match (&mut self.balance, &self.options.balance) {
             (Some(balance), Some(params)) => {
                 // Full mode updated the stance gains' support from the same contacts.
@@ -971,12 +972,6 @@ impl TrackRun {
                     stabilizer: params.stabilizer.filter(|_| stabilized),
                     ..*params
                 };
-                let planted = [0, 1].map(|side| {
-                    self.stance.support.feet[side].is_some_and(|foot| {
-                        self.ghost.world_from_body(foot).translation.y - self.floors[side]
-                            <= LIFTED_REFERENCE_FOOT_M
-                    })
-                });
                 balance.apply_with_support(
                     &mut self.world,
                     &self.ghost,
@@ -1686,6 +1681,17 @@ impl TrackRun {
         &self.last
     }
 
+    /// Whether the reference lifts foot `side`: its ankle more than [`LIFTED_REFERENCE_FOOT_M`]
+    /// above its flat-stance height (`false`: the foot stands); `None` for a character without
+    /// that foot. Uses the ghost, posed at the reference by `measure`.
+    fn reference_lifts(&self, side: usize) -> Option<bool> {
+        let foot = self.stance.support.feet[side]?;
+        Some(
+            self.ghost.world_from_body(foot).translation.y - self.floors[side]
+                > LIFTED_REFERENCE_FOOT_M,
+        )
+    }
+
     /// Foot slide: how far each stance foot has moved since its stance began. A stance ends
     /// when the reference lifts the foot (3 cm above its lowest), so contact flicker as a foot
     /// rolls does not hide a slide.
@@ -1695,10 +1701,7 @@ impl TrackRun {
             let Some(foot) = support.feet[side] else {
                 continue;
             };
-            let lifted = self.feet[side].is_some_and(|(_, _, floor)| {
-                self.ghost.world_from_body(foot).translation.y - floor > LIFTED_REFERENCE_FOOT_M
-            });
-            if lifted {
+            if self.reference_lifts(side) == Some(true) {
                 self.acc.stance_start[side] = None;
             }
             if !support.stance[side] {
