@@ -155,3 +155,41 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         "{up_welded} s on the welded glue vs {up_assisted} s on the corner springs"
     );
 }
+
+/// Swing-foot clearance ([`control::clearance`]): in the Bandai walk's first step the mocap's
+/// swinging left foot skims the floor by a few millimetres. Tracked from the simulated pelvis,
+/// which rides 1–2 cm below the mocap's, it scuffs the floor and takes the load off the stance
+/// foot (the character then falls at 0.6 s); carried 3 cm higher, it stays clear.
+#[test]
+fn the_clearance_keeps_the_bandai_walks_first_swing_foot_off_the_floor() {
+    let Some(dir) = puppetry_tests::corpus_or_skip("clearance") else {
+        return;
+    };
+    let path = dir.join("bvh-bandai-namco/dataset-1_walk_normal_001.bvh");
+    let anim = mocap::load_any(&path, None).expect("loads").animation;
+    // The largest load on the left foot while the mocap swings it down (0.05–0.16 s), and
+    // when the run fell.
+    let swing_load = |clearance: Option<control::clearance::ClearanceParams>| {
+        let options = TrackOptions {
+            mode: Mode::Full,
+            balance: Some(BalanceParams::default()),
+            clearance,
+            ..TrackOptions::default()
+        };
+        let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
+        let mut load: f64 = 0.0;
+        while run.time() < 0.16 {
+            run.step();
+            if run.time() >= 0.05 {
+                load = load.max(run.stance.support.foot_force[0]);
+            }
+        }
+        run.run_for(Some(3.0), |_| {});
+        (load, run.metrics().fall_time_s)
+    };
+    let without = swing_load(None);
+    let with = swing_load(Some(control::clearance::ClearanceParams::default()));
+    eprintln!("left foot's load, fall: without {without:?}, with {with:?}");
+    assert!(without.0 > 500.0, "{without:?}");
+    assert!(with.0 < 50.0, "{with:?}");
+}

@@ -68,6 +68,11 @@ pub struct TrackArgs {
     /// below them like a swinging leg (off).
     #[arg(long, value_enum, default_value = "on")]
     pub stance_gains: OnOff,
+    /// In full mode, how much higher than the mocap's a lifted swing foot is carried, m (the
+    /// simulated stance stands a little lower than the mocap's, and a swing foot skimming the
+    /// floor would scuff it); 0 switches it off.
+    #[arg(long, default_value_t = 0.03)]
+    pub clearance: f64,
     /// Body-part labels forced by joint name, one `joint name = label` per line (`pelvis`,
     /// `thigh.l`, `hand.r`, …), for skeletons whose names and structure mislead the labeller.
     #[arg(long)]
@@ -191,6 +196,12 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     {
         bail!("--out and --trace are the same file, {}", a.display());
     }
+    if !(args.clearance >= 0.0 && args.clearance <= 0.2) {
+        bail!(
+            "--clearance must be a height from 0 to 0.2 m, got {}",
+            args.clearance
+        );
+    }
     let mut tracking = gains(args.stiffness, args.damping)?;
     tracking.stable_pd = args.stable_pd;
     let mode = match args.mode {
@@ -206,6 +217,10 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             .markers
             .then(control::marker_springs::MarkerParams::default),
         joint_tracking: args.joint_tracking == OnOff::On,
+        clearance: (args.clearance > 0.0).then_some(control::clearance::ClearanceParams {
+            height_m: args.clearance,
+            ..control::clearance::ClearanceParams::default()
+        }),
         ..TrackOptions::default()
     };
     if let BalanceArg::Virtual = args.balance {

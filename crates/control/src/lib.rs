@@ -116,6 +116,7 @@ pub mod balance;
 pub mod body_plan;
 pub mod boxing;
 pub mod character;
+pub mod clearance;
 pub mod clip_keys;
 pub mod clip_library;
 pub mod com_shift;

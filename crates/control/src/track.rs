@@ -8,6 +8,7 @@ use sim_core::{BodyId, HealthLimits, World};
 use crate::anatomy::{Group, Part};
 use crate::balance::{Balance, BalanceParams};
 use crate::character::{Character, CharacterError, CharacterParams, lowest_shape_point};
+use crate::clearance::{Clearance, ClearanceParams};
 use crate::com_target::ComTarget;
 use crate::glue::{FootGlue, GlueParams};
 use crate::hand_of_god::{HandOfGod, HandOfGodParams};
@@ -76,6 +77,13 @@ pub struct TrackOptions {
     /// lowest and tilted less than 10° (fading out by 3 cm and 20°); on by default, full mode
     /// only.
     pub flat_feet: bool,
+    /// Swing feet carried a little higher than the mocap's ([`crate::clearance`]): the
+    /// simulated stance stands lower than the reference, and a mocap swing foot that skims the
+    /// floor would scuff it. On by default (3 cm); full mode only, and off while the welded
+    /// glue ([`GlueParams::follow_reference`]) holds the feet: its dancers do not trip, and
+    /// left on there the clearance cost them joint RMS and one corpus clip's standing time
+    /// (`BENCHMARKS.md`, "Swing-foot clearance").
+    pub clearance: Option<ClearanceParams>,
     /// Marker springs ([`crate::marker_springs`]), external forces pulling landmarks on the
     /// bodies toward the same landmarks on the reference; `None` (the default) leaves them
     /// off.
@@ -121,6 +129,7 @@ impl Default for TrackOptions {
             glue: None,
             stance_gains: true,
             flat_feet: true,
+            clearance: Some(ClearanceParams::default()),
             markers: None,
             joint_tracking: true,
             reactions: ReactionParams::default(),
@@ -276,6 +285,8 @@ pub struct TrackRun {
     reference_support: ReferenceSupport,
     targets: BodyTargets,
     tracker: Tracker,
+    /// The swing feet's clearance offsets of this step ([`TrackOptions::clearance`]).
+    clearance: Clearance,
     ghost: World,
     qacc: Vec<f64>,
     ref_q: Vec<f64>,
@@ -613,6 +624,7 @@ impl TrackRun {
             })
             .collect();
         Ok(TrackRun {
+            clearance: Clearance::new(&world, &character),
             tracker,
             stance,
             reference_support,
@@ -914,6 +926,25 @@ impl TrackRun {
                 }
                 self.tracker.target_offset.iter_mut().for_each(|x| *x = 0.0);
             }
+        }
+        // The swing feet's clearance, for this step's reference (the ghost posed by
+        // `measure`); not under the welded glue, which holds each foot as the mocap's until
+        // the mocap's sole leaves the floor (see `TrackOptions::clearance`).
+        let welded = self.options.glue.is_some_and(|g| g.follow_reference);
+        match (self.options.clearance, full && !welded) {
+            (Some(params), true) => {
+                let rise = [0, 1].map(|side| self.reference_rise(side).unwrap_or(0.0));
+                self.clearance.update(&self.world, rise, &params);
+                for (o, c) in self
+                    .tracker
+                    .target_offset
+                    .iter_mut()
+                    .zip(self.clearance.offset())
+                {
+                    *o += c;
+                }
+            }
+            _ => self.clearance.reset(),
         }
         if self.options.stance_gains && full {
             self.tracker
@@ -1685,11 +1716,14 @@ impl TrackRun {
     /// above its flat-stance height (`false`: the foot stands); `None` for a character without
     /// that foot. Uses the ghost, posed at the reference by `measure`.
     fn reference_lifts(&self, side: usize) -> Option<bool> {
+        Some(self.reference_rise(side)? > LIFTED_REFERENCE_FOOT_M)
+    }
+
+    /// How far the reference's ankle of foot `side` is above its flat-stance height, m; `None`
+    /// for a character without that foot. Uses the ghost, posed at the reference by `measure`.
+    fn reference_rise(&self, side: usize) -> Option<f64> {
         let foot = self.stance.support.feet[side]?;
-        Some(
-            self.ghost.world_from_body(foot).translation.y - self.floors[side]
-                > LIFTED_REFERENCE_FOOT_M,
-        )
+        Some(self.ghost.world_from_body(foot).translation.y - self.floors[side])
     }
 
     /// Foot slide: how far each stance foot has moved since its stance began. A stance ends

@@ -1539,3 +1539,48 @@ fn scenario_table_tennis_bad_input_is_one_error_line_and_exit_2() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_clearance_flag_leaves_planted_feet_alone_and_refuses_a_bad_height() {
+    // The idle clip never lifts a foot: with the clearance (default 3 cm), without it, or
+    // higher, the run is the same to the last digit.
+    let run = |clearance: &str| -> serde_json::Value {
+        let o = puppetry(&[
+            os("track"),
+            idle_clip().as_os_str(),
+            os("--mode"),
+            os("full"),
+            os("--balance"),
+            os("virtual"),
+            os("--seconds"),
+            os("1"),
+            os("--clearance"),
+            os(clearance),
+            os("--json"),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        // Wall-clock speed differs from run to run.
+        v["steps_per_s"] = serde_json::Value::Null;
+        v
+    };
+    let default = run("0.03");
+    assert_eq!(default, run("0"));
+    assert_eq!(default, run("0.1"));
+    let clip = idle_clip();
+    for bad in ["0.5", "nan", "--clearance=-0.01"] {
+        let args = if bad.starts_with("--") {
+            vec![os("track"), clip.as_os_str(), os(bad)]
+        } else {
+            vec![os("track"), clip.as_os_str(), os("--clearance"), os(bad)]
+        };
+        let o = puppetry(&args);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        let err = stderr(&o);
+        assert!(
+            err.contains("--clearance") && err.trim().lines().count() == 1,
+            "{err}"
+        );
+    }
+}
