@@ -192,4 +192,9 @@ fn the_clearance_keeps_the_bandai_walks_first_swing_foot_off_the_floor() {
     eprintln!("left foot's load, fall: without {without:?}, with {with:?}");
     assert!(without.0 > 500.0, "{without:?}");
     assert!(with.0 < 50.0, "{with:?}");
+    // The first step lands: the walk falls later (it still falls, in the next steps).
+    let (Some(fell_without), fell_with) = (without.1, with.1) else {
+        panic!("without the clearance the walk falls in its first step: {without:?}");
+    };
+    assert!(fell_with.is_none_or(|t| t > fell_without + 0.5), "{with:?}");
 }

@@ -68,9 +68,10 @@ pub struct TrackArgs {
     /// below them like a swinging leg (off).
     #[arg(long, value_enum, default_value = "on")]
     pub stance_gains: OnOff,
-    /// In full mode, how much higher than the mocap's a lifted swing foot is carried, m (the
-    /// simulated stance stands a little lower than the mocap's, and a swing foot skimming the
-    /// floor would scuff it); 0 switches it off.
+    /// In full mode, how much higher than the mocap's a lifted swing foot is carried, m, from
+    /// 0 (off) to 0.2: the simulated stance stands a little lower than the mocap's, and a
+    /// swing foot skimming the floor would scuff it. Not under `--glue weld`, nor on a foot
+    /// the glue holds.
     #[arg(long, default_value_t = 0.03)]
     pub clearance: f64,
     /// Body-part labels forced by joint name, one `joint name = label` per line (`pelvis`,
@@ -179,6 +180,12 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     {
         bail!("--seconds must be a non-negative number, got {s}");
     }
+    if !(args.clearance >= 0.0 && args.clearance <= 0.2) {
+        bail!(
+            "--clearance must be a height from 0 to 0.2 m, got {}",
+            args.clearance
+        );
+    }
     let loaded = mocap::load_any(&args.clip, args.skeleton.as_deref())?;
     let anim = loaded.animation;
     if anim.clip.num_frames() == 0 {
@@ -195,12 +202,6 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         && a == b
     {
         bail!("--out and --trace are the same file, {}", a.display());
-    }
-    if !(args.clearance >= 0.0 && args.clearance <= 0.2) {
-        bail!(
-            "--clearance must be a height from 0 to 0.2 m, got {}",
-            args.clearance
-        );
     }
     let mut tracking = gains(args.stiffness, args.damping)?;
     tracking.stable_pd = args.stable_pd;

@@ -4,9 +4,9 @@
 //! A simulated stance sinks into the penalty contact and gives a little at the joints: the
 //! pelvis of a walk tracked in full mode rides 1–2 cm below the reference's. Mocap swing feet
 //! skim the floor by a few millimetres, so a swing foot that tracks its joint angles from that
-//! lower pelvis scuffs the floor. The scuff trips the character. In the first step of the
-//! Bandai walk, the swinging foot dips 1.4–1.9 cm below the reference's and takes 760–1 185 N,
-//! which unloads the stance foot; the character falls at 0.59 s.
+//! lower pelvis scuffs the floor, and the scuff trips the character: in the first step of the
+//! Bandai walk the swinging foot dips 1.4–1.9 cm below the reference's and takes up to
+//! 1 650 N, which unloads the stance foot; the character falls at 0.59 s.
 //!
 //! While the reference lifts a foot, its leg's targets move the foot up relative to the pelvis
 //! by
@@ -14,9 +14,18 @@
 //! `h · s((l − l₀) / (l₁ − l₀))`, with `s(u) = 3u² − 2u³` on `[0, 1]`,
 //!
 //! where `l` is the reference ankle's rise above its flat-stance height, `h` = `height_m`,
-//! `l₀` = `planted_m` and `l₁` = `full_lift_m`. The lift comes in as the mocap lifts the foot and goes out as the
-//! mocap puts it down, so the foot still lands about when and where the mocap's does. A foot
-//! the reference keeps planted (`l ≤ l₀`) is left alone, so standing clips are unchanged.
+//! `l₀` = `planted_m` and `l₁` = `full_lift_m`. The lift comes in as the mocap lifts the foot
+//! and goes out as the mocap puts it down, so the foot still lands about when and where the
+//! mocap's does. A foot
+//! the reference keeps planted (`l ≤ l₀`) is left alone, so standing clips are unchanged, and
+//! so is a foot the glue holds ([`crate::glue`]): lifting it would only pull against the glue
+//! (on CMU 18_15 with both assists, the glue force was 1.29 body weights with held feet lifted,
+//! 1.18 with them left alone, 1.05 without the clearance).
+//!
+//! The lift is read from the ankle, not the sole: a mocap swing foot skims the floor pitched,
+//! its sole a few millimetres up while its ankle is well up. A foot standing on its toes has
+//! the same signature; weighting the lift by the sole's height or by the foot's speed to spare
+//! it cost the corpus more standing time than it saved (`BENCHMARKS.md`).
 //!
 //! Per leg, the offset is the joint motion that moves the foot up without turning it: the
 //! damped least-squares solution over the leg's joints, as the stabilizer's
@@ -29,7 +38,6 @@ use sim_core::{BodyId, World, jacobian::for_each_twist_column};
 
 use crate::Character;
 use crate::com_shift::damped_least_squares;
-use crate::support::foot_bodies;
 
 /// Parameters of the swing-foot clearance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,7 +78,6 @@ pub struct Clearance {
     pub lift: [f64; 2],
     /// Joint target offsets (`nv`, velocity coordinates): nonzero on the legs only.
     offset: Vec<f64>,
-    feet: [Option<BodyId>; 2],
     root: BodyId,
     columns: Vec<usize>,
     twist: Vec<[f64; ROWS]>,
@@ -83,7 +90,6 @@ impl Clearance {
         Clearance {
             lift: [0.0; 2],
             offset: vec![0.0; nv],
-            feet: foot_bodies(character).map(|f| f.map(|b| character.body_id(b))),
             root: character.body_id(0),
             columns: Vec::with_capacity(nv),
             twist: Vec::with_capacity(nv),
@@ -101,9 +107,18 @@ impl Clearance {
         self.offset.iter_mut().for_each(|x| *x = 0.0);
     }
 
-    /// Recomputes the offsets at `world`'s pose for the reference's foot rises `rise[side]`
-    /// (the reference ankle above its flat-stance height, m; left, right).
-    pub fn update(&mut self, world: &World, rise: [f64; 2], params: &ClearanceParams) {
+    /// Recomputes the offsets at `world`'s pose for the feet `feet` (left, right, as
+    /// [`crate::support::Support::feet`]), the reference's foot rises `rise[side]` (the
+    /// reference ankle above its flat-stance height, m) and `held[side]`, whether glue holds
+    /// that foot (a held foot is left to the glue: lifting it would only pull against it).
+    pub fn update(
+        &mut self,
+        world: &World,
+        feet: [Option<BodyId>; 2],
+        rise: [f64; 2],
+        held: [bool; 2],
+        params: &ClearanceParams,
+    ) {
         self.offset.iter_mut().for_each(|x| *x = 0.0);
         let nv = world.model().nv();
         self.columns.reserve(nv);
@@ -116,9 +131,13 @@ impl Clearance {
             } else {
                 0.0
             };
-            let lift = params.height_m.max(0.0) * u * u * (3.0 - 2.0 * u);
+            let lift = if held[side] {
+                0.0
+            } else {
+                params.height_m.max(0.0) * u * u * (3.0 - 2.0 * u)
+            };
             self.lift[side] = lift;
-            let Some(foot) = self.feet[side].filter(|_| lift > 0.0) else {
+            let Some(foot) = feet[side].filter(|_| lift > 0.0) else {
                 continue;
             };
             let at = world.world_from_body(foot).translation;
@@ -143,6 +162,7 @@ impl Clearance {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::support::foot_bodies;
     use crate::track::{Mode, TrackOptions};
     use glam::DVec3;
 
@@ -170,11 +190,13 @@ mod tests {
         let (world, character) = (&run.world, &run.character);
         let mut clearance = Clearance::new(world, character);
         let params = ClearanceParams::default();
+        let feet = foot_bodies(character).map(|f| f.map(|b| character.body_id(b)));
+        let free = [false; 2];
         // Planted feet (and a rise below zero, a foot pressed into its floor): no offset.
-        clearance.update(world, [0.0, -0.01], &params);
+        clearance.update(world, feet, [0.0, -0.01], free, &params);
         assert!(clearance.offset().iter().all(|&x| x == 0.0));
         // The left foot lifted halfway (1.75 cm, from 0.5 to 3): half the clearance.
-        clearance.update(world, [0.0175, 0.0], &params);
+        clearance.update(world, feet, [0.0175, 0.0], free, &params);
         assert!(
             (clearance.lift[0] - 0.015).abs() < 1e-12,
             "{:?}",
@@ -183,8 +205,11 @@ mod tests {
         assert_eq!(clearance.lift[1], 0.0);
         // Fully lifted: the joint offsets, applied to the pose, carry the foot up toward 3 cm
         // relative to the pelvis, not turned, and leave the other leg alone.
-        clearance.update(world, [0.2, 0.0], &params);
-        let feet = foot_bodies(character).map(|f| character.body_id(f.expect("a foot")));
+        // A lifted foot the glue holds is left to the glue.
+        clearance.update(world, feet, [0.2, 0.0], [true, false], &params);
+        assert!(clearance.offset().iter().all(|&x| x == 0.0));
+        clearance.update(world, feet, [0.2, 0.0], free, &params);
+        let feet = feet.map(|f| f.expect("a foot"));
         let root = character.body_id(0);
         let model = world.model();
         let mut q = world.state().q.clone();

@@ -934,7 +934,11 @@ impl TrackRun {
         match (self.options.clearance, full && !welded) {
             (Some(params), true) => {
                 let rise = [0, 1].map(|side| self.reference_rise(side).unwrap_or(0.0));
-                self.clearance.update(&self.world, rise, &params);
+                let glue = self.glue.as_ref().filter(|_| self.options.glue.is_some());
+                let held = [0, 1].map(|side| glue.is_some_and(|g| g.anchor[side].is_some()));
+                let feet = self.stance.support.feet;
+                self.clearance
+                    .update(&self.world, feet, rise, held, &params);
                 for (o, c) in self
                     .tracker
                     .target_offset
@@ -1712,6 +1716,12 @@ impl TrackRun {
         &self.last
     }
 
+    /// The swing-foot clearance of this step ([`TrackOptions::clearance`]): its lifts and
+    /// joint target offsets (zero when it is off).
+    pub fn clearance(&self) -> &Clearance {
+        &self.clearance
+    }
+
     /// Whether the reference lifts foot `side`: its ankle more than [`LIFTED_REFERENCE_FOOT_M`]
     /// above its flat-stance height (`false`: the foot stands); `None` for a character without
     /// that foot. Uses the ghost, posed at the reference by `measure`.
@@ -2351,6 +2361,60 @@ mod tests {
         run.run_for(Some(1.0), |_| {});
         let m = run.metrics();
         assert!(!m.fell && !m.non_finite && m.health_resets == 1, "{m:?}");
+    }
+
+    #[test]
+    fn the_clearance_lifts_a_lifted_foot_in_full_mode_only_and_not_under_the_weld() {
+        // The idle clip with the left knee bent 40° and the thigh forward 20° over its first
+        // half, so at t = 0 the mocap's left ankle is well above its flat-stance height (from
+        // the second half).
+        let text = include_str!("../../../assets/idle.bvh");
+        let anim = mocap::parse_bvh(text, &mocap::BvhOptions::default()).expect("parses");
+        let mut clip = anim.clip.clone();
+        let (thigh, knee) = (
+            anim.skeleton.find("LeftUpLeg").expect("a thigh"),
+            anim.skeleton.find("LeftLeg").expect("a knee"),
+        );
+        let n = clip.num_joints;
+        for f in 0..clip.num_frames() / 2 {
+            clip.rotations[f * n + thigh] *= DQuat::from_rotation_x(-20f64.to_radians());
+            clip.rotations[f * n + knee] *= DQuat::from_rotation_x(40f64.to_radians());
+        }
+        let lifts = |options: TrackOptions| {
+            let mut run = TrackRun::new(&anim.skeleton, &clip, options).expect("builds");
+            run.step();
+            let moved = run.clearance().offset().iter().any(|&x| x != 0.0);
+            (run.clearance().lift, moved)
+        };
+        let full = TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        };
+        let (lift, moved) = lifts(full.clone());
+        assert!(
+            (lift[0] - 0.03).abs() < 1e-12 && lift[1] == 0.0 && moved,
+            "{lift:?}"
+        );
+        // Off: by the option, in upper-body mode (the legs play the mocap), under the weld.
+        for (what, options) in [
+            (
+                "off",
+                TrackOptions {
+                    clearance: None,
+                    ..full.clone()
+                },
+            ),
+            ("upper body", TrackOptions::default()),
+            (
+                "weld",
+                TrackOptions {
+                    glue: Some(GlueParams::weld()),
+                    ..full.clone()
+                },
+            ),
+        ] {
+            assert_eq!(lifts(options), ([0.0; 2], false), "{what}");
+        }
     }
 
     #[test]

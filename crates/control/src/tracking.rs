@@ -132,8 +132,9 @@ pub struct Tracker {
     pub stance_inertia: Vec<f64>,
     /// Offsets of the position targets per degree of freedom (`nv`, velocity coordinates:
     /// body-axis rotation vectors for ball joints), added to the reference's; the balance
-    /// term's COM shift ([`crate::com_shift`]) moves the stance legs' targets with it. Zero by
-    /// default.
+    /// term's COM shift ([`crate::com_shift`]) and stabilizer ([`crate::stabilizer`]) move the
+    /// stance legs' targets with it, the swing-foot clearance ([`crate::clearance`]) the
+    /// lifted legs'. Zero by default.
     pub target_offset: Vec<f64>,
     inertia: Vec<f64>,
     q_target: Vec<f64>,

@@ -54,6 +54,8 @@ pub const STIFFNESS: Range = Range::log(0.0, 10.0, 20_000.0);
 pub const DAMPING: Range = Range::log(0.0, 1.0, 500.0);
 /// The hand of God's force cap, N.
 pub const HAND_OF_GOD_CAP_N: Range = Range::linear(0.0, 1000.0);
+/// The swing-foot clearance's height, m (the CLI takes the same range).
+pub const CLEARANCE_M: Range = Range::linear(0.0, 0.2);
 /// The gain scheduler's floor (the gain left at a full drop).
 pub const SCHEDULER_MIN_GAIN: Range = Range::linear(0.0, 1.0);
 /// The gain scheduler's falloff along the chain.

@@ -946,6 +946,18 @@ impl App {
             ui.checkbox(&mut h.upright, "upright torque");
         }
         toggle(ui, &mut o.glue, "foot glue", GlueParams::default);
+        toggle(
+            ui,
+            &mut o.clearance,
+            "swing-foot clearance",
+            control::clearance::ClearanceParams::default,
+        );
+        if let Some(c) = o.clearance.as_mut() {
+            ui.add(
+                egui::Slider::new(&mut c.height_m, tuning::CLEARANCE_M.inclusive())
+                    .text("clearance (m)"),
+            );
+        }
         toggle(ui, &mut o.markers, "marker springs", MarkerParams::default);
         ui.checkbox(&mut o.joint_tracking, "joint tracking");
         self.assist_extras(ui);
@@ -969,6 +981,9 @@ impl App {
         if let (Some(b), Some(_)) = (&self.run.balance, &self.run.options.balance) {
             ui.label(stabilizer_label(&b.stabilizer));
         }
+        if self.run.options.clearance.is_some() && full {
+            ui.label(clearance_label(self.run.clearance()));
+        }
         if step.support_margin.is_finite() {
             ui.label(format!(
                 "support margin {:.1} cm",
@@ -985,6 +1000,15 @@ pub fn stabilizer_label(s: &control::stabilizer::Stabilizer) -> String {
         "stabilizer: ankles {:.1}°, legs {:.1} cm apart",
         s.ankle.length().to_degrees(),
         100.0 * s.length.abs()
+    )
+}
+
+/// The swing-foot clearance's state as the balance panel shows it: each foot's lift.
+pub fn clearance_label(c: &control::clearance::Clearance) -> String {
+    format!(
+        "clearance: left foot {:.1} cm, right {:.1} cm",
+        100.0 * c.lift[0],
+        100.0 * c.lift[1]
     )
 }
 

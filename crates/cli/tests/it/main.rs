@@ -1544,10 +1544,10 @@ fn scenario_table_tennis_bad_input_is_one_error_line_and_exit_2() {
 fn the_clearance_flag_leaves_planted_feet_alone_and_refuses_a_bad_height() {
     // The idle clip never lifts a foot: with the clearance (default 3 cm), without it, or
     // higher, the run is the same to the last digit.
-    let run = |clearance: &str| -> serde_json::Value {
+    let run = |clip: &Path, clearance: &str| -> serde_json::Value {
         let o = puppetry(&[
             os("track"),
-            idle_clip().as_os_str(),
+            clip.as_os_str(),
             os("--mode"),
             os("full"),
             os("--balance"),
@@ -1565,10 +1565,16 @@ fn the_clearance_flag_leaves_planted_feet_alone_and_refuses_a_bad_height() {
         v["steps_per_s"] = serde_json::Value::Null;
         v
     };
-    let default = run("0.03");
-    assert_eq!(default, run("0"));
-    assert_eq!(default, run("0.1"));
     let clip = idle_clip();
+    let default = run(&clip, "0.03");
+    assert_eq!(default, run(&clip, "0"));
+    assert_eq!(default, run(&clip, "0.1"));
+    // The get-up clip draws the feet in off the floor: there the flag reaches the run.
+    let get_up = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/get_up.bvh");
+    assert_ne!(
+        run(&get_up, "0")["joint_rms_deg"],
+        run(&get_up, "0.03")["joint_rms_deg"]
+    );
     for bad in ["0.5", "nan", "--clearance=-0.01"] {
         let args = if bad.starts_with("--") {
             vec![os("track"), clip.as_os_str(), os(bad)]

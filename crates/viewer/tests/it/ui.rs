@@ -150,6 +150,25 @@ fn the_stabilizer_switch_under_the_balance_turns_its_target_offsets_off_and_on()
 }
 
 #[test]
+fn the_clearance_switch_sets_the_runs_clearance_and_the_panel_shows_its_lifts() {
+    let mut h = harness();
+    frames(&mut h, 3);
+    let height = |h: &Harness<'_, App>| h.state().run.options.clearance.map(|c| c.height_m);
+    assert_eq!(height(&h), Some(0.03), "on by default, 3 cm");
+    // The idle character stands: no foot is lifted, and the panel says so.
+    let label = puppetry_viewer::clearance_label(h.state().run.clearance());
+    assert_eq!(label, "clearance: left foot 0.0 cm, right 0.0 cm");
+    h.get_by_label(&label);
+    h.get_by_label("swing-foot clearance").click();
+    frames(&mut h, 2);
+    assert_eq!(height(&h), None);
+    assert!(h.query_by_label(&label).is_none(), "the label goes with it");
+    h.get_by_label("swing-foot clearance").click();
+    frames(&mut h, 2);
+    assert_eq!(height(&h), Some(0.03), "back on with the default");
+}
+
+#[test]
 fn pressing_pause_stops_time_and_step_takes_one_step() {
     let mut h = harness();
     frames(&mut h, 3);
