@@ -34,10 +34,10 @@
 //! hardly give: with the default 0.1 a knee bent 40° gives 2.1 of the 3 cm asked, and the
 //! legs' joint error it adds is about half what 0.05 adds (`BENCHMARKS.md`).
 
-use sim_core::{BodyId, World, jacobian::for_each_twist_column};
+use sim_core::{BodyId, World};
 
 use crate::Character;
-use crate::com_shift::damped_least_squares;
+use crate::com_shift::leg_motion;
 
 /// Parameters of the swing-foot clearance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -123,7 +123,6 @@ impl Clearance {
         let nv = world.model().nv();
         self.columns.reserve(nv);
         self.twist.reserve(nv);
-        let (model, ws) = (world.model(), world.workspace());
         for side in 0..2 {
             let span = params.full_lift_m - params.planted_m;
             let u = if rise[side].is_finite() && span > 0.0 {
@@ -140,21 +139,16 @@ impl Clearance {
             let Some(foot) = feet[side].filter(|_| lift > 0.0) else {
                 continue;
             };
-            let at = world.world_from_body(foot).translation;
-            self.columns.clear();
-            self.twist.clear();
-            let (columns, twist) = (&mut self.columns, &mut self.twist);
-            for_each_twist_column(model, ws, foot, self.root, at, |k, w, p| {
-                columns.push(k);
-                twist.push([w.x, w.y, w.z, p.x, p.y, p.z]);
-            });
-            let b = [0.0, 0.0, 0.0, 0.0, lift, 0.0];
-            let Some(y) = damped_least_squares(&self.twist, b, params.damping) else {
-                continue;
-            };
-            for (&k, col) in self.columns.iter().zip(&self.twist) {
-                self.offset[k] += (0..ROWS).map(|i| col[i] * y[i]).sum::<f64>();
-            }
+            // Rows: the foot's angular velocity and its origin's velocity.
+            leg_motion(
+                world,
+                (foot, self.root, world.world_from_body(foot).translation),
+                |w, p| [w.x, w.y, w.z, p.x, p.y, p.z],
+                [0.0, 0.0, 0.0, 0.0, lift, 0.0],
+                params.damping,
+                (&mut self.columns, &mut self.twist),
+                &mut self.offset,
+            );
         }
     }
 }

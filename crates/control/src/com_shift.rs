@@ -130,7 +130,7 @@ impl ComShift {
         if !stance || self.commanded == DVec3::ZERO {
             return;
         }
-        let (model, ws) = (world.model(), world.workspace());
+        let model = world.model();
         // A clone copies lengths, not capacities: make sure the scratch never grows mid-run.
         self.columns.reserve(model.nv());
         self.rows.reserve(model.nv());
@@ -140,21 +140,58 @@ impl ComShift {
             let (Some(foot), true) = (support.feet[side], support.stance[side]) else {
                 continue;
             };
-            self.columns.clear();
-            self.rows.clear();
-            let (columns, rows) = (&mut self.columns, &mut self.rows);
-            for_each_twist_column(model, ws, foot, self.root, com, |c, w, p| {
-                columns.push(c);
-                rows.push([w.x, w.y, w.z, p.x, p.z]);
-            });
-            let Some(y) = damped_least_squares(&self.rows, b, params.damping_m) else {
-                continue;
-            };
-            for (&k, row) in self.columns.iter().zip(&self.rows) {
-                self.offset[k] = (0..ROWS).map(|i| row[i] * y[i]).sum();
-            }
+            leg_motion(
+                world,
+                (foot, self.root, com),
+                |w, p| [w.x, w.y, w.z, p.x, p.z],
+                b,
+                params.damping_m,
+                (&mut self.columns, &mut self.rows),
+                &mut self.offset,
+            );
         }
     }
+}
+
+/// A leg's joint motion for a wish, by damped least squares: over the degrees of freedom from
+/// `foot` up to (not including) `root` (`leg` is `(foot, root, at)`), each column is
+/// `row(w, p)` of the foot's angular velocity `w` and the point `at`'s velocity `p` per unit
+/// joint rate (world frame, relative to the root), and the joint motion whose rows come closest
+/// to `b` ([`damped_least_squares`]) is added into `offset` (`nv`) at the columns' indices.
+/// `scratch` holds the columns' indices and rows; `false` when the solve fails (nothing is
+/// added). Shared by the COM shift, the stabilizer ([`crate::stabilizer`]) and the swing-foot
+/// clearance ([`crate::clearance`]).
+pub(crate) fn leg_motion<const R: usize>(
+    world: &World,
+    leg: (BodyId, BodyId, DVec3),
+    row: impl Fn(DVec3, DVec3) -> [f64; R],
+    b: [f64; R],
+    damping: f64,
+    scratch: (&mut Vec<usize>, &mut Vec<[f64; R]>),
+    offset: &mut [f64],
+) -> bool {
+    let (foot, root, at) = leg;
+    let (columns, rows) = scratch;
+    columns.clear();
+    rows.clear();
+    for_each_twist_column(
+        world.model(),
+        world.workspace(),
+        foot,
+        root,
+        at,
+        |c, w, p| {
+            columns.push(c);
+            rows.push(row(w, p));
+        },
+    );
+    let Some(y) = damped_least_squares(rows, b, damping) else {
+        return false;
+    };
+    for (&k, r) in columns.iter().zip(rows.iter()) {
+        offset[k] += (0..R).map(|i| r[i] * y[i]).sum::<f64>();
+    }
+    true
 }
 
 /// Damped least squares over the columns of a matrix: with `A` the `R × n` matrix whose

@@ -35,10 +35,10 @@
 //! height above the lowest sole corner in stance.
 
 use glam::{DVec2, DVec3};
-use sim_core::{BodyId, World, jacobian::for_each_twist_column};
+use sim_core::{BodyId, World};
 
 use crate::Character;
-use crate::com_shift::damped_least_squares;
+use crate::com_shift::leg_motion;
 use crate::support::{
     Support, centroid, convex_hull, foot_bodies, ground_point, signed_distance, sole_corners,
 };
@@ -257,7 +257,6 @@ impl Stabilizer {
         if self.ankle == DVec3::ZERO && self.length == 0.0 {
             return;
         }
-        let (model, ws) = (world.model(), world.workspace());
         // A straight leg cannot lengthen: z > 0 shortens the left leg, z < 0 the right.
         let shorten = [self.length.max(0.0), (-self.length).max(0.0)];
         for side in 0..2 {
@@ -274,22 +273,16 @@ impl Stabilizer {
             }
             let x = world.world_from_body(foot);
             let sole = 0.25 * corners.iter().map(|&c| x.transform_point(c)).sum::<DVec3>();
-            // Columns: the leg's degrees of freedom (below the root), each the foot's angular
-            // velocity and its sole centre's velocity per unit joint rate.
-            self.columns.clear();
-            self.twist.clear();
-            let (columns, twist) = (&mut self.columns, &mut self.twist);
-            for_each_twist_column(model, ws, foot, self.root, sole, |c, w, p| {
-                columns.push(c);
-                twist.push([w.x, w.y, w.z, p.x, p.y, p.z]);
-            });
-            let b = [turn.x, turn.y, turn.z, 0.0, shorten[side], 0.0];
-            let Some(y) = damped_least_squares(&self.twist, b, damping) else {
-                continue;
-            };
-            for (&k, col) in self.columns.iter().zip(&self.twist) {
-                self.offset[k] = (0..ROWS).map(|i| col[i] * y[i]).sum();
-            }
+            // Rows: the foot's angular velocity and its sole centre's velocity.
+            leg_motion(
+                world,
+                (foot, self.root, sole),
+                |w, p| [w.x, w.y, w.z, p.x, p.y, p.z],
+                [turn.x, turn.y, turn.z, 0.0, shorten[side], 0.0],
+                damping,
+                (&mut self.columns, &mut self.twist),
+                &mut self.offset,
+            );
         }
     }
 }
