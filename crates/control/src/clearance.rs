@@ -37,7 +37,7 @@
 use sim_core::{BodyId, World};
 
 use crate::Character;
-use crate::com_shift::leg_motion;
+use crate::com_shift::LegOffsets;
 
 /// Parameters of the swing-foot clearance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,35 +76,29 @@ const ROWS: usize = 6;
 pub struct Clearance {
     /// Per leg (left, right): the foot's lift of the last update, m.
     pub lift: [f64; 2],
-    /// Joint target offsets (`nv`, velocity coordinates): nonzero on the legs only.
-    offset: Vec<f64>,
-    root: BodyId,
-    columns: Vec<usize>,
-    twist: Vec<[f64; ROWS]>,
+    /// Joint target offsets on the lifted legs; a leg's rows are the foot's angular velocity
+    /// and its origin's velocity.
+    legs: LegOffsets<ROWS>,
 }
 
 impl Clearance {
     /// A clearance for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> Clearance {
-        let nv = world.model().nv();
         Clearance {
             lift: [0.0; 2],
-            offset: vec![0.0; nv],
-            root: character.body_id(0),
-            columns: Vec::with_capacity(nv),
-            twist: Vec::with_capacity(nv),
+            legs: LegOffsets::new(world, character),
         }
     }
 
     /// Joint target offsets of the last update (`nv`).
     pub fn offset(&self) -> &[f64] {
-        &self.offset
+        self.legs.offset()
     }
 
     /// Zeroes the offsets.
     pub fn reset(&mut self) {
         self.lift = [0.0; 2];
-        self.offset.iter_mut().for_each(|x| *x = 0.0);
+        self.legs.clear();
     }
 
     /// Recomputes the offsets at `world`'s pose for the feet `feet` (left, right, as
@@ -119,10 +113,7 @@ impl Clearance {
         held: [bool; 2],
         params: &ClearanceParams,
     ) {
-        self.offset.iter_mut().for_each(|x| *x = 0.0);
-        let nv = world.model().nv();
-        self.columns.reserve(nv);
-        self.twist.reserve(nv);
+        self.legs.clear();
         for side in 0..2 {
             let span = params.full_lift_m - params.planted_m;
             let u = if rise[side].is_finite() && span > 0.0 {
@@ -139,15 +130,12 @@ impl Clearance {
             let Some(foot) = feet[side].filter(|_| lift > 0.0) else {
                 continue;
             };
-            // Rows: the foot's angular velocity and its origin's velocity.
-            leg_motion(
+            self.legs.add(
                 world,
-                (foot, self.root, world.world_from_body(foot).translation),
+                (foot, world.world_from_body(foot).translation),
                 |w, p| [w.x, w.y, w.z, p.x, p.y, p.z],
                 [0.0, 0.0, 0.0, 0.0, lift, 0.0],
                 params.damping,
-                (&mut self.columns, &mut self.twist),
-                &mut self.offset,
             );
         }
     }
@@ -162,25 +150,14 @@ mod tests {
 
     #[test]
     fn a_lifted_foot_goes_up_without_turning_and_a_planted_one_stays() {
-        // The idle character with its left knee bent 40° and the hip flexed 20° (its thigh
-        // forward), as a swing leg is: a straight leg cannot shorten to first order.
-        let text = include_str!("../../../assets/idle.bvh");
-        let anim = mocap::parse_bvh(text, &mocap::BvhOptions::default()).expect("parses");
-        let mut clip = anim.clip.clone();
-        let (thigh, knee) = (
-            anim.skeleton.find("LeftUpLeg").expect("a left thigh"),
-            anim.skeleton.find("LeftLeg").expect("a left knee"),
-        );
-        for f in 0..clip.num_frames() {
-            let n = clip.num_joints;
-            clip.rotations[f * n + thigh] *= glam::DQuat::from_rotation_x(-20f64.to_radians());
-            clip.rotations[f * n + knee] *= glam::DQuat::from_rotation_x(40f64.to_radians());
-        }
+        // The idle character with its left knee bent 40° and the thigh forward 20°, as a
+        // swing leg is: a straight leg cannot shorten to first order.
+        let anim = crate::test_skeletons::idle_with_left_leg_bent(0..usize::MAX);
         let options = TrackOptions {
             mode: Mode::Full,
             ..TrackOptions::default()
         };
-        let run = crate::track::TrackRun::new(&anim.skeleton, &clip, options).expect("builds");
+        let run = crate::track::TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
         let (world, character) = (&run.world, &run.character);
         let mut clearance = Clearance::new(world, character);
         let params = ClearanceParams::default();

@@ -69,33 +69,24 @@ pub struct ComShift {
     pub shift: DVec3,
     /// The COM motion asked of the stance legs in the last step, m.
     pub commanded: DVec3,
-    /// Joint target offsets (`nv`, velocity coordinates): nonzero on stance legs.
-    offset: Vec<f64>,
-    /// The character's root body (the legs end below it).
-    root: BodyId,
-    /// Per leg, scratch: each of its columns' velocity index and its rows (the foot's angular
-    /// velocity, the horizontal velocity of the COM point moving with the foot).
-    columns: Vec<usize>,
-    rows: Vec<[f64; ROWS]>,
+    /// Joint target offsets on the stance legs; a leg's rows are the foot's angular velocity
+    /// and the horizontal velocity of the COM point moving with the foot.
+    legs: LegOffsets<ROWS>,
 }
 
 impl ComShift {
     /// A COM shift for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> ComShift {
-        let nv = world.model().nv();
         ComShift {
             shift: DVec3::ZERO,
             commanded: DVec3::ZERO,
-            offset: vec![0.0; nv],
-            root: character.body_id(0),
-            columns: Vec::with_capacity(nv),
-            rows: Vec::with_capacity(nv),
+            legs: LegOffsets::new(world, character),
         }
     }
 
     /// Joint target offsets of the last update (`nv`).
     pub fn offset(&self) -> &[f64] {
-        &self.offset
+        self.legs.offset()
     }
 
     /// Integrates the COM error `error` (m, horizontal components used) over the step `dt`
@@ -126,72 +117,98 @@ impl ComShift {
             DVec3::ZERO
         };
         self.commanded = (self.shift + p).clamp_length_max(max);
-        self.offset.iter_mut().for_each(|x| *x = 0.0);
+        self.legs.clear();
         if !stance || self.commanded == DVec3::ZERO {
             return;
         }
-        let model = world.model();
-        // A clone copies lengths, not capacities: make sure the scratch never grows mid-run.
-        self.columns.reserve(model.nv());
-        self.rows.reserve(model.nv());
         let com = support.bodies.com(world);
         let b = [0.0, 0.0, 0.0, -self.commanded.x, -self.commanded.z];
         for side in 0..2 {
             let (Some(foot), true) = (support.feet[side], support.stance[side]) else {
                 continue;
             };
-            leg_motion(
+            self.legs.add(
                 world,
-                (foot, self.root, com),
+                (foot, com),
                 |w, p| [w.x, w.y, w.z, p.x, p.z],
                 b,
                 params.damping_m,
-                (&mut self.columns, &mut self.rows),
-                &mut self.offset,
             );
         }
     }
 }
 
-/// A leg's joint motion for a wish, by damped least squares: over the degrees of freedom from
-/// `foot` up to (not including) `root` (`leg` is `(foot, root, at)`), each column is
-/// `row(w, p)` of the foot's angular velocity `w` and the point `at`'s velocity `p` per unit
-/// joint rate (world frame, relative to the root), and the joint motion whose rows come closest
-/// to `b` ([`damped_least_squares`]) is added into `offset` (`nv`) at the columns' indices.
-/// `scratch` holds the columns' indices and rows; `false` when the solve fails (nothing is
-/// added). Shared by the COM shift, the stabilizer ([`crate::stabilizer`]) and the swing-foot
-/// clearance ([`crate::clearance`]).
-pub(crate) fn leg_motion<const R: usize>(
-    world: &World,
-    leg: (BodyId, BodyId, DVec3),
-    row: impl Fn(DVec3, DVec3) -> [f64; R],
-    b: [f64; R],
-    damping: f64,
-    scratch: (&mut Vec<usize>, &mut Vec<[f64; R]>),
-    offset: &mut [f64],
-) -> bool {
-    let (foot, root, at) = leg;
-    let (columns, rows) = scratch;
-    columns.clear();
-    rows.clear();
-    for_each_twist_column(
-        world.model(),
-        world.workspace(),
-        foot,
-        root,
-        at,
-        |c, w, p| {
+/// Joint target offsets on a character's legs, each leg's from a damped least-squares solve
+/// (sized once; nothing allocates after [`LegOffsets::new`]). The COM shift, the stabilizer
+/// ([`crate::stabilizer`]) and the swing-foot clearance ([`crate::clearance`]) each keep one;
+/// `R` is the number of rows a solve has.
+#[derive(Clone, Debug)]
+pub(crate) struct LegOffsets<const R: usize> {
+    /// Joint target offsets (`nv`, velocity coordinates): nonzero on the legs only.
+    offset: Vec<f64>,
+    /// The character's root body (the legs end below it).
+    root: BodyId,
+    /// Scratch for one leg: each of its columns' velocity index and its rows.
+    columns: Vec<usize>,
+    rows: Vec<[f64; R]>,
+}
+
+impl<const R: usize> LegOffsets<R> {
+    /// Zero offsets for `character` in worlds of `world`'s model.
+    pub(crate) fn new(world: &World, character: &Character) -> LegOffsets<R> {
+        let nv = world.model().nv();
+        LegOffsets {
+            offset: vec![0.0; nv],
+            root: character.body_id(0),
+            columns: Vec::with_capacity(nv),
+            rows: Vec::with_capacity(nv),
+        }
+    }
+
+    /// The offsets (`nv`).
+    pub(crate) fn offset(&self) -> &[f64] {
+        &self.offset
+    }
+
+    /// Zeroes the offsets.
+    pub(crate) fn clear(&mut self) {
+        self.offset.iter_mut().for_each(|x| *x = 0.0);
+        // A clone copies lengths, not capacities: make sure the scratch never grows mid-run.
+        let nv = self.offset.len();
+        self.columns.reserve(nv);
+        self.rows.reserve(nv);
+    }
+
+    /// Adds a leg's joint motion for a wish: over the degrees of freedom from `foot` up to
+    /// (not including) the root, each column is `row(w, p)` of the foot's angular velocity
+    /// `w` and the point `at`'s velocity `p` per unit joint rate (world frame, relative to the
+    /// root), and the joint motion whose rows come closest to `b`
+    /// ([`damped_least_squares`] with `damping`) is added to the offsets. `false` when the
+    /// solve fails (nothing is added).
+    pub(crate) fn add(
+        &mut self,
+        world: &World,
+        (foot, at): (BodyId, DVec3),
+        row: impl Fn(DVec3, DVec3) -> [f64; R],
+        b: [f64; R],
+        damping: f64,
+    ) -> bool {
+        let (columns, rows) = (&mut self.columns, &mut self.rows);
+        columns.clear();
+        rows.clear();
+        let (model, ws) = (world.model(), world.workspace());
+        for_each_twist_column(model, ws, foot, self.root, at, |c, w, p| {
             columns.push(c);
             rows.push(row(w, p));
-        },
-    );
-    let Some(y) = damped_least_squares(rows, b, damping) else {
-        return false;
-    };
-    for (&k, r) in columns.iter().zip(rows.iter()) {
-        offset[k] += (0..R).map(|i| r[i] * y[i]).sum::<f64>();
+        });
+        let Some(y) = damped_least_squares(rows, b, damping) else {
+            return false;
+        };
+        for (&k, r) in columns.iter().zip(rows.iter()) {
+            self.offset[k] += (0..R).map(|i| r[i] * y[i]).sum::<f64>();
+        }
+        true
     }
-    true
 }
 
 /// Damped least squares over the columns of a matrix: with `A` the `R × n` matrix whose

@@ -35,10 +35,10 @@
 //! height above the lowest sole corner in stance.
 
 use glam::{DVec2, DVec3};
-use sim_core::{BodyId, World};
+use sim_core::World;
 
 use crate::Character;
-use crate::com_shift::leg_motion;
+use crate::com_shift::LegOffsets;
 use crate::support::{
     Support, centroid, convex_hull, foot_bodies, ground_point, signed_distance, sole_corners,
 };
@@ -99,50 +99,41 @@ pub struct Stabilizer {
     pub length: f64,
     /// Desired CoP of the last update that had feet in stance, on the ground (`y = 0`), m.
     pub desired_cop: DVec3,
-    /// Joint target offsets (`nv`, velocity coordinates): nonzero on the legs only.
-    offset: Vec<f64>,
+    /// Joint target offsets on the legs; a leg's rows are the foot's angular velocity and its
+    /// sole centre's velocity.
+    legs: LegOffsets<ROWS>,
     /// Per foot (left, right, as `Support::feet`): its sole's four corners in the foot's frame,
     /// m.
     corners: [Option<[DVec3; 4]>; 2],
     points: Vec<DVec2>,
     hull: Vec<DVec2>,
-    /// The character's root body (the legs end below it).
-    root: BodyId,
-    /// Scratch, per leg column: its velocity index and its twist (foot angular velocity,
-    /// sole centre velocity).
-    columns: Vec<usize>,
-    twist: Vec<[f64; ROWS]>,
 }
 
 impl Stabilizer {
     /// A stabilizer for `character` in worlds of `world`'s model.
     pub fn new(world: &World, character: &Character) -> Stabilizer {
         let feet = foot_bodies(character).map(|f| f.map(|b| character.body_id(b)));
-        let nv = world.model().nv();
         Stabilizer {
             ankle: DVec3::ZERO,
             length: 0.0,
             desired_cop: DVec3::ZERO,
-            offset: vec![0.0; nv],
+            legs: LegOffsets::new(world, character),
             corners: feet.map(|f| f.and_then(|f| sole_corners(world.model(), f))),
             points: Vec::with_capacity(8),
             hull: Vec::with_capacity(9),
-            root: character.body_id(0),
-            columns: Vec::with_capacity(nv),
-            twist: Vec::with_capacity(nv),
         }
     }
 
     /// Joint target offsets of the last update (`nv`).
     pub fn offset(&self) -> &[f64] {
-        &self.offset
+        self.legs.offset()
     }
 
     /// Zeroes the state and the offsets (the stabilizer switched off).
     pub fn reset(&mut self) {
         self.ankle = DVec3::ZERO;
         self.length = 0.0;
-        self.offset.iter_mut().for_each(|x| *x = 0.0);
+        self.legs.clear();
     }
 
     /// One step of `dt` (s): reads the contacts of `support` (updated this step), with
@@ -161,13 +152,10 @@ impl Stabilizer {
         params: &StabilizerParams,
         dt: f64,
     ) {
-        self.offset.iter_mut().for_each(|x| *x = 0.0);
+        self.legs.clear();
         // A clone copies lengths, not capacities: make sure the scratch never grows mid-run.
-        let nv = world.model().nv();
         self.points.reserve(8);
         self.hull.reserve(9);
-        self.columns.reserve(nv);
-        self.twist.reserve(nv);
         let (Some(left), Some(right)) = (support.feet[0], support.feet[1]) else {
             return;
         };
@@ -253,7 +241,7 @@ impl Stabilizer {
     /// damped least-squares joint motion that turns the foot (in stance) by `ankle` and moves
     /// it up by the leg's shortening, relative to the pelvis.
     fn offsets(&mut self, world: &World, support: &Support, damping: f64) {
-        self.offset.iter_mut().for_each(|x| *x = 0.0);
+        self.legs.clear();
         if self.ankle == DVec3::ZERO && self.length == 0.0 {
             return;
         }
@@ -274,14 +262,12 @@ impl Stabilizer {
             let x = world.world_from_body(foot);
             let sole = 0.25 * corners.iter().map(|&c| x.transform_point(c)).sum::<DVec3>();
             // Rows: the foot's angular velocity and its sole centre's velocity.
-            leg_motion(
+            self.legs.add(
                 world,
-                (foot, self.root, sole),
+                (foot, sole),
                 |w, p| [w.x, w.y, w.z, p.x, p.y, p.z],
                 [turn.x, turn.y, turn.z, 0.0, shorten[side], 0.0],
                 damping,
-                (&mut self.columns, &mut self.twist),
-                &mut self.offset,
             );
         }
     }

@@ -52,3 +52,21 @@ pub fn idle_run(options: crate::track::TrackOptions) -> crate::track::TrackRun {
     let anim = mocap::parse_bvh(text, &mocap::BvhOptions::default()).expect("idle.bvh parses");
     crate::track::TrackRun::new(&anim.skeleton, &anim.clip, options).expect("idle builds")
 }
+
+/// The project's idle clip with the left thigh turned 20° forward and the knee bent 40° over
+/// the frames `frames` (clamped to the clip), as a swing leg is.
+pub fn idle_with_left_leg_bent(frames: std::ops::Range<usize>) -> mocap::Animation {
+    let text = include_str!("../../../assets/idle.bvh");
+    let mut anim = mocap::parse_bvh(text, &mocap::BvhOptions::default()).expect("parses");
+    let (thigh, knee) = (
+        anim.skeleton.find("LeftUpLeg").expect("a left thigh"),
+        anim.skeleton.find("LeftLeg").expect("a left knee"),
+    );
+    let clip = &mut anim.clip;
+    let n = clip.num_joints;
+    for f in frames.start..frames.end.min(clip.num_frames()) {
+        clip.rotations[f * n + thigh] *= glam::DQuat::from_rotation_x(-20f64.to_radians());
+        clip.rotations[f * n + knee] *= glam::DQuat::from_rotation_x(40f64.to_radians());
+    }
+    anim
+}

@@ -2368,20 +2368,9 @@ mod tests {
         // The idle clip with the left knee bent 40° and the thigh forward 20° over its first
         // half, so at t = 0 the mocap's left ankle is well above its flat-stance height (from
         // the second half).
-        let text = include_str!("../../../assets/idle.bvh");
-        let anim = mocap::parse_bvh(text, &mocap::BvhOptions::default()).expect("parses");
-        let mut clip = anim.clip.clone();
-        let (thigh, knee) = (
-            anim.skeleton.find("LeftUpLeg").expect("a thigh"),
-            anim.skeleton.find("LeftLeg").expect("a knee"),
-        );
-        let n = clip.num_joints;
-        for f in 0..clip.num_frames() / 2 {
-            clip.rotations[f * n + thigh] *= DQuat::from_rotation_x(-20f64.to_radians());
-            clip.rotations[f * n + knee] *= DQuat::from_rotation_x(40f64.to_radians());
-        }
+        let anim = crate::test_skeletons::idle_with_left_leg_bent(0..240);
         let lifts = |options: TrackOptions| {
-            let mut run = TrackRun::new(&anim.skeleton, &clip, options).expect("builds");
+            let mut run = TrackRun::new(&anim.skeleton, &anim.clip, options).expect("builds");
             run.step();
             let moved = run.clearance().offset().iter().any(|&x| x != 0.0);
             (run.clearance().lift, moved)
