@@ -410,6 +410,51 @@ mod tests {
     }
 
     #[test]
+    fn the_reference_support_leaves_out_a_lifted_foot() {
+        // The idle clip with the left leg bent (its foot 4 cm and more up): posed at its first
+        // frame, the mocap stands on the right foot alone and its COM, between the feet, is
+        // outside that sole; counted as standing (a lift allowance of 1 m) the left sole joins
+        // and the COM is inside.
+        let bent = crate::test_skeletons::idle_with_left_leg_bent(0..usize::MAX);
+        let run = crate::track::TrackRun::new(
+            &bent.skeleton,
+            &bent.clip,
+            crate::track::TrackOptions {
+                mode: crate::track::Mode::Full,
+                ..crate::track::TrackOptions::default()
+            },
+        )
+        .expect("builds");
+        let (character, model) = (&run.character, run.world.model());
+        let mut ghost = World::new(model.clone());
+        character.set_frame(
+            &mut ghost,
+            bent.clip.frame_rotations(0),
+            bent.clip.frame_translations(0),
+        );
+        let feet = foot_bodies(character).map(|f| character.body_id(f.expect("a foot")));
+        let ankle = |side: usize| ghost.world_from_body(feet[side]).translation.y;
+        assert!(
+            ankle(0) - ankle(1) > 0.04,
+            "the left ankle {} m up",
+            ankle(0) - ankle(1)
+        );
+        // Both feet's floors at the standing right ankle's height.
+        let floors = [ankle(1); 2];
+        let com = character.bodies().com(&ghost);
+        let mut support = ReferenceSupport::new(model, character);
+        let lifted = support.margin(&ghost, com, floors, 0.03);
+        let both = support.margin(&ghost, com, floors, 1.0);
+        assert!(
+            lifted < 0.0 && both > 0.0,
+            "lifted {lifted} m, both standing {both} m"
+        );
+        // No foot within the allowance: no support at all.
+        let none = support.margin(&ghost, com, [ankle(1) - 0.5; 2], 0.03);
+        assert_eq!(none, f64::NEG_INFINITY);
+    }
+
+    #[test]
     fn a_standing_foots_sole_corners_are_where_its_contacts_are() {
         let run = standing(300);
         let mut support = Support::new(&run.world, &run.character);
