@@ -30,6 +30,17 @@ pub fn corpus_or_skip(test: &str) -> Option<PathBuf> {
     dir
 }
 
+/// The corpus clip at `relative` (a path inside the corpus, with an ASF beside an AMC), or
+/// `None` with the skip message of [`corpus_or_skip`] when the corpus is missing. A clip that
+/// does not load fails the test, naming its error.
+pub fn corpus_clip(test: &str, relative: &str) -> Option<mocap::Animation> {
+    let path = corpus_or_skip(test)?.join(relative);
+    match mocap::load_any(&path, None) {
+        Ok(loaded) => Some(loaded.animation),
+        Err(e) => panic!("{test}: {e}"),
+    }
+}
+
 /// The workspace root (the parent of this crate's folder).
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -162,11 +162,12 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
 /// foot (the character then falls at 0.6 s); carried 3 cm higher, it stays clear.
 #[test]
 fn the_clearance_keeps_the_bandai_walks_first_swing_foot_off_the_floor() {
-    let Some(dir) = puppetry_tests::corpus_or_skip("clearance") else {
+    let Some(anim) = puppetry_tests::corpus_clip(
+        "clearance",
+        "bvh-bandai-namco/dataset-1_walk_normal_001.bvh",
+    ) else {
         return;
     };
-    let path = dir.join("bvh-bandai-namco/dataset-1_walk_normal_001.bvh");
-    let anim = mocap::load_any(&path, None).expect("loads").animation;
     // The largest load on the left foot while the mocap swings it down (0.05–0.16 s), and
     // when the run fell.
     let swing_load = |clearance: Option<control::clearance::ClearanceParams>| {

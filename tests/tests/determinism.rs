@@ -28,10 +28,7 @@ fn idle() -> mocap::Animation {
 
 /// A corpus walk (moves the feet, so glue lets go and lands again), when the corpus is there.
 fn corpus_walk(test: &str) -> Option<mocap::Animation> {
-    let dir = puppetry_tests::corpus_or_skip(test)?;
-    let path = dir.join("bvh-games105/walk_forward.bvh");
-    let loaded = mocap::load_any(&path, None).unwrap_or_else(|e| panic!("{e}"));
-    Some(loaded.animation)
+    puppetry_tests::corpus_clip(test, "bvh-games105/walk_forward.bvh")
 }
 
 /// State hash after `SECONDS` of tracking `anim`, and the metrics' finiteness.

@@ -11,13 +11,9 @@ use glam::DVec3;
 
 #[test]
 fn ten_seeded_random_impacts_end_recovered_or_fallen_never_in_between() {
-    let Some(dir) = puppetry_tests::corpus_or_skip("impact_corpus") else {
+    let Some(anim) = puppetry_tests::corpus_clip("impact_corpus", "bvh-games105/idle.bvh") else {
         return;
     };
-    let path = dir.join("bvh-games105/idle.bvh");
-    let anim = mocap::load_any(&path, None)
-        .expect("corpus idle loads")
-        .animation;
     let mut rng = SplitMix64::new(0x5eed_0006);
     let (mut recovered, mut fallen) = (0, 0);
     for run_index in 0..10 {

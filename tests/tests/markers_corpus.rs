@@ -205,12 +205,12 @@ fn virtual_markers(
 
 #[test]
 fn synthetic_markers_of_a_cmu_clip_solve_back_to_its_joint_angles() {
-    let Some(dir) = puppetry_tests::corpus_or_skip("synthetic_markers_of_a_cmu_clip_solve_back")
-    else {
+    let Some(anim) = puppetry_tests::corpus_clip(
+        "synthetic_markers_of_a_cmu_clip_solve_back",
+        "cmu-asf-amc/05_02.amc",
+    ) else {
         return;
     };
-    let amc = dir.join("cmu-asf-amc/05_02.amc");
-    let anim = mocap::load_any(&amc, None).expect("05_02").animation;
     let params = cmu_params();
     let set = MarkerSet::cmu();
     let frames = anim.clip.num_frames().min(1200);

@@ -91,11 +91,10 @@ fn stable_pd_tracks_every_clip_at_240_hz_with_ten_times_the_stiffness() {
 
 #[test]
 fn explicit_pd_at_240_hz_with_ten_times_the_stiffness_is_flagged() {
-    let Some(dir) = puppetry_tests::corpus_or_skip("explicit_pd_flagged") else {
+    let Some(anim) = puppetry_tests::corpus_clip("explicit_pd_flagged", "bvh-games105/idle.bvh")
+    else {
         return;
     };
-    let clip = dir.join("bvh-games105/idle.bvh");
-    let anim = mocap::load_any(&clip, None).expect("idle loads").animation;
     let mut tracking = TrackingParams::default();
     tracking.stiffness *= 10.0;
     let options = TrackOptions {
@@ -123,14 +122,11 @@ fn explicit_pd_at_240_hz_with_ten_times_the_stiffness_is_flagged() {
 
 #[test]
 fn full_mode_without_balance_falls_and_says_so() {
-    let Some(dir) = puppetry_tests::corpus_or_skip("full_mode_falls") else {
+    // Jogging has flight phases: without balance control the character must fall.
+    let Some(anim) = puppetry_tests::corpus_clip("full_mode_falls", "bvh-sfu/0005_Jogging001.bvh")
+    else {
         return;
     };
-    // Jogging has flight phases: without balance control the character must fall.
-    let clip = dir.join("bvh-sfu/0005_Jogging001.bvh");
-    let anim = mocap::load_any(&clip, None)
-        .expect("jogging loads")
-        .animation;
     let options = TrackOptions {
         mode: Mode::Full,
         ..TrackOptions::default()
