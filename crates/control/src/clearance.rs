@@ -38,6 +38,7 @@ use sim_core::{BodyId, World};
 
 use crate::Character;
 use crate::com_shift::LegOffsets;
+use crate::reactions::Curve;
 
 /// Parameters of the swing-foot clearance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -117,14 +118,14 @@ impl Clearance {
         for side in 0..2 {
             let span = params.full_lift_m - params.planted_m;
             let u = if rise[side].is_finite() && span > 0.0 {
-                ((rise[side] - params.planted_m) / span).clamp(0.0, 1.0)
+                (rise[side] - params.planted_m) / span
             } else {
                 0.0
             };
             let lift = if held[side] {
                 0.0
             } else {
-                params.height_m.max(0.0) * u * u * (3.0 - 2.0 * u)
+                params.height_m.max(0.0) * Curve::Smoothstep.at(u)
             };
             self.lift[side] = lift;
             let Some(foot) = feet[side].filter(|_| lift > 0.0) else {
