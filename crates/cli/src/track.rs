@@ -37,6 +37,11 @@ pub struct TrackArgs {
     /// one to three body weights).
     #[arg(long, value_enum, default_value = "springs")]
     pub glue: GlueArg,
+    /// Assists only while needed: the hand of God and the spring glue act only while the
+    /// capture point nears the edge of the support polygon or is beyond it (on), or all the
+    /// time (off). The weld always holds.
+    #[arg(long, value_enum, default_value = "on")]
+    pub assist_gate: OnOff,
     /// Largest hand-of-God force, N (default 200).
     #[arg(long)]
     pub hog_cap: Option<f64>,
@@ -239,11 +244,16 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         }
         hog.cap_n = cap;
     }
+    let mut glue = args.glue.params();
+    if args.assist_gate == OnOff::Off {
+        hog.gate = None;
+        glue.gate = None;
+    }
     if matches!(assist, AssistArg::HandOfGod | AssistArg::Both) {
         options.hand_of_god = Some(hog);
     }
     if matches!(assist, AssistArg::Glue | AssistArg::Both) {
-        options.glue = Some(args.glue.params());
+        options.glue = Some(glue);
     }
     if let Some(parts) = &args.parts {
         let text = std::fs::read_to_string(parts)

@@ -286,7 +286,11 @@ mod tests {
                     stabilizer: None,
                     ..BalanceParams::default()
                 }),
-                hand_of_god: Some(HandOfGodParams::default()),
+                // Ungated: the whole force the COM error asks for, which the shift lowers.
+                hand_of_god: Some(HandOfGodParams {
+                    gate: None,
+                    ..HandOfGodParams::default()
+                }),
                 ..TrackOptions::default()
             });
             run.run_for(Some(5.0), |_| {});

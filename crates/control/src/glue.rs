@@ -38,6 +38,16 @@
 //! (An explicit corner damper beside a stiff hold makes it chatter, one step to the next: the
 //! hold's prediction misses the corner's force. [`GlueParams::weld`] turns the corners off.)
 //!
+//! By default the corner springs hold only while they are needed ([`GlueParams::gate`]): their
+//! forces and the hold's gains are scaled by the share a [`CaptureGate`] gives for the capture
+//! point in the support polygon, none while it is 5 cm or more inside, all from 3 cm inside on,
+//! and both feet are let go while the share is zero (a foot is anchored again where it stands
+//! once it is needed). Ungated, a standing character's glue pushes against its own legs: the
+//! anchors stay where the feet landed while the feet creep and the contact gives, and the hold
+//! damper works against the contact's vibration; on CMU 18_15, which stands on balance alone,
+//! that was 1.2 body weights of glue (`BENCHMARKS.md`, "Assists only while needed"). A push
+//! opens the gate at once, and SIMBICON's 350 N push still holds from every side.
+//!
 //! The *welded* glue ([`GlueParams::weld`]) holds the whole pose, stiffly, and follows the
 //! mocap (`follow_reference`): the target is the pose where the foot landed, moved as the
 //! reference foot has moved since, in the foot's own axes (a heel raise, a pivot on the ball
@@ -65,7 +75,7 @@ use sim_core::{BodyId, World, jacobian::body_jacobian, spatial::Transform};
 use crate::Character;
 use crate::com_target::ComTarget;
 use crate::marker_solve::linalg::{cholesky_factor, cholesky_substitute};
-use crate::support::{RAISED_CORNER_M, Support};
+use crate::support::{CaptureGate, RAISED_CORNER_M, Support, capture_point};
 
 /// Parameters of the foot glue.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -105,6 +115,10 @@ pub struct GlueParams {
     /// from the held foot (see [`FootGlue::target_rotation`]), so a foot held flat where the
     /// mocap's is pitched does not tilt the body above it.
     pub steer_ankles: bool,
+    /// Only while needed: the glue holds with the gate's share for the capture point in the
+    /// support polygon ([`CaptureGate`]), and lets go of both feet while the share is zero (a
+    /// foot is anchored again where it is once it is needed); `None`: always.
+    pub gate: Option<CaptureGate>,
 }
 
 impl Default for GlueParams {
@@ -117,7 +131,8 @@ impl Default for GlueParams {
     /// released above 2 500 N (about 3.6 body weights of a 70 kg character: holding a lifting
     /// foot down against SIMBICON's 350 N side push takes about 2 000 N), a 3 cm rise of the
     /// reference foot, or a COM 25 cm off its target; a corner the reference raises 1.5 cm
-    /// above the foot's lowest is let go.
+    /// above the foot's lowest is let go; held only while needed, from the capture point 5 cm
+    /// inside the support polygon, fully from 3 cm (see the module docs).
     fn default() -> GlueParams {
         GlueParams {
             stiffness_n_per_m: 2.0e4,
@@ -133,6 +148,10 @@ impl Default for GlueParams {
             follow_reference: false,
             release_on_sole: false,
             steer_ankles: false,
+            gate: Some(CaptureGate {
+                inset_m: 0.05,
+                ramp_m: 0.02,
+            }),
         }
     }
 }
@@ -146,7 +165,8 @@ impl GlueParams {
     /// ball of the foot), released only once the reference sole leaves the floor, with the
     /// ankle targets steered so the shank stands as the mocap's. It keeps dancers up that the
     /// corner springs let tip over their feet, with a glue force of one to three body weights
-    /// and a large glue torque (see BENCHMARKS.md); it has no cap.
+    /// and a large glue torque (see BENCHMARKS.md); it has no cap and no gate (it holds all the
+    /// time).
     pub fn weld() -> GlueParams {
         GlueParams {
             stiffness_n_per_m: 0.0,
@@ -159,6 +179,7 @@ impl GlueParams {
             follow_reference: true,
             release_on_sole: true,
             steer_ankles: true,
+            gate: None,
             ..GlueParams::default()
         }
     }
@@ -242,6 +263,8 @@ pub struct FootGlue {
     pub target_rotation: [Option<DQuat>; 2],
     /// Per foot: the hold's target pose of the last step (rotation, origin), world.
     last_target: [Option<(DQuat, DVec3)>; 2],
+    /// The gate's share of the last step (1 without a gate).
+    share: f64,
     /// Per foot: the sole corners, foot frame (empty: anchor the centre of pressure).
     sole: [Vec<DVec3>; 2],
     hold: Hold,
@@ -391,6 +414,7 @@ impl FootGlue {
             sole_floor,
             target_rotation: [None; 2],
             last_target: [None; 2],
+            share: 1.0,
             sole,
             hold: Hold::new(world, character),
         }
@@ -412,6 +436,21 @@ impl FootGlue {
         let off = (desired - self.support.bodies.com(world)) * DVec3::new(1.0, 0.0, 1.0);
         // NaN counts as lost.
         let lost = off.length().is_nan() || off.length() > params.lost_m;
+        // Only while needed: no glue (and no anchors) while the capture point is well inside.
+        self.share = params.gate.map_or(1.0, |gate| {
+            let bodies = &self.support.bodies;
+            let g = world.model().gravity.length();
+            let xi = capture_point(bodies.com(world), bodies.com_velocity(world), g);
+            gate.share(self.support.signed_distance(xi))
+        });
+        if self.share == 0.0 {
+            self.anchor = [None; 2];
+            self.last_target = [None; 2];
+            self.target_rotation = [None; 2];
+            self.force = [DVec3::ZERO; 2];
+            self.torque = [DVec3::ZERO; 2];
+            return;
+        }
         for side in 0..2 {
             self.force[side] = DVec3::ZERO;
             self.torque[side] = DVec3::ZERO;
@@ -508,11 +547,12 @@ impl FootGlue {
                 continue;
             }
             for i in (0..anchor.len).filter(|&i| anchor.active[i]) {
+                forces[i] *= self.share;
                 let ok = world.apply_force(foot, points[i], forces[i]);
                 debug_assert!(ok.is_ok(), "finite by the cap test");
             }
-            self.force[side] = net;
-            self.torque[side] = torque;
+            self.force[side] = net * self.share;
+            self.torque[side] = torque * self.share;
         }
         self.hold_feet(world, reference, params, dt);
     }
@@ -520,10 +560,11 @@ impl FootGlue {
     /// Adds the semi-implicit hold of the glued feet (see the module docs; `reference` is the
     /// world posed at the reference) to `world` and to the reported force and torque.
     fn hold_feet(&mut self, world: &mut World, reference: &World, params: &GlueParams, dt: f64) {
-        let b = params.hold_damping_ns_per_m.max(0.0);
-        let kl = params.weld_stiffness_n_per_m.max(0.0);
-        let ka = params.weld_stiffness_nm_per_rad.max(0.0);
-        let ba = params.weld_damping_nms_per_rad.max(0.0);
+        // The gate's share scales the gains (1 without a gate).
+        let b = params.hold_damping_ns_per_m.max(0.0) * self.share;
+        let kl = params.weld_stiffness_n_per_m.max(0.0) * self.share;
+        let ka = params.weld_stiffness_nm_per_rad.max(0.0) * self.share;
+        let ba = params.weld_damping_nms_per_rad.max(0.0) * self.share;
         if (b == 0.0 && kl == 0.0 && ka == 0.0 && ba == 0.0) || dt.is_nan() || dt <= 0.0 {
             return;
         }
@@ -778,7 +819,7 @@ mod tests {
             assert!(!run.metrics().non_finite);
             (turn, spin, run.metrics().fell)
         };
-        let (springs, _, _) = turn(GlueParams::default());
+        let (springs, _, _) = turn(ungated());
         let (weld, spin, fell) = turn(GlueParams::weld());
         eprintln!(
             "foot turn: weld {weld:.2}°, springs {springs:.2}°; welded foot spin {spin:.2} rad/s"
@@ -794,7 +835,7 @@ mod tests {
 
     #[test]
     fn the_glue_force_is_a_spring_damper_toward_the_anchor() {
-        let p = GlueParams::default();
+        let p = ungated();
         let f = glue_force(&p, DVec3::ZERO, DVec3::new(0.01, 0.0, 0.0), DVec3::ZERO);
         assert_eq!(f, DVec3::new(-0.01 * p.stiffness_n_per_m, 0.0, 0.0));
         let f = glue_force(&p, DVec3::ZERO, DVec3::ZERO, DVec3::new(0.0, 0.0, 0.5));
@@ -816,7 +857,7 @@ mod tests {
     #[test]
     fn standing_feet_are_glued_at_their_sole_corners_and_released_when_the_reference_lifts() {
         let (mut run, mut glue, floor) = glued_idle();
-        let params = GlueParams::default();
+        let params = ungated();
         for side in 0..2 {
             let a = glue.anchor[side].expect("both idle feet glued");
             assert_eq!(a.len, 4, "four sole corners of the box foot");
@@ -836,6 +877,15 @@ mod tests {
         assert!(glue.anchor[0].is_some());
     }
 
+    /// The corner springs with no gate: glued whenever a foot stands (the gate has its own
+    /// test).
+    fn ungated() -> GlueParams {
+        GlueParams {
+            gate: None,
+            ..GlueParams::default()
+        }
+    }
+
     /// The idle run glued on both feet after 50 steps, with its glue and the reference ankle
     /// floors.
     fn glued_idle() -> (TrackRun, FootGlue, [f64; 2]) {
@@ -851,7 +901,7 @@ mod tests {
         });
         let mut glue = FootGlue::new(&run.world, &run.character, floor, [0.0; 2]);
         for _ in 0..50 {
-            glue_step(&mut run, &mut glue, &GlueParams::default());
+            glue_step(&mut run, &mut glue, &ungated());
         }
         assert!(glue.anchor.iter().all(Option::is_some));
         (run, glue, floor)
@@ -863,7 +913,7 @@ mod tests {
         // The corner springs alone (the hold damper acts on the foot's velocity).
         let params = GlueParams {
             hold_damping_ns_per_m: 0.0,
-            ..GlueParams::default()
+            ..ungated()
         };
         let ghost = run.ghost().clone();
         // Anchors 1 cm under the sole: the foot is held down with the full spring force.
@@ -920,7 +970,7 @@ mod tests {
             &mut run.world.clone(),
             &ghost,
             &run.character,
-            &GlueParams::default(),
+            &ungated(),
             1e-3,
         );
         for side in 0..2 {
@@ -939,11 +989,11 @@ mod tests {
         // A negative distance: the COM is always "lost".
         let lost = GlueParams {
             lost_m: -1.0,
-            ..GlueParams::default()
+            ..ungated()
         };
         let weak = GlueParams {
             cap_n: 0.0,
-            ..GlueParams::default()
+            ..ungated()
         };
         let mut a = FootGlue::new(&run.world, &run.character, [1.0; 2], [0.0; 2]);
         let mut b = a.clone();

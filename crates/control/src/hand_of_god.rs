@@ -13,6 +13,15 @@
 //! jumps as a foot lands has a spike of rate that says nothing about balance.) Once cut off,
 //! the force ramps down to zero over `ramp_down_s` rather than vanishing in one step.
 //!
+//! By default it lends a hand only while it is needed ([`HandOfGodParams::gate`]): the force is
+//! scaled by the share a [`CaptureGate`] gives for the capture point `ξ = c + ċ/ω` in the
+//! support polygon, none while `ξ` is 2 cm or more inside, all of it once `ξ` is on the edge or
+//! beyond. A character that could stop by itself is not pushed toward its target: the COM PD
+//! is stiff next to what standing feet give (at 1.5 Hz a 2 cm error asks for a 17 cm shift of
+//! the centre of pressure), so ungated it pushes a balanced character all the time, for 2 to
+//! 17 % of the body weight on the corpus's standing clips (`BENCHMARKS.md`, "Assists only
+//! while needed").
+//!
 //! An optional upright torque, `τ = k θ â − b ω` capped at `upright_cap_nm` (θ â the rotation
 //! vector from the pelvis to the reference pelvis orientation, ω the pelvis angular velocity,
 //! both world frame), keeps the trunk from toppling.
@@ -23,6 +32,7 @@ use sim_core::World;
 use crate::Character;
 use crate::balance::com_pd;
 use crate::com_target::{ComTarget, TargetRate};
+use crate::support::{CaptureGate, Support, capture_point};
 
 /// Parameters of the hand of God.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,13 +58,18 @@ pub struct HandOfGodParams {
     pub upright_damping_nms_per_rad: f64,
     /// Largest upright torque, N·m.
     pub upright_cap_nm: f64,
+    /// Only while needed: the force is scaled by the gate's share for the capture point in
+    /// the support polygon ([`CaptureGate`]; applied where the run gives the support, in full
+    /// mode); `None`: always the whole force.
+    pub gate: Option<CaptureGate>,
 }
 
 impl Default for HandOfGodParams {
     /// For a 70 kg character: 1.5 Hz critically damped (as the balance term), so 200 N (about
     /// 30 % of the body weight) is reached at a 3 cm COM error; cut off after 0.1 s beyond
     /// 1000 N (a 16 cm error), fading out over 0.2 s. No upright torque; when switched on,
-    /// 300 N·m/rad with 30 N·m·s/rad, capped at 100 N·m.
+    /// 300 N·m/rad with 30 N·m·s/rad, capped at 100 N·m. Only while needed: from the capture
+    /// point 2 cm inside the support polygon, fully from its edge on.
     fn default() -> HandOfGodParams {
         HandOfGodParams {
             frequency_hz: 1.5,
@@ -67,6 +82,10 @@ impl Default for HandOfGodParams {
             upright_stiffness_nm_per_rad: 300.0,
             upright_damping_nms_per_rad: 30.0,
             upright_cap_nm: 100.0,
+            gate: Some(CaptureGate {
+                inset_m: 0.02,
+                ramp_m: 0.02,
+            }),
         }
     }
 }
@@ -148,11 +167,13 @@ impl HandOfGod {
         dt: f64,
     ) {
         let desired = ComTarget::compute(reference, world, character).desired;
-        self.apply_toward(world, reference, desired, character, params, dt);
+        self.apply_toward(world, reference, desired, character, params, dt, None);
     }
 
     /// [`HandOfGod::apply`] toward `desired`, the desired COM (world frame, m) of this step's
-    /// [`ComTarget`] when the caller has it already (the balance term computed it).
+    /// [`ComTarget`] when the caller has it already (the balance term computed it), gated by
+    /// `support` (the character's support of this step) when the params have a gate.
+    /// ([`HandOfGod::apply`] has no support, and applies the whole force.)
     pub fn apply_toward(
         &mut self,
         world: &mut World,
@@ -161,6 +182,7 @@ impl HandOfGod {
         character: &Character,
         params: &HandOfGodParams,
         dt: f64,
+        support: Option<&Support>,
     ) {
         self.force = DVec3::ZERO;
         self.torque = DVec3::ZERO;
@@ -202,6 +224,15 @@ impl HandOfGod {
             self.fading = (last.is_finite() && last != DVec3::ZERO).then_some((last, 0.0));
             return;
         }
+        // Only while needed: the share the capture point asks for.
+        let force = match (params.gate, support) {
+            (Some(gate), Some(support)) => {
+                let g = world.model().gravity.length();
+                let xi = capture_point(com, com_velocity, g);
+                force * gate.share(support.signed_distance(xi))
+            }
+            _ => force,
+        };
         // Finite (a non-finite force cuts the assist off above).
         let ok = world.apply_force(pelvis, com, force);
         debug_assert!(ok.is_ok());

@@ -325,6 +325,38 @@ impl Support {
     }
 }
 
+/// The capture point of a body whose centre of mass is at `com` (m, ground at y = 0) moving at
+/// `com_velocity` (m/s) under gravity `gravity` (m/s²), on the ground `(x, z)`: `ξ = c + ċ/ω`,
+/// `ω = √(g/h)`, where the linear inverted pendulum comes to rest (Pratt et al. 2006), m.
+pub fn capture_point(com: DVec3, com_velocity: DVec3, gravity: f64) -> DVec2 {
+    let omega = (gravity / com.y.max(0.05)).sqrt();
+    ground_point(com + com_velocity / omega)
+}
+
+/// When an assist lends a hand: only while the character could not stop by itself, its
+/// capture point ([`capture_point`]) near the edge of its support polygon or beyond it. Off
+/// while the capture point is at least `inset_m` inside, whole once it is `ramp_m` farther out,
+/// linear between.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CaptureGate {
+    /// How far inside the support polygon the capture point must be for no assist, m.
+    pub inset_m: f64,
+    /// How much farther out the assist is whole, m.
+    pub ramp_m: f64,
+}
+
+impl CaptureGate {
+    /// The share of the assist to apply, in `[0, 1]`, for the capture point's signed distance
+    /// `margin` (m, positive inside) to the support polygon: 1 without support (`−∞`) or for
+    /// NaN.
+    pub fn share(&self, margin: f64) -> f64 {
+        if margin.is_nan() {
+            return 1.0;
+        }
+        ((self.inset_m - margin) / self.ramp_m.max(1e-9)).clamp(0.0, 1.0)
+    }
+}
+
 /// A standing reference foot's sole corner more than this above the foot's lowest corner is
 /// off the ground (a raised heel, a toe-off), m; also the corner springs' default
 /// `corner_release_m` ([`crate::glue::GlueParams`]).
@@ -396,6 +428,31 @@ mod tests {
     use super::*;
 
     const EPS: f64 = 1e-12;
+
+    #[test]
+    fn the_capture_gate_opens_as_the_capture_point_nears_the_edge() {
+        let gate = CaptureGate {
+            inset_m: 0.02,
+            ramp_m: 0.04,
+        };
+        // Well inside: nothing; at the inset it starts; a ramp farther out, all of it.
+        assert_eq!(gate.share(0.10), 0.0);
+        assert_eq!(gate.share(0.02), 0.0);
+        assert!((gate.share(0.0) - 0.5).abs() < EPS);
+        assert_eq!(gate.share(-0.02), 1.0);
+        assert_eq!(gate.share(-0.5), 1.0);
+        // No support, or a NaN margin: the whole assist.
+        assert_eq!(gate.share(f64::NEG_INFINITY), 1.0);
+        assert_eq!(gate.share(f64::NAN), 1.0);
+        // The capture point: under a COM at rest, and v/ω ahead of a moving one (ω = √(g/h)).
+        let com = DVec3::new(0.1, 1.0, -0.2);
+        assert_eq!(capture_point(com, DVec3::ZERO, 9.81), DVec2::new(0.1, -0.2));
+        let xi = capture_point(com, DVec3::new(0.0, -5.0, 0.5), 9.81);
+        assert!(
+            (xi - DVec2::new(0.1, -0.2 + 0.5 / 9.81_f64.sqrt())).length() < EPS,
+            "{xi}"
+        );
+    }
 
     /// The idle character in full mode after `steps` steps.
     fn standing(steps: usize) -> crate::track::TrackRun {

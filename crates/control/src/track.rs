@@ -1032,6 +1032,7 @@ impl TrackRun {
                 &self.character,
                 params,
                 dt,
+                full.then_some(&self.stance.support),
             );
             assist += hog.force.length();
             self.acc.hand_of_god_sum += hog.force.length();
@@ -2737,6 +2738,69 @@ mod tests {
             (hog.hand_of_god_mean_n - hog.assist_mean_n).abs() < 1e-9,
             "{hog:?}"
         );
+    }
+
+    #[test]
+    fn the_gated_assists_leave_a_balanced_character_alone_and_help_a_pushed_one() {
+        // Standing idle for 3 s, then pushed 250 N from the front for 0.2 s: both assists, with
+        // their gates and without.
+        let run_for = |hand_of_god: HandOfGodParams, glue: GlueParams| {
+            let mut run = crate::test_skeletons::idle_run(TrackOptions {
+                mode: Mode::Full,
+                hand_of_god: Some(hand_of_god),
+                glue: Some(glue),
+                ..TrackOptions::default()
+            });
+            // After the first half second (the character settles onto the floor).
+            run.run_for(Some(0.5), |_| {});
+            let (mut calm, mut calm_steps) = (0.0, 0.0);
+            while run.time() < 3.0 {
+                run.step();
+                calm += run.last_step().assist_n;
+                calm_steps += 1.0;
+            }
+            let chest = run.character.chest();
+            let point = run.world.model().body(run.character.body_id(chest)).com;
+            let (fwd, _) = crate::scenario::facing(&run);
+            run.push(Push {
+                body: chest,
+                point,
+                force: -250.0 * fwd,
+                start_s: run.time(),
+                duration_s: 0.2,
+            })
+            .expect("a push");
+            let (mut pushed, mut glued) = (0.0_f64, false);
+            while run.time() < 3.5 {
+                run.step();
+                pushed = pushed.max(run.last_step().assist_n);
+                glued |= run
+                    .glue
+                    .as_ref()
+                    .is_some_and(|g| g.anchor.iter().any(Option::is_some));
+            }
+            (calm / calm_steps, pushed, glued, run.metrics())
+        };
+        let (hog, glue) = (HandOfGodParams::default(), GlueParams::default());
+        assert!(
+            hog.gate.is_some() && glue.gate.is_some(),
+            "gated by default"
+        );
+        let (calm, pushed, glued, m) = run_for(hog, glue);
+        let (calm_always, _, _, _) = run_for(
+            HandOfGodParams { gate: None, ..hog },
+            GlueParams { gate: None, ..glue },
+        );
+        eprintln!(
+            "gated: calm {calm:.2} N, pushed up to {pushed:.0} N, glued {glued}; ungated: calm \
+             {calm_always:.2} N; {m:?}"
+        );
+        assert!(!m.fell, "{m:?}");
+        // Standing calmly the gated assists do (almost) nothing, the ungated ones work.
+        assert!(calm < 0.5, "{calm} N");
+        assert!(calm_always > 10.0 * calm.max(0.5), "{calm_always} N");
+        // Pushed, they engage.
+        assert!(glued && pushed > 100.0, "{pushed} N");
     }
 
     #[test]

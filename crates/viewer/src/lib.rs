@@ -944,8 +944,22 @@ impl App {
             );
             self.hog_cap = h.cap_n;
             ui.checkbox(&mut h.upright, "upright torque");
+            gate_switch(
+                ui,
+                &mut h.gate,
+                HandOfGodParams::default().gate,
+                "hand of God only while needed",
+            );
         }
         toggle(ui, &mut o.glue, "foot glue", GlueParams::default);
+        if let Some(g) = o.glue.as_mut() {
+            gate_switch(
+                ui,
+                &mut g.gate,
+                GlueParams::default().gate,
+                "glue only while needed",
+            );
+        }
         toggle(
             ui,
             &mut o.clearance,
@@ -1001,6 +1015,20 @@ pub fn stabilizer_label(s: &control::stabilizer::Stabilizer) -> String {
         s.ankle.length().to_degrees(),
         100.0 * s.length.abs()
     )
+}
+
+/// A checkbox for an assist's capture gate ([`control::support::CaptureGate`]): on gives it
+/// `default`, off removes it (the assist acts all the time).
+fn gate_switch(
+    ui: &mut egui::Ui,
+    gate: &mut Option<control::support::CaptureGate>,
+    default: Option<control::support::CaptureGate>,
+    label: &str,
+) {
+    let mut on = gate.is_some();
+    if ui.checkbox(&mut on, label).changed() {
+        *gate = if on { default } else { None };
+    }
 }
 
 /// The swing-foot clearance's state as the balance panel shows it: each foot's lift.

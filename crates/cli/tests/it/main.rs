@@ -410,6 +410,32 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
     let glue = v["glue_mean_n"].as_f64().unwrap_or(-1.0);
     assert!(hog > 0.0 && glue > 0.0, "{v}");
     assert!((hog + glue - mean).abs() <= 1e-9 * mean, "{v}");
+    // The assists act only while needed (`--assist-gate on`, the default): the idle character
+    // stands balanced, so they do far less than with the gate off.
+    let o = puppetry(&[
+        os("track"),
+        idle_clip().as_os_str(),
+        os("--mode"),
+        os("full"),
+        os("--balance"),
+        os("none"),
+        os("--assist"),
+        os("both"),
+        os("--assist-gate"),
+        os("off"),
+        os("--seconds"),
+        os("2"),
+        os("--json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let always: serde_json::Value =
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+    let always_mean = always["assist_mean_n"].as_f64().unwrap_or(-1.0);
+    assert_eq!(always["fell"], false, "{always}");
+    assert!(
+        always_mean > 5.0 * mean,
+        "{always_mean} N ungated vs {mean} N: {always}"
+    );
 
     // A bad cap is refused.
     let o = puppetry(&[

@@ -84,8 +84,14 @@ fn toggling_the_hand_of_god_changes_the_reported_assist() {
     assert!(h.state().run.options.hand_of_god.is_none());
     assert_eq!(h.state().run.last_step().assist_n, 0.0);
     h.get_by_label("hand of God").click();
+    frames(&mut h, 2);
+    let gate = |h: &Harness<'_, App>| h.state().run.options.hand_of_god.and_then(|p| p.gate);
+    assert!(gate(&h).is_some(), "only while needed, by default");
+    // All the time: the standing character's COM is never exactly on its target.
+    h.get_by_label("hand of God only while needed").click();
     frames(&mut h, 10);
     assert!(h.state().run.options.hand_of_god.is_some());
+    assert!(gate(&h).is_none());
     let assist = h.state().run.last_step().assist_n;
     assert!(assist > 0.0, "assist {assist} N");
     assert!(h.state().run.metrics().assist_mean_n > 0.0);
@@ -107,6 +113,24 @@ fn toggling_the_hand_of_god_changes_the_reported_assist() {
     frames(&mut h, 2);
     assert!(h.state().run.options.hand_of_god.is_none());
     assert_eq!(h.state().run.last_step().assist_n, 0.0);
+}
+
+#[test]
+fn the_glue_gate_switch_sets_whether_the_glue_holds_only_while_needed() {
+    let mut h = harness();
+    frames(&mut h, 3);
+    let gate = |h: &Harness<'_, App>| h.state().run.options.glue.map(|g| g.gate.is_some());
+    assert_eq!(gate(&h), None, "no glue by default");
+    assert!(h.query_by_label("glue only while needed").is_none());
+    h.get_by_label("foot glue").click();
+    frames(&mut h, 2);
+    assert_eq!(gate(&h), Some(true), "gated by default");
+    h.get_by_label("glue only while needed").click();
+    frames(&mut h, 2);
+    assert_eq!(gate(&h), Some(false));
+    h.get_by_label("glue only while needed").click();
+    frames(&mut h, 2);
+    assert_eq!(gate(&h), Some(true));
 }
 
 #[test]
