@@ -42,7 +42,9 @@
 //! forces and the hold's gains are scaled by the share a [`CaptureGate`] gives for the capture
 //! point in the support polygon, none while it is 5 cm or more inside, all from 3 cm inside on,
 //! and both feet are let go while the share is zero (a foot is anchored again where it stands
-//! once it is needed). Ungated, a standing character's glue pushes against its own legs: the
+//! once it is needed; while the share is small but not zero a foot may creep from its anchors,
+//! and the stretch then pulls at the share's strength, up to the cap, past which the foot slips
+//! and is anchored again). Ungated, a standing character's glue pushes against its own legs: the
 //! anchors stay where the feet landed while the feet creep and the contact gives, and the hold
 //! damper works against the contact's vibration; on CMU 18_15, which stands on balance alone,
 //! that was 1.2 body weights of glue (`BENCHMARKS.md`, "Assists only while needed"). A push
@@ -75,7 +77,7 @@ use sim_core::{BodyId, World, jacobian::body_jacobian, spatial::Transform};
 use crate::Character;
 use crate::com_target::ComTarget;
 use crate::marker_solve::linalg::{cholesky_factor, cholesky_substitute};
-use crate::support::{CaptureGate, RAISED_CORNER_M, Support, capture_point};
+use crate::support::{CaptureGate, RAISED_CORNER_M, Support};
 
 /// Parameters of the foot glue.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -263,8 +265,9 @@ pub struct FootGlue {
     pub target_rotation: [Option<DQuat>; 2],
     /// Per foot: the hold's target pose of the last step (rotation, origin), world.
     last_target: [Option<(DQuat, DVec3)>; 2],
-    /// The gate's share of the last step (1 without a gate).
-    share: f64,
+    /// The gate's share of the last step, in `[0, 1]` (1 without a gate): how much of the
+    /// glue acted.
+    pub share: f64,
     /// Per foot: the sole corners, foot frame (empty: anchor the centre of pressure).
     sole: [Vec<DVec3>; 2],
     hold: Hold,
@@ -432,25 +435,25 @@ impl FootGlue {
         dt: f64,
     ) {
         self.support.update(world);
-        let desired = ComTarget::compute(reference, world, character).desired;
-        let off = (desired - self.support.bodies.com(world)) * DVec3::new(1.0, 0.0, 1.0);
-        // NaN counts as lost.
-        let lost = off.length().is_nan() || off.length() > params.lost_m;
+        let bodies = &self.support.bodies;
+        let com = bodies.com(world);
         // Only while needed: no glue (and no anchors) while the capture point is well inside.
         self.share = params.gate.map_or(1.0, |gate| {
-            let bodies = &self.support.bodies;
-            let g = world.model().gravity.length();
-            let xi = capture_point(bodies.com(world), bodies.com_velocity(world), g);
-            gate.share(self.support.signed_distance(xi))
+            gate.share_for(&self.support, world, com, bodies.com_velocity(world))
         });
         if self.share == 0.0 {
             self.anchor = [None; 2];
             self.last_target = [None; 2];
             self.target_rotation = [None; 2];
+            self.hold.mobility = None;
             self.force = [DVec3::ZERO; 2];
             self.torque = [DVec3::ZERO; 2];
             return;
         }
+        let desired = ComTarget::compute(reference, world, character).desired;
+        let off = (desired - com) * DVec3::new(1.0, 0.0, 1.0);
+        // NaN counts as lost.
+        let lost = off.length().is_nan() || off.length() > params.lost_m;
         for side in 0..2 {
             self.force[side] = DVec3::ZERO;
             self.torque[side] = DVec3::ZERO;
@@ -536,6 +539,8 @@ impl FootGlue {
             let (mut net, mut torque) = (DVec3::ZERO, DVec3::ZERO);
             for i in (0..anchor.len).filter(|&i| anchor.active[i]) {
                 forces[i].y -= mean_y;
+                // The gate's share; the cap below is on the force applied.
+                forces[i] *= self.share;
                 net += forces[i];
                 torque += (points[i] - origin).cross(forces[i]);
             }
@@ -547,12 +552,11 @@ impl FootGlue {
                 continue;
             }
             for i in (0..anchor.len).filter(|&i| anchor.active[i]) {
-                forces[i] *= self.share;
                 let ok = world.apply_force(foot, points[i], forces[i]);
                 debug_assert!(ok.is_ok(), "finite by the cap test");
             }
-            self.force[side] = net * self.share;
-            self.torque[side] = torque * self.share;
+            self.force[side] = net;
+            self.torque[side] = torque;
         }
         self.hold_feet(world, reference, params, dt);
     }
@@ -905,6 +909,71 @@ mod tests {
         }
         assert!(glue.anchor.iter().all(Option::is_some));
         (run, glue, floor)
+    }
+
+    #[test]
+    fn the_gate_scales_the_glue_it_applies_and_lets_go_at_zero_share() {
+        let (run, glue, _) = glued_idle();
+        let ghost = run.ghost().clone();
+        let bodies = run.character.bodies();
+        let g = run.world.model().gravity.length();
+        let xi = crate::support::capture_point(
+            bodies.com(&run.world),
+            bodies.com_velocity(&run.world),
+            g,
+        );
+        let margin = glue.support.signed_distance(xi);
+        assert!(
+            margin > 0.05,
+            "the idle character stands well inside: {margin}"
+        );
+        // The corner springs alone: their force is linear in the share (the hold's
+        // semi-implicit solve is not). A gate whose ramp is centred on the margin gives half.
+        let corners = |inset: Option<f64>| GlueParams {
+            hold_damping_ns_per_m: 0.0,
+            gate: inset.map(|inset_m| CaptureGate {
+                inset_m,
+                ramp_m: 0.02,
+            }),
+            ..GlueParams::default()
+        };
+        // The glue of one step, and the velocities after the step it acts in.
+        let after = |params: Option<GlueParams>| {
+            let (mut run, mut glue) = (run.clone(), glue.clone());
+            if let Some(p) = params {
+                glue.apply(&mut run.world, &ghost, &run.character, &p, run.options.dt);
+            }
+            run.step();
+            (glue, run.world.state().v.clone())
+        };
+        let (_, v_none) = after(None);
+        let (full, v_full) = after(Some(corners(None)));
+        let (half, v_half) = after(Some(corners(Some(margin + 0.01))));
+        let (off, v_off) = after(Some(corners(Some(margin - 0.05))));
+        assert_eq!(full.share, 1.0);
+        assert!((half.share - 0.5).abs() < 1e-9, "{}", half.share);
+        assert!(full.force_magnitude() > 1.0, "{:?}", full.force);
+        for side in 0..2 {
+            let d = half.force[side] - 0.5 * full.force[side];
+            assert!(d.length() < 1e-9, "{d}");
+        }
+        // What it applies is half as well: the step's velocity change is.
+        let change = |v: &[f64]| {
+            v.iter()
+                .zip(&v_none)
+                .map(|(a, b)| a - b)
+                .collect::<Vec<_>>()
+        };
+        let (dv_full, dv_half) = (change(&v_full), change(&v_half));
+        let scale = dv_full.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        assert!(scale > 0.0);
+        for (f, h) in dv_full.iter().zip(&dv_half) {
+            assert!((h - 0.5 * f).abs() < 1e-6 * scale, "{h} vs {f}");
+        }
+        // At zero share it lets go of both feet and applies nothing.
+        assert_eq!(off.share, 0.0);
+        assert!(off.anchor.iter().all(Option::is_none) && off.force_magnitude() == 0.0);
+        assert_eq!(v_off, v_none);
     }
 
     #[test]

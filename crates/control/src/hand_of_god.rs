@@ -16,7 +16,8 @@
 //! By default it lends a hand only while it is needed ([`HandOfGodParams::gate`]): the force is
 //! scaled by the share a [`CaptureGate`] gives for the capture point `ξ = c + ċ/ω` in the
 //! support polygon, none while `ξ` is 2 cm or more inside, all of it once `ξ` is on the edge or
-//! beyond. A character that could stop by itself is not pushed toward its target: the COM PD
+//! beyond (the cut-off still watches what the PD asks, whatever the share). A character that
+//! could stop by itself is not pushed toward its target: the COM PD
 //! is stiff next to what standing feet give (at 1.5 Hz a 2 cm error asks for a 17 cm shift of
 //! the centre of pressure), so ungated it pushes a balanced character all the time, for 2 to
 //! 17 % of the body weight on the corpus's standing clips (`BENCHMARKS.md`, "Assists only
@@ -32,7 +33,7 @@ use sim_core::World;
 use crate::Character;
 use crate::balance::com_pd;
 use crate::com_target::{ComTarget, TargetRate};
-use crate::support::{CaptureGate, Support, capture_point};
+use crate::support::{CaptureGate, Support};
 
 /// Parameters of the hand of God.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -146,6 +147,9 @@ pub struct HandOfGod {
     /// Whether the assist has been cut off (it stays off for the rest of the run, after its
     /// ramp-down).
     pub cut_off: bool,
+    /// The gate's share of the last step, in `[0, 1]` (1 without a gate or a support; 0
+    /// before the first step and once cut off): how much of the PD's force was applied.
+    pub share: f64,
     rate: TargetRate,
     /// How long the error has been beyond the cutoff, s.
     beyond_s: f64,
@@ -188,6 +192,8 @@ impl HandOfGod {
         self.torque = DVec3::ZERO;
         let pelvis = character.body_id(0);
         if self.cut_off {
+            // No PD any more, and so no share of it.
+            self.share = 0.0;
             // Ramp-down: the last force fades out linearly, then nothing.
             if let Some((f0, since)) = self.fading.as_mut() {
                 *since += dt;
@@ -225,14 +231,11 @@ impl HandOfGod {
             return;
         }
         // Only while needed: the share the capture point asks for.
-        let force = match (params.gate, support) {
-            (Some(gate), Some(support)) => {
-                let g = world.model().gravity.length();
-                let xi = capture_point(com, com_velocity, g);
-                force * gate.share(support.signed_distance(xi))
-            }
-            _ => force,
+        self.share = match (params.gate, support) {
+            (Some(gate), Some(support)) => gate.share_for(support, world, com, com_velocity),
+            _ => 1.0,
         };
+        let force = force * self.share;
         // Finite (a non-finite force cuts the assist off above).
         let ok = world.apply_force(pelvis, com, force);
         debug_assert!(ok.is_ok());

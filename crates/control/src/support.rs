@@ -327,7 +327,9 @@ impl Support {
 
 /// The capture point of a body whose centre of mass is at `com` (m, ground at y = 0) moving at
 /// `com_velocity` (m/s) under gravity `gravity` (m/s²), on the ground `(x, z)`: `ξ = c + ċ/ω`,
-/// `ω = √(g/h)`, where the linear inverted pendulum comes to rest (Pratt et al. 2006), m.
+/// `ω = √(g/h)`, where the linear inverted pendulum comes to rest (Pratt et al. 2006), m. `h`
+/// is the COM's height above the ground plane (the stabilizer measures it from the lowest sole
+/// corner in stance instead, for the desired centre of pressure it keeps inside the soles).
 pub fn capture_point(com: DVec3, com_velocity: DVec3, gravity: f64) -> DVec2 {
     let omega = (gravity / com.y.max(0.05)).sqrt();
     ground_point(com + com_velocity / omega)
@@ -354,6 +356,19 @@ impl CaptureGate {
             return 1.0;
         }
         ((self.inset_m - margin) / self.ramp_m.max(1e-9)).clamp(0.0, 1.0)
+    }
+
+    /// The share for the capture point of the character whose centre of mass is at `com`
+    /// moving at `com_velocity` in `world`, in its support polygon `support`.
+    pub fn share_for(
+        &self,
+        support: &Support,
+        world: &World,
+        com: DVec3,
+        com_velocity: DVec3,
+    ) -> f64 {
+        let g = world.model().gravity.length();
+        self.share(support.signed_distance(capture_point(com, com_velocity, g)))
     }
 }
 
@@ -445,11 +460,12 @@ mod tests {
         assert_eq!(gate.share(f64::NEG_INFINITY), 1.0);
         assert_eq!(gate.share(f64::NAN), 1.0);
         // The capture point: under a COM at rest, and v/ω ahead of a moving one (ω = √(g/h)).
-        let com = DVec3::new(0.1, 1.0, -0.2);
+        let com = DVec3::new(0.1, 0.9, -0.2);
         assert_eq!(capture_point(com, DVec3::ZERO, 9.81), DVec2::new(0.1, -0.2));
         let xi = capture_point(com, DVec3::new(0.0, -5.0, 0.5), 9.81);
+        let omega = (9.81_f64 / 0.9).sqrt();
         assert!(
-            (xi - DVec2::new(0.1, -0.2 + 0.5 / 9.81_f64.sqrt())).length() < EPS,
+            (xi - DVec2::new(0.1, -0.2 + 0.5 / omega)).length() < EPS,
             "{xi}"
         );
     }

@@ -998,6 +998,26 @@ impl App {
         if self.run.options.clearance.is_some() && full {
             ui.label(clearance_label(self.run.clearance()));
         }
+        let shares = [
+            self.run
+                .hand_of_god
+                .as_ref()
+                .filter(|_| {
+                    self.run
+                        .options
+                        .hand_of_god
+                        .is_some_and(|h| h.gate.is_some())
+                })
+                .map(|h| h.share),
+            self.run
+                .glue
+                .as_ref()
+                .filter(|_| self.run.options.glue.is_some_and(|g| g.gate.is_some()))
+                .map(|g| g.share),
+        ];
+        if let Some(label) = gate_label(shares) {
+            ui.label(label);
+        }
         if step.support_margin.is_finite() {
             ui.label(format!(
                 "support margin {:.1} cm",
@@ -1029,6 +1049,17 @@ fn gate_switch(
     if ui.checkbox(&mut on, label).changed() {
         *gate = if on { default } else { None };
     }
+}
+
+/// How much of each gated assist (hand of God, glue) acted in the last step, as the balance
+/// panel shows it; `None` when neither is on and gated.
+pub fn gate_label(shares: [Option<f64>; 2]) -> Option<String> {
+    let part = |name: &str, share: Option<f64>| share.map(|s| format!("{name} {:.0} %", 100.0 * s));
+    let parts: Vec<String> = [part("hand of God", shares[0]), part("glue", shares[1])]
+        .into_iter()
+        .flatten()
+        .collect();
+    (!parts.is_empty()).then(|| format!("needed now: {}", parts.join(", ")))
 }
 
 /// The swing-foot clearance's state as the balance panel shows it: each foot's lift.

@@ -87,12 +87,15 @@ fn toggling_the_hand_of_god_changes_the_reported_assist() {
     frames(&mut h, 2);
     let gate = |h: &Harness<'_, App>| h.state().run.options.hand_of_god.and_then(|p| p.gate);
     assert!(gate(&h).is_some(), "only while needed, by default");
+    frames(&mut h, 8);
+    let gated = h.state().run.last_step().assist_n;
     // All the time: the standing character's COM is never exactly on its target.
     h.get_by_label("hand of God only while needed").click();
     frames(&mut h, 10);
     assert!(h.state().run.options.hand_of_god.is_some());
     assert!(gate(&h).is_none());
     let assist = h.state().run.last_step().assist_n;
+    assert!(gated < assist, "gated {gated} N, ungated {assist} N");
     assert!(assist > 0.0, "assist {assist} N");
     assert!(h.state().run.metrics().assist_mean_n > 0.0);
     // The panel reports the library's number.
@@ -125,9 +128,18 @@ fn the_glue_gate_switch_sets_whether_the_glue_holds_only_while_needed() {
     h.get_by_label("foot glue").click();
     frames(&mut h, 2);
     assert_eq!(gate(&h), Some(true), "gated by default");
+    // The panel shows how much of the glue acted, from the library's share.
+    let share = h.state().run.glue.as_ref().expect("a glue").share;
+    let label = puppetry_viewer::gate_label([None, Some(share)]).expect("a label");
+    assert_eq!(label, format!("needed now: glue {:.0} %", 100.0 * share));
+    h.get_by_label(&label);
     h.get_by_label("glue only while needed").click();
     frames(&mut h, 2);
     assert_eq!(gate(&h), Some(false));
+    assert!(
+        h.query_by_label_contains("needed now").is_none(),
+        "ungated: no share to show"
+    );
     h.get_by_label("glue only while needed").click();
     frames(&mut h, 2);
     assert_eq!(gate(&h), Some(true));
