@@ -382,23 +382,30 @@ fn track_full_with_virtual_balance_keeps_the_idle_character_up() {
 
 #[test]
 fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
-    let o = puppetry(&[
-        os("track"),
-        idle_clip().as_os_str(),
-        os("--mode"),
-        os("full"),
-        os("--balance"),
-        os("none"),
-        os("--assist"),
-        os("both"),
-        os("--seconds"),
-        os("2"),
-        os("--json"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    let v: serde_json::Value =
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    // The idle clip for 2 s in full mode with both assists, gated (`--assist-gate on`, the
+    // default) or not.
+    let both = |gate: &str| -> serde_json::Value {
+        let clip = idle_clip();
+        let o = puppetry(&[
+            os("track"),
+            clip.as_os_str(),
+            os("--mode"),
+            os("full"),
+            os("--balance"),
+            os("none"),
+            os("--assist"),
+            os("both"),
+            os("--assist-gate"),
+            os(gate),
+            os("--seconds"),
+            os("2"),
+            os("--json"),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"))
+    };
+    let v = both("on");
     assert_eq!(v["fell"], false, "{v}");
     let mean = v["assist_mean_n"].as_f64().unwrap_or(-1.0);
     let max = v["assist_max_n"].as_f64().unwrap_or(-1.0);
@@ -410,26 +417,9 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
     let glue = v["glue_mean_n"].as_f64().unwrap_or(-1.0);
     assert!(hog > 0.0 && glue > 0.0, "{v}");
     assert!((hog + glue - mean).abs() <= 1e-9 * mean, "{v}");
-    // The assists act only while needed (`--assist-gate on`, the default): the idle character
-    // stands balanced, so they do far less than with the gate off.
-    let o = puppetry(&[
-        os("track"),
-        idle_clip().as_os_str(),
-        os("--mode"),
-        os("full"),
-        os("--balance"),
-        os("none"),
-        os("--assist"),
-        os("both"),
-        os("--assist-gate"),
-        os("off"),
-        os("--seconds"),
-        os("2"),
-        os("--json"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let always: serde_json::Value =
-        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+    // The assists act only while needed: the idle character stands balanced, so they do far
+    // less than with the gate off.
+    let always = both("off");
     let always_mean = always["assist_mean_n"].as_f64().unwrap_or(-1.0);
     assert_eq!(always["fell"], false, "{always}");
     assert!(
