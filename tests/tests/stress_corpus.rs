@@ -2,9 +2,9 @@
 //! corpus clip tracked with settings drawn from the viewer's slider ranges, pokes up to 3000 N
 //! for up to 0.5 s, balls up to 30 m/s and a limb switched kinematic and back. No episode may
 //! produce NaN or an explosion the library's health check missed, and the check may trip in
-//! at most 2 % of them: a regression guard on a 500-episode sample (7 trip today), looser than
+//! at most 2 % of them: a regression guard on a 500-episode sample (3 trip today), looser than
 //! the 1 %, which is a figure of the full run (`puppetry stress ../shared/mocap
-//! --episodes 10000 --threads 2 --seed 10`: 0.67 %).
+//! --episodes 10000 --threads 2 --seed 10`: 1.03 %, README.md has its history).
 
 use control::stress::{self, StressParams};
 

@@ -259,9 +259,13 @@ pub fn episode(
     o.hand_of_god = rng.chance(0.5).then(|| HandOfGodParams {
         cap_n: slider(&mut rng, tuning::HAND_OF_GOD_CAP_N),
         upright: rng.chance(0.5),
+        gate: HandOfGodParams::default().gate.filter(|_| rng.chance(0.5)),
         ..HandOfGodParams::default()
     });
-    o.glue = rng.chance(0.5).then(GlueParams::default);
+    o.glue = rng.chance(0.5).then(|| GlueParams {
+        gate: GlueParams::default().gate.filter(|_| rng.chance(0.5)),
+        ..GlueParams::default()
+    });
     o.markers = rng.chance(0.5).then(MarkerParams::default);
     o.joint_tracking = rng.chance(0.8);
     o.reactions.scheduler = rng.chance(0.5).then(|| SchedulerParams {
