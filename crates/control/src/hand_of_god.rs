@@ -16,8 +16,9 @@
 //! By default it lends a hand only while it is needed ([`HandOfGodParams::gate`]): the force is
 //! scaled by the share a [`CaptureGate`] gives for the capture point `ξ = c + ċ/ω` in the
 //! support polygon, none while `ξ` is 2 cm or more inside, all of it once `ξ` is on the edge or
-//! beyond (the cut-off still watches what the PD asks, whatever the share). A character that
-//! could stop by itself is not pushed toward its target: the COM PD
+//! beyond. A character that could stop by itself is not pushed toward its target, and the
+//! cut-off does not count it as lost however far the target is (it watches what the PD asks
+//! only while the share is above zero): the COM PD
 //! is stiff next to what standing feet give (at 1.5 Hz a 2 cm error asks for a 17 cm shift of
 //! the centre of pressure), so ungated it pushes a balanced character all the time, for 2 to
 //! 17 % of the body weight on the corpus's standing clips (`BENCHMARKS.md`, "Assists only
@@ -223,18 +224,25 @@ impl HandOfGod {
             desired - com,
             desired_rate - com_velocity,
         );
-        self.beyond_s = if beyond { self.beyond_s + dt } else { 0.0 };
-        if !force.is_finite() || self.beyond_s > params.cutoff_window_s {
-            self.cut_off = true;
-            let last = self.previous_force;
-            self.fading = (last.is_finite() && last != DVec3::ZERO).then_some((last, 0.0));
-            return;
-        }
         // Only while needed: the share the capture point asks for.
         self.share = match (params.gate, support) {
             (Some(gate), Some(support)) => gate.share_for(support, world, com, com_velocity),
             _ => 1.0,
         };
+        // A character that could stop by itself (share 0) has not lost its balance, however
+        // far its target: the cut-off watches only while the assist would act.
+        self.beyond_s = if beyond && self.share > 0.0 {
+            self.beyond_s + dt
+        } else {
+            0.0
+        };
+        if !force.is_finite() || self.beyond_s > params.cutoff_window_s {
+            self.cut_off = true;
+            self.share = 0.0;
+            let last = self.previous_force;
+            self.fading = (last.is_finite() && last != DVec3::ZERO).then_some((last, 0.0));
+            return;
+        }
         let force = force * self.share;
         // Finite (a non-finite force cuts the assist off above).
         let ok = world.apply_force(pelvis, com, force);
@@ -365,5 +373,44 @@ mod tests {
             1e-3,
         );
         assert!(hog.cut_off && hog.force == DVec3::ZERO, "stays off");
+    }
+
+    #[test]
+    fn a_balanced_character_is_not_cut_off_however_far_its_target() {
+        // The idle character standing, its capture point well inside its feet: with the gate,
+        // even a tiny cutoff does not count it as lost (nor does the force act); without the
+        // gate it is cut off at once.
+        let mut run = idle_run(TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        });
+        run.run_for(Some(0.5), |_| {});
+        let tiny = HandOfGodParams {
+            cutoff_n: 1e-9,
+            cutoff_window_s: 0.0,
+            ramp_down_s: 0.0,
+            ..HandOfGodParams::default()
+        };
+        let ungated = HandOfGodParams { gate: None, ..tiny };
+        let after = |params: &HandOfGodParams| {
+            let mut hog = HandOfGod::default();
+            let mut world = run.world.clone();
+            let desired = ComTarget::compute(run.ghost(), &world, &run.character).desired;
+            for _ in 0..5 {
+                hog.apply_toward(
+                    &mut world,
+                    run.ghost(),
+                    desired,
+                    &run.character,
+                    params,
+                    run.options.dt,
+                    Some(&run.stance.support),
+                );
+            }
+            hog
+        };
+        let gated = after(&tiny);
+        assert!(!gated.cut_off && gated.share == 0.0 && gated.force == DVec3::ZERO);
+        assert!(after(&ungated).cut_off);
     }
 }
