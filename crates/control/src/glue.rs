@@ -79,6 +79,13 @@ use crate::com_target::ComTarget;
 use crate::marker_solve::linalg::{cholesky_factor, cholesky_substitute};
 use crate::support::{CaptureGate, RAISED_CORNER_M, Support};
 
+/// The corner springs' default gate ([`GlueParams::gate`]): no glue while the capture point is
+/// 5 cm or more inside the support polygon, all of it from 3 cm inside on.
+pub const GATE: CaptureGate = CaptureGate {
+    inset_m: 0.05,
+    ramp_m: 0.02,
+};
+
 /// Parameters of the foot glue.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlueParams {
@@ -150,10 +157,7 @@ impl Default for GlueParams {
             follow_reference: false,
             release_on_sole: false,
             steer_ankles: false,
-            gate: Some(CaptureGate {
-                inset_m: 0.05,
-                ramp_m: 0.02,
-            }),
+            gate: Some(GATE),
         }
     }
 }

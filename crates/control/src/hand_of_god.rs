@@ -36,6 +36,13 @@ use crate::balance::com_pd;
 use crate::com_target::{ComTarget, TargetRate};
 use crate::support::{CaptureGate, Support};
 
+/// The hand of God's default gate ([`HandOfGodParams::gate`]): no force while the capture
+/// point is 2 cm or more inside the support polygon, all of it from the edge on.
+pub const GATE: CaptureGate = CaptureGate {
+    inset_m: 0.02,
+    ramp_m: 0.02,
+};
+
 /// Parameters of the hand of God.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HandOfGodParams {
@@ -84,10 +91,7 @@ impl Default for HandOfGodParams {
             upright_stiffness_nm_per_rad: 300.0,
             upright_damping_nms_per_rad: 30.0,
             upright_cap_nm: 100.0,
-            gate: Some(CaptureGate {
-                inset_m: 0.02,
-                ramp_m: 0.02,
-            }),
+            gate: Some(GATE),
         }
     }
 }

@@ -259,11 +259,11 @@ pub fn episode(
     o.hand_of_god = rng.chance(0.5).then(|| HandOfGodParams {
         cap_n: slider(&mut rng, tuning::HAND_OF_GOD_CAP_N),
         upright: rng.chance(0.5),
-        gate: HandOfGodParams::default().gate.filter(|_| rng.chance(0.5)),
+        gate: rng.chance(0.5).then_some(crate::hand_of_god::GATE),
         ..HandOfGodParams::default()
     });
     o.glue = rng.chance(0.5).then(|| GlueParams {
-        gate: GlueParams::default().gate.filter(|_| rng.chance(0.5)),
+        gate: rng.chance(0.5).then_some(crate::glue::GATE),
         ..GlueParams::default()
     });
     o.markers = rng.chance(0.5).then(MarkerParams::default);

@@ -944,21 +944,15 @@ impl App {
             );
             self.hog_cap = h.cap_n;
             ui.checkbox(&mut h.upright, "upright torque");
-            gate_switch(
-                ui,
-                &mut h.gate,
-                HandOfGodParams::default().gate,
-                "hand of God only while needed",
-            );
+            toggle(ui, &mut h.gate, "hand of God only while needed", || {
+                control::hand_of_god::GATE
+            });
         }
         toggle(ui, &mut o.glue, "foot glue", GlueParams::default);
         if let Some(g) = o.glue.as_mut() {
-            gate_switch(
-                ui,
-                &mut g.gate,
-                GlueParams::default().gate,
-                "glue only while needed",
-            );
+            toggle(ui, &mut g.gate, "glue only while needed", || {
+                control::glue::GATE
+            });
         }
         toggle(
             ui,
@@ -1035,20 +1029,6 @@ pub fn stabilizer_label(s: &control::stabilizer::Stabilizer) -> String {
         s.ankle.length().to_degrees(),
         100.0 * s.length.abs()
     )
-}
-
-/// A checkbox for an assist's capture gate ([`control::support::CaptureGate`]): on gives it
-/// `default`, off removes it (the assist acts all the time).
-fn gate_switch(
-    ui: &mut egui::Ui,
-    gate: &mut Option<control::support::CaptureGate>,
-    default: Option<control::support::CaptureGate>,
-    label: &str,
-) {
-    let mut on = gate.is_some();
-    if ui.checkbox(&mut on, label).changed() {
-        *gate = if on { default } else { None };
-    }
 }
 
 /// How much of each gated assist (hand of God, glue) acted in the last step, as the balance
