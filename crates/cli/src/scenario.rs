@@ -124,6 +124,10 @@ struct Common {
     /// The balance's stabilizer (see `track --help`).
     #[arg(long, value_enum, default_value = "on")]
     stabilizer: crate::track::OnOff,
+    /// Capture steps: a foot steps under the capture point when the ankles cannot hold the
+    /// body (the feet then stay where the steps put them).
+    #[arg(long, value_enum, default_value = "on")]
+    stepping: crate::track::OnOff,
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -206,6 +210,7 @@ fn setup(common: &Common) -> Setup {
             .then(control::reactions::SchedulerParams::default),
         glue: common.glue,
         stabilizer: common.stabilizer == crate::track::OnOff::On,
+        stepping: common.stepping == crate::track::OnOff::On,
     }
 }
 
@@ -224,18 +229,22 @@ fn print(r: &Report, json: bool) {
                 "recovery_s": r.recovery_s,
                 "rest_s": r.rest_s,
                 "impacts": r.impacts,
+                "health_resets": r.health_resets,
+                "steps": r.steps,
                 "events": events,
             })
         );
     } else {
         println!(
-            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nat rest {}\n{} impacts; events: {}",
+            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nat rest {}\nhealth resets {}\ncapture steps {}\n{} impacts; events: {}",
             r.fell,
             r.max_deflection_deg,
             r.recovery_s
                 .map_or_else(|| "never".to_string(), |s| format!("{s:.2} s")),
             r.rest_s
                 .map_or_else(|| "-".to_string(), |s| format!("{s:.2} s after the fall")),
+            r.health_resets,
+            r.steps,
             r.impacts,
             r.events
                 .iter()

@@ -170,6 +170,11 @@ impl<const R: usize> LegOffsets<R> {
         &self.offset
     }
 
+    /// The offsets, to change in place (`nv`).
+    pub(crate) fn offset_mut(&mut self) -> &mut [f64] {
+        &mut self.offset
+    }
+
     /// Zeroes the offsets.
     pub(crate) fn clear(&mut self) {
         self.offset.iter_mut().for_each(|x| *x = 0.0);

@@ -143,6 +143,7 @@ pub mod scenery;
 pub mod stabilizer;
 pub mod stance_gains;
 pub mod state_machine;
+pub mod stepping;
 pub mod stress;
 pub mod support;
 pub mod table_tennis;

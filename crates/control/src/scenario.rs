@@ -21,6 +21,7 @@ use crate::anatomy::{Part, Side};
 use crate::balance::BalanceParams;
 use crate::glue::GlueParams;
 use crate::reactions::{Event, LoseBalanceParams, PropDef, Push, SchedulerParams};
+use crate::stepping::{StepParams, Stepper};
 use crate::track::{Mode, TrackError, TrackOptions, TrackRun};
 
 /// When the push or the ball comes, s.
@@ -63,6 +64,8 @@ pub struct Setup {
     pub glue: bool,
     /// The balance's stabilizer ([`crate::stabilizer`]).
     pub stabilizer: bool,
+    /// Capture steps ([`crate::stepping`]).
+    pub stepping: bool,
 }
 
 impl Default for Setup {
@@ -71,6 +74,7 @@ impl Default for Setup {
             scheduler: Some(SchedulerParams::default()),
             glue: false,
             stabilizer: true,
+            stepping: true,
         }
     }
 }
@@ -95,6 +99,12 @@ pub struct Report {
     pub rest_s: Option<f64>,
     /// Whether any state became NaN.
     pub non_finite: bool,
+    /// How often the run's health check put the character back on the reference
+    /// ([`crate::track::TrackMetrics::health_resets`]): a run that needed one did not
+    /// recover by itself.
+    pub health_resets: u32,
+    /// Capture steps taken ([`crate::stepping`]).
+    pub steps: usize,
 }
 
 /// The idle character with balance and the reactions on, ready for a scenario.
@@ -109,6 +119,7 @@ pub fn idle_run(setup: &Setup, props: Vec<PropDef>) -> Result<TrackRun, TrackErr
             ..BalanceParams::default()
         }),
         glue: setup.glue.then(GlueParams::default),
+        stepping: setup.stepping.then(StepParams::default),
         props,
         ..TrackOptions::default()
     };
@@ -326,6 +337,8 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
         final_max_speed,
         rest_s,
         non_finite: m.non_finite,
+        health_resets: m.health_resets,
+        steps: run.stepper().map_or(0, Stepper::steps),
     }
 }
 
@@ -496,6 +509,7 @@ mod tests {
                     scheduler: None,
                     glue: false,
                     stabilizer: true,
+                    stepping: true,
                 },
                 60.0,
                 0.2,
@@ -525,6 +539,7 @@ mod tests {
                     scheduler: None,
                     glue: true,
                     stabilizer: true,
+                    stepping: true,
                 },
                 350.0,
                 0.2,
@@ -594,6 +609,7 @@ mod tests {
                     scheduler,
                     glue: false,
                     stabilizer: true,
+                    stepping: true,
                 },
                 1.0,
                 8.0,
@@ -625,6 +641,7 @@ mod tests {
             }),
             glue: false,
             stabilizer: true,
+            stepping: true,
         };
         let mut run = idle_run(
             &setup,

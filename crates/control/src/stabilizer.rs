@@ -343,12 +343,14 @@ mod tests {
         assert!((q - c).length() < 1e-6, "{q:?} vs {c:?}");
     }
 
-    /// The scenarios' setup without the gain scheduler, with or without the stabilizer.
+    /// The scenarios' setup without the gain scheduler or the capture steps, with or
+    /// without the stabilizer.
     fn setup(stabilizer: bool) -> Setup {
         Setup {
             scheduler: None,
             glue: false,
             stabilizer,
+            stepping: false,
         }
     }
 

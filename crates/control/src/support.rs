@@ -67,6 +67,11 @@ pub fn convex_hull(points: &mut [DVec2], hull: &mut Vec<DVec2>) {
 
 /// Distance from `p` to the segment `a b`, m.
 fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    (p - segment_closest(p, a, b)).length()
+}
+
+/// The point of the segment `a b` nearest to `p`.
+fn segment_closest(p: DVec2, a: DVec2, b: DVec2) -> DVec2 {
     let ab = b - a;
     let len2 = ab.length_squared();
     let s = if len2 > 0.0 {
@@ -74,7 +79,19 @@ fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     } else {
         0.0
     };
-    (p - (a + s * ab)).length()
+    a + s * ab
+}
+
+/// The point of the counter-clockwise convex polygon `hull` nearest to `p` (`p` itself when
+/// inside; a one- or two-vertex hull has no inside), m; `None` when empty.
+pub fn closest_point(hull: &[DVec2], p: DVec2) -> Option<DVec2> {
+    if hull.len() >= 3 && signed_distance(hull, p) >= 0.0 {
+        return Some(p);
+    }
+    let n = hull.len();
+    (0..n)
+        .map(|i| segment_closest(p, hull[i], hull[(i + 1) % n]))
+        .min_by(|a, b| (p - *a).length().total_cmp(&(p - *b).length()))
 }
 
 /// Signed distance from `p` to the boundary of the counter-clockwise convex polygon `hull`, m:
@@ -614,6 +631,29 @@ mod tests {
         // Outside beyond a corner: the distance to the vertex.
         assert!((signed_distance(&tri, DVec2::new(-3.0, -4.0)) + 5.0).abs() < EPS);
         assert!((signed_distance(&tri, DVec2::new(1.0, -2.0)) + 2.0).abs() < EPS);
+    }
+
+    #[test]
+    fn the_closest_point_of_a_polygon_is_the_point_inside_or_on_the_nearest_edge() {
+        let tri = hull_of(&[[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]]);
+        let inside = DVec2::new(1.0, 1.0);
+        assert_eq!(closest_point(&tri, inside), Some(inside));
+        // Below the bottom edge, and beyond a corner.
+        let q = closest_point(&tri, DVec2::new(2.0, -1.0)).expect("a hull");
+        assert!((q - DVec2::new(2.0, 0.0)).length() < EPS, "{q}");
+        let q = closest_point(&tri, DVec2::new(-1.0, -1.0)).expect("a hull");
+        assert!(q.length() < EPS, "{q}");
+        // Across the hypotenuse, on it, as far as the signed distance says.
+        let p = DVec2::new(4.0, 3.0);
+        let q = closest_point(&tri, p).expect("a hull");
+        assert!(signed_distance(&tri, q).abs() < EPS);
+        assert!(((p - q).length() + signed_distance(&tri, p)).abs() < EPS);
+        // A segment and a point have no inside; nothing has no closest point.
+        let segment = [DVec2::ZERO, DVec2::new(2.0, 0.0)];
+        let q = closest_point(&segment, DVec2::new(1.0, 0.5)).expect("a segment");
+        assert!((q - DVec2::new(1.0, 0.0)).length() < EPS);
+        assert_eq!(closest_point(&[DVec2::ONE], DVec2::ZERO), Some(DVec2::ONE));
+        assert_eq!(closest_point(&[], DVec2::ZERO), None);
     }
 
     #[test]

@@ -19,6 +19,7 @@ use crate::reference::{BodyTargets, Reference};
 use crate::scenery::Scenery;
 use crate::stance_gains::StanceGains;
 use crate::state_machine::{MachineBuilder, Play, StateMachine};
+use crate::stepping::{StepParams, Stepper};
 use crate::support::ReferenceSupport;
 use crate::tracking::{Tracker, TrackingParams, omega_dt};
 
@@ -84,6 +85,11 @@ pub struct TrackOptions {
     /// left on there the clearance cost them joint RMS and one corpus clip's standing time
     /// (`BENCHMARKS.md`, "Swing-foot clearance").
     pub clearance: Option<ClearanceParams>,
+    /// Capture steps ([`crate::stepping`]) when the capture point leaves the soles: full mode
+    /// with balance only, off while the glue is on (it holds the feet) and once balance is
+    /// lost. `None` (the default) leaves the feet where the reference has them; the scenarios
+    /// of [`crate::scenario`] turn it on.
+    pub stepping: Option<StepParams>,
     /// Marker springs ([`crate::marker_springs`]), external forces pulling landmarks on the
     /// bodies toward the same landmarks on the reference; `None` (the default) leaves them
     /// off.
@@ -130,6 +136,7 @@ impl Default for TrackOptions {
             stance_gains: true,
             flat_feet: true,
             clearance: Some(ClearanceParams::default()),
+            stepping: None,
             markers: None,
             joint_tracking: true,
             reactions: ReactionParams::default(),
@@ -287,6 +294,8 @@ pub struct TrackRun {
     tracker: Tracker,
     /// The swing feet's clearance offsets of this step ([`TrackOptions::clearance`]).
     clearance: Clearance,
+    /// The capture steps' state, while [`TrackOptions::stepping`] is on.
+    stepper: Option<Stepper>,
     ghost: World,
     qacc: Vec<f64>,
     ref_q: Vec<f64>,
@@ -625,6 +634,7 @@ impl TrackRun {
             .collect();
         Ok(TrackRun {
             clearance: Clearance::new(&world, &character),
+            stepper: options.stepping.map(|_| Stepper::new(&world, &character)),
             tracker,
             stance,
             reference_support,
@@ -950,6 +960,46 @@ impl TrackRun {
             }
             _ => self.clearance.reset(),
         }
+        let planted = if self.stepper.is_some() {
+            [0, 1].map(|side| self.reference_lifts(side) == Some(false))
+        } else {
+            [false; 2]
+        };
+        // Off while the glue holds the feet, and once balance is lost (the body falls limp).
+        let stepping = full
+            && self.options.glue.is_none()
+            && self.options.balance.is_some()
+            && !self.reactions.lost;
+        let acting = match (&mut self.stepper, self.options.stepping, stepping) {
+            (Some(stepper), Some(params), true) => {
+                stepper.update(
+                    &self.world,
+                    &self.ghost,
+                    &self.character,
+                    &self.stance.support,
+                    &params,
+                    t,
+                    dt,
+                    planted,
+                );
+                true
+            }
+            // Switched off or not allowed now: the offsets ease out.
+            (Some(stepper), _, _) => stepper.release(dt),
+            (None, _, _) => false,
+        };
+        if let Some(stepper) = &self.stepper {
+            if acting {
+                for (o, c) in self.tracker.target_offset.iter_mut().zip(stepper.offset()) {
+                    *o += c;
+                }
+                self.tracker
+                    .target_velocity_offset
+                    .copy_from_slice(stepper.offset_velocity());
+            } else {
+                self.tracker.target_velocity_offset.fill(0.0);
+            }
+        }
         if self.options.stance_gains && full {
             self.tracker
                 .stance_inertia
@@ -998,7 +1048,10 @@ impl TrackRun {
         }
         // The ghost was posed at the reference of time t by `measure`.
         let mut balance_nm = 0.0;
-        let planted = [0, 1].map(|side| self.reference_lifts(side) == Some(false));
+        let planted = [0, 1].map(|side| {
+            self.reference_lifts(side) == Some(false)
+                && !self.stepper.as_ref().is_some_and(|s| s.swinging(side))
+        });
         let target = match (&mut self.balance, &self.options.balance) {
             (Some(balance), Some(params)) => {
                 // Full mode updated the stance gains' support from the same contacts.
@@ -1254,6 +1307,7 @@ impl TrackRun {
         }
         self.stance = StanceGains::new(&self.world, &self.character);
         (self.balance, self.hand_of_god, self.glue, self.markers) = (None, None, None, None);
+        self.stepper = None;
         self.ensure_states();
         self.reactions = Reactions::new(&self.character);
         self.acc.low_since = None;
@@ -1709,12 +1763,21 @@ impl TrackRun {
         if self.options.markers.is_some() && self.markers.is_none() {
             self.markers = Some(MarkerSprings::new(&self.character));
         }
+        if self.options.stepping.is_some() && self.stepper.is_none() {
+            self.stepper = Some(Stepper::new(&self.world, &self.character));
+        }
     }
 
     /// What the last step did: the normalised COM of the reference and the simulation,
     /// support margin, assist and balance magnitudes, joint RMS.
     pub fn last_step(&self) -> &StepReport {
         &self.last
+    }
+
+    /// The capture steps' state ([`TrackOptions::stepping`]); `None` until stepping is first
+    /// on (switched off, it stays, letting go).
+    pub fn stepper(&self) -> Option<&Stepper> {
+        self.stepper.as_ref()
     }
 
     /// The swing-foot clearance of this step ([`TrackOptions::clearance`]): its lifts and

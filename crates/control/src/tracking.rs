@@ -136,6 +136,10 @@ pub struct Tracker {
     /// stance legs' targets with it, the swing-foot clearance ([`crate::clearance`]) the
     /// lifted legs'. Zero by default.
     pub target_offset: Vec<f64>,
+    /// Offsets of the velocity targets per degree of freedom (`nv`), added to the
+    /// reference's: the rate of change of [`Tracker::target_offset`] where a controller moves
+    /// its targets fast (a stepping leg). Zero by default.
+    pub target_velocity_offset: Vec<f64>,
     inertia: Vec<f64>,
     q_target: Vec<f64>,
     v_target: Vec<f64>,
@@ -149,6 +153,7 @@ impl Tracker {
         Tracker {
             stance_inertia: vec![0.0; m.nv()],
             target_offset: vec![0.0; m.nv()],
+            target_velocity_offset: vec![0.0; m.nv()],
             inertia: vec![0.0; m.nv()],
             q_target: m.neutral_q(),
             v_target: vec![0.0; m.nv()],
@@ -179,6 +184,11 @@ impl Tracker {
             );
         }
         character.write_v(world.model(), targets, &mut self.v_target);
+        if self.target_velocity_offset.iter().any(|&x| x != 0.0) {
+            for (v, o) in self.v_target.iter_mut().zip(&self.target_velocity_offset) {
+                *v += o;
+            }
+        }
         for b in 1..character.body_count() {
             let id = character.body_id(b);
             let body = world.model().body(id);

@@ -1123,10 +1123,12 @@ fn scenario_push_and_impact_print_the_documented_keys() {
             [
                 "events",
                 "fell",
+                "health_resets",
                 "impacts",
                 "max_deflection_deg",
                 "recovery_s",
-                "rest_s"
+                "rest_s",
+                "steps"
             ],
             "{v}"
         );
@@ -1162,6 +1164,8 @@ fn the_stabilizer_switch_decides_a_push_from_behind_and_the_dance_phrase() {
         "back",
         "--scheduler",
         "off",
+        "--stepping",
+        "off",
     ];
     assert!(!fell(&push, "on"));
     assert!(fell(&push, "off"));
@@ -1172,6 +1176,43 @@ fn the_stabilizer_switch_decides_a_push_from_behind_and_the_dance_phrase() {
     assert!(!fell(&dance, "on"));
     assert!(fell(&dance, "off"));
     let o = puppetry(&[os("scenario"), os("push"), os("--stabilizer"), os("maybe")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+}
+
+#[test]
+fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
+    // 200 N × 0.2 s from the left on balance alone: the feet in place fall; with capture
+    // steps (the default) the character steps and stands.
+    let run = |stepping: Option<&str>| -> serde_json::Value {
+        let mut all: Vec<&std::ffi::OsStr> = [
+            "scenario",
+            "push",
+            "--force",
+            "200",
+            "--direction",
+            "left",
+            "--json",
+        ]
+        .iter()
+        .map(|a| os(a))
+        .collect();
+        if let Some(s) = stepping {
+            all.extend([os("--stepping"), os(s)]);
+        }
+        let o = puppetry(&all);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"))
+    };
+    for v in [run(None), run(Some("on"))] {
+        assert_eq!(v["fell"], false, "{v}");
+        assert_eq!(v["health_resets"], 0, "{v}");
+        assert!(v["steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
+    }
+    let off = run(Some("off"));
+    assert_eq!(off["fell"], true, "{off}");
+    assert_eq!(off["steps"], 0, "{off}");
+    let o = puppetry(&[os("scenario"), os("push"), os("--stepping"), os("maybe")]);
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
 }

@@ -1,0 +1,791 @@
+//! Stepping: a capture step when the ankles cannot stop the body.
+//!
+//! A push that leaves the capture point `ξ = c + ċ/ω` (`ω = √(g/h)`) outside the soles of the
+//! standing feet cannot be caught by the ankles and hips: the linear inverted pendulum keeps
+//! diverging from any centre of pressure on the feet. Only moving the support under `ξ` stops
+//! it (Pratt et al. 2006). The stepper does that through the legs' servo targets, like
+//! [`crate::com_shift`] and [`crate::stabilizer`]: the stance legs are hundreds of kN·m/rad
+//! stiff, so torques cannot move them, targets can.
+//!
+//! 1. **Trigger.** `ξ` (whole-body COM) more than `trigger_m` outside the convex hull of the
+//!    whole soles of the feet on the ground, for `window_s`, while both reference feet stand.
+//!    The soles, not the contacts: a body rocked onto its toes has a contact hull that has
+//!    shrunk to the toe line, and it still recovers without a step.
+//! 2. **Which foot.** The less loaded one; after a step, the other foot.
+//! 3. **Where.** `ξ` at touchdown, predicted from now with the centre of pressure on the
+//!    stance sole, moved so `ξ` runs away along the COM's velocity:
+//!    `ξ_T = ξ + u (ξ − p)·u (e^{ω T} − 1)`. The sole lands `overshoot_m` beyond `ξ_T` along
+//!    the facing direction and, across, so `ξ_T` lies half-way between the feet (at least
+//!    `min_width_m` apart). Where `ξ_T` lies beyond the stance foot on the far side (a push
+//!    from the side unloads the foot on the push's side, the inner one), the step crosses over,
+//!    `cross_ahead_m` ahead of the stance foot. No step is longer than `max_step_m`. The
+//!    landing is planned again at every step of the swing, with the swinging leg's own momentum
+//!    left out of `ξ` (or the capture point runs after the foot that chases it).
+//! 4. **Swing.** A smoothstep from the start to the landing, reaching it at `1/lead` of
+//!    `swing_s`, raised by `height_m · sin(πu)`; after `swing_s` the foot reaches `reach_m`
+//!    lower over `reach_s` until it touches. The swing leg's targets are solved from the pelvis
+//!    as it is, so the foot goes where it should in the world, and carry the targets' rate as
+//!    the servos' velocity targets ([`crate::tracking::Tracker::target_velocity_offset`]):
+//!    without it a 12 Hz servo lags a fast swing by 15–20 cm.
+//! 5. **Stance.** Once a step has begun, each foot not swinging is held where it stood or
+//!    landed, and the stance legs' targets are solved from a *desired* pelvis: upright as the
+//!    reference, turned with the planted feet (a stance foot spins on the floor under a fast
+//!    swing), at the reference's height less a drop (below), and, horizontally, where the
+//!    sim's pelvis is while a foot swings and, with both feet down, moving toward the middle
+//!    of the feet (offset as the reference's pelvis is from its own feet) with time constant
+//!    `settle_s`. The stiff stance legs then carry the body there.
+//! 6. **Reach.** A leg reaches only about 0.3 m from under its hip at standing height, so the
+//!    pelvis comes down by what the farthest foot target needs (at most `max_drop_m`), no faster
+//!    than `drop_rate_m_s` (lowered at once, the stance foot leaves the floor and the body hops).
+//!
+//! The feet stay where the steps put them: the reference's feet are not moved, so the joint
+//! RMS against the mocap stays up after a step (see `BENCHMARKS.md`).
+//!
+//! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
+//! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
+//! copy of the reference pose. Nothing allocates after [`Stepper::new`].
+
+use glam::{DQuat, DVec2, DVec3};
+use sim_core::{BodyId, Transform, World};
+
+use crate::Character;
+use crate::com_shift::LegOffsets;
+use crate::reactions::Curve;
+use crate::support::{Support, ground_point};
+
+/// Parameters of the stepping. The defaults are tuned on the idle character's push scenario
+/// (`BENCHMARKS.md`, "Stepping").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepParams {
+    /// A step starts when the capture point is this far outside the soles, m.
+    pub trigger_m: f64,
+    /// ... for this long, s.
+    pub window_s: f64,
+    /// Swing duration, s.
+    pub swing_s: f64,
+    /// The foot reaches its landing at `1/lead` of the swing (≥ 1).
+    pub lead: f64,
+    /// Swing apex above the line from start to landing, m.
+    pub height_m: f64,
+    /// The sole lands this far beyond the predicted capture point, m.
+    pub overshoot_m: f64,
+    /// Longest step (sole centre), m.
+    pub max_step_m: f64,
+    /// Least distance across between the ankles after a step, m.
+    pub min_width_m: f64,
+    /// How far ahead of the stance foot a crossing step lands, m.
+    pub cross_ahead_m: f64,
+    /// A touchdown ends the swing after this share of it.
+    pub land_after: f64,
+    /// After the swing's time, how long the foot keeps reaching down for the floor, s.
+    pub reach_s: f64,
+    /// ... and how far down, m.
+    pub reach_m: f64,
+    /// A foot whose origin is lower than this counts as on the ground, m.
+    pub grounded_m: f64,
+    /// Most the pelvis comes down for a foot's reach, m.
+    pub max_drop_m: f64,
+    /// How fast it comes down or back up, m/s.
+    pub drop_rate_m_s: f64,
+    /// Time constant of the pelvis's way to the middle of the feet, s.
+    pub settle_s: f64,
+    /// Most steps in one recovery: after them the stepper takes no more until the capture
+    /// point has stayed inside the soles for `settle_after_s` (a body that has not been caught
+    /// by then is falling, and more steps only fling it).
+    pub max_steps: usize,
+    /// See `max_steps`, s.
+    pub settle_after_s: f64,
+    /// Damping of the least-squares solves.
+    pub damping: f64,
+    /// Iterations of the solve per step.
+    pub iterations: usize,
+}
+
+impl Default for StepParams {
+    fn default() -> StepParams {
+        StepParams {
+            trigger_m: 0.0,
+            window_s: 0.02,
+            swing_s: 0.3,
+            lead: 1.15,
+            height_m: 0.05,
+            overshoot_m: 0.05,
+            max_step_m: 0.55,
+            min_width_m: 0.14,
+            cross_ahead_m: 0.12,
+            land_after: 0.8,
+            reach_s: 0.15,
+            reach_m: 0.05,
+            grounded_m: 0.09,
+            max_drop_m: 0.2,
+            drop_rate_m_s: 0.3,
+            settle_s: 0.3,
+            max_steps: 6,
+            settle_after_s: 1.0,
+            damping: 0.05,
+            iterations: 3,
+        }
+    }
+}
+
+/// A swing in progress.
+#[derive(Clone, Copy, Debug)]
+struct Swing {
+    side: usize,
+    /// The sole's centre from the foot's origin, on the ground, m.
+    centre_off: DVec2,
+    /// Foot origin at lift-off and at the planned landing, world, m.
+    start: DVec3,
+    target: DVec3,
+    t0: f64,
+}
+
+/// The stepper's state and scratch space (sized once; [`Stepper::update`] allocates nothing).
+#[derive(Clone, Debug)]
+pub struct Stepper {
+    swing: Option<Swing>,
+    /// Per foot (left, right): where the foot is held (world foot origin), once a step began.
+    placed: [Option<DVec3>; 2],
+    /// Steps begun since the stepper was made, and in this recovery.
+    steps: usize,
+    bout: usize,
+    outside_s: f64,
+    inside_s: f64,
+    last_side: Option<usize>,
+    /// How far the pelvis is lowered, m.
+    drop: f64,
+    /// The desired pelvis on the ground with both feet down, m.
+    pelvis: Option<DVec2>,
+    /// The planted feet's mean turn from the reference's, rad.
+    heading: f64,
+    legs: LegOffsets<6>,
+    previous: Vec<f64>,
+    velocity: Vec<f64>,
+    chains: [Vec<usize>; 2],
+    corners: [Option<[DVec3; 4]>; 2],
+    thighs: [Option<BodyId>; 2],
+    scratch: World,
+    q: Vec<f64>,
+    points: Vec<DVec2>,
+    hull: Vec<DVec2>,
+}
+
+impl Stepper {
+    /// A stepper for `character` in worlds of `world`'s model.
+    pub fn new(world: &World, character: &Character) -> Stepper {
+        let nv = world.model().nv();
+        let side_of = [crate::anatomy::Side::Left, crate::anatomy::Side::Right];
+        Stepper {
+            swing: None,
+            placed: [None; 2],
+            steps: 0,
+            bout: 0,
+            outside_s: 0.0,
+            inside_s: 0.0,
+            last_side: None,
+            drop: 0.0,
+            pelvis: None,
+            heading: 0.0,
+            legs: LegOffsets::new(world, character),
+            previous: vec![0.0; nv],
+            velocity: vec![0.0; nv],
+            chains: character.leg_chains(),
+            corners: crate::support::foot_bodies(character).map(|f| {
+                f.and_then(|b| crate::support::sole_corners(world.model(), character.body_id(b)))
+            }),
+            thighs: side_of.map(|side| {
+                character
+                    .body_with_part(crate::anatomy::Part::Thigh(side))
+                    .map(|b| character.body_id(b))
+            }),
+            scratch: world.clone(),
+            q: Vec::with_capacity(world.model().nq()),
+            points: Vec::with_capacity(8),
+            hull: Vec::with_capacity(9),
+        }
+    }
+
+    /// Joint target offsets of this step (`nv`, velocity coordinates; legs only).
+    pub fn offset(&self) -> &[f64] {
+        self.legs.offset()
+    }
+
+    /// Rate of change of [`Stepper::offset`] (`nv`), rad/s: the servos' velocity targets.
+    pub fn offset_velocity(&self) -> &[f64] {
+        &self.velocity
+    }
+
+    /// Whether foot `side` (0 left, 1 right) swings.
+    pub fn swinging(&self, side: usize) -> bool {
+        self.swing.is_some_and(|s| s.side == side)
+    }
+
+    /// Steps begun since the stepper was made ([`Stepper::reset`] keeps the count).
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Whether the stepper holds the feet (a step has begun since the last reset).
+    pub fn active(&self) -> bool {
+        self.swing.is_some() || self.placed.iter().any(Option::is_some)
+    }
+
+    /// Back to standing on the reference's targets: no swing, no held feet, no offsets.
+    pub fn reset(&mut self) {
+        self.swing = None;
+        self.placed = [None; 2];
+        self.bout = 0;
+        self.outside_s = 0.0;
+        self.inside_s = 0.0;
+        self.last_side = None;
+        self.drop = 0.0;
+        self.pelvis = None;
+        self.heading = 0.0;
+        self.previous.fill(0.0);
+        self.velocity.fill(0.0);
+        self.legs.clear();
+    }
+
+    /// Lets go: no swing and nothing held any more, and the offsets ease back to zero at
+    /// `RELEASE_RATE` (dropped at once, the stiff legs would snap back to the mocap's
+    /// targets and kick the body: a 300 N push from the front then blew up). Returns whether
+    /// any offset is left.
+    pub fn release(&mut self, dt: f64) -> bool {
+        self.swing = None;
+        self.placed = [None; 2];
+        self.bout = 0;
+        self.outside_s = 0.0;
+        self.inside_s = 0.0;
+        self.last_side = None;
+        self.drop = 0.0;
+        self.pelvis = None;
+        self.heading = 0.0;
+        let dt = dt.max(1e-6);
+        let most = RELEASE_RATE * dt;
+        let mut left = false;
+        let off = self.legs.offset_mut();
+        for ((v, p), o) in self.velocity.iter_mut().zip(&mut self.previous).zip(off) {
+            *o = *p - p.clamp(-most, most);
+            *v = (*o - *p) / dt;
+            *p = *o;
+            left |= *o != 0.0;
+        }
+        left
+    }
+
+    /// This step's offsets, from the sim `world`, the `reference` pose of the same instant,
+    /// the feet's `support` of the last step, the time `t` and step `dt`, s; `planted` says
+    /// which reference feet stand, and a step starts only while both do.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        world: &World,
+        reference: &World,
+        character: &Character,
+        support: &Support,
+        params: &StepParams,
+        t: f64,
+        dt: f64,
+        planted: [bool; 2],
+    ) {
+        self.update_offsets(world, reference, character, support, params, t, dt, planted);
+        // The targets move no faster than `MAX_OFFSET_RATE` (a solve that jumps, a foot held
+        // out of reach, would otherwise kick the body off the floor), and their rate is the
+        // servos' velocity target.
+        let dt = dt.max(1e-6);
+        let most = MAX_OFFSET_RATE * dt;
+        let off = self.legs.offset_mut();
+        for ((v, p), o) in self.velocity.iter_mut().zip(&mut self.previous).zip(off) {
+            *o = *p + (*o - *p).clamp(-most, most);
+            *v = (*o - *p) / dt;
+            *p = *o;
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn update_offsets(
+        &mut self,
+        world: &World,
+        reference: &World,
+        character: &Character,
+        support: &Support,
+        params: &StepParams,
+        t: f64,
+        dt: f64,
+        planted: [bool; 2],
+    ) {
+        self.legs.clear();
+        let (Some(lf), Some(rf)) = (support.feet[0], support.feet[1]) else {
+            return;
+        };
+        let feet = [lf, rf];
+        let (com, v) = self.com_and_velocity(world, character);
+        let w0 = (world.model().gravity.length() / com.y.max(0.05)).sqrt();
+        let xi = ground_point(com + v / w0);
+        self.heading = self.planted_turn(world, reference, feet);
+        let turn = DQuat::from_rotation_y(self.heading);
+        let left = turn * left_axis(reference, character.body_id(0));
+
+        // End of a swing: its time and reach are up, or it touched down late enough.
+        if let Some(s) = self.swing {
+            let u = (t - s.t0) / params.swing_s;
+            let touched = u > params.land_after && support.stance[s.side];
+            if touched || u >= 1.0 + params.reach_s / params.swing_s {
+                let mut at = world.world_from_body(feet[s.side]).translation;
+                at.y = s.target.y;
+                self.placed[s.side] = Some(at);
+                self.swing = None;
+                self.outside_s = 0.0;
+                self.last_side = Some(s.side);
+            }
+        }
+
+        // The trigger: the capture point against the whole soles of the feet on the ground.
+        self.points.clear();
+        for side in 0..2 {
+            let on_ground = support.stance[side]
+                || self.placed[side].is_some()
+                || world.world_from_body(feet[side]).translation.y < params.grounded_m;
+            if !self.swinging(side) && on_ground {
+                self.push_sole(world, feet[side], side);
+            }
+        }
+        crate::support::convex_hull(&mut self.points, &mut self.hull);
+        let d = crate::support::signed_distance(&self.hull, xi);
+        let outside = d.is_finite() && d < -params.trigger_m;
+        self.outside_s = if outside && t > SETTLE_S {
+            self.outside_s + dt
+        } else {
+            0.0
+        };
+        self.inside_s = if outside || self.swing.is_some() {
+            0.0
+        } else {
+            self.inside_s + dt
+        };
+        if self.inside_s >= params.settle_after_s {
+            self.bout = 0;
+        }
+        if self.swing.is_none()
+            && self.bout < params.max_steps
+            && planted[0]
+            && planted[1]
+            && self.outside_s >= params.window_s
+        {
+            let side = match self.last_side {
+                Some(last) => 1 - last,
+                None if support.foot_force[0] <= support.foot_force[1] => 0,
+                None => 1,
+            };
+            let other = 1 - side;
+            // Nothing to stand on while this foot would swing: no step.
+            if support.stance[other] {
+                let foot = feet[side];
+                let start = world.world_from_body(foot).translation;
+                let centre = self.sole_centre(world, foot, side).unwrap_or(start);
+                let centre_off = ground_point(centre) - ground_point(start);
+                // The stance foot is held where it stands, on the reference's floor.
+                let stance_at = *self.placed[other].get_or_insert_with(|| {
+                    let mut at = world.world_from_body(feet[other]).translation;
+                    at.y = reference.world_from_body(feet[other]).translation.y;
+                    at
+                });
+                let mut target = start;
+                target.y = reference.world_from_body(foot).translation.y;
+                let mut swing = Swing {
+                    side,
+                    centre_off,
+                    start,
+                    target,
+                    t0: t,
+                };
+                let want = self.landing(world, feet, &swing, stance_at, xi, v, w0, left, params, t);
+                swing.target = step_to(&swing, want, params.max_step_m);
+                self.swing = Some(swing);
+                self.placed[side] = None;
+                self.steps += 1;
+                self.bout += 1;
+            }
+        }
+        // Plan the landing again from the capture point of now.
+        if let Some(mut swing) = self.swing {
+            let other = 1 - swing.side;
+            let stance_at = self.placed[other]
+                .unwrap_or_else(|| world.world_from_body(feet[other]).translation);
+            let want = self.landing(world, feet, &swing, stance_at, xi, v, w0, left, params, t);
+            swing.target = step_to(&swing, want, params.max_step_m);
+            self.swing = Some(swing);
+        }
+
+        let root = character.body_id(0);
+        let x_ref = reference.world_from_body(root);
+        let mut wants = [None; 2];
+        for (side, want) in wants.iter_mut().enumerate() {
+            *want = match self.swing {
+                Some(s) if s.side == side => Some(swing_point(&s, t, params)),
+                _ => self.placed[side],
+            };
+        }
+        if wants.iter().all(Option::is_none) {
+            return;
+        }
+
+        // The desired pelvis: lowered for the reach, upright as the reference, turned with
+        // the planted feet; on the ground where the sim's is while a foot swings, moving to
+        // the middle of the feet with both down.
+        let mut x_des: Transform = world.world_from_body(root);
+        let drop = self.reach_drop(world, reference, feet, &wants, x_ref, params);
+        let rate = params.drop_rate_m_s * dt;
+        self.drop = drop.clamp(self.drop - rate, self.drop + rate);
+        x_des.translation.y = x_ref.translation.y - self.drop;
+        let here = ground_point(x_des.translation);
+        if self.swing.is_some() {
+            self.pelvis = None;
+        } else {
+            let ref_mid = 0.5
+                * (ground_point(reference.world_from_body(lf).translation)
+                    + ground_point(reference.world_from_body(rf).translation));
+            let sim_mid = 0.5
+                * (ground_point(world.world_from_body(lf).translation)
+                    + ground_point(world.world_from_body(rf).translation));
+            let goal = sim_mid + (ground_point(x_ref.translation) - ref_mid);
+            let p = self.pelvis.get_or_insert(here);
+            *p += (goal - *p) * (dt / params.settle_s.max(dt)).min(1.0);
+        }
+        let h = self.pelvis.unwrap_or(here);
+        x_des.translation.x = h.x;
+        x_des.translation.z = h.y;
+        x_des.rotation = turn * x_ref.rotation;
+        // Into the reference pose's frame: the swing foot from the pelvis as it is, the
+        // stance feet from the desired one.
+        let from_desired = x_ref * x_des.inverse();
+        let from_actual = x_ref * world.world_from_body(root).inverse();
+        for (side, w) in wants.iter_mut().enumerate() {
+            let map = if self.swinging(side) {
+                from_actual
+            } else {
+                from_desired
+            };
+            *w = w.map(|p| map.transform_point(p));
+        }
+
+        let model = world.model();
+        self.q.clear();
+        self.q.extend_from_slice(&reference.state().q);
+        // Same model, same length: cannot fail.
+        let _ = self.scratch.set_q_at_rest(&self.q);
+        for _ in 0..params.iterations {
+            for (side, want) in wants.iter().enumerate() {
+                let Some(want) = *want else { continue };
+                let foot = feet[side];
+                let here = self.scratch.world_from_body(foot).translation;
+                let e = want - here;
+                self.legs.add(
+                    &self.scratch,
+                    (foot, here),
+                    |w, p| [w.x, w.y, w.z, p.x, p.y, p.z],
+                    [0.0, 0.0, 0.0, e.x, e.y, e.z],
+                    params.damping,
+                );
+            }
+            self.q.clear();
+            self.q.extend_from_slice(&reference.state().q);
+            sim_core::kinematics::integrate_positions(model, &mut self.q, self.legs.offset(), 1.0);
+            let _ = self.scratch.set_q_at_rest(&self.q);
+        }
+    }
+
+    /// The COM and its velocity, less the swinging leg while one swings.
+    fn com_and_velocity(&self, world: &World, character: &Character) -> (DVec3, DVec3) {
+        let bodies = character.bodies();
+        let Some(s) = self.swing else {
+            return (bodies.com(world), bodies.com_velocity(world));
+        };
+        let chain = &self.chains[s.side];
+        let (mut m, mut c, mut mv) = (0.0, DVec3::ZERO, DVec3::ZERO);
+        for b in (0..character.body_count()).filter(|b| !chain.contains(b)) {
+            let id = character.body_id(b);
+            let body = world.model().body(id);
+            let p = world.world_from_body(id).transform_point(body.com);
+            m += body.mass;
+            c += body.mass * p;
+            mv += body.mass * world.point_velocity(id, p);
+        }
+        if m > 0.0 {
+            (c / m, mv / m)
+        } else {
+            (bodies.com(world), bodies.com_velocity(world))
+        }
+    }
+
+    /// The mean turn (about the vertical) of the held feet from the reference's, rad.
+    fn planted_turn(&self, world: &World, reference: &World, feet: [BodyId; 2]) -> f64 {
+        let yaw = |w: &World, id: BodyId| {
+            let f = w.world_from_body(id).rotation * DVec3::Z;
+            f.x.atan2(f.z)
+        };
+        let (mut sum, mut n) = (0.0, 0.0);
+        for (side, &f) in feet.iter().enumerate() {
+            if !self.swinging(side) && self.placed[side].is_some() {
+                let d = yaw(world, f) - yaw(reference, f);
+                sum += (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                n += 1.0;
+            }
+        }
+        if n > 0.0 { sum / n } else { 0.0 }
+    }
+
+    /// Adds the sole corners of `foot` on the ground to `points`.
+    fn push_sole(&mut self, world: &World, foot: BodyId, side: usize) {
+        if let Some(c) = self.corners[side] {
+            let x = world.world_from_body(foot);
+            self.points
+                .extend(c.iter().map(|&p| ground_point(x.transform_point(p))));
+        }
+    }
+
+    fn sole_centre(&self, world: &World, foot: BodyId, side: usize) -> Option<DVec3> {
+        let c = self.corners[side]?;
+        let x = world.world_from_body(foot);
+        Some(0.25 * c.iter().map(|&p| x.transform_point(p)).sum::<DVec3>())
+    }
+
+    /// Where the swing's sole should land, on the ground (see the module's point 3).
+    #[allow(clippy::too_many_arguments)]
+    fn landing(
+        &mut self,
+        world: &World,
+        feet: [BodyId; 2],
+        swing: &Swing,
+        stance_at: DVec3,
+        xi: DVec2,
+        v: DVec3,
+        w0: f64,
+        left: DVec3,
+        params: &StepParams,
+        t: f64,
+    ) -> DVec2 {
+        let other = 1 - swing.side;
+        self.points.clear();
+        self.push_sole(world, feet[other], other);
+        crate::support::convex_hull(&mut self.points, &mut self.hull);
+        let p = crate::support::closest_point(&self.hull, xi).unwrap_or(xi);
+        let u = DVec2::new(v.x, v.z).normalize_or_zero();
+        let p = xi - u * (xi - p).dot(u).max(0.0);
+        let remaining = (params.swing_s - (t - swing.t0)).max(0.0);
+        let xi_t = p + (xi - p) * (w0 * remaining).exp();
+        landing_point(xi_t, ground_point(stance_at), swing.side, left, params)
+    }
+
+    /// How far the pelvis must come down for every foot target to be within its leg's reach.
+    fn reach_drop(
+        &self,
+        world: &World,
+        reference: &World,
+        feet: [BodyId; 2],
+        wants: &[Option<DVec3>; 2],
+        x_ref: Transform,
+        params: &StepParams,
+    ) -> f64 {
+        let mut y = x_ref.translation.y;
+        for side in 0..2 {
+            let (Some(want), Some(thigh)) = (wants[side], self.thighs[side]) else {
+                continue;
+            };
+            let hip_ref = reference.world_from_body(thigh).translation;
+            let leg = hip_ref.distance(reference.world_from_body(feet[side]).translation);
+            let hip = world.world_from_body(thigh).translation;
+            let across = ground_point(hip).distance(ground_point(want));
+            let up = (leg * leg - across * across).max(0.0).sqrt();
+            y = y.min(want.y + up + (x_ref.translation.y - hip_ref.y));
+        }
+        (x_ref.translation.y - y).clamp(0.0, params.max_drop_m)
+    }
+}
+
+/// No step in the first half second, while a run settles onto the floor, s.
+const SETTLE_S: f64 = 0.5;
+
+/// Bound on the rate of the offsets (and so of the velocity targets), rad/s.
+const MAX_OFFSET_RATE: f64 = 20.0;
+
+/// How fast [`Stepper::release`] takes the offsets back to zero, rad/s.
+const RELEASE_RATE: f64 = 3.0;
+
+/// The foot origin's target for a sole landing at `want`: the step from the sole's start
+/// limited to `max_step`, on the floor height the swing planned.
+fn step_to(swing: &Swing, want: DVec2, max_step: f64) -> DVec3 {
+    let from = ground_point(swing.start) + swing.centre_off;
+    let delta = (want - from).clamp_length_max(max_step);
+    DVec3::new(
+        swing.start.x + delta.x,
+        swing.target.y,
+        swing.start.z + delta.y,
+    )
+}
+
+/// The swing foot's target at `t`: a smoothstep to the landing reached at `1/lead` of the
+/// swing, raised by a sine arch; then reaching down for the floor.
+fn swing_point(s: &Swing, t: f64, params: &StepParams) -> DVec3 {
+    let u = ((t - s.t0) / params.swing_s).clamp(0.0, 1.0);
+    let k = Curve::Smoothstep.at((u * params.lead.max(1.0)).min(1.0));
+    let mut p = s.start + (s.target - s.start) * k;
+    p.y += params.height_m * (std::f64::consts::PI * u).sin();
+    let over = (t - s.t0) - params.swing_s;
+    if over > 0.0 {
+        p.y -= params.reach_m * (over / params.reach_s.max(1e-6)).min(1.0);
+    }
+    p
+}
+
+/// Where a sole should land so that the predicted capture point `xi_t` ends up inside the new
+/// stance, on the ground: `overshoot_m` beyond it along the facing direction (from `left`,
+/// the character's left) and, across, half-way between the feet (`min_width_m` apart at
+/// least); a crossing step `cross_ahead_m` ahead of the stance foot at `stance` where `xi_t`
+/// lies beyond it on the far side from the swing foot (`side` 0 left, 1 right).
+pub fn landing_point(
+    xi_t: DVec2,
+    stance: DVec2,
+    side: usize,
+    left: DVec3,
+    params: &StepParams,
+) -> DVec2 {
+    let left = DVec2::new(left.x, left.z).normalize_or(DVec2::X);
+    // Left × up on the ground: the facing direction.
+    let fwd = DVec2::new(-left.y, left.x);
+    let sign = if side == 0 { 1.0 } else { -1.0 };
+    let rel = xi_t - stance;
+    let (along, across) = (rel.dot(fwd), rel.dot(left));
+    let (a, l) = if sign * across < 0.0 {
+        (
+            along.max(params.cross_ahead_m),
+            across - sign * params.overshoot_m,
+        )
+    } else {
+        let beyond = if along.abs() > NO_OVERSHOOT_M {
+            along.signum() * params.overshoot_m
+        } else {
+            0.0
+        };
+        (
+            along + beyond,
+            sign * (2.0 * across).abs().max(params.min_width_m),
+        )
+    };
+    stance + fwd * a + left * l
+}
+
+/// Capture points within this of the stance foot along the facing direction get no
+/// overshoot that way, m.
+const NO_OVERSHOOT_M: f64 = 0.03;
+
+/// The character's left on the ground, from its pelvis (the body plan's left is +x in the
+/// pelvis frame).
+fn left_axis(world: &World, root: BodyId) -> DVec3 {
+    let l = world.world_from_body(root).rotation * DVec3::X;
+    DVec3::new(l.x, 0.0, l.z).normalize_or(DVec3::X)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{Direction, Setup, idle_run, push};
+
+    fn setup(stepping: bool) -> Setup {
+        Setup {
+            stepping,
+            ..Setup::default()
+        }
+    }
+
+    #[test]
+    fn capture_steps_catch_pushes_the_ankles_cannot_hold() {
+        // Issue 6's 200 N × 0.2 s on the chest, on balance alone: from behind and from both
+        // sides the feet in place fall; with capture steps the character steps and stands,
+        // its trunk within 30° of the mocap's, without the health check's help. (From the
+        // front, toward the heels, it still falls: `BENCHMARKS.md`, "Capture steps".)
+        for dir in [Direction::Back, Direction::Left, Direction::Right] {
+            let without = push(&setup(false), 200.0, 0.2, dir).expect("runs");
+            assert!(
+                without.fell && without.steps == 0,
+                "{dir:?} without: {without:?}"
+            );
+            let with = push(&setup(true), 200.0, 0.2, dir).expect("runs");
+            eprintln!(
+                "{dir:?}: {} steps, trunk {:.1}°, recovery {:?}",
+                with.steps, with.max_deflection_deg, with.recovery_s
+            );
+            assert!(!with.fell && !with.non_finite, "{dir:?} with: {with:?}");
+            assert_eq!(with.health_resets, 0, "{dir:?} with: {with:?}");
+            assert!(
+                with.steps >= 1 && with.max_deflection_deg < 30.0,
+                "{dir:?}: {with:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_standing_character_and_a_light_push_take_no_step() {
+        // Standing still: no step, no offsets, nothing held.
+        let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
+        while run.time() < 3.0 {
+            run.step();
+            let s = run.stepper().expect("on");
+            assert!(
+                !s.active() && s.offset().iter().all(|&x| x == 0.0),
+                "t {}",
+                run.time()
+            );
+        }
+        assert_eq!(run.stepper().map(Stepper::steps), Some(0));
+        // 60 N from any side is for the ankles: the scenario's figures are those without
+        // stepping.
+        for dir in [
+            Direction::Front,
+            Direction::Back,
+            Direction::Left,
+            Direction::Right,
+        ] {
+            let with = push(&setup(true), 60.0, 0.2, dir).expect("runs");
+            let without = push(&setup(false), 60.0, 0.2, dir).expect("runs");
+            assert_eq!(with.steps, 0, "{dir:?}: {with:?}");
+            assert_eq!(with.recovery_s, without.recovery_s, "{dir:?}");
+            assert_eq!(
+                with.max_deflection_deg, without.max_deflection_deg,
+                "{dir:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_landing_puts_the_capture_point_between_the_feet_or_crosses_over() {
+        let p = StepParams::default();
+        let left = DVec3::X;
+        // Stance: the left foot at the origin; the right foot steps.
+        let stance = DVec2::ZERO;
+        // Straight back, 0.3 m behind: the sole lands beyond it, `min_width_m` to the right.
+        let at = landing_point(DVec2::new(0.0, -0.3), stance, 1, left, &p);
+        assert!(
+            (at - DVec2::new(-p.min_width_m, -0.3 - p.overshoot_m)).length() < 1e-12,
+            "{at}"
+        );
+        // Back and 0.15 m to the right: half-way between the feet is the capture point.
+        let xi = DVec2::new(-0.15, -0.3);
+        let at = landing_point(xi, stance, 1, left, &p);
+        assert!(
+            (at.x - 2.0 * xi.x).abs() < 1e-12 && (0.5 * (at.x + stance.x) - xi.x).abs() < 1e-12
+        );
+        // Pushed from the right, the capture point beyond the left stance foot: the right foot
+        // crosses over, ahead of the stance foot, beyond the capture point.
+        let xi = DVec2::new(0.2, 0.0);
+        let at = landing_point(xi, stance, 1, left, &p);
+        assert!(at.x > xi.x && at.y >= p.cross_ahead_m, "{at}");
+        // Mirrored for the left foot stepping from a right stance foot.
+        let at = landing_point(DVec2::new(-0.2, 0.0), stance, 0, left, &p);
+        assert!(at.x < -0.2 && at.y >= p.cross_ahead_m, "{at}");
+        // Turned a quarter (facing -x, left = +z), back is +x.
+        let at = landing_point(DVec2::new(0.3, 0.0), stance, 1, DVec3::Z, &p);
+        assert!(at.x > 0.3 && at.y < 0.0, "{at}");
+    }
+}
