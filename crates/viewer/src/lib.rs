@@ -966,6 +966,12 @@ impl App {
                     .text("clearance (m)"),
             );
         }
+        toggle(
+            ui,
+            &mut o.stepping,
+            "capture steps",
+            control::stepping::StepParams::default,
+        );
         toggle(ui, &mut o.markers, "marker springs", MarkerParams::default);
         ui.checkbox(&mut o.joint_tracking, "joint tracking");
         self.assist_extras(ui);
@@ -991,6 +997,13 @@ impl App {
         }
         if self.run.options.clearance.is_some() && full {
             ui.label(clearance_label(self.run.clearance()));
+        }
+        if let Some(s) = self
+            .run
+            .stepper()
+            .filter(|_| self.run.options.stepping.is_some())
+        {
+            ui.label(stepping_label(s));
         }
         let shares = [
             self.run
@@ -1019,6 +1032,17 @@ impl App {
             ));
         }
     }
+}
+
+/// The capture steps' state as the balance panel shows it.
+pub fn stepping_label(s: &control::stepping::Stepper) -> String {
+    let now = match (s.swinging(0), s.swinging(1)) {
+        (true, _) => "left foot stepping",
+        (_, true) => "right foot stepping",
+        _ if s.active() => "feet held where they stepped",
+        _ => "standing on the mocap's feet",
+    };
+    format!("capture steps: {} taken, {now}", s.steps())
 }
 
 /// The stabilizer's state as the balance panel shows it: the stance feet's pitch relative to

@@ -146,6 +146,43 @@ fn the_glue_gate_switch_sets_whether_the_glue_holds_only_while_needed() {
 }
 
 #[test]
+fn the_capture_steps_switch_lets_a_pushed_character_step_and_the_panel_counts_the_steps() {
+    let mut h = harness();
+    frames(&mut h, 40);
+    assert!(h.state().run.options.stepping.is_none(), "off by default");
+    assert!(h.query_by_label_contains("capture steps:").is_none());
+    h.get_by_label("capture steps").click();
+    frames(&mut h, 5);
+    assert!(h.state().run.options.stepping.is_some());
+    let steps = |h: &Harness<'_, App>| h.state().run.stepper().map_or(0, |s| s.steps());
+    assert_eq!(steps(&h), 0, "standing, no step");
+    h.get_by_label("Push 350 N × 0.2 s").click_accesskit();
+    frames(&mut h, 20);
+    assert!(steps(&h) >= 1, "the push is beyond the ankles: a step");
+    // The panel shows the library's state.
+    let label = puppetry_viewer::stepping_label(h.state().run.stepper().expect("on"));
+    assert!(
+        label.starts_with(&format!("capture steps: {} taken", steps(&h))),
+        "{label}"
+    );
+    h.get_by_label(&label);
+    h.get_by_label("capture steps").click();
+    frames(&mut h, 2);
+    assert!(
+        !h.state().run.stepper().expect("kept").active(),
+        "off: nothing held"
+    );
+    assert!(h.query_by_label_contains("capture steps:").is_none());
+    // The legs' offsets ease back to the mocap's targets.
+    frames(&mut h, 60);
+    let s = h.state().run.stepper().expect("kept");
+    assert!(
+        s.offset().iter().all(|&x| x == 0.0),
+        "off: the offsets are gone"
+    );
+}
+
+#[test]
 fn the_stabilizer_switch_under_the_balance_turns_its_target_offsets_off_and_on() {
     let mut h = harness();
     frames(&mut h, 5);
