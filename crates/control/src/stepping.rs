@@ -232,15 +232,7 @@ impl Stepper {
 
     /// Back to standing on the reference's targets: no swing, no held feet, no offsets.
     pub fn reset(&mut self) {
-        self.swing = None;
-        self.placed = [None; 2];
-        self.bout = 0;
-        self.outside_s = 0.0;
-        self.inside_s = 0.0;
-        self.last_side = None;
-        self.drop = 0.0;
-        self.pelvis = None;
-        self.heading = 0.0;
+        self.let_go();
         self.previous.fill(0.0);
         self.velocity.fill(0.0);
         self.legs.clear();
@@ -251,15 +243,7 @@ impl Stepper {
     /// targets and kick the body: a 300 N push from the front then blew up). Returns whether
     /// any offset is left.
     pub fn release(&mut self, dt: f64) -> bool {
-        self.swing = None;
-        self.placed = [None; 2];
-        self.bout = 0;
-        self.outside_s = 0.0;
-        self.inside_s = 0.0;
-        self.last_side = None;
-        self.drop = 0.0;
-        self.pelvis = None;
-        self.heading = 0.0;
+        self.let_go();
         let dt = dt.max(1e-6);
         let most = RELEASE_RATE * dt;
         let mut left = false;
@@ -271,6 +255,19 @@ impl Stepper {
             left |= *o != 0.0;
         }
         left
+    }
+
+    /// No swing, no held feet, no recovery under way (the offsets left as they are).
+    fn let_go(&mut self) {
+        self.swing = None;
+        self.placed = [None; 2];
+        self.bout = 0;
+        self.outside_s = 0.0;
+        self.inside_s = 0.0;
+        self.last_side = None;
+        self.drop = 0.0;
+        self.pelvis = None;
+        self.heading = 0.0;
     }
 
     /// This step's offsets, from the sim `world`, the `reference` pose of the same instant,
