@@ -128,6 +128,26 @@ impl Default for StepParams {
     }
 }
 
+/// What one update reads: the sim, the reference pose of the same instant, the feet's
+/// support of the last step, the parameters, the feet and root, the time and step, s.
+struct Moment<'a> {
+    world: &'a World,
+    reference: &'a World,
+    support: &'a Support,
+    params: &'a StepParams,
+    feet: [BodyId; 2],
+    root: BodyId,
+    t: f64,
+    dt: f64,
+}
+
+/// The capture point on the ground, the COM velocity it comes from and `ω`.
+struct Capture {
+    xi: DVec2,
+    v: DVec3,
+    w0: f64,
+}
+
 /// A swing in progress.
 #[derive(Clone, Copy, Debug)]
 struct Swing {
@@ -285,7 +305,31 @@ impl Stepper {
         dt: f64,
         planted: [bool; 2],
     ) {
-        self.update_offsets(world, reference, character, support, params, t, dt, planted);
+        self.legs.clear();
+        if let (Some(lf), Some(rf)) = (support.feet[0], support.feet[1]) {
+            let now = Moment {
+                world,
+                reference,
+                support,
+                params,
+                feet: [lf, rf],
+                root: character.body_id(0),
+                t,
+                dt,
+            };
+            let (com, v) = self.com_and_velocity(world, character);
+            let w0 = (world.model().gravity.length() / com.y.max(0.05)).sqrt();
+            let capture = Capture {
+                xi: ground_point(com + v / w0),
+                v,
+                w0,
+            };
+            self.heading = self.planted_turn(&now);
+            self.finish_swing(&now);
+            self.maybe_step(&now, &capture, planted);
+            self.replan(&now, &capture);
+            self.solve(&now);
+        }
         // The targets move no faster than `MAX_OFFSET_RATE` (a solve that jumps, a foot held
         // out of reach, would otherwise kick the body off the floor), and their rate is the
         // servos' velocity target.
@@ -299,48 +343,30 @@ impl Stepper {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn update_offsets(
-        &mut self,
-        world: &World,
-        reference: &World,
-        character: &Character,
-        support: &Support,
-        params: &StepParams,
-        t: f64,
-        dt: f64,
-        planted: [bool; 2],
-    ) {
-        self.legs.clear();
-        let (Some(lf), Some(rf)) = (support.feet[0], support.feet[1]) else {
+    /// Ends a swing whose time and reach are up, or that touched down late enough.
+    fn finish_swing(&mut self, now: &Moment) {
+        let (Some(s), p) = (self.swing, now.params) else {
             return;
         };
-        let feet = [lf, rf];
-        let (com, v) = self.com_and_velocity(world, character);
-        let w0 = (world.model().gravity.length() / com.y.max(0.05)).sqrt();
-        let xi = ground_point(com + v / w0);
-        self.heading = self.planted_turn(world, reference, feet);
-        let turn = DQuat::from_rotation_y(self.heading);
-        let left = turn * left_axis(reference, character.body_id(0));
-
-        // End of a swing: its time and reach are up, or it touched down late enough.
-        if let Some(s) = self.swing {
-            let u = (t - s.t0) / params.swing_s;
-            let touched = u > params.land_after && support.stance[s.side];
-            if touched || u >= 1.0 + params.reach_s / params.swing_s {
-                let mut at = world.world_from_body(feet[s.side]).translation;
-                at.y = s.target.y;
-                self.placed[s.side] = Some(at);
-                self.swing = None;
-                self.outside_s = 0.0;
-                self.last_side = Some(s.side);
-            }
+        let u = (now.t - s.t0) / p.swing_s;
+        let touched = u > p.land_after && now.support.stance[s.side];
+        if touched || u >= 1.0 + p.reach_s / p.swing_s {
+            let mut at = now.world.world_from_body(now.feet[s.side]).translation;
+            at.y = s.target.y;
+            self.placed[s.side] = Some(at);
+            self.swing = None;
+            self.outside_s = 0.0;
+            self.last_side = Some(s.side);
         }
+    }
 
-        // The trigger: the capture point against the whole soles of the feet on the ground.
+    /// The trigger: the capture point against the whole soles of the feet on the ground; a
+    /// step starts when it has been outside long enough.
+    fn maybe_step(&mut self, now: &Moment, capture: &Capture, planted: [bool; 2]) {
+        let (world, params, feet) = (now.world, now.params, now.feet);
         self.points.clear();
         for side in 0..2 {
-            let on_ground = support.stance[side]
+            let on_ground = now.support.stance[side]
                 || self.placed[side].is_some()
                 || world.world_from_body(feet[side]).translation.y < params.grounded_m;
             if !self.swinging(side) && on_ground {
@@ -348,115 +374,93 @@ impl Stepper {
             }
         }
         crate::support::convex_hull(&mut self.points, &mut self.hull);
-        let d = crate::support::signed_distance(&self.hull, xi);
+        let d = crate::support::signed_distance(&self.hull, capture.xi);
         let outside = d.is_finite() && d < -params.trigger_m;
-        self.outside_s = if outside && t > SETTLE_S {
-            self.outside_s + dt
+        self.outside_s = if outside && now.t > SETTLE_S {
+            self.outside_s + now.dt
         } else {
             0.0
         };
         self.inside_s = if outside || self.swing.is_some() {
             0.0
         } else {
-            self.inside_s + dt
+            self.inside_s + now.dt
         };
         if self.inside_s >= params.settle_after_s {
             self.bout = 0;
         }
-        if self.swing.is_none()
-            && self.bout < params.max_steps
-            && planted[0]
-            && planted[1]
-            && self.outside_s >= params.window_s
+        if self.swing.is_some()
+            || self.bout >= params.max_steps
+            || !(planted[0] && planted[1])
+            || self.outside_s < params.window_s
         {
-            let side = match self.last_side {
-                Some(last) => 1 - last,
-                None if support.foot_force[0] <= support.foot_force[1] => 0,
-                None => 1,
-            };
-            let other = 1 - side;
-            // Nothing to stand on while this foot would swing: no step.
-            if support.stance[other] {
-                let foot = feet[side];
-                let start = world.world_from_body(foot).translation;
-                let centre = self.sole_centre(world, foot, side).unwrap_or(start);
-                let centre_off = ground_point(centre) - ground_point(start);
-                // The stance foot is held where it stands, on the reference's floor.
-                let stance_at = *self.placed[other].get_or_insert_with(|| {
-                    let mut at = world.world_from_body(feet[other]).translation;
-                    at.y = reference.world_from_body(feet[other]).translation.y;
-                    at
-                });
-                let mut target = start;
-                target.y = reference.world_from_body(foot).translation.y;
-                let mut swing = Swing {
-                    side,
-                    centre_off,
-                    start,
-                    target,
-                    t0: t,
-                };
-                let want = self.landing(world, feet, &swing, stance_at, xi, v, w0, left, params, t);
-                swing.target = step_to(&swing, want, params.max_step_m);
-                self.swing = Some(swing);
-                self.placed[side] = None;
-                self.steps += 1;
-                self.bout += 1;
-            }
+            return;
         }
-        // Plan the landing again from the capture point of now.
-        if let Some(mut swing) = self.swing {
-            let other = 1 - swing.side;
-            let stance_at = self.placed[other]
-                .unwrap_or_else(|| world.world_from_body(feet[other]).translation);
-            let want = self.landing(world, feet, &swing, stance_at, xi, v, w0, left, params, t);
-            swing.target = step_to(&swing, want, params.max_step_m);
-            self.swing = Some(swing);
+        let side = match self.last_side {
+            Some(last) => 1 - last,
+            None if now.support.foot_force[0] <= now.support.foot_force[1] => 0,
+            None => 1,
+        };
+        let other = 1 - side;
+        // Nothing to stand on while this foot would swing: no step.
+        if !now.support.stance[other] {
+            return;
         }
+        let foot = feet[side];
+        let start = world.world_from_body(foot).translation;
+        let centre = self.sole_centre(world, foot, side).unwrap_or(start);
+        // The stance foot is held where it stands, on the reference's floor.
+        self.placed[other].get_or_insert_with(|| {
+            let mut at = world.world_from_body(feet[other]).translation;
+            at.y = now.reference.world_from_body(feet[other]).translation.y;
+            at
+        });
+        let mut target = start;
+        target.y = now.reference.world_from_body(foot).translation.y;
+        self.swing = Some(Swing {
+            side,
+            centre_off: ground_point(centre) - ground_point(start),
+            start,
+            target,
+            t0: now.t,
+        });
+        self.placed[side] = None;
+        self.steps += 1;
+        self.bout += 1;
+    }
 
-        let root = character.body_id(0);
-        let x_ref = reference.world_from_body(root);
+    /// Plans the swing's landing from the capture point of now.
+    fn replan(&mut self, now: &Moment, capture: &Capture) {
+        let Some(mut swing) = self.swing else {
+            return;
+        };
+        let other = 1 - swing.side;
+        let stance_at = self.placed[other]
+            .unwrap_or_else(|| now.world.world_from_body(now.feet[other]).translation);
+        let want = self.landing(now, &swing, stance_at, capture);
+        swing.target = step_to(&swing, want, now.params.max_step_m);
+        self.swing = Some(swing);
+    }
+
+    /// The legs' offsets toward the swing foot's point and the held feet.
+    fn solve(&mut self, now: &Moment) {
+        let (world, reference, params, feet) = (now.world, now.reference, now.params, now.feet);
+        let x_ref = reference.world_from_body(now.root);
         let mut wants = [None; 2];
         for (side, want) in wants.iter_mut().enumerate() {
             *want = match self.swing {
-                Some(s) if s.side == side => Some(swing_point(&s, t, params)),
+                Some(s) if s.side == side => Some(swing_point(&s, now.t, params)),
                 _ => self.placed[side],
             };
         }
         if wants.iter().all(Option::is_none) {
             return;
         }
-
-        // The desired pelvis: lowered for the reach, upright as the reference, turned with
-        // the planted feet; on the ground where the sim's is while a foot swings, moving to
-        // the middle of the feet with both down.
-        let mut x_des: Transform = world.world_from_body(root);
-        let drop = self.reach_drop(world, reference, feet, &wants, x_ref, params);
-        let rate = params.drop_rate_m_s * dt;
-        self.drop = drop.clamp(self.drop - rate, self.drop + rate);
-        x_des.translation.y = x_ref.translation.y - self.drop;
-        let here = ground_point(x_des.translation);
-        if self.swing.is_some() {
-            self.pelvis = None;
-        } else {
-            let ref_mid = 0.5
-                * (ground_point(reference.world_from_body(lf).translation)
-                    + ground_point(reference.world_from_body(rf).translation));
-            let sim_mid = 0.5
-                * (ground_point(world.world_from_body(lf).translation)
-                    + ground_point(world.world_from_body(rf).translation));
-            let goal = sim_mid + (ground_point(x_ref.translation) - ref_mid);
-            let p = self.pelvis.get_or_insert(here);
-            *p += (goal - *p) * (dt / params.settle_s.max(dt)).min(1.0);
-        }
-        let h = self.pelvis.unwrap_or(here);
-        x_des.translation.x = h.x;
-        x_des.translation.z = h.y;
-        x_des.rotation = turn * x_ref.rotation;
+        let x_des = self.desired_pelvis(now, &wants, x_ref);
         // Into the reference pose's frame: the swing foot from the pelvis as it is, the
         // stance feet from the desired one.
         let from_desired = x_ref * x_des.inverse();
-        let from_actual = x_ref * world.world_from_body(root).inverse();
+        let from_actual = x_ref * world.world_from_body(now.root).inverse();
         for (side, w) in wants.iter_mut().enumerate() {
             let map = if self.swinging(side) {
                 from_actual
@@ -465,7 +469,6 @@ impl Stepper {
             };
             *w = w.map(|p| map.transform_point(p));
         }
-
         let model = world.model();
         self.q.clear();
         self.q.extend_from_slice(&reference.state().q);
@@ -492,6 +495,40 @@ impl Stepper {
         }
     }
 
+    /// The desired pelvis: lowered for the reach, upright as the reference, turned with the
+    /// planted feet; on the ground where the sim's is while a foot swings, moving to the
+    /// middle of the feet with both down.
+    fn desired_pelvis(
+        &mut self,
+        now: &Moment,
+        wants: &[Option<DVec3>; 2],
+        x_ref: Transform,
+    ) -> Transform {
+        let (world, reference, params, [lf, rf]) = (now.world, now.reference, now.params, now.feet);
+        let mut x_des: Transform = world.world_from_body(now.root);
+        let drop = self.reach_drop(now, wants, x_ref);
+        let rate = params.drop_rate_m_s * now.dt;
+        self.drop = drop.clamp(self.drop - rate, self.drop + rate);
+        x_des.translation.y = x_ref.translation.y - self.drop;
+        let here = ground_point(x_des.translation);
+        if self.swing.is_some() {
+            self.pelvis = None;
+        } else {
+            let mid = |w: &World| {
+                0.5 * (ground_point(w.world_from_body(lf).translation)
+                    + ground_point(w.world_from_body(rf).translation))
+            };
+            let goal = mid(world) + (ground_point(x_ref.translation) - mid(reference));
+            let p = self.pelvis.get_or_insert(here);
+            *p += (goal - *p) * (now.dt / params.settle_s.max(now.dt)).min(1.0);
+        }
+        let h = self.pelvis.unwrap_or(here);
+        x_des.translation.x = h.x;
+        x_des.translation.z = h.y;
+        x_des.rotation = DQuat::from_rotation_y(self.heading) * x_ref.rotation;
+        x_des
+    }
+
     /// The COM and its velocity, less the swinging leg while one swings.
     fn com_and_velocity(&self, world: &World, character: &Character) -> (DVec3, DVec3) {
         let bodies = character.bodies();
@@ -516,7 +553,8 @@ impl Stepper {
     }
 
     /// The mean turn (about the vertical) of the held feet from the reference's, rad.
-    fn planted_turn(&self, world: &World, reference: &World, feet: [BodyId; 2]) -> f64 {
+    fn planted_turn(&self, now: &Moment) -> f64 {
+        let (world, reference, feet) = (now.world, now.reference, now.feet);
         let yaw = |w: &World, id: BodyId| {
             let f = w.world_from_body(id).rotation * DVec3::Z;
             f.x.atan2(f.z)
@@ -549,42 +587,30 @@ impl Stepper {
     }
 
     /// Where the swing's sole should land, on the ground (see the module's point 3).
-    #[allow(clippy::too_many_arguments)]
     fn landing(
         &mut self,
-        world: &World,
-        feet: [BodyId; 2],
+        now: &Moment,
         swing: &Swing,
         stance_at: DVec3,
-        xi: DVec2,
-        v: DVec3,
-        w0: f64,
-        left: DVec3,
-        params: &StepParams,
-        t: f64,
+        capture: &Capture,
     ) -> DVec2 {
+        let (params, xi) = (now.params, capture.xi);
+        let left = DQuat::from_rotation_y(self.heading) * left_axis(now.reference, now.root);
         let other = 1 - swing.side;
         self.points.clear();
-        self.push_sole(world, feet[other], other);
+        self.push_sole(now.world, now.feet[other], other);
         crate::support::convex_hull(&mut self.points, &mut self.hull);
         let p = crate::support::closest_point(&self.hull, xi).unwrap_or(xi);
-        let u = DVec2::new(v.x, v.z).normalize_or_zero();
+        let u = DVec2::new(capture.v.x, capture.v.z).normalize_or_zero();
         let p = xi - u * (xi - p).dot(u).max(0.0);
-        let remaining = (params.swing_s - (t - swing.t0)).max(0.0);
-        let xi_t = p + (xi - p) * (w0 * remaining).exp();
+        let remaining = (params.swing_s - (now.t - swing.t0)).max(0.0);
+        let xi_t = p + (xi - p) * (capture.w0 * remaining).exp();
         landing_point(xi_t, ground_point(stance_at), swing.side, left, params)
     }
 
     /// How far the pelvis must come down for every foot target to be within its leg's reach.
-    fn reach_drop(
-        &self,
-        world: &World,
-        reference: &World,
-        feet: [BodyId; 2],
-        wants: &[Option<DVec3>; 2],
-        x_ref: Transform,
-        params: &StepParams,
-    ) -> f64 {
+    fn reach_drop(&self, now: &Moment, wants: &[Option<DVec3>; 2], x_ref: Transform) -> f64 {
+        let (world, reference, feet, params) = (now.world, now.reference, now.feet, now.params);
         let mut y = x_ref.translation.y;
         for side in 0..2 {
             let (Some(want), Some(thigh)) = (wants[side], self.thighs[side]) else {
