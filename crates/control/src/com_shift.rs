@@ -179,9 +179,10 @@ impl<const R: usize> LegOffsets<R> {
     pub(crate) fn clear(&mut self) {
         self.offset.iter_mut().for_each(|x| *x = 0.0);
         // A clone copies lengths, not capacities: make sure the scratch never grows mid-run.
+        // (`reserve` counts from the length, and a solve leaves its columns behind.)
         let nv = self.offset.len();
-        self.columns.reserve(nv);
-        self.rows.reserve(nv);
+        self.columns.reserve(nv.saturating_sub(self.columns.len()));
+        self.rows.reserve(nv.saturating_sub(self.rows.len()));
     }
 
     /// Adds a leg's joint motion for a wish: over the degrees of freedom from `foot` up to

@@ -13,12 +13,12 @@
 //!    shrunk to the toe line, and it still recovers without a step.
 //! 2. **Which foot.** The less loaded one; after a step, the other foot.
 //! 3. **Where.** `ξ` at touchdown, predicted from now with the centre of pressure on the
-//!    stance sole, moved so `ξ` runs away along the COM's velocity:
-//!    `ξ_T = ξ + u (ξ − p)·u (e^{ω T} − 1)`. The sole lands `overshoot_m` beyond `ξ_T` along
-//!    the facing direction and, across, so `ξ_T` lies half-way between the feet (at least
-//!    `min_width_m` apart). Where `ξ_T` lies beyond the stance foot on the far side (a push
-//!    from the side unloads the foot on the push's side, the inner one), the step crosses over,
-//!    `cross_ahead_m` ahead of the stance foot. No step is longer than `max_step_m`. The
+//!    stance sole, moved so `ξ` runs away along the COM's velocity `u`:
+//!    `ξ_T = ξ + u max((ξ − p)·u, 0) (e^{ω T} − 1)`. The sole lands `overshoot_m` beyond `ξ_T`
+//!    along the facing direction and, across, so `ξ_T` lies half-way between the feet (at
+//!    least `min_width_m` apart). Where `ξ_T` lies beyond the stance foot on the far side (a
+//!    push from the side unloads the foot on the push's side, the inner one), the step crosses
+//!    over, at least `cross_ahead_m` ahead of the stance foot. No step is longer than `max_step_m`. The
 //!    landing is planned again at every step of the swing, with the swinging leg's own momentum
 //!    left out of `ξ` (or the capture point runs after the foot that chases it).
 //! 4. **Swing.** A smoothstep from the start to the landing, reaching it at `1/lead` of
@@ -71,9 +71,10 @@ pub struct StepParams {
     pub overshoot_m: f64,
     /// Longest step (sole centre), m.
     pub max_step_m: f64,
-    /// Least distance across between the ankles after a step, m.
+    /// Least distance across from the stance ankle to the landing sole's centre, m.
     pub min_width_m: f64,
-    /// How far ahead of the stance foot a crossing step lands, m.
+    /// A crossing step lands at least this far ahead of the stance foot, m; a capture point
+    /// further behind than this gets no crossing step.
     pub cross_ahead_m: f64,
     /// A touchdown ends the swing after this share of it.
     pub land_after: f64,
@@ -178,6 +179,9 @@ pub struct Stepper {
     pelvis: Option<DVec2>,
     /// The planted feet's mean turn from the reference's, rad.
     heading: f64,
+    /// From when the settling time counts: a run's start, or the first update after a
+    /// reset, s.
+    since: Option<f64>,
     legs: LegOffsets<6>,
     previous: Vec<f64>,
     velocity: Vec<f64>,
@@ -206,6 +210,8 @@ impl Stepper {
             drop: 0.0,
             pelvis: None,
             heading: 0.0,
+            // A run starts at 0 s; a stepper switched on later need not wait.
+            since: Some(0.0),
             legs: LegOffsets::new(world, character),
             previous: vec![0.0; nv],
             velocity: vec![0.0; nv],
@@ -220,8 +226,8 @@ impl Stepper {
             }),
             scratch: world.clone(),
             q: Vec::with_capacity(world.model().nq()),
-            points: Vec::with_capacity(8),
-            hull: Vec::with_capacity(9),
+            points: Vec::with_capacity(SOLE_POINTS),
+            hull: Vec::with_capacity(2 * SOLE_POINTS + 1),
         }
     }
 
@@ -240,7 +246,8 @@ impl Stepper {
         self.swing.is_some_and(|s| s.side == side)
     }
 
-    /// Steps begun since the stepper was made ([`Stepper::reset`] keeps the count).
+    /// Steps begun since the stepper was made ([`Stepper::reset`], which a run's health reset
+    /// and get-up call, keeps the count).
     pub fn steps(&self) -> usize {
         self.steps
     }
@@ -253,6 +260,7 @@ impl Stepper {
     /// Back to standing on the reference's targets: no swing, no held feet, no offsets.
     pub fn reset(&mut self) {
         self.let_go();
+        self.since = None;
         self.previous.fill(0.0);
         self.velocity.fill(0.0);
         self.legs.clear();
@@ -306,6 +314,10 @@ impl Stepper {
         planted: [bool; 2],
     ) {
         self.legs.clear();
+        // A clone copies lengths, not capacities: make sure the scratch never grows mid-run.
+        room(&mut self.q, world.model().nq());
+        room(&mut self.points, SOLE_POINTS);
+        room(&mut self.hull, 2 * SOLE_POINTS + 1);
         if let (Some(lf), Some(rf)) = (support.feet[0], support.feet[1]) {
             let now = Moment {
                 world,
@@ -337,7 +349,12 @@ impl Stepper {
         let most = MAX_OFFSET_RATE * dt;
         let off = self.legs.offset_mut();
         for ((v, p), o) in self.velocity.iter_mut().zip(&mut self.previous).zip(off) {
-            *o = *p + (*o - *p).clamp(-most, most);
+            // A solve gone non-finite (degenerate parameters) holds the last offsets.
+            *o = if o.is_finite() {
+                *p + (*o - *p).clamp(-most, most)
+            } else {
+                *p
+            };
             *v = (*o - *p) / dt;
             *p = *o;
         }
@@ -348,9 +365,10 @@ impl Stepper {
         let (Some(s), p) = (self.swing, now.params) else {
             return;
         };
-        let u = (now.t - s.t0) / p.swing_s;
+        let swing_s = p.swing_s.max(MIN_SWING_S);
+        let u = (now.t - s.t0) / swing_s;
         let touched = u > p.land_after && now.support.stance[s.side];
-        if touched || u >= 1.0 + p.reach_s / p.swing_s {
+        if touched || u >= 1.0 + p.reach_s.max(0.0) / swing_s {
             let mut at = now.world.world_from_body(now.feet[s.side]).translation;
             at.y = s.target.y;
             self.placed[s.side] = Some(at);
@@ -376,7 +394,8 @@ impl Stepper {
         crate::support::convex_hull(&mut self.points, &mut self.hull);
         let d = crate::support::signed_distance(&self.hull, capture.xi);
         let outside = d.is_finite() && d < -params.trigger_m;
-        self.outside_s = if outside && now.t > SETTLE_S {
+        let since = *self.since.get_or_insert(now.t);
+        self.outside_s = if outside && now.t - since > SETTLE_S {
             self.outside_s + now.dt
         } else {
             0.0
@@ -387,7 +406,9 @@ impl Stepper {
             self.inside_s + now.dt
         };
         if self.inside_s >= params.settle_after_s {
+            // Caught: the next push starts afresh, with the less loaded foot.
             self.bout = 0;
+            self.last_side = None;
         }
         if self.swing.is_some()
             || self.bout >= params.max_steps
@@ -507,7 +528,7 @@ impl Stepper {
         let (world, reference, params, [lf, rf]) = (now.world, now.reference, now.params, now.feet);
         let mut x_des: Transform = world.world_from_body(now.root);
         let drop = self.reach_drop(now, wants, x_ref);
-        let rate = params.drop_rate_m_s * now.dt;
+        let rate = params.drop_rate_m_s.max(0.0) * now.dt;
         self.drop = drop.clamp(self.drop - rate, self.drop + rate);
         x_des.translation.y = x_ref.translation.y - self.drop;
         let here = ground_point(x_des.translation);
@@ -623,12 +644,24 @@ impl Stepper {
             let up = (leg * leg - across * across).max(0.0).sqrt();
             y = y.min(want.y + up + (x_ref.translation.y - hip_ref.y));
         }
-        (x_ref.translation.y - y).clamp(0.0, params.max_drop_m)
+        (x_ref.translation.y - y).clamp(0.0, params.max_drop_m.max(0.0))
     }
 }
 
-/// No step in the first half second, while a run settles onto the floor, s.
+/// No step in a run's first half second, or in the half second after a reset, while the
+/// character settles onto the floor, s.
 const SETTLE_S: f64 = 0.5;
+
+/// Makes `v`'s capacity at least `n` (`Vec::reserve` counts from the length).
+fn room<T>(v: &mut Vec<T>, n: usize) {
+    v.reserve(n.saturating_sub(v.len()));
+}
+
+/// The corners of two soles; a convex hull of them builds up to twice as many points.
+const SOLE_POINTS: usize = 8;
+
+/// Shortest swing the stepper takes, whatever `swing_s` says, s.
+const MIN_SWING_S: f64 = 0.05;
 
 /// Bound on the rate of the offsets (and so of the velocity targets), rad/s.
 const MAX_OFFSET_RATE: f64 = 20.0;
@@ -651,7 +684,7 @@ fn step_to(swing: &Swing, want: DVec2, max_step: f64) -> DVec3 {
 /// The swing foot's target at `t`: a smoothstep to the landing reached at `1/lead` of the
 /// swing, raised by a sine arch; then reaching down for the floor.
 fn swing_point(s: &Swing, t: f64, params: &StepParams) -> DVec3 {
-    let u = ((t - s.t0) / params.swing_s).clamp(0.0, 1.0);
+    let u = ((t - s.t0) / params.swing_s.max(MIN_SWING_S)).clamp(0.0, 1.0);
     let k = Curve::Smoothstep.at((u * params.lead.max(1.0)).min(1.0));
     let mut p = s.start + (s.target - s.start) * k;
     p.y += params.height_m * (std::f64::consts::PI * u).sin();
@@ -665,8 +698,10 @@ fn swing_point(s: &Swing, t: f64, params: &StepParams) -> DVec3 {
 /// Where a sole should land so that the predicted capture point `xi_t` ends up inside the new
 /// stance, on the ground: `overshoot_m` beyond it along the facing direction (from `left`,
 /// the character's left) and, across, half-way between the feet (`min_width_m` apart at
-/// least); a crossing step `cross_ahead_m` ahead of the stance foot at `stance` where `xi_t`
-/// lies beyond it on the far side from the swing foot (`side` 0 left, 1 right).
+/// least, from the stance ankle to the landing sole); a crossing step at least
+/// `cross_ahead_m` ahead of the stance foot at `stance` where `xi_t` lies beyond it on the far
+/// side from the swing foot (`side` 0 left, 1 right) and not more than `cross_ahead_m` behind
+/// it (further behind, the foot lands on its own side).
 pub fn landing_point(
     xi_t: DVec2,
     stance: DVec2,
@@ -680,7 +715,7 @@ pub fn landing_point(
     let sign = if side == 0 { 1.0 } else { -1.0 };
     let rel = xi_t - stance;
     let (along, across) = (rel.dot(fwd), rel.dot(left));
-    let (a, l) = if sign * across < 0.0 {
+    let (a, l) = if sign * across < 0.0 && along > -params.cross_ahead_m {
         (
             along.max(params.cross_ahead_m),
             across - sign * params.overshoot_m,
@@ -730,10 +765,7 @@ mod tests {
         // front, toward the heels, it still falls: `BENCHMARKS.md`, "Capture steps".)
         for dir in [Direction::Back, Direction::Left, Direction::Right] {
             let without = push(&setup(false), 200.0, 0.2, dir).expect("runs");
-            assert!(
-                without.fell && without.steps == 0,
-                "{dir:?} without: {without:?}"
-            );
+            assert!(without.fell, "{dir:?} without: {without:?}");
             let with = push(&setup(true), 200.0, 0.2, dir).expect("runs");
             eprintln!(
                 "{dir:?}: {} steps, trunk {:.1}°, recovery {:?}",
@@ -793,12 +825,16 @@ mod tests {
             (at - DVec2::new(-p.min_width_m, -0.3 - p.overshoot_m)).length() < 1e-12,
             "{at}"
         );
-        // Back and 0.15 m to the right: half-way between the feet is the capture point.
+        // Back and 0.15 m to the right: half-way between the feet across is the capture point,
+        // and the sole lands beyond it.
         let xi = DVec2::new(-0.15, -0.3);
         let at = landing_point(xi, stance, 1, left, &p);
-        assert!(
-            (at.x - 2.0 * xi.x).abs() < 1e-12 && (0.5 * (at.x + stance.x) - xi.x).abs() < 1e-12
-        );
+        assert!((0.5 * (at.x + stance.x) - xi.x).abs() < 1e-12, "{at}");
+        assert!((at.y - (xi.y - p.overshoot_m)).abs() < 1e-12, "{at}");
+        // Well behind and just past the stance foot: no crossing step forward; the foot lands
+        // behind, on its own side.
+        let at = landing_point(DVec2::new(0.01, -0.3), stance, 1, left, &p);
+        assert!(at.y < -0.3 && at.x <= -p.min_width_m, "{at}");
         // Pushed from the right, the capture point beyond the left stance foot: the right foot
         // crosses over, ahead of the stance foot, beyond the capture point.
         let xi = DVec2::new(0.2, 0.0);

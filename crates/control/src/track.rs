@@ -857,6 +857,8 @@ impl TrackRun {
         // Reactions: impacts of the last step's contacts and this step's pushes, the
         // scheduler, and the balance watch.
         self.events.clear();
+        // Room for a busy step's events before the first one comes (a clone has none).
+        self.events.reserve(EVENTS_ROOM);
         // A get-up that ended at the top of this step ([`TrackRun::step`]) reports here.
         if let Some(t) = self.got_up_at.take() {
             self.events.push(Event::GotUp { t });
@@ -1307,7 +1309,10 @@ impl TrackRun {
         }
         self.stance = StanceGains::new(&self.world, &self.character);
         (self.balance, self.hand_of_god, self.glue, self.markers) = (None, None, None, None);
-        self.stepper = None;
+        if let Some(s) = &mut self.stepper {
+            s.reset();
+        }
+        self.tracker.target_velocity_offset.fill(0.0);
         self.ensure_states();
         self.reactions = Reactions::new(&self.character);
         self.acc.low_since = None;
@@ -1775,7 +1780,7 @@ impl TrackRun {
     }
 
     /// The capture steps' state ([`TrackOptions::stepping`]); `None` until stepping is first
-    /// on (switched off, it stays, letting go).
+    /// on (switched off, it stays, letting go; a health reset or a get-up resets it).
     pub fn stepper(&self) -> Option<&Stepper> {
         self.stepper.as_ref()
     }
@@ -2253,6 +2258,10 @@ fn held_shapes(model: &sim_core::Model, character: &Character, scenery: &Scenery
 
 /// A pelvis below half the reference's height for this long counts as a fall, s.
 const FALL_WINDOW_S: f64 = 0.25;
+
+/// Events a step has room for before its list grows (after `clear`, empty: `reserve` counts
+/// from zero).
+const EVENTS_ROOM: usize = 16;
 /// A head or trunk body of the reference this far above the ground is not touching it, m.
 const REFERENCE_CLEARANCE_M: f64 = 0.05;
 

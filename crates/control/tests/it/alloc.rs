@@ -21,6 +21,11 @@ fn track_step_with_a_state_machine_allocates_nothing() {
     run_child("alloc::measure_machine_step_allocations");
 }
 
+#[test]
+fn track_step_with_capture_steps_allocates_nothing() {
+    run_child("alloc::measure_stepping_allocations");
+}
+
 fn run_child(test: &str) {
     let exe = std::env::current_exe().unwrap_or_else(|e| panic!("{e}"));
     let out = std::process::Command::new(exe)
@@ -179,4 +184,52 @@ fn measure_lod_crowd_allocations() {
         }
     }
     assert!(clean_with_both >= 1, "the level-of-detail crowd allocates");
+}
+
+#[test]
+fn measure_stepping_allocations() {
+    use control::reactions::Push;
+    use control::scenario::{Setup, facing, idle_run};
+    if std::env::var_os(CHILD).is_none() {
+        return; // Only meaningful alone in a child process (see above).
+    }
+    // The push scenario's character (capture steps on) pushed 200 N from behind: it steps.
+    let mut run = idle_run(&Setup::default(), Vec::new()).unwrap_or_else(|e| panic!("{e}"));
+    while run.time() < 1.8 {
+        run.step();
+    }
+    // A cloned run gets its buffers' capacity back in its first step.
+    let mut run = run.clone();
+    run.step();
+    let chest = run.character.chest();
+    let point = run.world.model().body(run.character.body_id(chest)).com;
+    let (forward, _) = facing(&run);
+    let push = Push {
+        body: chest,
+        point,
+        force: 200.0 * forward,
+        start_s: run.time(),
+        duration_s: 0.2,
+    };
+    run.push(push).unwrap_or_else(|e| panic!("{e:?}"));
+    // Every round counts here: the steps come in the last one (from 2.4 s), and a first
+    // step that grows a buffer would allocate only once.
+    let mut total = 0;
+    for _ in 0..3 {
+        let region = Region::new(GLOBAL);
+        for _ in 0..250 {
+            run.step();
+        }
+        let stats = region.change();
+        println!("allocations during 250 steps: {stats:?}");
+        total += (stats.allocations + stats.reallocations) as u64;
+    }
+    let steps = run.stepper().map_or(0, |s| s.steps());
+    assert!(
+        steps >= 1,
+        "the push made it step by {:.2} s: {steps}",
+        run.time()
+    );
+    assert!(!run.metrics().fell, "{:?}", run.metrics());
+    assert_eq!(total, 0, "TrackRun::step allocates while stepping");
 }
