@@ -43,6 +43,21 @@ fn run_child(test: &str) {
 
 const CHILD: &str = "CONTROL_ALLOC_CHILD";
 
+/// Allocations and reallocations in each of `rounds` rounds of `steps` steps of `run`.
+fn allocations_per_round(run: &mut TrackRun, rounds: usize, steps: usize) -> Vec<u64> {
+    (0..rounds)
+        .map(|_| {
+            let region = Region::new(GLOBAL);
+            for _ in 0..steps {
+                run.step();
+            }
+            let stats = region.change();
+            println!("allocations during {steps} steps: {stats:?}");
+            (stats.allocations + stats.reallocations) as u64
+        })
+        .collect()
+}
+
 #[test]
 fn measure_track_step_allocations() {
     if std::env::var_os(CHILD).is_none() {
@@ -60,16 +75,10 @@ fn measure_track_step_allocations() {
     run.step();
     // Three rounds of 200 steps; the fewest allocations of a round is reported (a stray
     // allocation by the harness's own threads lands in one round at most).
-    let mut fewest = u64::MAX;
-    for _ in 0..3 {
-        let region = Region::new(GLOBAL);
-        for _ in 0..200 {
-            run.step();
-        }
-        let stats = region.change();
-        println!("allocations during 200 steps: {stats:?}");
-        fewest = fewest.min((stats.allocations + stats.reallocations) as u64);
-    }
+    let fewest = allocations_per_round(&mut run, 3, 200)
+        .into_iter()
+        .min()
+        .unwrap_or(u64::MAX);
     let m = run.metrics();
     assert!(!m.fell && !m.non_finite, "{m:?}");
     assert!(
@@ -214,16 +223,7 @@ fn measure_stepping_allocations() {
     run.push(push).unwrap_or_else(|e| panic!("{e:?}"));
     // Every round counts here: the steps come in the last one (from 2.4 s), and a first
     // step that grows a buffer would allocate only once.
-    let mut total = 0;
-    for _ in 0..3 {
-        let region = Region::new(GLOBAL);
-        for _ in 0..250 {
-            run.step();
-        }
-        let stats = region.change();
-        println!("allocations during 250 steps: {stats:?}");
-        total += (stats.allocations + stats.reallocations) as u64;
-    }
+    let total: u64 = allocations_per_round(&mut run, 3, 250).into_iter().sum();
     let steps = run.stepper().map_or(0, |s| s.steps());
     assert!(
         steps >= 1,
