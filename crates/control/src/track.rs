@@ -962,11 +962,9 @@ impl TrackRun {
             }
             _ => self.clearance.reset(),
         }
-        let planted = if self.stepper.is_some() {
-            [0, 1].map(|side| self.reference_lifts(side) == Some(false))
-        } else {
-            [false; 2]
-        };
+        // Which reference feet stand (the ghost was posed at the reference of time t by
+        // `measure`): for the stepper and the balance below.
+        let reference_planted = [0, 1].map(|side| self.reference_lifts(side) == Some(false));
         // Off while the glue holds the feet, and once balance is lost (the body falls limp).
         let stepping = full
             && self.options.glue.is_none()
@@ -982,7 +980,7 @@ impl TrackRun {
                     &params,
                     t,
                     dt,
-                    planted,
+                    reference_planted,
                 );
                 true
             }
@@ -1048,11 +1046,10 @@ impl TrackRun {
                 self.world.tau_mut()[s.v + k] += fade * ff[k];
             }
         }
-        // The ghost was posed at the reference of time t by `measure`.
         let mut balance_nm = 0.0;
+        // A foot the stepper swings does not stand, whatever the reference does.
         let planted = [0, 1].map(|side| {
-            self.reference_lifts(side) == Some(false)
-                && !self.stepper.as_ref().is_some_and(|s| s.swinging(side))
+            reference_planted[side] && !self.stepper.as_ref().is_some_and(|s| s.swinging(side))
         });
         let target = match (&mut self.balance, &self.options.balance) {
             (Some(balance), Some(params)) => {

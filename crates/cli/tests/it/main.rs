@@ -234,6 +234,17 @@ fn idle_clip() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/idle.bvh")
 }
 
+/// The JSON of `puppetry track CLIP ARGS… --json`, which must succeed.
+fn track_json(clip: &Path, args: &[&str]) -> serde_json::Value {
+    let mut all = vec![os("track"), clip.as_os_str()];
+    all.extend(args.iter().map(|a| os(a)));
+    all.push(os("--json"));
+    let o = puppetry(&all);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    serde_json::from_slice(&o.stdout)
+        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&o.stdout)))
+}
+
 #[test]
 fn track_json_has_the_documented_keys_and_out_reads_back() {
     let dir = temp_dir("track");
@@ -385,25 +396,21 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
     // The idle clip for 2 s in full mode with both assists, gated (`--assist-gate on`, the
     // default) or not.
     let both = |gate: &str| -> serde_json::Value {
-        let clip = idle_clip();
-        let o = puppetry(&[
-            os("track"),
-            clip.as_os_str(),
-            os("--mode"),
-            os("full"),
-            os("--balance"),
-            os("none"),
-            os("--assist"),
-            os("both"),
-            os("--assist-gate"),
-            os(gate),
-            os("--seconds"),
-            os("2"),
-            os("--json"),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let stdout = String::from_utf8_lossy(&o.stdout);
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"))
+        track_json(
+            &idle_clip(),
+            &[
+                "--mode",
+                "full",
+                "--balance",
+                "none",
+                "--assist",
+                "both",
+                "--assist-gate",
+                gate,
+                "--seconds",
+                "2",
+            ],
+        )
     };
     let v = both("on");
     assert_eq!(v["fell"], false, "{v}");
@@ -1602,22 +1609,19 @@ fn the_clearance_flag_leaves_planted_feet_alone_and_refuses_a_bad_height() {
     // The idle clip never lifts a foot: with the clearance (default 3 cm), without it, or
     // higher, the run is the same to the last digit.
     let run = |clip: &Path, clearance: &str| -> serde_json::Value {
-        let o = puppetry(&[
-            os("track"),
-            clip.as_os_str(),
-            os("--mode"),
-            os("full"),
-            os("--balance"),
-            os("virtual"),
-            os("--seconds"),
-            os("1"),
-            os("--clearance"),
-            os(clearance),
-            os("--json"),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let mut v: serde_json::Value =
-            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        let mut v = track_json(
+            clip,
+            &[
+                "--mode",
+                "full",
+                "--balance",
+                "virtual",
+                "--seconds",
+                "1",
+                "--clearance",
+                clearance,
+            ],
+        );
         // Wall-clock speed differs from run to run.
         v["steps_per_s"] = serde_json::Value::Null;
         v
