@@ -227,6 +227,7 @@ fn print(r: &Report, json: bool) {
                 "fell": r.fell,
                 "max_deflection_deg": r.max_deflection_deg,
                 "recovery_s": r.recovery_s,
+                "upper_recovery_s": r.upper_recovery_s,
                 "rest_s": r.rest_s,
                 "impacts": r.impacts,
                 "health_resets": r.health_resets,
@@ -236,10 +237,12 @@ fn print(r: &Report, json: bool) {
         );
     } else {
         println!(
-            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nat rest {}\nhealth resets {}\ncapture steps {}\n{} impacts; events: {}",
+            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nupper body back {}\nat rest {}\nhealth resets {}\ncapture steps {}\n{} impacts; events: {}",
             r.fell,
             r.max_deflection_deg,
             r.recovery_s
+                .map_or_else(|| "never".to_string(), |s| format!("{s:.2} s")),
+            r.upper_recovery_s
                 .map_or_else(|| "never".to_string(), |s| format!("{s:.2} s")),
             r.rest_s
                 .map_or_else(|| "-".to_string(), |s| format!("{s:.2} s after the fall")),

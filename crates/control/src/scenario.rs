@@ -10,6 +10,8 @@
 //! - `recovery_s`: from the push's (or the hit's) start until the per-step joint RMS is back
 //!   under 1.5× its mean over the second before, for good (0 when it never rose above;
 //!   `None` when it is still above at the end or the character lost its balance);
+//! - `upper_recovery_s`: the same for the upper body's joints (spine, chest, neck, head,
+//!   arms), which a capture step does not keep off the mocap as it does the legs;
 //! - `rest_s`: for a character that fell, from the fall (the `fallen` event) until every body
 //!   moves slower than [`REST_SPEED_M_S`] for good (`None` when it did not fall, or still
 //!   moves at the end);
@@ -88,6 +90,10 @@ pub struct Report {
     pub max_deflection_deg: f64,
     /// Time from the act until the joint RMS is back under 1.5× its earlier mean, s.
     pub recovery_s: Option<f64>,
+    /// The same for the upper body's joints alone (spine, chest, neck, head, arms): after a
+    /// capture step the legs keep the new stance, so the whole body's RMS stays up, while
+    /// the trunk and arms may be back on the mocap, s.
+    pub upper_recovery_s: Option<f64>,
     /// Impact events.
     pub impacts: usize,
     /// Every event, in order.
@@ -263,9 +269,7 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
     let dt = run.options.dt;
     let steps = (SCENARIO_S / dt).round() as usize;
     let chest = run.character.chest();
-    let (mut base_sum, mut base_n) = (0.0, 0u32);
     let mut max_tilt: f64 = 0.0;
-    let mut last_above: Option<f64> = None;
     let mut events = Vec::new();
     let mut final_max_speed: f64 = 0.0;
     // The last time any body moved at REST_SPEED_M_S or faster.
@@ -274,13 +278,9 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
     for _ in 0..steps {
         act(run);
         run.step();
-        let t = run.last_step().t;
-        let rms = run.last_step().joint_rms_deg;
-        rms_at.push((t, rms));
-        if (ACT_AT_S - 1.0..ACT_AT_S).contains(&t) {
-            base_sum += rms;
-            base_n += 1;
-        }
+        let last = run.last_step();
+        let t = last.t;
+        rms_at.push((t, [last.joint_rms_deg, last.upper_joint_rms_deg]));
         if t >= ACT_AT_S {
             let id = run.character.body_id(chest);
             let sim = run.world.world_from_body(id).rotation * DVec3::Y;
@@ -308,27 +308,13 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
         Event::Fallen { t } if last_moving < end => Some((last_moving + dt - t).max(0.0)),
         _ => None,
     });
-    let baseline = if base_n > 0 {
-        base_sum / f64::from(base_n)
-    } else {
-        0.0
-    };
-    for &(t, rms) in &rms_at {
-        if t >= ACT_AT_S && rms > 1.5 * baseline {
-            last_above = Some(t);
-        }
-    }
+    let lost = run.reactions.lost;
     let m = run.metrics();
-    let recovery_s = match last_above {
-        _ if run.reactions.lost => None,
-        None => Some(0.0),
-        Some(t) if t >= end - 1e-9 => None,
-        Some(t) => Some(t - ACT_AT_S),
-    };
     Report {
         fell: m.fell,
         max_deflection_deg: max_tilt,
-        recovery_s,
+        recovery_s: recovery(&rms_at, 0, lost),
+        upper_recovery_s: recovery(&rms_at, 1, lost),
         impacts: events
             .iter()
             .filter(|e| matches!(e, Event::Impact { .. }))
@@ -342,9 +328,53 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
     }
 }
 
+/// From [`ACT_AT_S`] until series `k` of the per-step joint RMS (`rms_at`: time and the
+/// series) is back under 1.5× its mean over the second before, for good: 0 when it never rose
+/// above, `None` when it is still above at the end or the balance was `lost`, s.
+fn recovery(rms_at: &[(f64, [f64; 2])], k: usize, lost: bool) -> Option<f64> {
+    let (sum, n) = rms_at
+        .iter()
+        .filter(|(t, _)| (ACT_AT_S - 1.0..ACT_AT_S).contains(t))
+        .fold((0.0, 0u32), |(s, n), (_, r)| (s + r[k], n + 1));
+    let baseline = if n > 0 { sum / f64::from(n) } else { 0.0 };
+    let end = rms_at.last().map_or(0.0, |p| p.0);
+    let last_above = rms_at
+        .iter()
+        .rev()
+        .find(|(t, r)| *t >= ACT_AT_S && r[k] > 1.5 * baseline)
+        .map(|p| p.0);
+    match last_above {
+        _ if lost => None,
+        None => Some(0.0),
+        Some(t) if t >= end - 1e-9 => None,
+        Some(t) => Some(t - ACT_AT_S),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn recovery_counts_each_series_from_the_act_until_it_is_back_for_good() {
+        // 1 ms steps from 0 to 4 s: both series at 1° before the act; the whole body's above
+        // 1.5° from 2.1 s to the end, the upper body's above from 2.1 s to 2.4 s.
+        let rms_at: Vec<(f64, [f64; 2])> = (0..=4000)
+            .map(|i| {
+                let t = f64::from(i) * 1e-3;
+                let whole = if t >= 2.1 { 3.0 } else { 1.0 };
+                let upper = if (2.1..2.4).contains(&t) { 3.0 } else { 1.0 };
+                (t, [whole, upper])
+            })
+            .collect();
+        assert_eq!(recovery(&rms_at, 0, false), None);
+        let upper = recovery(&rms_at, 1, false).expect("back");
+        assert!((upper - 0.399).abs() < 1e-9, "{upper}");
+        // A lost balance never counts as recovered; a series that never rose is back at once.
+        assert_eq!(recovery(&rms_at, 1, true), None);
+        let flat: Vec<(f64, [f64; 2])> = rms_at.iter().map(|&(t, _)| (t, [1.0, 1.0])).collect();
+        assert_eq!(recovery(&flat, 0, false), Some(0.0));
+    }
     use crate::reactions::Curve;
 
     #[test]

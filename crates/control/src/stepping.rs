@@ -768,13 +768,20 @@ mod tests {
             assert!(without.fell, "{dir:?} without: {without:?}");
             let with = push(&setup(true), 200.0, 0.2, dir).expect("runs");
             eprintln!(
-                "{dir:?}: {} steps, trunk {:.1}°, recovery {:?}",
-                with.steps, with.max_deflection_deg, with.recovery_s
+                "{dir:?}: {} steps, trunk {:.1}°, recovery {:?}, upper body {:?}",
+                with.steps, with.max_deflection_deg, with.recovery_s, with.upper_recovery_s
             );
             assert!(!with.fell && !with.non_finite, "{dir:?} with: {with:?}");
             assert_eq!(with.health_resets, 0, "{dir:?} with: {with:?}");
             assert!(
                 with.steps >= 1 && with.max_deflection_deg < 30.0,
+                "{dir:?}: {with:?}"
+            );
+            // The feet stay where they stepped, so the whole body's joints stay off the idle
+            // mocap; the trunk, head and arms come back to it (0.85–1.05 s when measured).
+            assert_eq!(with.recovery_s, None, "{dir:?}: {with:?}");
+            assert!(
+                with.upper_recovery_s.is_some_and(|s| s < 1.5),
                 "{dir:?}: {with:?}"
             );
         }

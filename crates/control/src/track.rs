@@ -254,6 +254,8 @@ pub struct StepReport {
     pub balance_nm: f64,
     /// RMS over the joints of the angle between simulated and reference rotations, degrees.
     pub joint_rms_deg: f64,
+    /// The same over the upper body (spine, chest, neck, head and arms), degrees.
+    pub upper_joint_rms_deg: f64,
 }
 
 /// A character tracking a clip in its own world (ground plane at y = 0), possibly shared with
@@ -1137,6 +1139,7 @@ impl TrackRun {
             assist_n: assist,
             balance_nm,
             joint_rms_deg: self.last.joint_rms_deg,
+            upper_joint_rms_deg: self.last.upper_joint_rms_deg,
         };
         for p in &self.pushes {
             if p.active(t) && p.body < self.character.body_count() {
@@ -1910,7 +1913,7 @@ impl TrackRun {
         let model = self.world.model();
         self.character
             .read_q(model, &self.world.state().q, &mut self.sim_pose);
-        let (mut step_sq, mut step_n) = (0.0, 0u32);
+        let (mut step_sq, mut step_n, mut upper_sq, mut upper_n) = (0.0, 0u32, 0.0, 0u32);
         for b in 1..self.character.body_count() {
             let part = self.character.plan.bodies[b].part;
             let err = rotation_angle(self.sim_pose.rotations[b], self.targets.pose.rotations[b])
@@ -1922,6 +1925,8 @@ impl TrackRun {
             if is_upper(part) {
                 a.upper_sq += err * err;
                 a.upper_n += 1;
+                upper_sq += err * err;
+                upper_n += 1;
             }
             let speed = self
                 .world
@@ -1930,11 +1935,15 @@ impl TrackRun {
                 .length();
             a.max_speed = a.max_speed.max(speed);
         }
-        self.last.joint_rms_deg = if step_n == 0 {
-            0.0
-        } else {
-            (step_sq / f64::from(step_n)).sqrt()
+        let step_rms = |sq: f64, n: u32| {
+            if n == 0 {
+                0.0
+            } else {
+                (sq / f64::from(n)).sqrt()
+            }
         };
+        self.last.joint_rms_deg = step_rms(step_sq, step_n);
+        self.last.upper_joint_rms_deg = step_rms(upper_sq, upper_n);
         let root_err = self.sim_pose.root_position - self.targets.pose.root_position;
         a.root_sq += root_err.length_squared();
 

@@ -1135,7 +1135,8 @@ fn scenario_push_and_impact_print_the_documented_keys() {
                 "max_deflection_deg",
                 "recovery_s",
                 "rest_s",
-                "steps"
+                "steps",
+                "upper_recovery_s"
             ],
             "{v}"
         );
@@ -1215,6 +1216,9 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
         assert_eq!(v["fell"], false, "{v}");
         assert_eq!(v["health_resets"], 0, "{v}");
         assert!(v["steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
+        // The legs keep the new stance, the upper body comes back to the mocap.
+        assert!(v["recovery_s"].is_null(), "{v}");
+        assert!(v["upper_recovery_s"].as_f64().is_some(), "{v}");
     }
     let off = run(Some("off"));
     assert_eq!(off["fell"], true, "{off}");
