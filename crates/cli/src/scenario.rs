@@ -32,6 +32,30 @@ enum Kind {
         #[command(flatten)]
         common: Common,
     },
+    /// Push the idle character once for every direction and force (each push its own 6 s
+    /// run) and print the grid: F fell, X stood after a health reset, r stood with the joints
+    /// back, u with the upper body back, o stood.
+    Sweep {
+        /// Forces, N: `FROM:TO:STEP` (both ends included) or a comma-separated list.
+        #[arg(long, default_value = "100:300:10")]
+        forces: String,
+        /// How long each push lasts, s.
+        #[arg(long, default_value_t = 0.2)]
+        duration: f64,
+        /// Where the pushes come from, comma-separated.
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "front,back,left,right"
+        )]
+        directions: Vec<DirectionArg>,
+        /// Threads running pushes.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        #[command(flatten)]
+        common: Common,
+    },
     /// Throw a ball at the standing idle character, arriving at t = 2 s; run 6 s.
     Impact {
         /// Ball mass, kg.
@@ -155,6 +179,26 @@ pub fn run(args: &ScenarioArgs) -> anyhow::Result<()> {
         Kind::Boxing(b) => return boxing(b),
         Kind::Dance(d) => return dance(d),
         Kind::TableTennis(t) => return crate::table_tennis::run(t),
+        Kind::Sweep {
+            forces,
+            duration,
+            directions,
+            threads,
+            common,
+        } => {
+            let forces = parse_forces(forces)?;
+            let directions: Vec<Direction> = directions.iter().map(|&d| to_direction(d)).collect();
+            if !(1..=1024).contains(threads) {
+                bail!("--threads must be between 1 and 1024, got {threads}");
+            }
+            let cells =
+                scenario::push_sweep(&setup(common), &forces, *duration, &directions, *threads)?;
+            if cells.iter().any(|c| c.report.non_finite) {
+                bail!("the simulation became unstable (NaN)");
+            }
+            print_sweep(&cells, &forces, &directions, common.json);
+            return Ok(());
+        }
         Kind::Push {
             force,
             duration,
@@ -166,14 +210,8 @@ pub fn run(args: &ScenarioArgs) -> anyhow::Result<()> {
                     "--force must be a non-negative number of newtons and --duration a positive number of seconds"
                 );
             }
-            let direction = match direction {
-                DirectionArg::Front => Direction::Front,
-                DirectionArg::Back => Direction::Back,
-                DirectionArg::Left => Direction::Left,
-                DirectionArg::Right => Direction::Right,
-            };
             (
-                scenario::push(&setup(common), *force, *duration, direction)?,
+                scenario::push(&setup(common), *force, *duration, to_direction(*direction))?,
                 common,
             )
         }
@@ -202,6 +240,106 @@ pub fn run(args: &ScenarioArgs) -> anyhow::Result<()> {
     }
     print(&report, common.json);
     Ok(())
+}
+
+fn to_direction(d: DirectionArg) -> Direction {
+    match d {
+        DirectionArg::Front => Direction::Front,
+        DirectionArg::Back => Direction::Back,
+        DirectionArg::Left => Direction::Left,
+        DirectionArg::Right => Direction::Right,
+    }
+}
+
+/// `FROM:TO:STEP` (both ends included, at most 1000 values) or `A,B,C`, in newtons.
+fn parse_forces(text: &str) -> anyhow::Result<Vec<f64>> {
+    let number = |s: &str| -> anyhow::Result<f64> {
+        let x: f64 = s
+            .trim()
+            .parse()
+            .with_context(|| format!("--forces: expected a number of newtons, found {s:?}"))?;
+        if !(x.is_finite() && x >= 0.0) {
+            bail!("--forces: expected a non-negative number of newtons, found {s:?}");
+        }
+        Ok(x)
+    };
+    let parts: Vec<&str> = text.split(':').collect();
+    match parts[..] {
+        [from, to, step] => {
+            let (from, to, step) = (number(from)?, number(to)?, number(step)?);
+            if step <= 0.0 || to < from || (to - from) / step > 1000.0 {
+                bail!(
+                    "--forces FROM:TO:STEP needs FROM ≤ TO and a positive STEP giving at most 1000 forces, found {text:?}"
+                );
+            }
+            // Counted in steps so the end is not lost to rounding.
+            let n = ((to - from) / step + 1e-9).floor() as usize;
+            Ok((0..=n).map(|i| from + step * i as f64).collect())
+        }
+        [list] => list.split(',').map(number).collect(),
+        _ => bail!("--forces: expected FROM:TO:STEP or a comma-separated list, found {text:?}"),
+    }
+}
+
+fn print_sweep(
+    cells: &[scenario::SweepCell],
+    forces: &[f64],
+    directions: &[Direction],
+    json: bool,
+) {
+    let stood = cells.iter().filter(|c| c.stood()).count();
+    let count = |m: char| cells.iter().filter(|c| c.mark() == m).count();
+    if json {
+        let rows: Vec<serde_json::Value> = cells
+            .iter()
+            .map(|c| {
+                let r = &c.report;
+                serde_json::json!({
+                    "direction": c.direction.name(),
+                    "force_n": c.force_n,
+                    "mark": c.mark().to_string(),
+                    "fell": r.fell,
+                    "max_deflection_deg": r.max_deflection_deg,
+                    "recovery_s": r.recovery_s,
+                    "upper_recovery_s": r.upper_recovery_s,
+                    "steps": r.steps,
+                    "health_resets": r.health_resets,
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::json!({
+                "pushes": cells.len(),
+                "stood": stood,
+                "recovered": count('r'),
+                "upper_recovered": count('u'),
+                "cells": rows,
+            })
+        );
+        return;
+    }
+    let mut head = format!("{:<6}", "N");
+    for f in forces {
+        head += &format!(" {f:>4}");
+    }
+    println!("{head}");
+    for (d, row) in directions.iter().zip(cells.chunks(forces.len().max(1))) {
+        let mut line = format!("{:<6}", d.name());
+        for c in row {
+            line += &format!(" {:>4}", c.mark());
+        }
+        println!("{line}");
+    }
+    println!(
+        "stood {stood} of {} (r {}, u {}, o {}), fell {}, health resets {}",
+        cells.len(),
+        count('r'),
+        count('u'),
+        count('o'),
+        count('F'),
+        count('X')
+    );
 }
 
 fn setup(common: &Common) -> Setup {

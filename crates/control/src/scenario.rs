@@ -46,6 +46,26 @@ pub enum Direction {
     Right,
 }
 
+impl Direction {
+    /// The four, in the order the grids list them.
+    pub const ALL: [Direction; 4] = [
+        Direction::Front,
+        Direction::Back,
+        Direction::Left,
+        Direction::Right,
+    ];
+
+    /// Its name on the command line and in JSON: `front`, `back`, `left`, `right`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Direction::Front => "front",
+            Direction::Back => "back",
+            Direction::Left => "left",
+            Direction::Right => "right",
+        }
+    }
+}
+
 /// What a ball is aimed at.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Target {
@@ -196,6 +216,113 @@ pub fn push(
             debug_assert!(ok.is_ok());
         }
     }))
+}
+
+/// One push of a [`push_sweep`]: where it came from, how hard, and what the character did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepCell {
+    /// Where the push came from.
+    pub direction: Direction,
+    /// Its force, N.
+    pub force_n: f64,
+    /// What the scenario reported.
+    pub report: Report,
+}
+
+impl SweepCell {
+    /// The cell's letter in a sweep's grid: `F` fell; `X` stood only after the health check
+    /// reset it; `r` stood with the joints back under the recovery bar (`recovery_s`); `u` with
+    /// the upper body's back (`upper_recovery_s`); `o` stood, the joints still off the mocap.
+    pub fn mark(&self) -> char {
+        let r = &self.report;
+        if r.fell {
+            'F'
+        } else if r.health_resets > 0 {
+            'X'
+        } else if r.recovery_s.is_some() {
+            'r'
+        } else if r.upper_recovery_s.is_some() {
+            'u'
+        } else {
+            'o'
+        }
+    }
+
+    /// Whether the character stood by itself: no fall, no health reset.
+    pub fn stood(&self) -> bool {
+        !self.report.fell && self.report.health_resets == 0
+    }
+}
+
+/// Why a [`push_sweep`] could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A force, the duration or the thread count out of range.
+    #[error("push sweep: {0}")]
+    Params(&'static str),
+    /// The thread pool would not start.
+    #[error("cannot start {threads} threads: {message}")]
+    Pool {
+        /// Threads asked for.
+        threads: usize,
+        /// Why.
+        message: String,
+    },
+    /// A run could not be set up.
+    #[error(transparent)]
+    Track(#[from] TrackError),
+}
+
+/// Most pushes one sweep runs (a typo guard: each is a 6 s simulation).
+pub const MAX_SWEEP_CELLS: usize = 10_000;
+
+/// Pushes the idle character once for every direction in `directions` and force in
+/// `forces` (N), each lasting `duration_s`, on `threads` threads: the cells direction by
+/// direction, forces in the order given. Each push is its own run, so the cells do not depend
+/// on the threads. The simulations are chaotic (a push 10 N harder can fall where the softer
+/// one stood), so a change to a controller is better judged on a sweep than on one push.
+pub fn push_sweep(
+    setup: &Setup,
+    forces: &[f64],
+    duration_s: f64,
+    directions: &[Direction],
+    threads: usize,
+) -> Result<Vec<SweepCell>, SweepError> {
+    use rayon::prelude::*;
+    if forces.iter().any(|f| !(f.is_finite() && *f >= 0.0)) {
+        return Err(SweepError::Params(
+            "forces must be non-negative numbers of newtons",
+        ));
+    }
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        return Err(SweepError::Params(
+            "the duration must be a positive number of seconds",
+        ));
+    }
+    if forces.len().saturating_mul(directions.len()) > MAX_SWEEP_CELLS {
+        return Err(SweepError::Params("more than 10 000 pushes"));
+    }
+    let pool = crate::crowd::thread_pool(threads).map_err(|e| SweepError::Pool {
+        threads,
+        message: e.to_string(),
+    })?;
+    let cells: Vec<(Direction, f64)> = directions
+        .iter()
+        .flat_map(|&d| forces.iter().map(move |&f| (d, f)))
+        .collect();
+    pool.install(|| {
+        cells
+            .into_par_iter()
+            .with_max_len(1)
+            .map(|(direction, force_n)| {
+                Ok(SweepCell {
+                    direction,
+                    force_n,
+                    report: push(setup, force_n, duration_s, direction)?,
+                })
+            })
+            .collect()
+    })
 }
 
 /// Throws a ball of `mass_kg` at `speed_m_s` at `target` from 1.5 m in front of it, arriving
@@ -354,6 +481,39 @@ fn recovery(rms_at: &[(f64, [f64; 2])], k: usize, lost: bool) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_push_sweep_is_its_pushes_whatever_the_threads() {
+        let setup = Setup::default();
+        let forces = [60.0, 200.0];
+        let dirs = [Direction::Back, Direction::Left];
+        let one = push_sweep(&setup, &forces, 0.2, &dirs, 1).expect("runs");
+        let two = push_sweep(&setup, &forces, 0.2, &dirs, 2).expect("runs");
+        assert_eq!(one, two);
+        assert_eq!(one.len(), 4);
+        for (cell, (d, f)) in one.iter().zip([
+            (Direction::Back, 60.0),
+            (Direction::Back, 200.0),
+            (Direction::Left, 60.0),
+            (Direction::Left, 200.0),
+        ]) {
+            assert_eq!((cell.direction, cell.force_n), (d, f));
+            assert_eq!(cell.report, push(&setup, f, 0.2, d).expect("runs"));
+        }
+        // 60 N is for the ankles; 200 N takes steps and leaves only the upper body back.
+        assert_eq!(one[0].mark(), 'r', "{:?}", one[0]);
+        assert_eq!(one[1].mark(), 'u', "{:?}", one[1]);
+        assert!(one.iter().all(SweepCell::stood));
+        for bad in [
+            push_sweep(&setup, &[-1.0], 0.2, &dirs, 1),
+            push_sweep(&setup, &[f64::NAN], 0.2, &dirs, 1),
+            push_sweep(&setup, &forces, 0.0, &dirs, 1),
+            push_sweep(&setup, &forces, 0.2, &dirs, 0),
+            push_sweep(&setup, &vec![1.0; MAX_SWEEP_CELLS], 0.2, &dirs, 1),
+        ] {
+            assert!(bad.is_err(), "{bad:?}");
+        }
+    }
 
     #[test]
     fn recovery_counts_each_series_from_the_act_until_it_is_back_for_good() {

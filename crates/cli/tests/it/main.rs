@@ -1655,3 +1655,96 @@ fn the_clearance_flag_leaves_planted_feet_alone_and_refuses_a_bad_height() {
         );
     }
 }
+
+#[test]
+fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
+        let o = puppetry(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let v = json(&[
+        "scenario",
+        "sweep",
+        "--forces",
+        "60,200",
+        "--directions",
+        "back,left",
+        "--threads",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(v["pushes"], 4, "{v}");
+    let cells = v["cells"].as_array().expect("cells");
+    let order: Vec<(&str, f64)> = cells
+        .iter()
+        .map(|c| {
+            (
+                c["direction"].as_str().unwrap_or(""),
+                c["force_n"].as_f64().unwrap_or(-1.0),
+            )
+        })
+        .collect();
+    assert_eq!(
+        order,
+        [
+            ("back", 60.0),
+            ("back", 200.0),
+            ("left", 60.0),
+            ("left", 200.0)
+        ]
+    );
+    // The light pushes recover whole; the 200 N ones step, and only the upper body is back.
+    let marks: Vec<&str> = cells
+        .iter()
+        .map(|c| c["mark"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(marks, ["r", "u", "r", "u"], "{v}");
+    assert_eq!(v["stood"], 4, "{v}");
+    assert_eq!(v["recovered"], 2, "{v}");
+    assert_eq!(v["upper_recovered"], 2, "{v}");
+    // A cell is the single push's report.
+    let single = json(&[
+        "scenario",
+        "push",
+        "--force",
+        "200",
+        "--direction",
+        "left",
+        "--json",
+    ]);
+    for k in [
+        "fell",
+        "max_deflection_deg",
+        "recovery_s",
+        "upper_recovery_s",
+        "steps",
+    ] {
+        assert_eq!(cells[3][k], single[k], "{k}");
+    }
+    // The text grid: a header of forces, a row per direction, a summary.
+    let o = puppetry(&[
+        os("scenario"),
+        os("sweep"),
+        os("--forces"),
+        os("60:70:10"),
+        os("--directions"),
+        os("right"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    assert!(lines[0].contains("60") && lines[0].contains("70"), "{text}");
+    assert!(lines[1].starts_with("right"), "{text}");
+    assert!(lines[2].starts_with("stood 2 of 2"), "{text}");
+    for bad in ["300:100:10", "100:300:0", "a,b", "1:2", "0:1e9:1", "inf"] {
+        let o = puppetry(&[os("scenario"), os("sweep"), os("--forces"), os(bad)]);
+        assert!(!o.status.success(), "{bad}");
+        assert_eq!(stderr(&o).lines().count(), 1, "{bad}: {}", stderr(&o));
+    }
+    let o = puppetry(&[os("scenario"), os("sweep"), os("--threads"), os("0")]);
+    assert!(!o.status.success());
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+}
