@@ -1188,23 +1188,23 @@ fn the_stabilizer_switch_decides_a_push_from_behind_and_the_dance_phrase() {
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
 }
 
+/// Issue 6's 200 N × 0.2 s push from the left, as JSON.
+const PUSH_200_LEFT: [&str; 7] = [
+    "scenario",
+    "push",
+    "--force",
+    "200",
+    "--direction",
+    "left",
+    "--json",
+];
+
 #[test]
 fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
     // 200 N × 0.2 s from the left on balance alone: the feet in place fall; with capture
     // steps (the default) the character steps and stands.
     let run = |stepping: Option<&str>| -> serde_json::Value {
-        let mut all: Vec<&std::ffi::OsStr> = [
-            "scenario",
-            "push",
-            "--force",
-            "200",
-            "--direction",
-            "left",
-            "--json",
-        ]
-        .iter()
-        .map(|a| os(a))
-        .collect();
+        let mut all: Vec<&std::ffi::OsStr> = PUSH_200_LEFT.iter().map(|a| os(a)).collect();
         if let Some(s) = stepping {
             all.extend([os("--stepping"), os(s)]);
         }
@@ -1705,15 +1705,7 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
     assert_eq!(v["recovered"], 2, "{v}");
     assert_eq!(v["upper_recovered"], 2, "{v}");
     // A cell is the single push's report.
-    let single = json(&[
-        "scenario",
-        "push",
-        "--force",
-        "200",
-        "--direction",
-        "left",
-        "--json",
-    ]);
+    let single = json(&PUSH_200_LEFT);
     for k in [
         "fell",
         "max_deflection_deg",
