@@ -188,8 +188,8 @@ pub fn run(args: &ScenarioArgs) -> anyhow::Result<()> {
         } => {
             let forces = parse_forces(forces)?;
             let directions: Vec<Direction> = directions.iter().map(|&d| to_direction(d)).collect();
-            if !(1..=1024).contains(threads) {
-                bail!("--threads must be between 1 and 1024, got {threads}");
+            if !(1..=MAX_THREADS).contains(threads) {
+                bail!("--threads must be between 1 and {MAX_THREADS}, got {threads}");
             }
             let cells =
                 scenario::push_sweep(&setup(common), &forces, *duration, &directions, *threads)?;
@@ -251,7 +251,12 @@ fn to_direction(d: DirectionArg) -> Direction {
     }
 }
 
-/// `FROM:TO:STEP` (both ends included, at most 1000 values) or `A,B,C`, in newtons.
+/// Most forces one `--forces` gives.
+const MAX_FORCES: usize = 1000;
+/// Most threads `--threads` takes (a typo guard).
+const MAX_THREADS: usize = 1024;
+
+/// `FROM:TO:STEP` (both ends included, at most [`MAX_FORCES`] values) or `A,B,C`, in newtons.
 fn parse_forces(text: &str) -> anyhow::Result<Vec<f64>> {
     let number = |s: &str| -> anyhow::Result<f64> {
         let x: f64 = s
@@ -261,22 +266,33 @@ fn parse_forces(text: &str) -> anyhow::Result<Vec<f64>> {
         if !(x.is_finite() && x >= 0.0) {
             bail!("--forces: expected a non-negative number of newtons, found {s:?}");
         }
-        Ok(x)
+        // `-0` is 0.
+        Ok(x.abs())
     };
     let parts: Vec<&str> = text.split(':').collect();
     match parts[..] {
         [from, to, step] => {
             let (from, to, step) = (number(from)?, number(to)?, number(step)?);
-            if step <= 0.0 || to < from || (to - from) / step > 1000.0 {
+            // Counted in steps so the end is not lost to rounding, and kept within TO.
+            let steps = (to - from) / step + 1e-9;
+            if step <= 0.0 || to < from || steps >= MAX_FORCES as f64 {
                 bail!(
-                    "--forces FROM:TO:STEP needs FROM ≤ TO and a positive STEP giving at most 1000 forces, found {text:?}"
+                    "--forces FROM:TO:STEP needs FROM ≤ TO and a positive STEP giving at most {MAX_FORCES} forces, found {text:?}"
                 );
             }
-            // Counted in steps so the end is not lost to rounding.
-            let n = ((to - from) / step + 1e-9).floor() as usize;
-            Ok((0..=n).map(|i| from + step * i as f64).collect())
+            let n = steps.floor() as usize;
+            Ok((0..=n).map(|i| (from + step * i as f64).min(to)).collect())
         }
-        [list] => list.split(',').map(number).collect(),
+        [list] => {
+            let forces: Vec<f64> = list.split(',').map(number).collect::<anyhow::Result<_>>()?;
+            if forces.len() > MAX_FORCES {
+                bail!(
+                    "--forces: at most {MAX_FORCES} forces, found {}",
+                    forces.len()
+                );
+            }
+            Ok(forces)
+        }
         _ => bail!("--forces: expected FROM:TO:STEP or a comma-separated list, found {text:?}"),
     }
 }
@@ -319,15 +335,17 @@ fn print_sweep(
         );
         return;
     }
+    let labels: Vec<String> = forces.iter().map(|f| format!("{f}")).collect();
+    let w = labels.iter().map(String::len).max().unwrap_or(1).max(4);
     let mut head = format!("{:<6}", "N");
-    for f in forces {
-        head += &format!(" {f:>4}");
+    for l in &labels {
+        head += &format!(" {l:>w$}");
     }
     println!("{head}");
     for (d, row) in directions.iter().zip(cells.chunks(forces.len().max(1))) {
         let mut line = format!("{:<6}", d.name());
         for c in row {
-            line += &format!(" {:>4}", c.mark());
+            line += &format!(" {:>w$}", c.mark());
         }
         println!("{line}");
     }

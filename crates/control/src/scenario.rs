@@ -257,7 +257,7 @@ impl SweepCell {
 /// Why a [`push_sweep`] could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    /// A force, the duration or the thread count out of range.
+    /// A force, the duration, the number of pushes or the thread count out of range.
     #[error("push sweep: {0}")]
     Params(&'static str),
     /// The thread pool would not start.
@@ -300,7 +300,10 @@ pub fn push_sweep(
         ));
     }
     if forces.len().saturating_mul(directions.len()) > MAX_SWEEP_CELLS {
-        return Err(SweepError::Params("more than 10 000 pushes"));
+        return Err(SweepError::Params("more than MAX_SWEEP_CELLS pushes"));
+    }
+    if threads == 0 {
+        return Err(SweepError::Params("no threads to run the pushes on"));
     }
     let pool = crate::crowd::thread_pool(threads).map_err(|e| SweepError::Pool {
         threads,

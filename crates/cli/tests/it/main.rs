@@ -1731,7 +1731,36 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
     assert!(lines[0].contains("60") && lines[0].contains("70"), "{text}");
     assert!(lines[1].starts_with("right"), "{text}");
     assert!(lines[2].starts_with("stood 2 of 2"), "{text}");
-    for bad in ["300:100:10", "100:300:0", "a,b", "1:2", "0:1e9:1", "inf"] {
+    // Both ends, and no force past the end from rounding (0.1 + 2 × 0.1 > 0.3 in floats).
+    let v = json(&[
+        "scenario",
+        "sweep",
+        "--forces",
+        "0.1:0.3:0.1",
+        "--directions",
+        "front",
+        "--json",
+    ]);
+    let forces: Vec<f64> = v["cells"]
+        .as_array()
+        .map(|c| c.iter().filter_map(|c| c["force_n"].as_f64()).collect())
+        .unwrap_or_default();
+    assert_eq!(forces.len(), 3, "{v}");
+    assert!(
+        (forces[0] - 0.1).abs() < 1e-12 && forces[2] <= 0.3,
+        "{forces:?}"
+    );
+    // 1000 forces at most: 0 to 1000 N every 1 N is 1001.
+    for bad in [
+        "300:100:10",
+        "100:300:0",
+        "a,b",
+        "1:2",
+        "0:1e9:1",
+        "0:1000:1",
+        "inf",
+        "",
+    ] {
         let o = puppetry(&[os("scenario"), os("sweep"), os("--forces"), os(bad)]);
         assert!(!o.status.success(), "{bad}");
         assert_eq!(stderr(&o).lines().count(), 1, "{bad}: {}", stderr(&o));
