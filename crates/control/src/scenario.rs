@@ -691,12 +691,7 @@ mod tests {
     fn light_pushes_from_every_side_leave_the_character_standing_and_it_recovers() {
         // What the balance holds today without stepping or a hip strategy: 60 N for 0.2 s (the
         // issue's 200 N is beyond it; see the issue's closing note).
-        for dir in [
-            Direction::Front,
-            Direction::Back,
-            Direction::Left,
-            Direction::Right,
-        ] {
+        for dir in Direction::ALL {
             let r = push(
                 &Setup {
                     scheduler: None,
@@ -721,12 +716,7 @@ mod tests {
         // Issue 6: 350 N for 0.2 s on the chest (SIMBICON's test) with glue: no fall from any
         // side. From the side the body tips over one foot and lifts the other; the glue holds
         // that foot down (before it could only hold it flat, and the side pushes toppled it).
-        for dir in [
-            Direction::Front,
-            Direction::Back,
-            Direction::Left,
-            Direction::Right,
-        ] {
+        for dir in Direction::ALL {
             let r = push(
                 &Setup {
                     scheduler: None,
@@ -759,12 +749,7 @@ mod tests {
     #[test]
     fn a_hard_push_loses_the_balance_then_the_character_falls_and_comes_to_rest() {
         // Issue 6: 1500 N for 0.3 s from any side, the scenario's defaults (scheduler on).
-        for dir in [
-            Direction::Front,
-            Direction::Back,
-            Direction::Left,
-            Direction::Right,
-        ] {
+        for dir in Direction::ALL {
             let r = push(&Setup::default(), 1500.0, 0.3, dir).expect("runs");
             let names: Vec<&str> = r.events.iter().map(Event::name).collect();
             eprintln!(

@@ -801,12 +801,7 @@ mod tests {
         assert_eq!(run.stepper().map(Stepper::steps), Some(0));
         // 60 N from any side is for the ankles: the scenario's figures are those without
         // stepping.
-        for dir in [
-            Direction::Front,
-            Direction::Back,
-            Direction::Left,
-            Direction::Right,
-        ] {
+        for dir in Direction::ALL {
             let with = push(&setup(true), 60.0, 0.2, dir).expect("runs");
             let without = push(&setup(false), 60.0, 0.2, dir).expect("runs");
             assert_eq!(with.steps, 0, "{dir:?}: {with:?}");

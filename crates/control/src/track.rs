@@ -407,6 +407,11 @@ fn rotation_angle(a: DQuat, b: DQuat) -> f64 {
     }
 }
 
+/// Root mean square of `n` values whose squares sum to `sq` (0 for none).
+fn rms(sq: f64, n: u64) -> f64 {
+    if n == 0 { 0.0 } else { (sq / n as f64).sqrt() }
+}
+
 fn is_upper(part: Part) -> bool {
     matches!(part.group(), Group::Arms | Group::Head) || matches!(part, Part::Spine | Part::Chest)
 }
@@ -1935,15 +1940,8 @@ impl TrackRun {
                 .length();
             a.max_speed = a.max_speed.max(speed);
         }
-        let step_rms = |sq: f64, n: u32| {
-            if n == 0 {
-                0.0
-            } else {
-                (sq / f64::from(n)).sqrt()
-            }
-        };
-        self.last.joint_rms_deg = step_rms(step_sq, step_n);
-        self.last.upper_joint_rms_deg = step_rms(upper_sq, upper_n);
+        self.last.joint_rms_deg = rms(step_sq, u64::from(step_n));
+        self.last.upper_joint_rms_deg = rms(upper_sq, u64::from(upper_n));
         let root_err = self.sim_pose.root_position - self.targets.pose.root_position;
         a.root_sq += root_err.length_squared();
 
@@ -1988,7 +1986,6 @@ impl TrackRun {
     /// The metrics so far.
     pub fn metrics(&self) -> TrackMetrics {
         let a = &self.acc;
-        let rms = |sq: f64, n: u64| if n == 0 { 0.0 } else { (sq / n as f64).sqrt() };
         let mean = |sum: f64| {
             if a.steps == 0 {
                 0.0
