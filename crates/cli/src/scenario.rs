@@ -18,7 +18,7 @@ pub struct ScenarioArgs {
 
 #[derive(clap::Subcommand, Debug)]
 enum Kind {
-    /// Push the standing idle character on the chest at t = 2 s; run 6 s.
+    /// Push the standing idle character on the chest at t = 2 s; run 6 s (or --seconds).
     Push {
         /// Force, N.
         #[arg(long, default_value_t = 200.0)]
@@ -33,8 +33,9 @@ enum Kind {
         common: Common,
     },
     /// Push the idle character once for every direction and force (each push its own 6 s
-    /// run) and print the grid: F fell, X stood after a health reset, r stood with the joints
-    /// back, u with the upper body back, o stood.
+    /// run, or --seconds) and print the grid: F fell, X stood after a health reset, R stood
+    /// with the joints back within 1 s (issue 6's bar), r back later, u with the upper body
+    /// back, o stood; then, per direction, the force up to which every push meets the bar.
     Sweep {
         /// Forces, N: `FROM:TO:STEP` (both ends included) or a comma-separated list.
         #[arg(long, default_value = "100:300:10")]
@@ -56,7 +57,8 @@ enum Kind {
         #[command(flatten)]
         common: Common,
     },
-    /// Throw a ball at the standing idle character, arriving at t = 2 s; run 6 s.
+    /// Throw a ball at the standing idle character, arriving at t = 2 s; run 6 s (or
+    /// --seconds).
     Impact {
         /// Ball mass, kg.
         #[arg(long, default_value_t = 1.0)]
@@ -152,6 +154,10 @@ struct Common {
     /// body (the feet then stay where the steps put them).
     #[arg(long, value_enum, default_value = "on")]
     stepping: crate::track::OnOff,
+    /// Length of each run, s: more than the 2 s before the act, at most 600. Longer runs show
+    /// whether a character still standing at 6 s stays up.
+    #[arg(long, default_value_t = scenario::SCENARIO_S)]
+    seconds: f64,
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -305,6 +311,10 @@ fn print_sweep(
 ) {
     let stood = cells.iter().filter(|c| c.stood()).count();
     let count = |m: char| cells.iter().filter(|c| c.mark() == m).count();
+    let bar: Vec<(Direction, Option<f64>)> = directions
+        .iter()
+        .map(|&d| (d, scenario::bar_holds_up_to(cells, d)))
+        .collect();
     if json {
         let rows: Vec<serde_json::Value> = cells
             .iter()
@@ -328,8 +338,13 @@ fn print_sweep(
             serde_json::json!({
                 "pushes": cells.len(),
                 "stood": stood,
-                "recovered": count('r'),
+                "recovered": count('R') + count('r'),
+                "within_bar": count('R'),
                 "upper_recovered": count('u'),
+                "bar_holds_up_to_n": bar
+                    .iter()
+                    .map(|(d, f)| (d.name().to_string(), serde_json::json!(f)))
+                    .collect::<serde_json::Map<_, _>>(),
                 "cells": rows,
             })
         );
@@ -350,13 +365,26 @@ fn print_sweep(
         println!("{line}");
     }
     println!(
-        "stood {stood} of {} (r {}, u {}, o {}), fell {}, health resets {}",
+        "stood {stood} of {} (R {}, r {}, u {}, o {}), fell {}, health resets {}",
         cells.len(),
+        count('R'),
         count('r'),
         count('u'),
         count('o'),
         count('F'),
         count('X')
+    );
+    let bar: Vec<String> = bar
+        .iter()
+        .map(|(d, f)| match f {
+            Some(f) => format!("{} {f} N", d.name()),
+            None => format!("{} none", d.name()),
+        })
+        .collect();
+    println!(
+        "every push meets the bar (no fall, joints back within {} s) up to: {}",
+        scenario::RECOVERY_BAR_S,
+        bar.join(", ")
     );
 }
 
@@ -367,6 +395,7 @@ fn setup(common: &Common) -> Setup {
         glue: common.glue,
         stabilizer: common.stabilizer == crate::track::OnOff::On,
         stepping: common.stepping == crate::track::OnOff::On,
+        seconds: common.seconds,
     }
 }
 

@@ -3,7 +3,7 @@
 //!
 //! Both track the idle clip (`assets/idle.bvh`, built in) in full mode with the
 //! virtual-actuator balance, watch for lost balance ([`crate::reactions::LoseBalanceParams`]),
-//! act at [`ACT_AT_S`] and run [`SCENARIO_S`]. The report:
+//! act at [`ACT_AT_S`] and run [`Setup::seconds`] ([`SCENARIO_S`] unless set). The report:
 //!
 //! - `max_deflection_deg`: the largest tilt of the trunk (the chest's up axis) from the
 //!   reference's, after the push or hit;
@@ -28,8 +28,13 @@ use crate::track::{Mode, TrackError, TrackOptions, TrackRun};
 
 /// When the push or the ball comes, s.
 pub const ACT_AT_S: f64 = 2.0;
-/// Length of a scenario, s.
+/// Length of a scenario unless [`Setup::seconds`] says otherwise, s.
 pub const SCENARIO_S: f64 = 6.0;
+/// Longest scenario [`Setup::seconds`] may ask for, s (a typo guard).
+pub const MAX_SCENARIO_S: f64 = 600.0;
+/// Issue 6's recovery bar: the joints back under 1.5× their pre-push RMS within this after
+/// the push, s (a [`SweepCell`] that meets it is marked `R`).
+pub const RECOVERY_BAR_S: f64 = 1.0;
 /// A fallen body slower than this everywhere is at rest, m/s.
 pub const REST_SPEED_M_S: f64 = 0.05;
 
@@ -88,6 +93,9 @@ pub struct Setup {
     pub stabilizer: bool,
     /// Capture steps ([`crate::stepping`]).
     pub stepping: bool,
+    /// Length of the run, s: more than [`ACT_AT_S`], at most [`MAX_SCENARIO_S`]. A longer run
+    /// shows whether a character still standing at the default [`SCENARIO_S`] stays up.
+    pub seconds: f64,
 }
 
 impl Default for Setup {
@@ -97,6 +105,32 @@ impl Default for Setup {
             glue: false,
             stabilizer: true,
             stepping: true,
+            seconds: SCENARIO_S,
+        }
+    }
+}
+
+/// Why a scenario could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// [`Setup::seconds`] ends before the act, or is beyond [`MAX_SCENARIO_S`].
+    #[error(
+        "a scenario must run longer than the act at {ACT_AT_S} s and at most {MAX_SCENARIO_S} s, got {0} s"
+    )]
+    Length(f64),
+    /// The run could not be set up.
+    #[error(transparent)]
+    Track(#[from] TrackError),
+}
+
+impl Setup {
+    /// `Ok` when [`Setup::seconds`] is in range.
+    fn check(&self) -> Result<(), ScenarioError> {
+        let s = self.seconds;
+        if s.is_finite() && s > ACT_AT_S && s <= MAX_SCENARIO_S {
+            Ok(())
+        } else {
+            Err(ScenarioError::Length(s))
         }
     }
 }
@@ -191,12 +225,13 @@ pub fn push(
     force_n: f64,
     duration_s: f64,
     direction: Direction,
-) -> Result<Report, TrackError> {
+) -> Result<Report, ScenarioError> {
+    setup.check()?;
     let mut run = idle_run(setup, Vec::new())?;
     let chest = run.character.chest();
     let point = run.world.model().body(run.character.body_id(chest)).com;
     let mut pushed = false;
-    Ok(drive(&mut run, |run| {
+    Ok(drive(&mut run, setup.seconds, |run| {
         if !pushed && run.time() + 1e-9 >= ACT_AT_S {
             pushed = true;
             let (fwd, left) = facing(run);
@@ -231,14 +266,17 @@ pub struct SweepCell {
 
 impl SweepCell {
     /// The cell's letter in a sweep's grid: `F` fell; `X` stood only after the health check
-    /// reset it; `r` stood with the joints back under the recovery bar (`recovery_s`); `u` with
-    /// the upper body's back (`upper_recovery_s`); `o` stood, the joints still off the mocap.
+    /// reset it; `R` stood with the joints back (`recovery_s`) within [`RECOVERY_BAR_S`];
+    /// `r` back later; `u` with the upper body's back (`upper_recovery_s`); `o` stood, the
+    /// joints still off the mocap.
     pub fn mark(&self) -> char {
         let r = &self.report;
         if r.fell {
             'F'
         } else if r.health_resets > 0 {
             'X'
+        } else if self.meets_bar() {
+            'R'
         } else if r.recovery_s.is_some() {
             'r'
         } else if r.upper_recovery_s.is_some() {
@@ -252,14 +290,35 @@ impl SweepCell {
     pub fn stood(&self) -> bool {
         !self.report.fell && self.report.health_resets == 0
     }
+
+    /// Whether the push meets issue 6's bar: the character stood by itself and its joints
+    /// were back within [`RECOVERY_BAR_S`].
+    pub fn meets_bar(&self) -> bool {
+        self.stood() && self.report.recovery_s.is_some_and(|s| s <= RECOVERY_BAR_S)
+    }
+}
+
+/// The largest force of `direction`'s cells up to which every push meets the bar
+/// ([`SweepCell::meets_bar`]), N: the cells of that direction taken from the softest push
+/// up, until the first that misses. `None` when the softest misses, or there is none.
+pub fn bar_holds_up_to(cells: &[SweepCell], direction: Direction) -> Option<f64> {
+    let mut row: Vec<&SweepCell> = cells.iter().filter(|c| c.direction == direction).collect();
+    row.sort_by(|a, b| a.force_n.total_cmp(&b.force_n));
+    row.iter()
+        .take_while(|c| c.meets_bar())
+        .last()
+        .map(|c| c.force_n)
 }
 
 /// Why a [`push_sweep`] could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    /// A force, the duration, the number of pushes or the thread count out of range.
+    /// A force, the duration or the thread count out of range.
     #[error("push sweep: {0}")]
     Params(&'static str),
+    /// More pushes than [`MAX_SWEEP_CELLS`].
+    #[error("push sweep: {0} pushes, more than the {max} one sweep runs", max = MAX_SWEEP_CELLS)]
+    TooMany(usize),
     /// The thread pool would not start.
     #[error("cannot start {threads} threads: {message}")]
     Pool {
@@ -270,10 +329,10 @@ pub enum SweepError {
     },
     /// A run could not be set up.
     #[error(transparent)]
-    Track(#[from] TrackError),
+    Scenario(#[from] ScenarioError),
 }
 
-/// Most pushes one sweep runs (a typo guard: each is a 6 s simulation).
+/// Most pushes one sweep runs (a typo guard: each is a simulation of [`Setup::seconds`]).
 pub const MAX_SWEEP_CELLS: usize = 10_000;
 
 /// Pushes the idle character once for every direction in `directions` and force in
@@ -299,9 +358,11 @@ pub fn push_sweep(
             "the duration must be a positive number of seconds",
         ));
     }
-    if forces.len().saturating_mul(directions.len()) > MAX_SWEEP_CELLS {
-        return Err(SweepError::Params("more than MAX_SWEEP_CELLS pushes"));
+    let n = forces.len().saturating_mul(directions.len());
+    if n > MAX_SWEEP_CELLS {
+        return Err(SweepError::TooMany(n));
     }
+    setup.check()?;
     if threads == 0 {
         return Err(SweepError::Params("no threads to run the pushes on"));
     }
@@ -335,7 +396,8 @@ pub fn impact(
     mass_kg: f64,
     speed_m_s: f64,
     target: Target,
-) -> Result<Report, TrackError> {
+) -> Result<Report, ScenarioError> {
+    setup.check()?;
     let radius = 0.06;
     let mut run = idle_run(
         setup,
@@ -352,7 +414,7 @@ pub fn impact(
     let distance = 1.5;
     let flight = distance / speed_m_s.max(0.1);
     let mut thrown = false;
-    Ok(drive(&mut run, |run| {
+    Ok(drive(&mut run, setup.seconds, |run| {
         if !thrown && run.time() + 1e-9 >= ACT_AT_S - flight {
             thrown = true;
             let ok = throw_ball(run, part, distance, speed_m_s);
@@ -394,10 +456,10 @@ pub fn throw_at(
     run.launch(prop, start, v).is_ok()
 }
 
-/// Runs `run` for [`SCENARIO_S`], calling `act` before every step, and measures the report.
-fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
+/// Runs `run` for `seconds`, calling `act` before every step, and measures the report.
+fn drive(run: &mut TrackRun, seconds: f64, mut act: impl FnMut(&mut TrackRun)) -> Report {
     let dt = run.options.dt;
-    let steps = (SCENARIO_S / dt).round() as usize;
+    let steps = (seconds / dt).round() as usize;
     let chest = run.character.chest();
     let mut max_tilt: f64 = 0.0;
     let mut events = Vec::new();
@@ -426,7 +488,7 @@ fn drive(run: &mut TrackRun, mut act: impl FnMut(&mut TrackRun)) -> Report {
                     .length()
             })
             .fold(0.0, f64::max);
-        if t >= SCENARIO_S - 1.0 {
+        if t >= seconds - 1.0 {
             final_max_speed = final_max_speed.max(speed);
         }
         if speed.is_nan() || speed >= REST_SPEED_M_S {
@@ -503,18 +565,106 @@ mod tests {
             assert_eq!((cell.direction, cell.force_n), (d, f));
             assert_eq!(cell.report, push(&setup, f, 0.2, d).expect("runs"));
         }
-        // 60 N is for the ankles; 200 N takes steps and leaves only the upper body back.
-        assert_eq!(one[0].mark(), 'r', "{:?}", one[0]);
+        // 60 N is for the ankles, back within the bar; 200 N takes steps and leaves only the
+        // upper body back.
+        assert_eq!(one[0].mark(), 'R', "{:?}", one[0]);
         assert_eq!(one[1].mark(), 'u', "{:?}", one[1]);
         assert!(one.iter().all(SweepCell::stood));
+        assert_eq!(bar_holds_up_to(&one, Direction::Back), Some(60.0));
+        let short = Setup {
+            seconds: ACT_AT_S,
+            ..setup
+        };
         for bad in [
             push_sweep(&setup, &[-1.0], 0.2, &dirs, 1),
             push_sweep(&setup, &[f64::NAN], 0.2, &dirs, 1),
             push_sweep(&setup, &forces, 0.0, &dirs, 1),
             push_sweep(&setup, &forces, 0.2, &dirs, 0),
-            push_sweep(&setup, &vec![1.0; MAX_SWEEP_CELLS], 0.2, &dirs, 1),
+            push_sweep(&short, &forces, 0.2, &dirs, 1),
         ] {
             assert!(bad.is_err(), "{bad:?}");
+        }
+        let many = push_sweep(&setup, &vec![1.0; MAX_SWEEP_CELLS], 0.2, &dirs, 1);
+        let message = many.expect_err("too many").to_string();
+        assert!(
+            message.contains("20000 pushes, more than the 10000"),
+            "{message}"
+        );
+    }
+
+    /// A cell of `direction` and `force_n` that fell, or stood with its joints back after
+    /// `recovery_s` (never: `None`) and `health_resets` resets.
+    fn cell(force_n: f64, fell: bool, recovery_s: Option<f64>, health_resets: u32) -> SweepCell {
+        SweepCell {
+            direction: Direction::Left,
+            force_n,
+            report: Report {
+                fell,
+                max_deflection_deg: 1.0,
+                recovery_s,
+                upper_recovery_s: recovery_s,
+                impacts: 0,
+                events: Vec::new(),
+                final_max_speed: 0.0,
+                rest_s: None,
+                non_finite: false,
+                health_resets,
+                steps: 0,
+            },
+        }
+    }
+
+    #[test]
+    fn the_bar_holds_from_the_softest_push_up_to_the_first_that_misses_it() {
+        let back = |s| Some(s);
+        // Out of order on purpose: 50 and 60 N meet the bar, 70 N is back too late, 80 N
+        // would meet it again but comes after a miss.
+        let cells = [
+            cell(80.0, false, back(0.4), 0),
+            cell(50.0, false, back(0.2), 0),
+            cell(70.0, false, back(RECOVERY_BAR_S + 0.01), 0),
+            cell(60.0, false, back(RECOVERY_BAR_S), 0),
+        ];
+        assert_eq!(
+            cells.iter().map(SweepCell::mark).collect::<String>(),
+            "RRrR"
+        );
+        assert_eq!(bar_holds_up_to(&cells, Direction::Left), Some(60.0));
+        assert_eq!(bar_holds_up_to(&cells, Direction::Right), None);
+        // A fall, a health reset or joints never back miss it, at the softest push too.
+        for miss in [
+            cell(10.0, true, None, 0),
+            cell(10.0, false, back(0.1), 1),
+            cell(10.0, false, None, 0),
+        ] {
+            assert!(!miss.meets_bar(), "{miss:?}");
+            let mut row = cells.to_vec();
+            row.push(miss);
+            assert_eq!(bar_holds_up_to(&row, Direction::Left), None);
+        }
+    }
+
+    #[test]
+    fn a_scenario_runs_for_its_length_and_refuses_one_that_ends_before_the_act() {
+        // 1500 N for 0.3 s from the front falls (see the losing-balance test), but not within
+        // 0.1 s of the push: the short run ends first.
+        let short = Setup {
+            seconds: ACT_AT_S + 0.1,
+            ..Setup::default()
+        };
+        let r = push(&short, 1500.0, 0.3, Direction::Front).expect("runs");
+        assert!(!r.fell && r.max_deflection_deg > 0.0, "{r:?}");
+        let r = push(&Setup::default(), 1500.0, 0.3, Direction::Front).expect("runs");
+        assert!(r.fell, "{r:?}");
+        for seconds in [ACT_AT_S, 1.0, f64::NAN, f64::INFINITY, MAX_SCENARIO_S + 1.0] {
+            let setup = Setup {
+                seconds,
+                ..Setup::default()
+            };
+            let e = push(&setup, 100.0, 0.2, Direction::Front).expect_err("refused");
+            assert!(matches!(e, ScenarioError::Length(_)), "{e:?}");
+            let e = impact(&setup, 1.0, 8.0, Target::Head).expect_err("refused");
+            assert!(e.to_string().contains("longer than the act at 2 s"), "{e}");
         }
     }
 
@@ -698,6 +848,7 @@ mod tests {
                     glue: false,
                     stabilizer: true,
                     stepping: true,
+                    seconds: SCENARIO_S,
                 },
                 60.0,
                 0.2,
@@ -723,6 +874,7 @@ mod tests {
                     glue: true,
                     stabilizer: true,
                     stepping: true,
+                    seconds: SCENARIO_S,
                 },
                 350.0,
                 0.2,
@@ -788,6 +940,7 @@ mod tests {
                     glue: false,
                     stabilizer: true,
                     stepping: true,
+                    seconds: SCENARIO_S,
                 },
                 1.0,
                 8.0,
@@ -820,6 +973,7 @@ mod tests {
             glue: false,
             stabilizer: true,
             stepping: true,
+            seconds: SCENARIO_S,
         };
         let mut run = idle_run(
             &setup,

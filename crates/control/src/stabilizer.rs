@@ -351,6 +351,7 @@ mod tests {
             glue: false,
             stabilizer,
             stepping: false,
+            ..Setup::default()
         }
     }
 

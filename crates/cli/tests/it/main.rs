@@ -1695,15 +1695,19 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
             ("left", 200.0)
         ]
     );
-    // The light pushes recover whole; the 200 N ones step, and only the upper body is back.
+    // The light pushes recover whole within issue 6's second; the 200 N ones step, and only
+    // the upper body is back.
     let marks: Vec<&str> = cells
         .iter()
         .map(|c| c["mark"].as_str().unwrap_or(""))
         .collect();
-    assert_eq!(marks, ["r", "u", "r", "u"], "{v}");
+    assert_eq!(marks, ["R", "u", "R", "u"], "{v}");
     assert_eq!(v["stood"], 4, "{v}");
     assert_eq!(v["recovered"], 2, "{v}");
+    assert_eq!(v["within_bar"], 2, "{v}");
     assert_eq!(v["upper_recovered"], 2, "{v}");
+    assert_eq!(v["bar_holds_up_to_n"]["back"], 60.0, "{v}");
+    assert_eq!(v["bar_holds_up_to_n"]["left"], 60.0, "{v}");
     // A cell is the single push's report.
     let single = json(&PUSH_200_LEFT);
     for k in [
@@ -1727,10 +1731,13 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 3, "{text}");
+    assert_eq!(lines.len(), 4, "{text}");
     assert!(lines[0].contains("60") && lines[0].contains("70"), "{text}");
     assert!(lines[1].starts_with("right"), "{text}");
     assert!(lines[2].starts_with("stood 2 of 2"), "{text}");
+    // 60 N from the right is back within a second, 70 N later.
+    assert!(lines[1].ends_with("R    r"), "{text}");
+    assert!(lines[3].ends_with("up to: right 60 N"), "{text}");
     // Both ends, and no force past the end from rounding (0.1 + 2 × 0.1 > 0.3 in floats).
     let v = json(&[
         "scenario",
@@ -1768,4 +1775,40 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
     let o = puppetry(&[os("scenario"), os("sweep"), os("--threads"), os("0")]);
     assert!(!o.status.success());
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+}
+
+#[test]
+fn scenarios_run_for_seconds_and_refuse_a_length_that_ends_before_the_act() {
+    // 1500 N for 0.3 s from the front falls over the default 6 s, not within 0.1 s.
+    let fell = |seconds: &str| -> serde_json::Value {
+        let o = puppetry(&[
+            os("scenario"),
+            os("push"),
+            os("--force"),
+            os("1500"),
+            os("--duration"),
+            os("0.3"),
+            os("--seconds"),
+            os(seconds),
+            os("--json"),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        v["fell"].clone()
+    };
+    assert_eq!(fell("2.1"), false);
+    assert_eq!(fell("6"), true);
+    for kind in ["push", "impact", "sweep"] {
+        for bad in ["2", "0", "-1", "nan", "601"] {
+            let flag = format!("--seconds={bad}");
+            let o = puppetry(&[os("scenario"), os(kind), os(&flag)]);
+            assert_eq!(o.status.code(), Some(2), "{kind} {bad}");
+            let err = stderr(&o);
+            assert!(
+                err.trim().lines().count() == 1 && err.contains("longer than the act at 2 s"),
+                "{kind} {bad}: {err}"
+            );
+        }
+    }
 }
