@@ -154,8 +154,9 @@ struct Common {
     /// body (the feet then stay where the steps put them).
     #[arg(long, value_enum, default_value = "on")]
     stepping: crate::track::OnOff,
-    /// Length of each run, s: more than the 2 s before the act, at most 600. Longer runs show
-    /// whether a character still standing at 6 s stays up.
+    /// Length of the run (of each run in a sweep), s: from 3 (the act at 2 s and the bar's
+    /// second after it) to 600. A longer run shows whether a character standing at 6 s stays
+    /// up.
     #[arg(long, default_value_t = scenario::SCENARIO_S)]
     seconds: f64,
     /// Print one JSON object on stdout.
@@ -194,6 +195,13 @@ pub fn run(args: &ScenarioArgs) -> anyhow::Result<()> {
         } => {
             let forces = parse_forces(forces)?;
             let directions: Vec<Direction> = directions.iter().map(|&d| to_direction(d)).collect();
+            if let Some(twice) = directions
+                .iter()
+                .enumerate()
+                .find(|&(i, d)| directions[..i].contains(d))
+            {
+                bail!("--directions: {} is given twice", twice.1.name());
+            }
             if !(1..=MAX_THREADS).contains(threads) {
                 bail!("--threads must be between 1 and {MAX_THREADS}, got {threads}");
             }
@@ -311,9 +319,16 @@ fn print_sweep(
 ) {
     let stood = cells.iter().filter(|c| c.stood()).count();
     let count = |m: char| cells.iter().filter(|c| c.mark() == m).count();
-    let bar: Vec<(Direction, Option<f64>)> = directions
+    // Per direction: the force up to which the bar holds, and whether no push missed it.
+    let holds: Vec<(Direction, Option<f64>, bool)> = directions
         .iter()
-        .map(|&d| (d, scenario::bar_holds_up_to(cells, d)))
+        .map(|&d| {
+            let all = cells
+                .iter()
+                .filter(|c| c.direction == d)
+                .all(scenario::SweepCell::meets_bar);
+            (d, scenario::bar_holds_up_to(cells, d), all)
+        })
         .collect();
     if json {
         let rows: Vec<serde_json::Value> = cells
@@ -341,9 +356,9 @@ fn print_sweep(
                 "recovered": count('R') + count('r'),
                 "within_bar": count('R'),
                 "upper_recovered": count('u'),
-                "bar_holds_up_to_n": bar
+                "bar_holds_up_to_n": holds
                     .iter()
-                    .map(|(d, f)| (d.name().to_string(), serde_json::json!(f)))
+                    .map(|(d, f, _)| (d.name().to_string(), serde_json::json!(f)))
                     .collect::<serde_json::Map<_, _>>(),
                 "cells": rows,
             })
@@ -374,17 +389,18 @@ fn print_sweep(
         count('F'),
         count('X')
     );
-    let bar: Vec<String> = bar
+    let holds: Vec<String> = holds
         .iter()
-        .map(|(d, f)| match f {
-            Some(f) => format!("{} {f} N", d.name()),
-            None => format!("{} none", d.name()),
+        .map(|(d, f, all)| match (f, all) {
+            (Some(f), true) => format!("{} {f} N (all met it)", d.name()),
+            (Some(f), false) => format!("{} {f} N", d.name()),
+            (None, _) => format!("{} none", d.name()),
         })
         .collect();
     println!(
-        "every push meets the bar (no fall, joints back within {} s) up to: {}",
+        "every push meets the bar (no fall or health reset, joints back within {} s) up to: {}",
         scenario::RECOVERY_BAR_S,
-        bar.join(", ")
+        holds.join(", ")
     );
 }
 
@@ -417,6 +433,7 @@ fn print(r: &Report, json: bool) {
                 "impacts": r.impacts,
                 "health_resets": r.health_resets,
                 "steps": r.steps,
+                "sim_seconds": r.sim_seconds,
                 "events": events,
             })
         );

@@ -35,6 +35,9 @@ pub const MAX_SCENARIO_S: f64 = 600.0;
 /// Issue 6's recovery bar: the joints back under 1.5× their pre-push RMS within this after
 /// the push, s (a [`SweepCell`] that meets it is marked `R`).
 pub const RECOVERY_BAR_S: f64 = 1.0;
+/// Shortest scenario [`Setup::seconds`] may ask for, s: the act and the bar's second after it
+/// (a shorter run could not tell whether the joints are back within it).
+pub const MIN_SCENARIO_S: f64 = ACT_AT_S + RECOVERY_BAR_S;
 /// A fallen body slower than this everywhere is at rest, m/s.
 pub const REST_SPEED_M_S: f64 = 0.05;
 
@@ -93,8 +96,9 @@ pub struct Setup {
     pub stabilizer: bool,
     /// Capture steps ([`crate::stepping`]).
     pub stepping: bool,
-    /// Length of the run, s: more than [`ACT_AT_S`], at most [`MAX_SCENARIO_S`]. A longer run
-    /// shows whether a character still standing at the default [`SCENARIO_S`] stays up.
+    /// Length of the run, s: at least [`MIN_SCENARIO_S`] (the act and the bar's second after
+    /// it), at most [`MAX_SCENARIO_S`]. A longer run shows whether a character still standing
+    /// at the default [`SCENARIO_S`] stays up.
     pub seconds: f64,
 }
 
@@ -113,9 +117,9 @@ impl Default for Setup {
 /// Why a scenario could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// [`Setup::seconds`] ends before the act, or is beyond [`MAX_SCENARIO_S`].
+    /// [`Setup::seconds`] is not a number from [`MIN_SCENARIO_S`] to [`MAX_SCENARIO_S`].
     #[error(
-        "a scenario must run longer than the act at {ACT_AT_S} s and at most {MAX_SCENARIO_S} s, got {0} s"
+        "a scenario runs from {MIN_SCENARIO_S} s (the act at {ACT_AT_S} s and a second after it) to {MAX_SCENARIO_S} s, got {0} s"
     )]
     Length(f64),
     /// The run could not be set up.
@@ -127,7 +131,7 @@ impl Setup {
     /// `Ok` when [`Setup::seconds`] is in range.
     fn check(&self) -> Result<(), ScenarioError> {
         let s = self.seconds;
-        if s.is_finite() && s > ACT_AT_S && s <= MAX_SCENARIO_S {
+        if (MIN_SCENARIO_S..=MAX_SCENARIO_S).contains(&s) {
             Ok(())
         } else {
             Err(ScenarioError::Length(s))
@@ -165,6 +169,8 @@ pub struct Report {
     pub health_resets: u32,
     /// Capture steps taken ([`crate::stepping`]).
     pub steps: usize,
+    /// Simulated time at the end of the run ([`Setup::seconds`]), s.
+    pub sim_seconds: f64,
 }
 
 /// The idle character with balance and the reactions on, ready for a scenario.
@@ -299,15 +305,18 @@ impl SweepCell {
 }
 
 /// The largest force of `direction`'s cells up to which every push meets the bar
-/// ([`SweepCell::meets_bar`]), N: the cells of that direction taken from the softest push
-/// up, until the first that misses. `None` when the softest misses, or there is none.
+/// ([`SweepCell::meets_bar`]), N: the hardest push that met it among those softer than the
+/// softest that missed. `None` when the softest push missed, or there is none.
 pub fn bar_holds_up_to(cells: &[SweepCell], direction: Direction) -> Option<f64> {
-    let mut row: Vec<&SweepCell> = cells.iter().filter(|c| c.direction == direction).collect();
-    row.sort_by(|a, b| a.force_n.total_cmp(&b.force_n));
-    row.iter()
-        .take_while(|c| c.meets_bar())
-        .last()
+    let row = || cells.iter().filter(move |c| c.direction == direction);
+    let missed = row()
+        .filter(|c| !c.meets_bar())
         .map(|c| c.force_n)
+        .fold(f64::INFINITY, f64::min);
+    row()
+        .filter(|c| c.meets_bar() && c.force_n < missed)
+        .map(|c| c.force_n)
+        .reduce(f64::max)
 }
 
 /// Why a [`push_sweep`] could not run.
@@ -327,7 +336,7 @@ pub enum SweepError {
         /// Why.
         message: String,
     },
-    /// A run could not be set up.
+    /// The setup's length is out of range, or a run could not be set up.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
 }
@@ -362,6 +371,7 @@ pub fn push_sweep(
     if n > MAX_SWEEP_CELLS {
         return Err(SweepError::TooMany(n));
     }
+    // Before the pool starts (each push checks it too).
     setup.check()?;
     if threads == 0 {
         return Err(SweepError::Params("no threads to run the pushes on"));
@@ -517,6 +527,7 @@ fn drive(run: &mut TrackRun, seconds: f64, mut act: impl FnMut(&mut TrackRun)) -
         non_finite: m.non_finite,
         health_resets: m.health_resets,
         steps: run.stepper().map_or(0, Stepper::steps),
+        sim_seconds: m.sim_seconds,
     }
 }
 
@@ -571,19 +582,23 @@ mod tests {
         assert_eq!(one[1].mark(), 'u', "{:?}", one[1]);
         assert!(one.iter().all(SweepCell::stood));
         assert_eq!(bar_holds_up_to(&one, Direction::Back), Some(60.0));
-        let short = Setup {
-            seconds: ACT_AT_S,
-            ..setup
-        };
         for bad in [
             push_sweep(&setup, &[-1.0], 0.2, &dirs, 1),
             push_sweep(&setup, &[f64::NAN], 0.2, &dirs, 1),
             push_sweep(&setup, &forces, 0.0, &dirs, 1),
             push_sweep(&setup, &forces, 0.2, &dirs, 0),
-            push_sweep(&short, &forces, 0.2, &dirs, 1),
         ] {
-            assert!(bad.is_err(), "{bad:?}");
+            assert!(matches!(bad, Err(SweepError::Params(_))), "{bad:?}");
         }
+        let short = Setup {
+            seconds: ACT_AT_S,
+            ..setup
+        };
+        let bad = push_sweep(&short, &forces, 0.2, &dirs, 1);
+        assert!(
+            matches!(bad, Err(SweepError::Scenario(ScenarioError::Length(_)))),
+            "{bad:?}"
+        );
         let many = push_sweep(&setup, &vec![1.0; MAX_SWEEP_CELLS], 0.2, &dirs, 1);
         let message = many.expect_err("too many").to_string();
         assert!(
@@ -592,8 +607,8 @@ mod tests {
         );
     }
 
-    /// A cell of `direction` and `force_n` that fell, or stood with its joints back after
-    /// `recovery_s` (never: `None`) and `health_resets` resets.
+    /// A push from the left with `force_n` that fell, or stood with its joints (all of them)
+    /// back after `recovery_s` (never: `None`) and `health_resets` resets.
     fn cell(force_n: f64, fell: bool, recovery_s: Option<f64>, health_resets: u32) -> SweepCell {
         SweepCell {
             direction: Direction::Left,
@@ -610,20 +625,20 @@ mod tests {
                 non_finite: false,
                 health_resets,
                 steps: 0,
+                sim_seconds: SCENARIO_S,
             },
         }
     }
 
     #[test]
     fn the_bar_holds_from_the_softest_push_up_to_the_first_that_misses_it() {
-        let back = |s| Some(s);
         // Out of order on purpose: 50 and 60 N meet the bar, 70 N is back too late, 80 N
         // would meet it again but comes after a miss.
         let cells = [
-            cell(80.0, false, back(0.4), 0),
-            cell(50.0, false, back(0.2), 0),
-            cell(70.0, false, back(RECOVERY_BAR_S + 0.01), 0),
-            cell(60.0, false, back(RECOVERY_BAR_S), 0),
+            cell(80.0, false, Some(0.4), 0),
+            cell(50.0, false, Some(0.2), 0),
+            cell(70.0, false, Some(RECOVERY_BAR_S + 0.01), 0),
+            cell(60.0, false, Some(RECOVERY_BAR_S), 0),
         ];
         assert_eq!(
             cells.iter().map(SweepCell::mark).collect::<String>(),
@@ -634,29 +649,43 @@ mod tests {
         // A fall, a health reset or joints never back miss it, at the softest push too.
         for miss in [
             cell(10.0, true, None, 0),
-            cell(10.0, false, back(0.1), 1),
+            cell(10.0, false, Some(0.1), 1),
             cell(10.0, false, None, 0),
         ] {
             assert!(!miss.meets_bar(), "{miss:?}");
             let mut row = cells.to_vec();
-            row.push(miss);
+            row.push(miss.clone());
             assert_eq!(bar_holds_up_to(&row, Direction::Left), None);
+            // A push of the same force that met the bar does not count past one that missed.
+            let mut row = cells.to_vec();
+            row.push(SweepCell {
+                force_n: 60.0,
+                ..miss
+            });
+            assert_eq!(bar_holds_up_to(&row, Direction::Left), Some(50.0));
         }
     }
 
     #[test]
-    fn a_scenario_runs_for_its_length_and_refuses_one_that_ends_before_the_act() {
-        // 1500 N for 0.3 s from the front falls (see the losing-balance test), but not within
-        // 0.1 s of the push: the short run ends first.
-        let short = Setup {
-            seconds: ACT_AT_S + 0.1,
-            ..Setup::default()
-        };
-        let r = push(&short, 1500.0, 0.3, Direction::Front).expect("runs");
-        assert!(!r.fell && r.max_deflection_deg > 0.0, "{r:?}");
-        let r = push(&Setup::default(), 1500.0, 0.3, Direction::Front).expect("runs");
-        assert!(r.fell, "{r:?}");
-        for seconds in [ACT_AT_S, 1.0, f64::NAN, f64::INFINITY, MAX_SCENARIO_S + 1.0] {
+    fn a_scenario_runs_for_its_length_and_refuses_one_too_short_for_the_bar() {
+        for seconds in [MIN_SCENARIO_S, 7.5] {
+            let setup = Setup {
+                seconds,
+                ..Setup::default()
+            };
+            let r = push(&setup, 60.0, 0.2, Direction::Back).expect("runs");
+            assert!((r.sim_seconds - seconds).abs() < 1e-6, "{r:?}");
+            // The push came and showed.
+            assert!(r.max_deflection_deg > 0.5 && r.impacts == 1, "{r:?}");
+        }
+        let almost = MIN_SCENARIO_S - 1e-3;
+        for seconds in [
+            almost,
+            ACT_AT_S,
+            f64::NAN,
+            f64::INFINITY,
+            MAX_SCENARIO_S + 1.0,
+        ] {
             let setup = Setup {
                 seconds,
                 ..Setup::default()
@@ -664,7 +693,7 @@ mod tests {
             let e = push(&setup, 100.0, 0.2, Direction::Front).expect_err("refused");
             assert!(matches!(e, ScenarioError::Length(_)), "{e:?}");
             let e = impact(&setup, 1.0, 8.0, Target::Head).expect_err("refused");
-            assert!(e.to_string().contains("longer than the act at 2 s"), "{e}");
+            assert!(e.to_string().contains("from 3 s (the act at 2 s"), "{e}");
         }
     }
 
@@ -848,7 +877,7 @@ mod tests {
                     glue: false,
                     stabilizer: true,
                     stepping: true,
-                    seconds: SCENARIO_S,
+                    ..Setup::default()
                 },
                 60.0,
                 0.2,
@@ -874,7 +903,7 @@ mod tests {
                     glue: true,
                     stabilizer: true,
                     stepping: true,
-                    seconds: SCENARIO_S,
+                    ..Setup::default()
                 },
                 350.0,
                 0.2,
@@ -940,7 +969,7 @@ mod tests {
                     glue: false,
                     stabilizer: true,
                     stepping: true,
-                    seconds: SCENARIO_S,
+                    ..Setup::default()
                 },
                 1.0,
                 8.0,
@@ -973,7 +1002,7 @@ mod tests {
             glue: false,
             stabilizer: true,
             stepping: true,
-            seconds: SCENARIO_S,
+            ..Setup::default()
         };
         let mut run = idle_run(
             &setup,

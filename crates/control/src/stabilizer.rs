@@ -348,7 +348,6 @@ mod tests {
     fn setup(stabilizer: bool) -> Setup {
         Setup {
             scheduler: None,
-            glue: false,
             stabilizer,
             stepping: false,
             ..Setup::default()

@@ -1135,6 +1135,7 @@ fn scenario_push_and_impact_print_the_documented_keys() {
                 "max_deflection_deg",
                 "recovery_s",
                 "rest_s",
+                "sim_seconds",
                 "steps",
                 "upper_recovery_s"
             ],
@@ -1778,35 +1779,79 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
 }
 
 #[test]
-fn scenarios_run_for_seconds_and_refuse_a_length_that_ends_before_the_act() {
-    // 1500 N for 0.3 s from the front falls over the default 6 s, not within 0.1 s.
-    let fell = |seconds: &str| -> serde_json::Value {
-        let o = puppetry(&[
-            os("scenario"),
-            os("push"),
-            os("--force"),
-            os("1500"),
-            os("--duration"),
-            os("0.3"),
-            os("--seconds"),
-            os(seconds),
-            os("--json"),
-        ]);
+fn scenarios_run_for_seconds_and_refuse_a_length_too_short_for_the_bar() {
+    let run = |args: &[&str]| -> String {
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
+        let o = puppetry(&args);
         assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value =
-            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
-        v["fell"].clone()
+        String::from_utf8_lossy(&o.stdout).to_string()
     };
-    assert_eq!(fell("2.1"), false);
-    assert_eq!(fell("6"), true);
+    for (kind, seconds) in [("push", "3.5"), ("impact", "3"), ("push", "7")] {
+        let out = run(&["scenario", kind, "--seconds", seconds, "--json"]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}"));
+        let want: f64 = seconds.parse().unwrap_or(f64::NAN);
+        let got = v["sim_seconds"].as_f64().unwrap_or(f64::NAN);
+        assert!((got - want).abs() < 1e-6, "{kind} {seconds}: {v}");
+    }
+    // Short sweeps: 60 N from behind meets the bar; 300 N does not (it steps, or is still off
+    // the mocap at 3 s).
+    let tail = |forces: &str| -> String {
+        let out = run(&[
+            "scenario",
+            "sweep",
+            "--forces",
+            forces,
+            "--directions",
+            "back",
+            "--seconds",
+            "3",
+        ]);
+        out.lines().last().unwrap_or("").to_string()
+    };
+    assert!(
+        tail("60,300").ends_with("up to: back 60 N"),
+        "{}",
+        tail("60,300")
+    );
+    assert!(
+        tail("60").ends_with("up to: back 60 N (all met it)"),
+        "{}",
+        tail("60")
+    );
+    let out = run(&[
+        "scenario",
+        "sweep",
+        "--forces",
+        "300",
+        "--directions",
+        "front",
+        "--seconds",
+        "3",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}"));
+    assert!(v["bar_holds_up_to_n"]["front"].is_null(), "{v}");
+    let o = puppetry(&[
+        os("scenario"),
+        os("sweep"),
+        os("--directions"),
+        os("left,back,left"),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        stderr(&o).trim(),
+        "error: --directions: left is given twice",
+        "{}",
+        stderr(&o)
+    );
     for kind in ["push", "impact", "sweep"] {
-        for bad in ["2", "0", "-1", "nan", "601"] {
+        for bad in ["2.999", "2", "0", "-1", "nan", "inf", "601"] {
             let flag = format!("--seconds={bad}");
             let o = puppetry(&[os("scenario"), os(kind), os(&flag)]);
             assert_eq!(o.status.code(), Some(2), "{kind} {bad}");
             let err = stderr(&o);
             assert!(
-                err.trim().lines().count() == 1 && err.contains("longer than the act at 2 s"),
+                err.trim().lines().count() == 1 && err.contains("from 3 s (the act at 2 s"),
                 "{kind} {bad}: {err}"
             );
         }
