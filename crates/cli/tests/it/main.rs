@@ -55,6 +55,20 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Runs `puppetry` with `args`, asserts it succeeded and returns its stdout.
+fn succeeds(args: &[&str]) -> String {
+    let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
+    let o = puppetry(&args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// [`succeeds`], its stdout read as one JSON value.
+fn succeeds_json(args: &[&str]) -> serde_json::Value {
+    let out = succeeds(args);
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+}
+
 #[test]
 fn inspect_json_prints_one_object_with_the_documented_keys() {
     let dir = temp_dir("json");
@@ -1659,13 +1673,7 @@ fn the_clearance_flag_leaves_planted_feet_alone_and_refuses_a_bad_height() {
 
 #[test]
 fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
-    let json = |args: &[&str]| -> serde_json::Value {
-        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
-        let o = puppetry(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"))
-    };
-    let v = json(&[
+    let v = succeeds_json(&[
         "scenario",
         "sweep",
         "--forces",
@@ -1710,7 +1718,7 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
     assert_eq!(v["bar_holds_up_to_n"]["back"], 60.0, "{v}");
     assert_eq!(v["bar_holds_up_to_n"]["left"], 60.0, "{v}");
     // A cell is the single push's report.
-    let single = json(&PUSH_200_LEFT);
+    let single = succeeds_json(&PUSH_200_LEFT);
     for k in [
         "fell",
         "max_deflection_deg",
@@ -1721,16 +1729,14 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
         assert_eq!(cells[3][k], single[k], "{k}");
     }
     // The text grid: a header of forces, a row per direction, a summary.
-    let o = puppetry(&[
-        os("scenario"),
-        os("sweep"),
-        os("--forces"),
-        os("60:70:10"),
-        os("--directions"),
-        os("right"),
+    let text = succeeds(&[
+        "scenario",
+        "sweep",
+        "--forces",
+        "60:70:10",
+        "--directions",
+        "right",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = String::from_utf8_lossy(&o.stdout).to_string();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 4, "{text}");
     assert!(lines[0].contains("60") && lines[0].contains("70"), "{text}");
@@ -1740,7 +1746,7 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
     assert!(lines[1].ends_with("R    r"), "{text}");
     assert!(lines[3].ends_with("up to: right 60 N"), "{text}");
     // Both ends, and no force past the end from rounding (0.1 + 2 × 0.1 > 0.3 in floats).
-    let v = json(&[
+    let v = succeeds_json(&[
         "scenario",
         "sweep",
         "--forces",
@@ -1780,15 +1786,8 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
 
 #[test]
 fn scenarios_run_for_seconds_and_refuse_a_length_too_short_for_the_bar() {
-    let run = |args: &[&str]| -> String {
-        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
-        let o = puppetry(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        String::from_utf8_lossy(&o.stdout).to_string()
-    };
     for (kind, seconds) in [("push", "3.5"), ("impact", "3"), ("push", "7")] {
-        let out = run(&["scenario", kind, "--seconds", seconds, "--json"]);
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}"));
+        let v = succeeds_json(&["scenario", kind, "--seconds", seconds, "--json"]);
         let want: f64 = seconds.parse().unwrap_or(f64::NAN);
         let got = v["sim_seconds"].as_f64().unwrap_or(f64::NAN);
         assert!((got - want).abs() < 1e-6, "{kind} {seconds}: {v}");
@@ -1796,7 +1795,7 @@ fn scenarios_run_for_seconds_and_refuse_a_length_too_short_for_the_bar() {
     // Short sweeps: 60 N from behind meets the bar; 300 N does not (it steps, or is still off
     // the mocap at 3 s).
     let tail = |forces: &str| -> String {
-        let out = run(&[
+        let out = succeeds(&[
             "scenario",
             "sweep",
             "--forces",
@@ -1808,17 +1807,10 @@ fn scenarios_run_for_seconds_and_refuse_a_length_too_short_for_the_bar() {
         ]);
         out.lines().last().unwrap_or("").to_string()
     };
-    assert!(
-        tail("60,300").ends_with("up to: back 60 N"),
-        "{}",
-        tail("60,300")
-    );
-    assert!(
-        tail("60").ends_with("up to: back 60 N (all met it)"),
-        "{}",
-        tail("60")
-    );
-    let out = run(&[
+    let (some, all) = (tail("60,300"), tail("60"));
+    assert!(some.ends_with("up to: back 60 N"), "{some}");
+    assert!(all.ends_with("up to: back 60 N (all met it)"), "{all}");
+    let v = succeeds_json(&[
         "scenario",
         "sweep",
         "--forces",
@@ -1829,7 +1821,6 @@ fn scenarios_run_for_seconds_and_refuse_a_length_too_short_for_the_bar() {
         "3",
         "--json",
     ]);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}"));
     assert!(v["bar_holds_up_to_n"]["front"].is_null(), "{v}");
     let o = puppetry(&[
         os("scenario"),
