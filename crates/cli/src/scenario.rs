@@ -151,9 +151,15 @@ struct Common {
     #[arg(long, value_enum, default_value = "on")]
     stabilizer: crate::track::OnOff,
     /// Capture steps: a foot steps under the capture point when the ankles cannot hold the
-    /// body (the feet then stay where the steps put them).
+    /// body.
     #[arg(long, value_enum, default_value = "on")]
     stepping: crate::track::OnOff,
+    /// With capture steps, return steps: once the body is quiet, a foot steps back beside the
+    /// other as the mocap has it, and the joints go back to the mocap's (only where the weight
+    /// has at most 8 cm to move over the other foot; off: the feet stay where the capture
+    /// steps put them).
+    #[arg(long, value_enum, default_value = "on")]
+    return_steps: crate::track::OnOff,
     /// Length of the run (of each run in a sweep), s: from 3 (the act at 2 s and the bar's
     /// second after it) to 600. A longer run shows whether a character standing at 6 s stays
     /// up.
@@ -344,6 +350,7 @@ fn print_sweep(
                     "recovery_s": r.recovery_s,
                     "upper_recovery_s": r.upper_recovery_s,
                     "steps": r.steps,
+                    "return_steps": r.return_steps,
                     "health_resets": r.health_resets,
                 })
             })
@@ -411,6 +418,7 @@ fn setup(common: &Common) -> Setup {
         glue: common.glue,
         stabilizer: common.stabilizer == crate::track::OnOff::On,
         stepping: common.stepping == crate::track::OnOff::On,
+        return_steps: common.return_steps == crate::track::OnOff::On,
         seconds: common.seconds,
     }
 }
@@ -433,13 +441,14 @@ fn print(r: &Report, json: bool) {
                 "impacts": r.impacts,
                 "health_resets": r.health_resets,
                 "steps": r.steps,
+                "return_steps": r.return_steps,
                 "sim_seconds": r.sim_seconds,
                 "events": events,
             })
         );
     } else {
         println!(
-            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nupper body back {}\nat rest {}\nhealth resets {}\ncapture steps {}\n{} impacts; events: {}",
+            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nupper body back {}\nat rest {}\nhealth resets {}\ncapture steps {}\nreturn steps {}\n{} impacts; events: {}",
             r.fell,
             r.max_deflection_deg,
             r.recovery_s
@@ -450,6 +459,7 @@ fn print(r: &Report, json: bool) {
                 .map_or_else(|| "-".to_string(), |s| format!("{s:.2} s after the fall")),
             r.health_resets,
             r.steps,
+            r.return_steps,
             r.impacts,
             r.events
                 .iter()

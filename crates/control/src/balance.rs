@@ -131,6 +131,10 @@ pub struct Balance {
     pub shift: ComShift,
     /// The stabilizer's state: its joint target offsets go to the tracker too.
     pub stabilizer: Stabilizer,
+    /// While set, a point on the ground `(x, z)` and a share 0–1 of the way the desired COM
+    /// moves from the mocap's toward it (the stepper's weight shift around a return step:
+    /// [`crate::stepping::Stepper::weight_over`]).
+    pub desired_ground: Option<(DVec2, f64)>,
     /// Per degree of freedom: 1 on the left leg's, 2 on the right's (bit flags), 0 elsewhere.
     leg_mask: Vec<u8>,
     /// The character's root body (the legs end below it).
@@ -165,6 +169,7 @@ impl Balance {
         Balance {
             shift,
             stabilizer: Stabilizer::new(world, character),
+            desired_ground: None,
             support,
             target: ComTarget::default(),
             force: DVec3::ZERO,
@@ -239,6 +244,11 @@ impl Balance {
             }
         }
         self.target = ComTarget::compute(reference, world, character);
+        if let Some((g, w)) = self.desired_ground {
+            let d = &mut self.target.desired;
+            d.x += (g.x - d.x) * w;
+            d.z += (g.y - d.z) * w;
+        }
         if let (Some(r), Some(s)) = (self.target.reference, self.target.simulated) {
             let d = r - s;
             self.normalized_sq.0 += d * d;
@@ -418,6 +428,41 @@ mod tests {
             );
             assert!(across < 0.5 * along, "mostly along F: {dv}");
         }
+    }
+
+    #[test]
+    fn a_desired_ground_point_moves_the_desired_com_by_its_share() {
+        // The stepper's weight shift: the desired COM goes the share of the way from the
+        // mocap's toward the point on the ground, its height left alone.
+        let run = standing();
+        let desired = |ground: Option<(DVec2, f64)>| {
+            let mut world = run.world.clone();
+            let mut balance = Balance::new(&world, &run.character);
+            balance.desired_ground = ground;
+            let params = BalanceParams::default();
+            let dt = run.options.dt;
+            balance.apply_with_support(
+                &mut world,
+                run.ghost(),
+                &run.character,
+                &params,
+                dt,
+                None,
+                [true; 2],
+            );
+            balance.target.desired
+        };
+        let mocap = desired(None);
+        let g = DVec2::new(mocap.x + 0.1, mocap.z - 0.05);
+        let whole = desired(Some((g, 1.0)));
+        assert!(
+            (whole - DVec3::new(g.x, mocap.y, g.y)).length() < 1e-12,
+            "{whole} {mocap}"
+        );
+        let half = desired(Some((g, 0.5)));
+        let mid = DVec3::new(mocap.x + 0.05, mocap.y, mocap.z - 0.025);
+        assert!((half - mid).length() < 1e-12, "{half} {mocap}");
+        assert_eq!(desired(Some((g, 0.0))), mocap);
     }
 
     #[test]

@@ -96,6 +96,8 @@ pub struct Setup {
     pub stabilizer: bool,
     /// Capture steps ([`crate::stepping`]).
     pub stepping: bool,
+    /// With `stepping`, return steps after them ([`crate::stepping::StepParams::return_steps`]).
+    pub return_steps: bool,
     /// Length of the run, s: at least [`MIN_SCENARIO_S`] (the act and the bar's second after
     /// it), at most [`MAX_SCENARIO_S`]. A longer run shows whether a character still standing
     /// at the default [`SCENARIO_S`] stays up.
@@ -109,6 +111,7 @@ impl Default for Setup {
             glue: false,
             stabilizer: true,
             stepping: true,
+            return_steps: true,
             seconds: SCENARIO_S,
         }
     }
@@ -169,6 +172,9 @@ pub struct Report {
     pub health_resets: u32,
     /// Capture steps taken ([`crate::stepping`]).
     pub steps: usize,
+    /// Return steps taken: a foot back beside the other after the capture steps
+    /// ([`crate::stepping`], point 7).
+    pub return_steps: usize,
     /// Simulated time at the end of the run ([`Setup::seconds`]), s.
     pub sim_seconds: f64,
 }
@@ -185,7 +191,10 @@ pub fn idle_run(setup: &Setup, props: Vec<PropDef>) -> Result<TrackRun, TrackErr
             ..BalanceParams::default()
         }),
         glue: setup.glue.then(GlueParams::default),
-        stepping: setup.stepping.then(StepParams::default),
+        stepping: setup.stepping.then(|| StepParams {
+            return_steps: setup.return_steps,
+            ..StepParams::default()
+        }),
         props,
         ..TrackOptions::default()
     };
@@ -527,6 +536,7 @@ fn drive(run: &mut TrackRun, seconds: f64, mut act: impl FnMut(&mut TrackRun)) -
         non_finite: m.non_finite,
         health_resets: m.health_resets,
         steps: run.stepper().map_or(0, Stepper::steps),
+        return_steps: run.stepper().map_or(0, Stepper::return_steps),
         sim_seconds: m.sim_seconds,
     }
 }
@@ -625,6 +635,7 @@ mod tests {
                 non_finite: false,
                 health_resets,
                 steps: 0,
+                return_steps: 0,
                 sim_seconds: SCENARIO_S,
             },
         }

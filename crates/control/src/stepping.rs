@@ -38,8 +38,21 @@
 //!    pelvis comes down by what the farthest foot target needs (at most `max_drop_m`), no faster
 //!    than `drop_rate_m_s` (lowered at once, the stance foot leaves the floor and the body hops).
 //!
-//! The feet stay where the steps put them: the reference's feet are not moved, so the joint
-//! RMS against the mocap stays up after a step (see `BENCHMARKS.md`).
+//! 7. **Return.** The reference's feet are not moved, so after a step the joint RMS against
+//!    the mocap stays up until the feet are back where the reference has them from each other.
+//!    Once the body is quiet on its held feet (the capture point inside the soles for
+//!    `return_after_s`, the COM slower than `return_speed_m_s`) and the feet are more than
+//!    `return_tolerance_m` off that placement, the less loaded foot takes a return step: the
+//!    desired COM (the balance term's, [`Stepper::weight_over`]) and the desired pelvis move
+//!    over the other sole at `SHIFT_SPEED_M_S`, the foot lifts once it carries less than
+//!    `lift_share` of the load with the capture point near the sole's centre, and it swings
+//!    over `return_swing_s` to its place beside the other foot, as the reference has it
+//!    (turned with the planted feet), the landing fixed. With the feet in place and the body
+//!    quiet, the stepper lets go, and the offsets ease back to the mocap's targets at
+//!    `RELEASE_RATE`. Only when the weight has at most `max_shift_m` to go: longer shifts (the
+//!    COM half-way across a wide stance) tipped the body off its stance foot more often than
+//!    they brought the feet back, so a wide stance stays where the steps put it
+//!    (`BENCHMARKS.md`).
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -101,6 +114,29 @@ pub struct StepParams {
     pub damping: f64,
     /// Iterations of the solve per step.
     pub iterations: usize,
+    /// Return steps: once a recovery is caught and the body is quiet, a foot steps back to
+    /// where the reference's feet stand from each other, and the legs' targets then ease back
+    /// to the mocap's (off: the feet stay where the capture steps put them).
+    pub return_steps: bool,
+    /// Quiet: the capture point inside the soles this long, with no swing, s ...
+    pub return_after_s: f64,
+    /// ... and the COM slower than this across the ground, m/s.
+    pub return_speed_m_s: f64,
+    /// Feet within this of the reference's placement from each other need no return step, m.
+    pub return_tolerance_m: f64,
+    /// Before a return step the COM moves over the sole of the foot that stays; no return
+    /// step when that is farther than this, m.
+    pub max_shift_m: f64,
+    /// A return step's swing, s.
+    pub return_swing_s: f64,
+    /// The other foot lifts once it carries less than this share of the feet's load, with the
+    /// COM and the capture point inside the stance sole ...
+    pub lift_share: f64,
+    /// ... and the capture point within this of the sole's centre, m.
+    pub lift_within_m: f64,
+    /// A shift that has not let the foot lift after this long is given up (and tried again
+    /// once the body is quiet again), s.
+    pub shift_s: f64,
 }
 
 impl Default for StepParams {
@@ -126,6 +162,15 @@ impl Default for StepParams {
             settle_after_s: 1.0,
             damping: 0.05,
             iterations: 3,
+            return_steps: true,
+            return_after_s: 0.3,
+            return_speed_m_s: 0.1,
+            return_tolerance_m: 0.03,
+            max_shift_m: 0.08,
+            return_swing_s: 0.4,
+            lift_share: 0.15,
+            lift_within_m: 0.02,
+            shift_s: 1.2,
         }
     }
 }
@@ -160,16 +205,42 @@ struct Swing {
     start: DVec3,
     target: DVec3,
     t0: f64,
+    /// The swing's duration, s.
+    duration: f64,
+    /// A return step: its landing is fixed, not planned again from the capture point.
+    fixed: bool,
+}
+
+/// A return step about to start: the weight moves over the foot that stays.
+#[derive(Clone, Copy, Debug)]
+struct Gather {
+    /// The foot that will step.
+    side: usize,
+    /// The foot origin's landing, world, m.
+    target: DVec3,
+    t0: f64,
 }
 
 /// The stepper's state and scratch space (sized once; [`Stepper::update`] allocates nothing).
 #[derive(Clone, Debug)]
 pub struct Stepper {
     swing: Option<Swing>,
+    gather: Option<Gather>,
+    /// The COM of this update on the ground, m.
+    com: DVec2,
+    /// See [`Stepper::weight_over`].
+    weight: Option<(DVec2, f64)>,
+    /// Since when, s, and from which share the weight goes back to the mocap's desired COM
+    /// (after a return step's landing, or a shift given up).
+    landed: Option<(f64, f64)>,
+    /// The return step's weight shift under way: the desired COM from where the COM was to
+    /// the stance sole's centre, from a time on, m and s.
+    shift: (DVec2, DVec2, f64),
     /// Per foot (left, right): where the foot is held (world foot origin), once a step began.
     placed: [Option<DVec3>; 2],
-    /// Steps begun since the stepper was made, and in this recovery.
+    /// Capture steps begun since the stepper was made, and in this recovery; return steps.
     steps: usize,
+    returns: usize,
     bout: usize,
     outside_s: f64,
     inside_s: f64,
@@ -202,8 +273,14 @@ impl Stepper {
         let side_of = [crate::anatomy::Side::Left, crate::anatomy::Side::Right];
         Stepper {
             swing: None,
+            gather: None,
+            com: DVec2::ZERO,
+            weight: None,
+            landed: None,
+            shift: (DVec2::ZERO, DVec2::ZERO, 0.0),
             placed: [None; 2],
             steps: 0,
+            returns: 0,
             bout: 0,
             outside_s: 0.0,
             inside_s: 0.0,
@@ -242,15 +319,28 @@ impl Stepper {
         &self.velocity
     }
 
+    /// Where the COM should be around a return step, on the ground `(x, z)`, and how much of
+    /// the way from the mocap's desired COM toward it (0–1): on its way from where the COM
+    /// was to the stance sole's centre before the lift and through the swing (share 1), then
+    /// the share easing to 0 after the landing. `None` when no return step is under way.
+    pub fn weight_over(&self) -> Option<(DVec2, f64)> {
+        self.weight
+    }
+
     /// Whether foot `side` (0 left, 1 right) swings.
     pub fn swinging(&self, side: usize) -> bool {
         self.swing.is_some_and(|s| s.side == side)
     }
 
-    /// Steps begun since the stepper was made ([`Stepper::reset`], which a run's health reset
-    /// and get-up call, keeps the count).
+    /// Capture steps begun since the stepper was made ([`Stepper::reset`], which a run's
+    /// health reset and get-up call, keeps the count).
     pub fn steps(&self) -> usize {
         self.steps
+    }
+
+    /// Return steps begun since the stepper was made (kept by [`Stepper::reset`] too).
+    pub fn return_steps(&self) -> usize {
+        self.returns
     }
 
     /// Whether the stepper holds the feet (a step has begun since the last reset).
@@ -289,6 +379,9 @@ impl Stepper {
     /// No swing, no held feet, no recovery under way (the offsets left as they are).
     fn let_go(&mut self) {
         self.swing = None;
+        self.gather = None;
+        self.weight = None;
+        self.landed = None;
         self.placed = [None; 2];
         self.bout = 0;
         self.outside_s = 0.0;
@@ -331,6 +424,7 @@ impl Stepper {
                 dt,
             };
             let (com, v) = self.com_and_velocity(world, character);
+            self.com = ground_point(com);
             let w0 = (world.model().gravity.length() / com.y.max(0.05)).sqrt();
             let capture = Capture {
                 xi: ground_point(com + v / w0),
@@ -340,14 +434,20 @@ impl Stepper {
             self.heading = self.planted_turn(&now);
             self.finish_swing(&now);
             self.maybe_step(&now, &capture, planted);
+            self.maybe_return(&now, &capture, planted);
             self.replan(&now, &capture);
             self.solve(&now);
         }
         // The targets move no faster than `MAX_OFFSET_RATE` (a solve that jumps, a foot held
         // out of reach, would otherwise kick the body off the floor), and their rate is the
-        // servos' velocity target.
+        // servos' velocity target. With nothing held any more (a return step put the feet
+        // back), the offsets ease out at `RELEASE_RATE`.
         let dt = dt.max(1e-6);
-        let most = MAX_OFFSET_RATE * dt;
+        let most = if self.active() {
+            MAX_OFFSET_RATE
+        } else {
+            RELEASE_RATE
+        } * dt;
         let off = self.legs.offset_mut();
         for ((v, p), o) in self.velocity.iter_mut().zip(&mut self.previous).zip(off) {
             // A solve gone non-finite (degenerate parameters) holds the last offsets.
@@ -366,7 +466,7 @@ impl Stepper {
         let (Some(s), p) = (self.swing, now.params) else {
             return;
         };
-        let swing_s = p.swing_s.max(MIN_SWING_S);
+        let swing_s = s.duration.max(MIN_SWING_S);
         let u = (now.t - s.t0) / swing_s;
         let touched = u > p.land_after && now.support.stance[s.side];
         if touched || u >= 1.0 + p.reach_s.max(0.0) / swing_s {
@@ -374,6 +474,9 @@ impl Stepper {
             at.y = s.target.y;
             self.placed[s.side] = Some(at);
             self.swing = None;
+            if s.fixed {
+                self.landed = Some((now.t, self.weight.map_or(0.0, |w| w.1)));
+            }
             self.outside_s = 0.0;
             self.last_side = Some(s.side);
         }
@@ -445,15 +548,143 @@ impl Stepper {
             start,
             target,
             t0: now.t,
+            duration: params.swing_s,
+            fixed: false,
         });
         self.placed[side] = None;
         self.steps += 1;
         self.bout += 1;
     }
 
+    /// Return steps (see the module's point 7): once the body is quiet on held feet, the less
+    /// loaded foot steps to where the reference has it from the other foot (turned with the
+    /// planted feet), after the weight has moved over the other foot; with the feet back in
+    /// place, everything is let go and the offsets ease out.
+    fn maybe_return(&mut self, now: &Moment, capture: &Capture, planted: [bool; 2]) {
+        let params = now.params;
+        // After a return step's landing, the desired COM goes back to the mocap's.
+        if let Some((t, at)) = self.landed {
+            let u = (now.t - t) / SHIFT_RAMP_S;
+            match self.weight.as_mut() {
+                Some(w) if u < 1.0 => w.1 = at * (1.0 - Curve::Smoothstep.at(u)),
+                _ => {
+                    self.weight = None;
+                    self.landed = None;
+                }
+            }
+        }
+        if self.swing.is_some() {
+            // A return step's swing keeps the weight going over the stance foot; a capture
+            // step has taken over from one.
+            if let (Some(w), true) = (self.weight.as_mut(), self.landed.is_none()) {
+                let (from, over, t0) = self.shift;
+                let u = Curve::Smoothstep.at(((now.t - t0) / ramp_s(from, over)).min(1.0));
+                w.0 = from + (over - from) * u;
+            }
+            if self.swing.is_some_and(|s| !s.fixed) {
+                self.weight = None;
+                self.landed = None;
+            }
+            self.gather = None;
+            return;
+        }
+        // A weight shift given up: the desired COM eases back to the mocap's.
+        let cancel = |me: &mut Stepper, t: f64| {
+            if me.gather.take().is_some() {
+                me.landed = me.weight.map(|w| (t, w.1));
+            }
+        };
+        let (Some(held0), Some(held1)) = (self.placed[0], self.placed[1]) else {
+            cancel(self, now.t);
+            return;
+        };
+        if !(params.return_steps && planted[0] && planted[1]) || self.inside_s == 0.0 {
+            cancel(self, now.t);
+            return;
+        }
+        let speed = DVec2::new(capture.v.x, capture.v.z).length();
+        let quiet = self.inside_s >= params.return_after_s && speed < params.return_speed_m_s;
+        let turn = DQuat::from_rotation_y(self.heading);
+        let held = [held0, held1];
+        let reference = |side: usize| now.reference.world_from_body(now.feet[side]).translation;
+        // Where foot `side` should be, the other staying.
+        let wanted = |side: usize| {
+            let other = 1 - side;
+            let mut at = held[other] + turn * (reference(side) - reference(other));
+            at.y = reference(side).y;
+            at
+        };
+        let error = ground_point(wanted(1)) - ground_point(held[1]);
+        if error.length() < params.return_tolerance_m {
+            if quiet && self.landed.is_none() {
+                self.let_go();
+            }
+            return;
+        }
+        let com = capture.xi - ground_point(capture.v) / capture.w0;
+        if let Some(g) = self.gather {
+            let (from, centre, t0) = self.shift;
+            let u = Curve::Smoothstep.at(((now.t - t0) / ramp_s(from, centre)).min(1.0));
+            self.weight = Some((from + (centre - from) * u, 1.0));
+            let share = now.support.foot_force[g.side]
+                / (now.support.foot_force[0] + now.support.foot_force[1]).max(1e-9);
+            // The COM over the other sole (within a margin).
+            self.points.clear();
+            self.push_sole(now.world, now.feet[1 - g.side], 1 - g.side);
+            crate::support::convex_hull(&mut self.points, &mut self.hull);
+            // Over it: the COM and the capture point inside it by a margin.
+            let over = crate::support::signed_distance(&self.hull, com) >= LIFT_MARGIN_M
+                && crate::support::signed_distance(&self.hull, capture.xi) >= LIFT_MARGIN_M
+                && capture.xi.distance(centre) <= params.lift_within_m;
+            if share < params.lift_share && over {
+                let foot = now.feet[g.side];
+                let start = now.world.world_from_body(foot).translation;
+                let centre = self.sole_centre(now.world, foot, g.side).unwrap_or(start);
+                self.swing = Some(Swing {
+                    side: g.side,
+                    centre_off: ground_point(centre) - ground_point(start),
+                    start,
+                    target: g.target,
+                    t0: now.t,
+                    duration: params.return_swing_s,
+                    fixed: true,
+                });
+                self.placed[g.side] = None;
+                self.gather = None;
+                self.returns += 1;
+            } else if now.t - g.t0 >= params.shift_s {
+                // The weight did not move: try again once quiet again.
+                cancel(self, now.t);
+                self.inside_s = 0.0;
+            }
+            return;
+        }
+        if !quiet || self.landed.is_some() {
+            return;
+        }
+        // The less loaded foot steps (the other already carries the body).
+        let side = usize::from(now.support.foot_force[1] < now.support.foot_force[0]);
+        let stays = 1 - side;
+        let over = self
+            .sole_centre(now.world, now.feet[stays], stays)
+            .map_or(ground_point(held[stays]), ground_point);
+        // A longer shift (the COM half-way across a wide stance) tipped the body off the
+        // stance foot more often than it brought the feet back (BENCHMARKS.md).
+        if over.distance(com) > params.max_shift_m {
+            return;
+        }
+        self.shift = (com, over, now.t);
+        self.weight = Some((com, 1.0));
+        self.gather = Some(Gather {
+            side,
+            target: wanted(side),
+            t0: now.t,
+        });
+    }
+
     /// Plans the swing's landing from the capture point of now.
     fn replan(&mut self, now: &Moment, capture: &Capture) {
-        let Some(mut swing) = self.swing else {
+        let Some(mut swing) = self.swing.filter(|s| !s.fixed) else {
             return;
         };
         let other = 1 - swing.side;
@@ -533,14 +764,24 @@ impl Stepper {
         self.drop = drop.clamp(self.drop - rate, self.drop + rate);
         x_des.translation.y = x_ref.translation.y - self.drop;
         let here = ground_point(x_des.translation);
-        if self.swing.is_some() {
+        // Before and through a return step, the foot that stays.
+        let stays = match (self.gather, self.swing) {
+            (Some(g), _) => Some(1 - g.side),
+            (None, Some(s)) if s.fixed => Some(1 - s.side),
+            _ => None,
+        };
+        if self.swing.is_some() && stays.is_none() {
             self.pelvis = None;
         } else {
             let mid = |w: &World| {
                 0.5 * (ground_point(w.world_from_body(lf).translation)
                     + ground_point(w.world_from_body(rf).translation))
             };
-            let goal = mid(world) + (ground_point(x_ref.translation) - mid(reference));
+            // Around a return step, where it puts the COM on its way over the stance sole.
+            let goal = match (stays, self.weight) {
+                (Some(_), Some((w, _))) => w + (here - self.com),
+                _ => mid(world) + (ground_point(x_ref.translation) - mid(reference)),
+            };
             let p = self.pelvis.get_or_insert(here);
             *p += (goal - *p) * (now.dt / params.settle_s.max(now.dt)).min(1.0);
         }
@@ -625,7 +866,7 @@ impl Stepper {
         let p = crate::support::closest_point(&self.hull, xi).unwrap_or(xi);
         let u = DVec2::new(capture.v.x, capture.v.z).normalize_or_zero();
         let p = xi - u * (xi - p).dot(u).max(0.0);
-        let remaining = (params.swing_s - (now.t - swing.t0)).max(0.0);
+        let remaining = (swing.duration - (now.t - swing.t0)).max(0.0);
         let xi_t = p + (xi - p) * (capture.w0 * remaining).exp();
         landing_point(xi_t, ground_point(stance_at), swing.side, left, params)
     }
@@ -661,6 +902,21 @@ fn room<T>(v: &mut Vec<T>, n: usize) {
 /// The corners of two soles; a convex hull of them builds up to twice as many points.
 const SOLE_POINTS: usize = 8;
 
+/// The desired COM moves over the foot that stays at this mean speed, m/s ...
+const SHIFT_SPEED_M_S: f64 = 0.2;
+
+/// ... in this long at least, s (and comes back as fast after the landing).
+const SHIFT_RAMP_S: f64 = 0.4;
+
+/// How long the desired COM takes from `from` to `over`, s.
+fn ramp_s(from: DVec2, over: DVec2) -> f64 {
+    (from.distance(over) / SHIFT_SPEED_M_S).max(SHIFT_RAMP_S)
+}
+
+/// Before a return step, the COM counts as over the foot that stays this far inside its sole,
+/// m.
+const LIFT_MARGIN_M: f64 = 0.01;
+
 /// Shortest swing the stepper takes, whatever `swing_s` says, s.
 const MIN_SWING_S: f64 = 0.05;
 
@@ -685,11 +941,11 @@ fn step_to(swing: &Swing, want: DVec2, max_step: f64) -> DVec3 {
 /// The swing foot's target at `t`: a smoothstep to the landing reached at `1/lead` of the
 /// swing, raised by a sine arch; then reaching down for the floor.
 fn swing_point(s: &Swing, t: f64, params: &StepParams) -> DVec3 {
-    let u = ((t - s.t0) / params.swing_s.max(MIN_SWING_S)).clamp(0.0, 1.0);
+    let u = ((t - s.t0) / s.duration.max(MIN_SWING_S)).clamp(0.0, 1.0);
     let k = Curve::Smoothstep.at((u * params.lead.max(1.0)).min(1.0));
     let mut p = s.start + (s.target - s.start) * k;
     p.y += params.height_m * (std::f64::consts::PI * u).sin();
-    let over = (t - s.t0) - params.swing_s;
+    let over = (t - s.t0) - s.duration;
     if over > 0.0 {
         p.y -= params.reach_m * (over / params.reach_s.max(1e-6)).min(1.0);
     }
@@ -768,8 +1024,12 @@ mod tests {
             assert!(without.fell, "{dir:?} without: {without:?}");
             let with = push(&setup(true), 200.0, 0.2, dir).expect("runs");
             eprintln!(
-                "{dir:?}: {} steps, trunk {:.1}°, recovery {:?}, upper body {:?}",
-                with.steps, with.max_deflection_deg, with.recovery_s, with.upper_recovery_s
+                "{dir:?}: {} steps, {} return steps, trunk {:.1}°, recovery {:?}, upper body {:?}",
+                with.steps,
+                with.return_steps,
+                with.max_deflection_deg,
+                with.recovery_s,
+                with.upper_recovery_s
             );
             assert!(!with.fell && !with.non_finite, "{dir:?} with: {with:?}");
             assert_eq!(with.health_resets, 0, "{dir:?} with: {with:?}");
@@ -777,12 +1037,36 @@ mod tests {
                 with.steps >= 1 && with.max_deflection_deg < 30.0,
                 "{dir:?}: {with:?}"
             );
-            // The feet stay where they stepped, so the whole body's joints stay off the idle
-            // mocap; the trunk, head and arms come back to it before the run ends (0.84 s from
-            // behind to 3.47 s from the left, when measured).
-            assert_eq!(with.recovery_s, None, "{dir:?}: {with:?}");
+            // The trunk, head and arms come back to the mocap before the run ends (0.84 s from
+            // behind to 2.15 s from the front, when measured). The feet stay apart: the weight
+            // would have more than `max_shift_m` to move for a return step.
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
         }
+    }
+
+    #[test]
+    fn a_return_step_puts_the_feet_back_and_the_joints_come_back_to_the_mocap() {
+        // 160 N from the left: one capture step. Without return steps the feet stay apart and
+        // the joints never come back under 1.5× their pre-push RMS; with them, once the body is
+        // quiet, a foot steps back beside the other and the joints come back (3.34 s after
+        // the push, when measured), the trunk no further off than without.
+        let off = Setup {
+            return_steps: false,
+            ..setup(true)
+        };
+        let without = push(&off, 160.0, 0.2, Direction::Left).expect("runs");
+        assert!(!without.fell && without.steps >= 1, "{without:?}");
+        assert_eq!(without.return_steps, 0, "{without:?}");
+        assert_eq!(without.recovery_s, None, "{without:?}");
+        let with = push(&setup(true), 160.0, 0.2, Direction::Left).expect("runs");
+        assert!(!with.fell && with.health_resets == 0, "{with:?}");
+        assert_eq!(with.steps, without.steps, "{with:?}");
+        assert!(with.return_steps >= 1, "{with:?}");
+        assert!(with.recovery_s.is_some(), "{with:?}");
+        assert!(
+            with.max_deflection_deg <= without.max_deflection_deg + 1e-9,
+            "{with:?}"
+        );
     }
 
     #[test]
@@ -799,6 +1083,7 @@ mod tests {
             );
         }
         assert_eq!(run.stepper().map(Stepper::steps), Some(0));
+        assert_eq!(run.stepper().map(Stepper::return_steps), Some(0));
         // 60 N from any side is for the ankles: the scenario's figures are those without
         // stepping.
         for dir in Direction::ALL {

@@ -1060,6 +1060,11 @@ impl TrackRun {
         });
         let target = match (&mut self.balance, &self.options.balance) {
             (Some(balance), Some(params)) => {
+                balance.desired_ground = self
+                    .stepper
+                    .as_ref()
+                    .filter(|_| acting)
+                    .and_then(Stepper::weight_over);
                 // Full mode updated the stance gains' support from the same contacts.
                 let support = full.then_some(&self.stance.support);
                 let params = BalanceParams {

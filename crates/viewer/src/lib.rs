@@ -1039,10 +1039,15 @@ pub fn stepping_label(s: &control::stepping::Stepper) -> String {
     let now = match (s.swinging(0), s.swinging(1)) {
         (true, _) => "left foot stepping",
         (_, true) => "right foot stepping",
+        _ if s.weight_over().is_some() => "moving the weight for a return step",
         _ if s.active() => "feet held where they stepped",
         _ => "standing on the mocap's feet",
     };
-    format!("capture steps: {} taken, {now}", s.steps())
+    format!(
+        "capture steps: {} taken, {} return steps, {now}",
+        s.steps(),
+        s.return_steps()
+    )
 }
 
 /// The stabilizer's state as the balance panel shows it: the stance feet's pitch relative to

@@ -1149,6 +1149,7 @@ fn scenario_push_and_impact_print_the_documented_keys() {
                 "max_deflection_deg",
                 "recovery_s",
                 "rest_s",
+                "return_steps",
                 "sim_seconds",
                 "steps",
                 "upper_recovery_s"
@@ -1231,7 +1232,8 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
         assert_eq!(v["fell"], false, "{v}");
         assert_eq!(v["health_resets"], 0, "{v}");
         assert!(v["steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
-        // The legs keep the new stance, the upper body comes back to the mocap.
+        // The legs keep the new stance (too wide for a return step), the upper body comes
+        // back to the mocap.
         assert!(v["recovery_s"].is_null(), "{v}");
         assert!(v["upper_recovery_s"].as_f64().is_some(), "{v}");
     }
@@ -1239,6 +1241,46 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
     assert_eq!(off["fell"], true, "{off}");
     assert_eq!(off["steps"], 0, "{off}");
     let o = puppetry(&[os("scenario"), os("push"), os("--stepping"), os("maybe")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+}
+
+#[test]
+fn return_steps_bring_the_joints_back_after_a_capture_step_and_switch_off() {
+    // 160 N from the left: one capture step, then a foot steps back beside the other and the
+    // joints come back to the mocap; with return steps off the feet stay apart.
+    let push = ["scenario", "push", "--force", "160", "--direction", "left"];
+    let json = |extra: &[&str]| succeeds_json(&[&push[..], extra, &["--json"]].concat());
+    for on in [json(&[]), json(&["--return-steps", "on"])] {
+        assert_eq!(on["fell"], false, "{on}");
+        assert!(on["return_steps"].as_u64().is_some_and(|n| n >= 1), "{on}");
+        assert!(on["recovery_s"].as_f64().is_some(), "{on}");
+    }
+    let off = json(&["--return-steps", "off"]);
+    assert_eq!(off["fell"], false, "{off}");
+    assert_eq!(off["return_steps"], 0, "{off}");
+    assert!(off["recovery_s"].is_null(), "{off}");
+    assert_eq!(off["steps"], json(&[])["steps"], "{off}");
+    // The text report counts them, and the sweep's JSON has them per cell.
+    let text = succeeds(&push);
+    assert!(text.lines().any(|l| l == "return steps 1"), "{text}");
+    let v = succeeds_json(&[
+        "scenario",
+        "sweep",
+        "--forces",
+        "160",
+        "--directions",
+        "left",
+        "--json",
+    ]);
+    assert_eq!(v["cells"][0]["return_steps"], 1, "{v}");
+    assert_eq!(v["cells"][0]["mark"], "r", "{v}");
+    let o = puppetry(&[
+        os("scenario"),
+        os("push"),
+        os("--return-steps"),
+        os("maybe"),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
 }
@@ -1725,6 +1767,7 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
         "recovery_s",
         "upper_recovery_s",
         "steps",
+        "return_steps",
     ] {
         assert_eq!(cells[3][k], single[k], "{k}");
     }

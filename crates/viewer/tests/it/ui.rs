@@ -162,7 +162,10 @@ fn the_capture_steps_switch_lets_a_pushed_character_step_and_the_panel_counts_th
     // The panel shows the library's state.
     let label = puppetry_viewer::stepping_label(h.state().run.stepper().expect("on"));
     assert!(
-        label.starts_with(&format!("capture steps: {} taken", steps(&h))),
+        label.starts_with(&format!(
+            "capture steps: {} taken, 0 return steps",
+            steps(&h)
+        )),
         "{label}"
     );
     h.get_by_label(&label);
