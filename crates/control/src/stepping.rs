@@ -33,26 +33,30 @@
 //!    swing), at the reference's height less a drop (below), and, horizontally, where the
 //!    sim's pelvis is while a foot swings and, with both feet down, moving toward the middle
 //!    of the feet (offset as the reference's pelvis is from its own feet) with time constant
-//!    `settle_s`. The stiff stance legs then carry the body there.
+//!    `settle_s`; around a return step (point 7), toward where it puts the COM on the return
+//!    step's desired COM. The stiff stance legs then carry the body there.
 //! 6. **Reach.** A leg reaches only about 0.3 m from under its hip at standing height, so the
 //!    pelvis comes down by what the farthest foot target needs (at most `max_drop_m`), no faster
 //!    than `drop_rate_m_s` (lowered at once, the stance foot leaves the floor and the body hops).
-//!
 //! 7. **Return.** The reference's feet are not moved, so after a step the joint RMS against
 //!    the mocap stays up until the feet are back where the reference has them from each other.
 //!    Once the body is quiet on its held feet (the capture point inside the soles for
 //!    `return_after_s`, the COM slower than `return_speed_m_s`) and the feet are more than
 //!    `return_tolerance_m` off that placement, the less loaded foot takes a return step: the
-//!    desired COM (the balance term's, [`Stepper::weight_over`]) and the desired pelvis move
-//!    over the other sole at `SHIFT_SPEED_M_S`, the foot lifts once it carries less than
-//!    `lift_share` of the load with the capture point near the sole's centre, and it swings
-//!    over `return_swing_s` to its place beside the other foot, as the reference has it
-//!    (turned with the planted feet), the landing fixed. With the feet in place and the body
+//!    desired COM (the balance term's, [`Stepper::weight_over`]) goes from the COM to the
+//!    centre of the other sole over `SHIFT_RAMP_S`, the desired pelvis with it; the foot lifts
+//!    once it carries less than `lift_share` of the load with the COM and the capture point
+//!    inside the stance sole and the capture point within `lift_within_m` of its centre, and
+//!    swings over `return_swing_s` to its place beside the other foot, as the reference has it
+//!    (turned with the planted feet), the landing fixed. After the landing the desired COM
+//!    eases back to the mocap's over `SHIFT_RAMP_S`. With the feet in place and the body
 //!    quiet, the stepper lets go, and the offsets ease back to the mocap's targets at
-//!    `RELEASE_RATE`. Only when the weight has at most `max_shift_m` to go: longer shifts (the
-//!    COM half-way across a wide stance) tipped the body off its stance foot more often than
-//!    they brought the feet back, so a wide stance stays where the steps put it
-//!    (`BENCHMARKS.md`).
+//!    `RELEASE_RATE`. A shift that has not let the foot lift within `shift_s` is given up
+//!    (eased back the same way) and tried again once the body is quiet, `MAX_RETURN_TRIES`
+//!    times before the next capture step. Only when the weight has at most `max_shift_m` to
+//!    go: longer shifts (the COM half-way across a wide stance) tipped the body off its stance
+//!    foot more often than they brought the feet back, so a wide stance stays where the steps
+//!    put it (`BENCHMARKS.md`). A capture step can start at any time and ends the return.
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -241,6 +245,8 @@ pub struct Stepper {
     /// Capture steps begun since the stepper was made, and in this recovery; return steps.
     steps: usize,
     returns: usize,
+    /// Return steps and shifts tried since the last capture step.
+    tries: usize,
     bout: usize,
     outside_s: f64,
     inside_s: f64,
@@ -281,6 +287,7 @@ impl Stepper {
             placed: [None; 2],
             steps: 0,
             returns: 0,
+            tries: 0,
             bout: 0,
             outside_s: 0.0,
             inside_s: 0.0,
@@ -322,7 +329,8 @@ impl Stepper {
     /// Where the COM should be around a return step, on the ground `(x, z)`, and how much of
     /// the way from the mocap's desired COM toward it (0–1): on its way from where the COM
     /// was to the stance sole's centre before the lift and through the swing (share 1), then
-    /// the share easing to 0 after the landing. `None` when no return step is under way.
+    /// the share easing to 0 after the landing, or after a shift given up or taken over by a
+    /// capture step. `None` otherwise.
     pub fn weight_over(&self) -> Option<(DVec2, f64)> {
         self.weight
     }
@@ -343,7 +351,8 @@ impl Stepper {
         self.returns
     }
 
-    /// Whether the stepper holds the feet (a step has begun since the last reset).
+    /// Whether the stepper holds the feet (a step has begun since the last reset and the
+    /// stepper has not let go since: a return step put the feet back, or [`Stepper::release`]).
     pub fn active(&self) -> bool {
         self.swing.is_some() || self.placed.iter().any(Option::is_some)
     }
@@ -382,6 +391,7 @@ impl Stepper {
         self.gather = None;
         self.weight = None;
         self.landed = None;
+        self.tries = 0;
         self.placed = [None; 2];
         self.bout = 0;
         self.outside_s = 0.0;
@@ -424,7 +434,12 @@ impl Stepper {
                 dt,
             };
             let (com, v) = self.com_and_velocity(world, character);
-            self.com = ground_point(com);
+            // The whole body's, which the balance term's desired COM is compared with.
+            self.com = if self.swing.is_some() {
+                ground_point(character.bodies().com(world))
+            } else {
+                ground_point(com)
+            };
             let w0 = (world.model().gravity.length() / com.y.max(0.05)).sqrt();
             let capture = Capture {
                 xi: ground_point(com + v / w0),
@@ -474,11 +489,13 @@ impl Stepper {
             at.y = s.target.y;
             self.placed[s.side] = Some(at);
             self.swing = None;
-            if s.fixed {
-                self.landed = Some((now.t, self.weight.map_or(0.0, |w| w.1)));
-            }
             self.outside_s = 0.0;
-            self.last_side = Some(s.side);
+            if s.fixed {
+                // A quiet body's step: a capture step after it starts a recovery afresh.
+                self.landed = Some((now.t, self.weight.map_or(0.0, |w| w.1)));
+            } else {
+                self.last_side = Some(s.side);
+            }
         }
     }
 
@@ -554,6 +571,7 @@ impl Stepper {
         self.placed[side] = None;
         self.steps += 1;
         self.bout += 1;
+        self.tries = 0;
     }
 
     /// Return steps (see the module's point 7): once the body is quiet on held feet, the less
@@ -573,27 +591,23 @@ impl Stepper {
                 }
             }
         }
-        if self.swing.is_some() {
-            // A return step's swing keeps the weight going over the stance foot; a capture
-            // step has taken over from one.
-            if let (Some(w), true) = (self.weight.as_mut(), self.landed.is_none()) {
-                let (from, over, t0) = self.shift;
-                let u = Curve::Smoothstep.at(((now.t - t0) / ramp_s(from, over)).min(1.0));
-                w.0 = from + (over - from) * u;
-            }
-            if self.swing.is_some_and(|s| !s.fixed) {
-                self.weight = None;
-                self.landed = None;
-            }
-            self.gather = None;
-            return;
-        }
-        // A weight shift given up: the desired COM eases back to the mocap's.
+        // A weight shift given up, or taken over by a capture step: the desired COM eases
+        // back to the mocap's.
         let cancel = |me: &mut Stepper, t: f64| {
-            if me.gather.take().is_some() {
+            me.gather = None;
+            if me.landed.is_none() {
                 me.landed = me.weight.map(|w| (t, w.1));
             }
         };
+        if let Some(s) = self.swing {
+            if !s.fixed {
+                cancel(self, now.t);
+            } else if self.landed.is_none() {
+                // A return step's swing keeps the weight going over the stance foot.
+                self.weight = Some(self.shift_point(now.t));
+            }
+            return;
+        }
         let (Some(held0), Some(held1)) = (self.placed[0], self.placed[1]) else {
             cancel(self, now.t);
             return;
@@ -616,26 +630,24 @@ impl Stepper {
         };
         let error = ground_point(wanted(1)) - ground_point(held[1]);
         if error.length() < params.return_tolerance_m {
-            if quiet && self.landed.is_none() {
+            if self.gather.is_some() {
+                cancel(self, now.t);
+            } else if quiet && self.landed.is_none() {
                 self.let_go();
             }
             return;
         }
-        let com = capture.xi - ground_point(capture.v) / capture.w0;
+        let com = self.com;
         if let Some(g) = self.gather {
-            let (from, centre, t0) = self.shift;
-            let u = Curve::Smoothstep.at(((now.t - t0) / ramp_s(from, centre)).min(1.0));
-            self.weight = Some((from + (centre - from) * u, 1.0));
+            self.weight = Some(self.shift_point(now.t));
             let share = now.support.foot_force[g.side]
                 / (now.support.foot_force[0] + now.support.foot_force[1]).max(1e-9);
-            // The COM over the other sole (within a margin).
-            self.points.clear();
-            self.push_sole(now.world, now.feet[1 - g.side], 1 - g.side);
-            crate::support::convex_hull(&mut self.points, &mut self.hull);
-            // Over it: the COM and the capture point inside it by a margin.
+            // Over the other sole: the COM and the capture point inside it by a margin, the
+            // capture point near where the shift goes.
+            self.sole_hull(now.world, now.feet[1 - g.side], 1 - g.side);
             let over = crate::support::signed_distance(&self.hull, com) >= LIFT_MARGIN_M
                 && crate::support::signed_distance(&self.hull, capture.xi) >= LIFT_MARGIN_M
-                && capture.xi.distance(centre) <= params.lift_within_m;
+                && capture.xi.distance(self.shift.1) <= params.lift_within_m;
             if share < params.lift_share && over {
                 let foot = now.feet[g.side];
                 let start = now.world.world_from_body(foot).translation;
@@ -659,7 +671,7 @@ impl Stepper {
             }
             return;
         }
-        if !quiet || self.landed.is_some() {
+        if !quiet || self.landed.is_some() || self.tries >= MAX_RETURN_TRIES {
             return;
         }
         // The less loaded foot steps (the other already carries the body).
@@ -674,12 +686,32 @@ impl Stepper {
             return;
         }
         self.shift = (com, over, now.t);
-        self.weight = Some((com, 1.0));
+        self.weight = Some(self.shift_point(now.t));
+        self.tries += 1;
+        // The body was quiet: a capture step from here on starts a recovery afresh.
+        self.bout = 0;
+        self.last_side = None;
         self.gather = Some(Gather {
             side,
             target: wanted(side),
             t0: now.t,
         });
+    }
+
+    /// The return step's desired COM at `t` (see [`Stepper::weight_over`]): on its way from
+    /// where the COM was to over the stance sole, the whole share (it starts at the COM, so
+    /// the balance term sees no jump in the error).
+    fn shift_point(&self, t: f64) -> (DVec2, f64) {
+        let (from, over, t0) = self.shift;
+        let u = Curve::Smoothstep.at(((t - t0) / SHIFT_RAMP_S).clamp(0.0, 1.0));
+        (from + (over - from) * u, 1.0)
+    }
+
+    /// The convex hull of foot `side`'s sole corners on the ground, into `hull`.
+    fn sole_hull(&mut self, world: &World, foot: BodyId, side: usize) {
+        self.points.clear();
+        self.push_sole(world, foot, side);
+        crate::support::convex_hull(&mut self.points, &mut self.hull);
     }
 
     /// Plans the swing's landing from the capture point of now.
@@ -750,7 +782,8 @@ impl Stepper {
 
     /// The desired pelvis: lowered for the reach, upright as the reference, turned with the
     /// planted feet; on the ground where the sim's is while a foot swings, moving to the
-    /// middle of the feet with both down.
+    /// middle of the feet with both down, and around a return step to where it puts the COM
+    /// on the step's desired COM.
     fn desired_pelvis(
         &mut self,
         now: &Moment,
@@ -860,9 +893,7 @@ impl Stepper {
         let (params, xi) = (now.params, capture.xi);
         let left = DQuat::from_rotation_y(self.heading) * left_axis(now.reference, now.root);
         let other = 1 - swing.side;
-        self.points.clear();
-        self.push_sole(now.world, now.feet[other], other);
-        crate::support::convex_hull(&mut self.points, &mut self.hull);
+        self.sole_hull(now.world, now.feet[other], other);
         let p = crate::support::closest_point(&self.hull, xi).unwrap_or(xi);
         let u = DVec2::new(capture.v.x, capture.v.z).normalize_or_zero();
         let p = xi - u * (xi - p).dot(u).max(0.0);
@@ -902,16 +933,13 @@ fn room<T>(v: &mut Vec<T>, n: usize) {
 /// The corners of two soles; a convex hull of them builds up to twice as many points.
 const SOLE_POINTS: usize = 8;
 
-/// The desired COM moves over the foot that stays at this mean speed, m/s ...
-const SHIFT_SPEED_M_S: f64 = 0.2;
-
-/// ... in this long at least, s (and comes back as fast after the landing).
+/// The desired COM moves over the foot that stays in this long, s (and comes back as fast
+/// after the landing).
 const SHIFT_RAMP_S: f64 = 0.4;
 
-/// How long the desired COM takes from `from` to `over`, s.
-fn ramp_s(from: DVec2, over: DVec2) -> f64 {
-    (from.distance(over) / SHIFT_SPEED_M_S).max(SHIFT_RAMP_S)
-}
+/// Return steps begun or shifts given up before the stepper stops trying, until it lets go
+/// or a capture step starts a new recovery.
+const MAX_RETURN_TRIES: usize = 3;
 
 /// Before a return step, the COM counts as over the foot that stays this far inside its sole,
 /// m.
@@ -923,7 +951,8 @@ const MIN_SWING_S: f64 = 0.05;
 /// Bound on the rate of the offsets (and so of the velocity targets), rad/s.
 const MAX_OFFSET_RATE: f64 = 20.0;
 
-/// How fast [`Stepper::release`] takes the offsets back to zero, rad/s.
+/// How fast the offsets go back to zero once nothing is held ([`Stepper::release`], or a
+/// return step that put the feet back), rad/s.
 const RELEASE_RATE: f64 = 3.0;
 
 /// The foot origin's target for a sole landing at `want`: the step from the sole's start
@@ -1005,7 +1034,8 @@ fn left_axis(world: &World, root: BodyId) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{Direction, Setup, idle_run, push};
+    use crate::reactions::Push;
+    use crate::scenario::{ACT_AT_S, Direction, Setup, facing, idle_run, push};
 
     fn setup(stepping: bool) -> Setup {
         Setup {
@@ -1041,6 +1071,7 @@ mod tests {
             // behind to 2.15 s from the front, when measured). The feet stay apart: the weight
             // would have more than `max_shift_m` to move for a return step.
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
+            assert_eq!(with.return_steps, 0, "{dir:?}: {with:?}");
         }
     }
 
@@ -1067,6 +1098,32 @@ mod tests {
             with.max_deflection_deg <= without.max_deflection_deg + 1e-9,
             "{with:?}"
         );
+        // The same push on a run of its own: the stepper moves the desired COM for the return
+        // step, then lets go of the feet, and its offsets are back to zero before 6 s.
+        let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
+        let chest = run.character.chest();
+        let point = run.world.model().body(run.character.body_id(chest)).com;
+        let mut shifted = false;
+        while run.time() < 6.0 {
+            if (run.time() - ACT_AT_S).abs() < 0.5e-3 {
+                let (_, left) = facing(&run);
+                let pushed = run.push(Push {
+                    body: chest,
+                    point,
+                    force: -160.0 * left,
+                    start_s: run.time(),
+                    duration_s: 0.2,
+                });
+                assert!(pushed.is_ok());
+            }
+            run.step();
+            let s = run.stepper().expect("on");
+            shifted |= s.weight_over().is_some();
+        }
+        let s = run.stepper().expect("on");
+        assert!(shifted && s.return_steps() >= 1, "{s:?}");
+        assert!(!s.active() && s.weight_over().is_none(), "{s:?}");
+        assert!(s.offset().iter().all(|&x| x == 0.0), "{:?}", s.offset());
     }
 
     #[test]
