@@ -56,7 +56,8 @@
 //!    times before the next capture step. Only when the weight has at most `max_shift_m` to
 //!    go: longer shifts (the COM half-way across a wide stance) tipped the body off its stance
 //!    foot more often than they brought the feet back, so a wide stance stays where the steps
-//!    put it (`BENCHMARKS.md`). A capture step can start at any time and ends the return.
+//!    put it (`BENCHMARKS.md`). A capture step can start during the shift (not during a return step's swing) and ends
+//!    the return.
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -235,7 +236,7 @@ pub struct Stepper {
     /// See [`Stepper::weight_over`].
     weight: Option<(DVec2, f64)>,
     /// Since when, s, and from which share the weight goes back to the mocap's desired COM
-    /// (after a return step's landing, or a shift given up).
+    /// (after a return step's landing, a shift given up, or one a capture step took over).
     landed: Option<(f64, f64)>,
     /// The return step's weight shift under way: the desired COM from where the COM was to
     /// the stance sole's centre, from a time on, m and s.
@@ -571,7 +572,10 @@ impl Stepper {
         self.placed[side] = None;
         self.steps += 1;
         self.bout += 1;
-        self.tries = 0;
+        // A new push, not a shift's own undoing: the return steps may try again.
+        if self.weight.is_none() {
+            self.tries = 0;
+        }
     }
 
     /// Return steps (see the module's point 7): once the body is quiet on held feet, the less
@@ -937,8 +941,9 @@ const SOLE_POINTS: usize = 8;
 /// after the landing).
 const SHIFT_RAMP_S: f64 = 0.4;
 
-/// Return steps begun or shifts given up before the stepper stops trying, until it lets go
-/// or a capture step starts a new recovery.
+/// Shifts begun (each a try, whether it ends in a return step or not) before the stepper stops
+/// trying, until it lets go or a capture step starts a new recovery (one that no shift led
+/// to: a shift undone by a capture step counts).
 const MAX_RETURN_TRIES: usize = 3;
 
 /// Before a return step, the COM counts as over the foot that stays this far inside its sole,
@@ -1068,8 +1073,9 @@ mod tests {
                 "{dir:?}: {with:?}"
             );
             // The trunk, head and arms come back to the mocap before the run ends (0.84 s from
-            // behind to 2.15 s from the front, when measured). The feet stay apart: the weight
-            // would have more than `max_shift_m` to move for a return step.
+            // behind to 2.15 s from the front, when measured). The feet stay apart: the stances
+            // the steps leave are too wide for a return step (from the left a shift began and a
+            // capture step took over from it).
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
             assert_eq!(with.return_steps, 0, "{dir:?}: {with:?}");
         }

@@ -1039,7 +1039,7 @@ pub fn stepping_label(s: &control::stepping::Stepper) -> String {
     let now = match (s.swinging(0), s.swinging(1)) {
         (true, _) => "left foot stepping",
         (_, true) => "right foot stepping",
-        _ if s.weight_over().is_some() => "moving the weight for a return step",
+        _ if s.weight_over().is_some() => "moving the weight around a return step",
         _ if s.active() => "feet held where they stepped",
         _ => "standing on the mocap's feet",
     };
