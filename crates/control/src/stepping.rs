@@ -223,7 +223,6 @@ struct Gather {
     side: usize,
     /// The foot origin's landing, world, m.
     target: DVec3,
-    t0: f64,
 }
 
 /// The stepper's state and scratch space (sized once; [`Stepper::update`] allocates nothing).
@@ -668,7 +667,7 @@ impl Stepper {
                 self.placed[g.side] = None;
                 self.gather = None;
                 self.returns += 1;
-            } else if now.t - g.t0 >= params.shift_s {
+            } else if now.t - self.shift.2 >= params.shift_s {
                 // The weight did not move: try again once quiet again.
                 cancel(self, now.t);
                 self.inside_s = 0.0;
@@ -698,7 +697,6 @@ impl Stepper {
         self.gather = Some(Gather {
             side,
             target: wanted(side),
-            t0: now.t,
         });
     }
 
