@@ -56,8 +56,8 @@
 //!    times before the next capture step. Only when the weight has at most `max_shift_m` to
 //!    go: longer shifts (the COM half-way across a wide stance) tipped the body off its stance
 //!    foot more often than they brought the feet back, so a wide stance stays where the steps
-//!    put it (`BENCHMARKS.md`). A capture step can start during the shift (not during a return step's swing) and ends
-//!    the return.
+//!    put it (`BENCHMARKS.md`). A capture step can start during the shift (not during a
+//!    return step's swing) and ends the return.
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -538,37 +538,24 @@ impl Stepper {
         {
             return;
         }
-        let side = match self.last_side {
-            Some(last) => 1 - last,
-            None if now.support.foot_force[0] <= now.support.foot_force[1] => 0,
-            None => 1,
-        };
+        let side = self
+            .last_side
+            .map_or_else(|| less_loaded(now.support), |last| 1 - last);
         let other = 1 - side;
         // Nothing to stand on while this foot would swing: no step.
         if !now.support.stance[other] {
             return;
         }
-        let foot = feet[side];
-        let start = world.world_from_body(foot).translation;
-        let centre = self.sole_centre(world, foot, side).unwrap_or(start);
         // The stance foot is held where it stands, on the reference's floor.
         self.placed[other].get_or_insert_with(|| {
             let mut at = world.world_from_body(feet[other]).translation;
             at.y = now.reference.world_from_body(feet[other]).translation.y;
             at
         });
-        let mut target = start;
-        target.y = now.reference.world_from_body(foot).translation.y;
-        self.swing = Some(Swing {
-            side,
-            centre_off: ground_point(centre) - ground_point(start),
-            start,
-            target,
-            t0: now.t,
-            duration: params.swing_s,
-            fixed: false,
-        });
-        self.placed[side] = None;
+        // Planned at once, on the reference's floor, and again through the swing.
+        let mut target = world.world_from_body(feet[side]).translation;
+        target.y = now.reference.world_from_body(feet[side]).translation.y;
+        self.lift(now, side, target, params.swing_s, false);
         self.steps += 1;
         self.bout += 1;
         // A new push, not a shift's own undoing: the return steps may try again.
@@ -607,7 +594,7 @@ impl Stepper {
                 cancel(self, now.t);
             } else if self.landed.is_none() {
                 // A return step's swing keeps the weight going over the stance foot.
-                self.weight = Some(self.shift_point(now.t));
+                self.weight = Some(self.shift_weight(now.t));
             }
             return;
         }
@@ -642,7 +629,7 @@ impl Stepper {
         }
         let com = self.com;
         if let Some(g) = self.gather {
-            self.weight = Some(self.shift_point(now.t));
+            self.weight = Some(self.shift_weight(now.t));
             let share = now.support.foot_force[g.side]
                 / (now.support.foot_force[0] + now.support.foot_force[1]).max(1e-9);
             // Over the other sole: the COM and the capture point inside it by a margin, the
@@ -652,19 +639,7 @@ impl Stepper {
                 && crate::support::signed_distance(&self.hull, capture.xi) >= LIFT_MARGIN_M
                 && capture.xi.distance(self.shift.1) <= params.lift_within_m;
             if share < params.lift_share && over {
-                let foot = now.feet[g.side];
-                let start = now.world.world_from_body(foot).translation;
-                let centre = self.sole_centre(now.world, foot, g.side).unwrap_or(start);
-                self.swing = Some(Swing {
-                    side: g.side,
-                    centre_off: ground_point(centre) - ground_point(start),
-                    start,
-                    target: g.target,
-                    t0: now.t,
-                    duration: params.return_swing_s,
-                    fixed: true,
-                });
-                self.placed[g.side] = None;
+                self.lift(now, g.side, g.target, params.return_swing_s, true);
                 self.gather = None;
                 self.returns += 1;
             } else if now.t - self.shift.2 >= params.shift_s {
@@ -678,7 +653,7 @@ impl Stepper {
             return;
         }
         // The less loaded foot steps (the other already carries the body).
-        let side = usize::from(now.support.foot_force[1] < now.support.foot_force[0]);
+        let side = less_loaded(now.support);
         let stays = 1 - side;
         let over = self
             .sole_centre(now.world, now.feet[stays], stays)
@@ -689,7 +664,7 @@ impl Stepper {
             return;
         }
         self.shift = (com, over, now.t);
-        self.weight = Some(self.shift_point(now.t));
+        self.weight = Some(self.shift_weight(now.t));
         self.tries += 1;
         // The body was quiet: a capture step from here on starts a recovery afresh.
         self.bout = 0;
@@ -700,10 +675,29 @@ impl Stepper {
         });
     }
 
+    /// Lifts foot `side` into a swing of `duration` toward `target` (its origin, world);
+    /// `fixed`: a return step's, not planned again.
+    fn lift(&mut self, now: &Moment, side: usize, target: DVec3, duration: f64, fixed: bool) {
+        let start = now.world.world_from_body(now.feet[side]).translation;
+        let centre = self
+            .sole_centre(now.world, now.feet[side], side)
+            .unwrap_or(start);
+        self.swing = Some(Swing {
+            side,
+            centre_off: ground_point(centre) - ground_point(start),
+            start,
+            target,
+            t0: now.t,
+            duration,
+            fixed,
+        });
+        self.placed[side] = None;
+    }
+
     /// The return step's desired COM at `t` (see [`Stepper::weight_over`]): on its way from
-    /// where the COM was to over the stance sole, the whole share (it starts at the COM, so
-    /// the balance term sees no jump in the error).
-    fn shift_point(&self, t: f64) -> (DVec2, f64) {
+    /// where the COM was to over the stance sole, with the whole share (it starts at the COM,
+    /// so the balance term sees no jump in the error).
+    fn shift_weight(&self, t: f64) -> (DVec2, f64) {
         let (from, over, t0) = self.shift;
         let u = Curve::Smoothstep.at(((t - t0) / SHIFT_RAMP_S).clamp(0.0, 1.0));
         (from + (over - from) * u, 1.0)
@@ -926,6 +920,11 @@ impl Stepper {
 /// No step in a run's first half second, or in the half second after a reset, while the
 /// character settles onto the floor, s.
 const SETTLE_S: f64 = 0.5;
+
+/// The foot carrying less of the load (left on a tie).
+fn less_loaded(support: &Support) -> usize {
+    usize::from(support.foot_force[1] < support.foot_force[0])
+}
 
 /// Makes `v`'s capacity at least `n` (`Vec::reserve` counts from the length).
 fn room<T>(v: &mut Vec<T>, n: usize) {
