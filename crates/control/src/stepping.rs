@@ -1103,30 +1103,19 @@ mod tests {
         );
         // The same push on a run of its own: the stepper moves the desired COM for the return
         // step, then lets go of the feet, and its offsets are back to zero before 6 s.
-        let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
-        let chest = run.character.chest();
-        let point = run.world.model().body(run.character.body_id(chest)).com;
-        let mut shifted = false;
-        while run.time() < 6.0 {
-            if (run.time() - ACT_AT_S).abs() < 0.5e-3 {
-                let (_, left) = facing(&run);
-                let pushed = run.push(Push {
-                    body: chest,
-                    point,
-                    force: -160.0 * left,
-                    start_s: run.time(),
-                    duration_s: 0.2,
-                });
-                assert!(pushed.is_ok());
-            }
-            run.step();
-            let s = run.stepper().expect("on");
-            shifted |= s.weight_over().is_some();
-        }
-        let s = run.stepper().expect("on");
-        assert!(shifted && s.return_steps() >= 1, "{s:?}");
-        assert!(!s.active() && s.weight_over().is_none(), "{s:?}");
-        assert!(s.offset().iter().all(|&x| x == 0.0), "{:?}", s.offset());
+        let (mut shifted, mut end) = (false, None);
+        let fell =
+            pushed_from_the_left(StepParams::default(), &[(ACT_AT_S, 160.0)], 6.0, |_, s| {
+                shifted |= s.weight_over().is_some();
+                let zero = s.offset().iter().all(|&x| x == 0.0);
+                end = Some((s.return_steps(), s.active(), s.weight_over(), zero));
+            });
+        assert!(!fell && shifted);
+        let (returns, active, weight, zero) = end.expect("ran");
+        assert!(
+            returns >= 1 && !active && weight.is_none() && zero,
+            "{end:?}"
+        );
     }
 
     #[test]
@@ -1191,5 +1180,123 @@ mod tests {
         // Turned a quarter (facing -x, left = +z), back is +x.
         let at = landing_point(DVec2::new(0.3, 0.0), stance, 1, DVec3::Z, &p);
         assert!(at.x > 0.3 && at.y < 0.0, "{at}");
+    }
+
+    /// The idle character on `params`, pushed on the chest from its left by each `(time,
+    /// force)` of `pushes` for 0.2 s, run to `until` s; `each` sees the stepper after every
+    /// step. Returns whether it fell.
+    fn pushed_from_the_left(
+        params: StepParams,
+        pushes: &[(f64, f64)],
+        until: f64,
+        mut each: impl FnMut(f64, &Stepper),
+    ) -> bool {
+        let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
+        run.options.stepping = Some(params);
+        let chest = run.character.chest();
+        let point = run.world.model().body(run.character.body_id(chest)).com;
+        while run.time() < until {
+            for &(at, force) in pushes {
+                if (run.time() - at).abs() < 0.5e-3 {
+                    let (_, left) = facing(&run);
+                    let pushed = run.push(Push {
+                        body: chest,
+                        point,
+                        force: -force * left,
+                        start_s: run.time(),
+                        duration_s: 0.2,
+                    });
+                    assert!(pushed.is_ok());
+                }
+            }
+            run.step();
+            each(run.time(), run.stepper().expect("on"));
+        }
+        run.metrics().fell
+    }
+
+    #[test]
+    fn a_shift_that_never_lets_the_foot_lift_is_given_up_and_tried_at_most_three_times() {
+        // 160 N from the left, one capture step; then the return step's foot may lift only
+        // under no load at all, which it never reaches. Each shift is given up after
+        // `shift_s` (or when the capture point leaves the soles), the desired COM easing back
+        // without a jump, and after `MAX_RETURN_TRIES` shifts the stepper holds the feet where
+        // they are and tries no more until the next capture step.
+        let params = StepParams {
+            lift_share: 0.0,
+            ..StepParams::default()
+        };
+        // When each shift began and ended, s.
+        let mut shifts: Vec<(f64, Option<f64>)> = Vec::new();
+        let (mut easing_rose, mut last_share) = (false, 1.0);
+        let mut end = None;
+        let fell = pushed_from_the_left(params, &[(ACT_AT_S, 160.0)], 10.0, |t, s| {
+            match (s.gather.is_some(), shifts.last_mut()) {
+                (true, None | Some((_, Some(_)))) => shifts.push((t, None)),
+                (false, Some((_, open @ None))) => *open = Some(t),
+                _ => {}
+            }
+            // Given up, the share only goes down.
+            let share = s.weight_over().map_or(0.0, |w| w.1);
+            if s.landed.is_some() {
+                easing_rose |= share > last_share;
+            }
+            last_share = share;
+            end = Some((s.steps(), s.return_steps(), s.active(), s.weight_over()));
+        });
+        assert!(!fell);
+        assert_eq!(shifts.len(), MAX_RETURN_TRIES, "{shifts:?}");
+        let (t0, t1) = shifts[0];
+        let lasted = t1.expect("given up") - t0;
+        assert!((lasted - params.shift_s).abs() < 2e-3, "{shifts:?}");
+        assert!(!easing_rose);
+        let (steps, returns, active, weight) = end.expect("ran");
+        assert_eq!((steps, returns), (1, 0), "{end:?}");
+        assert!(active && weight.is_none(), "{end:?}");
+    }
+
+    #[test]
+    fn a_capture_step_takes_over_from_a_shift() {
+        // A second push while the weight moves for a return step (160 N from the left, then
+        // 140 N from the left again at 3.4 s, into the shift): the capture point leaves the
+        // soles, the shift ends with the desired COM easing back from where it was, and a
+        // capture step starts within the trigger's window while it eases. The try is kept (a
+        // capture step no shift led to would reset the tries), and the body stands.
+        let params = StepParams {
+            lift_share: 0.0,
+            ..StepParams::default()
+        };
+        let second = 3.4;
+        let (mut shift_ended, mut took_over) = (None, None);
+        let (mut easing_rose, mut last) = (false, (false, 0, 1.0));
+        let fell = pushed_from_the_left(
+            params,
+            &[(ACT_AT_S, 160.0), (second, 140.0)],
+            6.0,
+            |t, s| {
+                let share = s.weight_over().map_or(0.0, |w| w.1);
+                let (gathering, steps, last_share) = last;
+                if t > second && gathering && s.gather.is_none() && shift_ended.is_none() {
+                    shift_ended = Some((t, share, s.landed.is_some()));
+                }
+                if shift_ended.is_some() && s.steps() > steps && took_over.is_none() {
+                    took_over = Some((t, share, s.tries));
+                }
+                if s.landed.is_some() {
+                    easing_rose |= share > last_share;
+                }
+                last = (s.gather.is_some(), s.steps(), share);
+            },
+        );
+        assert!(!fell);
+        let (ended, share, easing) = shift_ended.expect("the shift ended after the push");
+        assert!(easing && share == 1.0, "{shift_ended:?}");
+        let (at, share, tries) = took_over.expect("a capture step after it");
+        assert!(
+            at - ended <= params.window_s + 2e-3,
+            "{shift_ended:?} {took_over:?}"
+        );
+        assert!(share > 0.0 && share < 1.0 && tries == 1, "{took_over:?}");
+        assert!(!easing_rose);
     }
 }
