@@ -53,11 +53,18 @@
 //!    quiet, the stepper lets go, and the offsets ease back to the mocap's targets at
 //!    `RELEASE_RATE`. A shift that has not let the foot lift within `shift_s` is given up
 //!    (eased back the same way) and tried again once the body is quiet, `MAX_RETURN_TRIES`
-//!    times before the next capture step. Only when the weight has at most `max_shift_m` to
-//!    go: longer shifts (the COM half-way across a wide stance) tipped the body off its stance
-//!    foot more often than they brought the feet back, so a wide stance stays where the steps
-//!    put it (`BENCHMARKS.md`). A capture step can start during the shift (not during a
-//!    return step's swing) and ends the return.
+//!    times before the next capture step. A return step that lands within
+//!    `return_tolerance_m` of where it was sent has put the feet back, even where the
+//!    reference's feet have moved on meanwhile (the idle clip's skate 3 cm over its loop):
+//!    the stepper lets go once the body is quiet, and takes no second return step after the
+//!    mocap's feet. Only when the weight has at most `max_shift_across_m` to go across the
+//!    facing direction and `max_shift_along_m` along it: a sole is long and narrow, and the
+//!    capture point, which runs ahead of the COM while the weight moves, stays on it further
+//!    along than across. Longer shifts (the COM half-way across a wide stance, or from one
+//!    foot to the other of a long stagger) tipped the body off its stance foot more often
+//!    than they brought the feet back, so such a stance stays where the steps put it
+//!    (`BENCHMARKS.md`). A push during the shift ends it (the capture point leaves the
+//!    soles), and a capture step may follow; none starts during a return step's swing.
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -130,8 +137,10 @@ pub struct StepParams {
     /// Feet within this of the reference's placement from each other need no return step, m.
     pub return_tolerance_m: f64,
     /// Before a return step the COM moves over the sole of the foot that stays; no return
-    /// step when that is farther than this, m.
-    pub max_shift_m: f64,
+    /// step when that is farther than this across the facing direction, m ...
+    pub max_shift_across_m: f64,
+    /// ... or than this along it, m.
+    pub max_shift_along_m: f64,
     /// A return step's swing, s.
     pub return_swing_s: f64,
     /// The other foot lifts once it carries less than this share of the feet's load, with the
@@ -171,7 +180,8 @@ impl Default for StepParams {
             return_after_s: 0.3,
             return_speed_m_s: 0.1,
             return_tolerance_m: 0.03,
-            max_shift_m: 0.08,
+            max_shift_across_m: 0.08,
+            max_shift_along_m: 0.12,
             return_swing_s: 0.4,
             lift_share: 0.15,
             lift_within_m: 0.02,
@@ -247,6 +257,8 @@ pub struct Stepper {
     returns: usize,
     /// Return steps and shifts tried since the last capture step.
     tries: usize,
+    /// The last swing was a return step that landed where it was sent: the feet are back.
+    put_back: bool,
     bout: usize,
     outside_s: f64,
     inside_s: f64,
@@ -288,6 +300,7 @@ impl Stepper {
             steps: 0,
             returns: 0,
             tries: 0,
+            put_back: false,
             bout: 0,
             outside_s: 0.0,
             inside_s: 0.0,
@@ -392,6 +405,7 @@ impl Stepper {
         self.weight = None;
         self.landed = None;
         self.tries = 0;
+        self.put_back = false;
         self.placed = [None; 2];
         self.bout = 0;
         self.outside_s = 0.0;
@@ -490,6 +504,8 @@ impl Stepper {
             self.placed[s.side] = Some(at);
             self.swing = None;
             self.outside_s = 0.0;
+            let miss = ground_point(at).distance(ground_point(s.target));
+            self.put_back = s.fixed && miss < now.params.return_tolerance_m;
             if s.fixed {
                 // A quiet body's step: a capture step after it starts a recovery afresh.
                 self.landed = Some((now.t, self.weight.map_or(0.0, |w| w.1)));
@@ -619,7 +635,7 @@ impl Stepper {
             at
         };
         let error = ground_point(wanted(1)) - ground_point(held[1]);
-        if error.length() < params.return_tolerance_m {
+        if error.length() < params.return_tolerance_m || self.put_back {
             if self.gather.is_some() {
                 cancel(self, now.t);
             } else if quiet && self.landed.is_none() {
@@ -659,8 +675,13 @@ impl Stepper {
             .sole_centre(now.world, now.feet[stays], stays)
             .map_or(ground_point(held[stays]), ground_point);
         // A longer shift (the COM half-way across a wide stance) tipped the body off the
-        // stance foot more often than it brought the feet back (BENCHMARKS.md).
-        if over.distance(com) > params.max_shift_m {
+        // stance foot more often than it brought the feet back (BENCHMARKS.md); along the
+        // facing direction the sole is longer.
+        let left = left_axis(now.world, now.root);
+        let shift = over - com;
+        let across = shift.dot(DVec2::new(left.x, left.z));
+        let along = (shift.length_squared() - across * across).max(0.0).sqrt();
+        if across.abs() > params.max_shift_across_m || along > params.max_shift_along_m {
             return;
         }
         self.shift = (com, over, now.t);
@@ -1070,11 +1091,18 @@ mod tests {
                 "{dir:?}: {with:?}"
             );
             // The trunk, head and arms come back to the mocap before the run ends (0.84 s from
-            // behind to 2.15 s from the front, when measured). The feet stay apart: the stances
-            // the steps leave are too wide for a return step (from the left a shift began and a
-            // capture step took over from it).
+            // behind to 3.95 s from the front, when measured). From the front and the left a
+            // return step puts the feet back, and from the front the whole body's joints are
+            // back within the 6 s (3.99 s after the push, when measured; from the left 4.34 s,
+            // after the run); from behind the feet are left 0.4 m apart front to back, from the
+            // right 0.21 m across with the COM between them, too far for the weight to move
+            // over one foot.
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
-            assert_eq!(with.return_steps, 0, "{dir:?}: {with:?}");
+            let returns = usize::from(matches!(dir, Direction::Front | Direction::Left));
+            assert_eq!(with.return_steps, returns, "{dir:?}: {with:?}");
+            if dir == Direction::Front {
+                assert!(with.recovery_s.is_some(), "{dir:?}: {with:?}");
+            }
         }
     }
 
@@ -1298,5 +1326,24 @@ mod tests {
         );
         assert!(share > 0.0 && share < 1.0 && tries == 1, "{took_over:?}");
         assert!(!easing_rose);
+    }
+
+    #[test]
+    fn a_return_step_that_lands_where_it_was_sent_ends_the_return() {
+        // The idle clip's feet skate (3 cm over its 8 s loop), so the mocap's placement moves
+        // on while a return step's weight shifts and its foot swings: with a 1 cm tolerance
+        // the feet read as off it again after a landing within it. The landing counts: one
+        // return step after 160 N from the left, and the stepper lets go (taking the mocap's
+        // drift for a new error, it stepped twice and still held the feet at 8 s).
+        let params = StepParams {
+            return_tolerance_m: 0.01,
+            ..StepParams::default()
+        };
+        let mut end = None;
+        let fell = pushed_from_the_left(params, &[(ACT_AT_S, 160.0)], 8.0, |_, s| {
+            end = Some((s.return_steps(), s.active()));
+        });
+        assert!(!fell);
+        assert_eq!(end, Some((1, false)));
     }
 }
