@@ -367,6 +367,12 @@ fn print_sweep(
                     .iter()
                     .map(|(d, f, _)| (d.name().to_string(), serde_json::json!(f)))
                     .collect::<serde_json::Map<_, _>>(),
+                // Whether every push of the direction met it: the figure above is then only
+                // the hardest push tried, not a limit.
+                "bar_all_met": holds
+                    .iter()
+                    .map(|(d, _, all)| (d.name().to_string(), serde_json::json!(all)))
+                    .collect::<serde_json::Map<_, _>>(),
                 "cells": rows,
             })
         );

@@ -55,30 +55,32 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Runs `puppetry` with `args`, asserts it succeeded and returns its stdout.
-fn succeeds(args: &[&str]) -> String {
-    let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
+/// Runs `puppetry` with `args` (`&str`s or `&OsStr`s), asserts it succeeded and returns its
+/// stdout.
+fn succeeds(args: &[impl AsRef<std::ffi::OsStr>]) -> String {
+    let args: Vec<&std::ffi::OsStr> = args.iter().map(AsRef::as_ref).collect();
     let o = puppetry(&args);
-    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    assert!(o.status.success(), "{args:?}: {}: {}", o.status, stderr(&o));
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
 /// [`succeeds`], its stdout read as one JSON value.
-fn succeeds_json(args: &[&str]) -> serde_json::Value {
-    let out = succeeds(args);
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+fn succeeds_json(args: &[impl AsRef<std::ffi::OsStr>]) -> serde_json::Value {
+    json(&succeeds(args))
+}
+
+/// `text` read as one JSON value.
+fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("{e}: {text}"))
 }
 
 #[test]
 fn inspect_json_prints_one_object_with_the_documented_keys() {
     let dir = temp_dir("json");
     let file = write(&dir, "small.bvh", SMALL_BVH);
-    let o = puppetry(&[os("inspect"), file.as_os_str(), os("--json")]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = succeeds(&[os("inspect"), file.as_os_str(), os("--json")]);
     assert_eq!(text.trim().lines().count(), 1, "{text}");
-    let v: serde_json::Value =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    let v = json(&text);
     let obj = v
         .as_object()
         .unwrap_or_else(|| panic!("not an object: {v}"));
@@ -111,10 +113,9 @@ fn inspect_json_prints_one_object_with_the_documented_keys() {
     let h = v["height_m"].as_f64().unwrap_or(0.0);
     assert!((h - 1.7).abs() < 1e-12, "{h}");
 
-    let o = puppetry(&[os("inspect"), file.as_os_str()]);
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = succeeds(&[os("inspect"), file.as_os_str()]);
     assert!(
-        o.status.success() && text.contains("frames:      2") && text.contains("unit:        cm"),
+        text.contains("frames:      2") && text.contains("unit:        cm"),
         "{text}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -191,8 +192,7 @@ fn convert_writes_bvh_and_gltf_that_read_back() {
     let dir = temp_dir("convert");
     let file = write(&dir, "clip.bvh", SMALL_BVH);
     let out = dir.join("copy.bvh");
-    let o = puppetry(&[os("convert"), file.as_os_str(), os("-o"), out.as_os_str()]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    succeeds(&[os("convert"), file.as_os_str(), os("-o"), out.as_os_str()]);
     let a = mocap::load_bvh(&file, &mocap::BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     let b = mocap::load_bvh(&out, &mocap::BvhOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(a.skeleton, b.skeleton);
@@ -211,13 +211,12 @@ fn convert_writes_bvh_and_gltf_that_read_back() {
     // glTF out: both containers read back with the same forward kinematics.
     for name in ["clip.glb", "clip.gltf"] {
         let target = dir.join(name);
-        let o = puppetry(&[
+        succeeds(&[
             os("convert"),
             file.as_os_str(),
             os("-o"),
             target.as_os_str(),
         ]);
-        assert!(o.status.success(), "{name}: {}", stderr(&o));
         let (skeleton, clip) = mocap::gltf::load(&target).unwrap_or_else(|e| panic!("{e}"));
         for f in 0..a.clip.num_frames() {
             let want = a.clip.world_positions(&a.skeleton, f);
@@ -253,17 +252,14 @@ fn track_json(clip: &Path, args: &[&str]) -> serde_json::Value {
     let mut all = vec![os("track"), clip.as_os_str()];
     all.extend(args.iter().map(|a| os(a)));
     all.push(os("--json"));
-    let o = puppetry(&all);
-    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout)
-        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&o.stdout)))
+    succeeds_json(&all)
 }
 
 #[test]
 fn track_json_has_the_documented_keys_and_out_reads_back() {
     let dir = temp_dir("track");
     let out = dir.join("sim.bvh");
-    let o = puppetry(&[
+    let stdout = succeeds(&[
         os("track"),
         idle_clip().as_os_str(),
         os("--seconds"),
@@ -272,15 +268,12 @@ fn track_json_has_the_documented_keys_and_out_reads_back() {
         os("--out"),
         out.as_os_str(),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(
         stdout.lines().count(),
         1,
         "exactly one JSON object: {stdout}"
     );
-    let v: serde_json::Value =
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let v = json(&stdout);
     let keys = [
         "clip",
         "mode",
@@ -322,8 +315,7 @@ fn track_json_has_the_documented_keys_and_out_reads_back() {
     assert_eq!(sim.skeleton.len(), src.skeleton.len());
     assert_eq!(sim.clip.frame_time_s, src.clip.frame_time_s);
     assert_eq!(sim.clip.num_frames(), 60, "one second at the clip's 60 fps");
-    let o = puppetry(&[os("inspect"), out.as_os_str(), os("--json")]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    succeeds(&[os("inspect"), out.as_os_str(), os("--json")]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -379,7 +371,7 @@ fn track_bad_input_is_one_line_and_exit_2() {
 #[test]
 fn track_full_with_virtual_balance_keeps_the_idle_character_up() {
     let run = |balance: &str, stance_gains: &str| {
-        let o = puppetry(&[
+        let v = succeeds_json(&[
             os("track"),
             idle_clip().as_os_str(),
             os("--mode"),
@@ -392,9 +384,6 @@ fn track_full_with_virtual_balance_keeps_the_idle_character_up() {
             os("4"),
             os("--json"),
         ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value =
-            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
         v["fell"].as_bool().unwrap_or(true)
     };
     assert!(
@@ -464,7 +453,7 @@ fn track_assist_both_keeps_idle_standing_and_reports_the_assist_force() {
 fn track_stands_the_idle_clip_a_minute_on_balance_alone_and_traces_every_step() {
     let dir = temp_dir("track_trace");
     let trace = dir.join("trace.csv");
-    let o = puppetry(&[
+    let v = succeeds_json(&[
         os("track"),
         idle_clip().as_os_str(),
         os("--mode"),
@@ -479,8 +468,6 @@ fn track_stands_the_idle_clip_a_minute_on_balance_alone_and_traces_every_step() 
         trace.as_os_str(),
         os("--json"),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
     eprintln!("{v}");
     assert_eq!(v["fell"], false, "{v}");
     let slide = v["foot_slide_m"].as_f64().unwrap_or(1.0);
@@ -565,9 +552,7 @@ fn track_markers_alone_follow_the_idle_clip_and_report_the_marker_force() {
             os("--json"),
         ];
         args.extend(extra.iter().map(|a| os(a)));
-        let o = puppetry(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"))
+        succeeds_json(&args)
     };
     let v = run(&["--markers", "--joint-tracking", "off"]);
     assert_eq!(v["fell"], false, "{v}");
@@ -644,16 +629,13 @@ fn solve_markers_json_has_the_documented_keys_and_the_bvh_reads_back() {
     let dir = temp_dir("solve-markers");
     let trc = virtual_trc(&dir);
     let out = dir.join("take.bvh");
-    let o = puppetry(&[
+    let v = succeeds_json(&[
         os("solve-markers"),
         trc.as_os_str(),
         os("-o"),
         out.as_os_str(),
         os("--json"),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("one JSON object");
     for key in [
         "frames",
         "markers",
@@ -772,11 +754,9 @@ fn solve_markers_on_its_own_skeleton_calibrated_on_a_tpose_frame_fits_exactly() 
             os("--json"),
         ];
         args.extend(calibration.iter().map(|a| os(a)));
-        let o = puppetry(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value =
-            serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).expect("JSON");
-        v["mean_marker_error_m"].as_f64().expect("number")
+        succeeds_json(&args)["mean_marker_error_m"]
+            .as_f64()
+            .expect("number")
     };
     let uncalibrated = run(&["--no-calibrate"]);
     let calibrated = run(&["--tpose-frames", "0"]);
@@ -804,21 +784,18 @@ fn solve_markers_on_its_own_skeleton_calibrated_on_a_tpose_frame_fits_exactly() 
 
 #[test]
 fn bench_json_has_the_documented_keys_and_sane_figures() {
-    let o = puppetry(&[
-        os("bench"),
-        os("--seconds"),
-        os("0.05"),
-        os("--characters"),
-        os("3"),
-        os("--threads"),
-        os("2"),
-        os("--json"),
+    let stdout = succeeds(&[
+        "bench",
+        "--seconds",
+        "0.05",
+        "--characters",
+        "3",
+        "--threads",
+        "2",
+        "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
-    let v: serde_json::Value =
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let v = json(&stdout);
     let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
     keys.sort_unstable();
@@ -861,38 +838,31 @@ fn bench_json_has_the_documented_keys_and_sane_figures() {
     }
 
     // The text form says the same in words.
-    let o = puppetry(&[os("bench"), os("--seconds"), os("0.01")]);
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && text.contains("steps/s per character"),
-        "{text}"
-    );
+    let text = succeeds(&["bench", "--seconds", "0.01"]);
+    assert!(text.contains("steps/s per character"), "{text}");
 }
 
 #[test]
 fn bench_lod_json_adds_the_level_of_detail_figures_to_the_documented_keys() {
-    let o = puppetry(&[
-        os("bench"),
-        os("--lod"),
-        os("--touch-rate"),
-        os("4"),
-        os("--seed"),
-        os("3"),
-        os("--seconds"),
-        os("0.3"),
-        os("--baseline-seconds"),
-        os("0.05"),
-        os("--characters"),
-        os("3"),
-        os("--threads"),
-        os("2"),
-        os("--json"),
+    let stdout = succeeds(&[
+        "bench",
+        "--lod",
+        "--touch-rate",
+        "4",
+        "--seed",
+        "3",
+        "--seconds",
+        "0.3",
+        "--baseline-seconds",
+        "0.05",
+        "--characters",
+        "3",
+        "--threads",
+        "2",
+        "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
-    let v: serde_json::Value =
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let v = json(&stdout);
     let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
     keys.sort_unstable();
@@ -946,12 +916,8 @@ fn bench_lod_json_adds_the_level_of_detail_figures_to_the_documented_keys() {
     assert!((num("full_real_time_characters") - full * 3.0 * 0.001).abs() < 1e-9 * full);
     assert!(num("wakes") <= num("throws"), "{v}");
 
-    let o = puppetry(&[os("bench"), os("--lod"), os("--seconds"), os("0.02")]);
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && text.contains("speed-up over simulating everyone"),
-        "{text}"
-    );
+    let text = succeeds(&["bench", "--lod", "--seconds", "0.02"]);
+    assert!(text.contains("speed-up over simulating everyone"), "{text}");
 }
 
 #[test]
@@ -1043,14 +1009,13 @@ fn element_counts(xml: &str) -> std::collections::BTreeMap<String, usize> {
 fn export_mjcf_writes_well_formed_mjcf_atomically_and_never_over_its_input() {
     let dir = temp_dir("mjcf");
     let out = dir.join("idle.xml");
-    let o = puppetry(&[
+    succeeds(&[
         os("export-mjcf"),
         os("-o"),
         out.as_os_str(),
         os("--dt"),
         os("0.0041666"),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let xml = std::fs::read_to_string(&out).unwrap_or_default();
     let counts = element_counts(&xml);
     let n = |name: &str| counts.get(name).copied().unwrap_or(0);
@@ -1073,13 +1038,12 @@ fn export_mjcf_writes_well_formed_mjcf_atomically_and_never_over_its_input() {
         "idle.bvh",
         &std::fs::read_to_string(idle_clip()).unwrap_or_default(),
     );
-    let o = puppetry(&[
+    succeeds(&[
         os("export-mjcf"),
         clip.as_os_str(),
         os("-o"),
         dir.join("from_clip.xml").as_os_str(),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let from_clip = std::fs::read_to_string(dir.join("from_clip.xml")).unwrap_or_default();
     assert_eq!(element_counts(&from_clip), counts);
     let before = std::fs::read(&clip).unwrap_or_default();
@@ -1129,11 +1093,7 @@ fn scenario_push_and_impact_print_the_documented_keys() {
             "scenario", "impact", "--mass", "1", "--speed", "8", "--json",
         ],
     ] {
-        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
-        let o = puppetry(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value =
-            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
+        let v = succeeds_json(&args);
         let mut keys: Vec<&str> = v
             .as_object()
             .map(|o| o.keys().map(String::as_str).collect())
@@ -1169,13 +1129,8 @@ fn scenario_push_and_impact_print_the_documented_keys() {
 fn the_stabilizer_switch_decides_a_push_from_behind_and_the_dance_phrase() {
     // Whether the character fell, from a CLI run with `args` and the stabilizer on or off.
     let fell = |args: &[&str], stabilizer: &str| -> bool {
-        let mut all: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
-        all.extend([os("--stabilizer"), os(stabilizer), os("--json")]);
-        let o = puppetry(&all);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value =
-            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"));
-        v["fell"].as_bool().expect("fell")
+        let all = [args, &["--stabilizer", stabilizer, "--json"]].concat();
+        succeeds_json(&all)["fell"].as_bool().expect("fell")
     };
     // 140 N from behind topples the statue; the stabilizer holds it (the control crate's test
     // shows why).
@@ -1220,13 +1175,11 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
     // 200 N × 0.2 s from the left on balance alone: the feet in place fall; with capture
     // steps (the default) the character steps and stands.
     let run = |stepping: Option<&str>| -> serde_json::Value {
-        let mut all: Vec<&std::ffi::OsStr> = PUSH_200_LEFT.iter().map(|a| os(a)).collect();
+        let mut all = PUSH_200_LEFT.to_vec();
         if let Some(s) = stepping {
-            all.extend([os("--stepping"), os(s)]);
+            all.extend(["--stepping", s]);
         }
-        let o = puppetry(&all);
-        assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}"))
+        succeeds_json(&all)
     };
     for v in [run(None), run(Some("on"))] {
         assert_eq!(v["fell"], false, "{v}");
@@ -1288,13 +1241,9 @@ fn return_steps_bring_the_joints_back_after_a_capture_step_and_switch_off() {
 #[test]
 fn scenario_boxing_and_dance_print_the_documented_keys() {
     let keys_of = |args: &[&str]| {
-        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
-        let o = puppetry(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        let text = succeeds(args);
         assert_eq!(text.trim().lines().count(), 1, "{text}");
-        let v: serde_json::Value =
-            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+        let v = json(&text);
         let mut keys: Vec<String> = v
             .as_object()
             .map(|o| o.keys().cloned().collect())
@@ -1374,12 +1323,7 @@ fn scenario_dance_glue_defaults_to_the_weld_and_takes_the_springs_on_request() {
             args.extend(["--glue", s]);
         }
         args.push("--json");
-        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| os(a)).collect();
-        let o = puppetry(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let text = String::from_utf8_lossy(&o.stdout).to_string();
-        let v: serde_json::Value =
-            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+        let v = succeeds_json(&args);
         assert_eq!(v["fell"], false, "{v}");
         v["assist_mean_n"].as_f64().unwrap_or(f64::NAN)
     };
@@ -1395,7 +1339,7 @@ fn scenario_dance_glue_defaults_to_the_weld_and_takes_the_springs_on_request() {
 fn scenario_dance_writes_the_normalised_com_trace() {
     let dir = temp_dir("dance-trace");
     let trace = dir.join("com.csv");
-    let o = puppetry(&[
+    succeeds(&[
         os("scenario"),
         os("dance"),
         os("--seconds"),
@@ -1403,7 +1347,6 @@ fn scenario_dance_writes_the_normalised_com_trace() {
         os("--trace"),
         trace.as_os_str(),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(&trace).unwrap_or_else(|e| panic!("{e}"));
     let mut lines = csv.lines();
     assert_eq!(
@@ -1448,7 +1391,7 @@ fn scenario_boxing_and_dance_bad_input_is_one_error_line_and_exit_2() {
 fn stress_json_has_the_documented_keys_and_is_the_same_on_two_threads() {
     let clip = idle_clip();
     let run = |threads: &str| {
-        let o = puppetry(&[
+        let stdout = succeeds(&[
             os("stress"),
             clip.as_os_str(),
             os("--episodes"),
@@ -1461,12 +1404,8 @@ fn stress_json_has_the_documented_keys_and_is_the_same_on_two_threads() {
             os(threads),
             os("--json"),
         ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
         assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
-        let v: serde_json::Value =
-            serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
-        v
+        json(&stdout)
     };
     let one = run("1");
     let obj = one
@@ -1540,20 +1479,17 @@ fn stress_bad_input_is_one_line_and_exit_2() {
 #[test]
 fn scenario_table_tennis_prints_the_documented_keys() {
     // 5 s: two serves (from 1 s, every 2 s).
-    let o = puppetry(&[
-        os("scenario"),
-        os("table-tennis"),
-        os("--seconds"),
-        os("5"),
-        os("--aim"),
-        os("right"),
-        os("--json"),
+    let text = succeeds(&[
+        "scenario",
+        "table-tennis",
+        "--seconds",
+        "5",
+        "--aim",
+        "right",
+        "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = String::from_utf8_lossy(&o.stdout).to_string();
     assert_eq!(text.trim().lines().count(), 1, "{text}");
-    let v: serde_json::Value =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    let v = json(&text);
     let mut keys: Vec<String> = v
         .as_object()
         .map(|o| o.keys().cloned().collect())
@@ -1586,19 +1522,15 @@ fn scenario_table_tennis_prints_the_documented_keys() {
         assert!(v["landed"][third].is_u64(), "{v}");
     }
     // Two players: the volley's keys.
-    let o = puppetry(&[
-        os("scenario"),
-        os("table-tennis"),
-        os("--players"),
-        os("2"),
-        os("--seconds"),
-        os("4"),
-        os("--json"),
+    let v = succeeds_json(&[
+        "scenario",
+        "table-tennis",
+        "--players",
+        "2",
+        "--seconds",
+        "4",
+        "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = String::from_utf8_lossy(&o.stdout).to_string();
-    let v: serde_json::Value =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
     for key in ["rallies", "hits", "returns", "longest_rally", "mean_rally"] {
         assert!(v.get(key).is_some(), "{key}: {v}");
     }
@@ -1759,6 +1691,9 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
     assert_eq!(v["upper_recovered"], 2, "{v}");
     assert_eq!(v["bar_holds_up_to_n"]["back"], 60.0, "{v}");
     assert_eq!(v["bar_holds_up_to_n"]["left"], 60.0, "{v}");
+    // The 200 N pushes missed it: 60 N is a limit.
+    assert_eq!(v["bar_all_met"]["back"], false, "{v}");
+    assert_eq!(v["bar_all_met"]["left"], false, "{v}");
     // A cell is the single push's report.
     let single = succeeds_json(&PUSH_200_LEFT);
     for k in [
@@ -1865,6 +1800,21 @@ fn scenarios_run_for_seconds_and_refuse_a_length_too_short_for_the_bar() {
         "--json",
     ]);
     assert!(v["bar_holds_up_to_n"]["front"].is_null(), "{v}");
+    assert_eq!(v["bar_all_met"]["front"], false, "{v}");
+    // Every push met it: the figure is only the hardest tried, as the text's "(all met it)".
+    let v = succeeds_json(&[
+        "scenario",
+        "sweep",
+        "--forces",
+        "60",
+        "--directions",
+        "back",
+        "--seconds",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(v["bar_holds_up_to_n"]["back"], 60.0, "{v}");
+    assert_eq!(v["bar_all_met"]["back"], true, "{v}");
     let o = puppetry(&[
         os("scenario"),
         os("sweep"),
