@@ -53,17 +53,19 @@
 //!    quiet, the stepper lets go, and the offsets ease back to the mocap's targets at
 //!    `RELEASE_RATE`. A shift that has not let the foot lift within `shift_s` is given up
 //!    (eased back the same way) and tried again once the body is quiet, `MAX_RETURN_TRIES`
-//!    times before the next capture step. A return step that lands within
-//!    `return_tolerance_m` of where it was sent has put the feet back, even where the
-//!    reference's feet have moved on meanwhile (the idle clip's skate 3 cm over its loop):
-//!    the stepper lets go once the body is quiet, and takes no second return step after the
-//!    mocap's feet. Only when the weight has at most `max_shift_across_m` to go across the
-//!    facing direction and `max_shift_along_m` along it: a sole is long and narrow, and the
-//!    capture point, which runs ahead of the COM while the weight moves, stays on it further
-//!    along than across. Longer shifts (the COM half-way across a wide stance, or from one
-//!    foot to the other of a long stagger) tipped the body off its stance foot more often
-//!    than they brought the feet back, so such a stance stays where the steps put it
-//!    (`BENCHMARKS.md`). A push during the shift ends it (the capture point leaves the
+//!    times before the next capture step. A return step is tried only when the weight has
+//!    at most `max_shift_across_m` to go across the pelvis's facing direction and
+//!    `max_shift_along_m` along it: a sole is long and narrow, and the capture point, which
+//!    runs ahead of the COM while the weight moves, stays on it further along than across.
+//!    Longer shifts (the COM half-way across a wide stance, or from one foot to the other of
+//!    a long stagger) tipped the body off its stance foot more often than they brought the
+//!    feet back, so such a stance stays where the steps put it (`BENCHMARKS.md`). A return
+//!    step that lands within `return_tolerance_m` of where it was sent has put the feet back,
+//!    though the placement it was sent to has moved on meanwhile (the mocap's feet skate, the
+//!    idle clip's 3 cm over its loop, and the planted feet's turn that the placement follows
+//!    changes once the landed foot counts in it): the stepper lets go once the body is quiet,
+//!    while the feet are within twice the tolerance of the placement, and takes no second
+//!    return step after it. A push during the shift ends it (the capture point leaves the
 //!    soles), and a capture step may follow; none starts during a return step's swing.
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
@@ -134,7 +136,8 @@ pub struct StepParams {
     pub return_after_s: f64,
     /// ... and the COM slower than this across the ground, m/s.
     pub return_speed_m_s: f64,
-    /// Feet within this of the reference's placement from each other need no return step, m.
+    /// Feet within this of the reference's placement from each other need no return step, and
+    /// a return step that lands within this of where it was sent has put them back, m.
     pub return_tolerance_m: f64,
     /// Before a return step the COM moves over the sole of the foot that stays; no return
     /// step when that is farther than this across the facing direction, m ...
@@ -257,7 +260,8 @@ pub struct Stepper {
     returns: usize,
     /// Return steps and shifts tried since the last capture step.
     tries: usize,
-    /// The last swing was a return step that landed where it was sent: the feet are back.
+    /// The last swing was a return step that landed where it was sent: the feet are back
+    /// (false from any lift on).
     put_back: bool,
     bout: usize,
     outside_s: f64,
@@ -635,7 +639,10 @@ impl Stepper {
             at
         };
         let error = ground_point(wanted(1)) - ground_point(held[1]);
-        if error.length() < params.return_tolerance_m || self.put_back {
+        // A return step that landed where it was sent has put the feet back, unless the
+        // placement has moved on far (a clip whose feet walk on).
+        let put_back = self.put_back && error.length() < 2.0 * params.return_tolerance_m;
+        if error.length() < params.return_tolerance_m || put_back {
             if self.gather.is_some() {
                 cancel(self, now.t);
             } else if quiet && self.landed.is_none() {
@@ -674,14 +681,8 @@ impl Stepper {
         let over = self
             .sole_centre(now.world, now.feet[stays], stays)
             .map_or(ground_point(held[stays]), ground_point);
-        // A longer shift (the COM half-way across a wide stance) tipped the body off the
-        // stance foot more often than it brought the feet back (BENCHMARKS.md); along the
-        // facing direction the sole is longer.
         let left = left_axis(now.world, now.root);
-        let shift = over - com;
-        let across = shift.dot(DVec2::new(left.x, left.z));
-        let along = (shift.length_squared() - across * across).max(0.0).sqrt();
-        if across.abs() > params.max_shift_across_m || along > params.max_shift_along_m {
+        if !shift_fits(over - com, DVec2::new(left.x, left.z), params) {
             return;
         }
         self.shift = (com, over, now.t);
@@ -703,6 +704,7 @@ impl Stepper {
         let centre = self
             .sole_centre(now.world, now.feet[side], side)
             .unwrap_or(start);
+        self.put_back = false;
         self.swing = Some(Swing {
             side,
             centre_off: ground_point(centre) - ground_point(start),
@@ -1047,6 +1049,17 @@ pub fn landing_point(
 /// overshoot that way, m.
 const NO_OVERSHOOT_M: f64 = 0.03;
 
+/// Whether a return step's weight `shift` (on the ground) is short enough: at most
+/// `max_shift_across_m` along the unit `left` and `max_shift_along_m` across it, along the
+/// facing direction. A longer shift (the COM half-way across a wide stance) tipped the body
+/// off the stance foot more often than it brought the feet back (`BENCHMARKS.md`); along the
+/// facing direction the sole is longer, and the capture point that runs ahead of the COM stays
+/// on it.
+fn shift_fits(shift: DVec2, left: DVec2, params: &StepParams) -> bool {
+    shift.dot(left).abs() <= params.max_shift_across_m
+        && shift.perp_dot(left).abs() <= params.max_shift_along_m
+}
+
 /// The character's left on the ground, from its pelvis (the body plan's left is +x in the
 /// pelvis frame).
 fn left_axis(world: &World, root: BodyId) -> DVec3 {
@@ -1092,16 +1105,21 @@ mod tests {
             );
             // The trunk, head and arms come back to the mocap before the run ends (0.84 s from
             // behind to 3.95 s from the front, when measured). From the front and the left a
-            // return step puts the feet back, and from the front the whole body's joints are
-            // back within the 6 s (3.99 s after the push, when measured; from the left 4.34 s,
-            // after the run); from behind the feet are left 0.4 m apart front to back, from the
-            // right 0.21 m across with the COM between them, too far for the weight to move
-            // over one foot.
+            // return step puts the feet back, and in a 10 s run the whole body's joints are back
+            // (4.71 s and 4.34 s after the push, when measured); from behind the feet are left
+            // 0.4 m apart front to back, from the right 0.21 m across with the COM between
+            // them, too far for the weight to move over one foot.
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
             let returns = usize::from(matches!(dir, Direction::Front | Direction::Left));
             assert_eq!(with.return_steps, returns, "{dir:?}: {with:?}");
-            if dir == Direction::Front {
-                assert!(with.recovery_s.is_some(), "{dir:?}: {with:?}");
+            if returns == 1 {
+                let longer = Setup {
+                    seconds: 10.0,
+                    ..setup(true)
+                };
+                let r = push(&longer, 200.0, 0.2, dir).expect("runs");
+                assert!(!r.fell && r.return_steps == 1, "{dir:?}: {r:?}");
+                assert!(r.recovery_s.is_some_and(|s| s < 6.0), "{dir:?}: {r:?}");
             }
         }
     }
@@ -1110,7 +1128,7 @@ mod tests {
     fn a_return_step_puts_the_feet_back_and_the_joints_come_back_to_the_mocap() {
         // 160 N from the left: one capture step. Without return steps the feet stay apart and
         // the joints never come back under 1.5× their pre-push RMS; with them, once the body is
-        // quiet, a foot steps back beside the other and the joints come back (3.34 s after
+        // quiet, a foot steps back beside the other and the joints come back (3.39 s after
         // the push, when measured), the trunk no further off than without.
         let off = Setup {
             return_steps: false,
@@ -1246,7 +1264,7 @@ mod tests {
     #[test]
     fn a_shift_that_never_lets_the_foot_lift_is_given_up_and_tried_at_most_three_times() {
         // 160 N from the left, one capture step; then the return step's foot may lift only
-        // under no load at all, which it never reaches. Each shift is given up after
+        // under less than no load: never. Each shift is given up after
         // `shift_s` (or when the capture point leaves the soles), the desired COM easing back
         // without a jump, and after `MAX_RETURN_TRIES` shifts the stepper holds the feet where
         // they are and tries no more until the next capture step.
@@ -1258,7 +1276,8 @@ mod tests {
         let mut shifts: Vec<(f64, Option<f64>)> = Vec::new();
         let (mut easing_rose, mut last_share) = (false, 1.0);
         let mut end = None;
-        let fell = pushed_from_the_left(params, &[(ACT_AT_S, 160.0)], 10.0, |t, s| {
+        let until = 15.0;
+        let fell = pushed_from_the_left(params, &[(ACT_AT_S, 160.0)], until, |t, s| {
             match (s.gather.is_some(), shifts.last_mut()) {
                 (true, None | Some((_, Some(_)))) => shifts.push((t, None)),
                 (false, Some((_, open @ None))) => *open = Some(t),
@@ -1277,6 +1296,9 @@ mod tests {
         let (t0, t1) = shifts[0];
         let lasted = t1.expect("given up") - t0;
         assert!((lasted - params.shift_s).abs() < 2e-3, "{shifts:?}");
+        // Time for a fourth after the last, had there been no cap.
+        let last = shifts[MAX_RETURN_TRIES - 1].1.expect("given up");
+        assert!(until - last > 2.0 * params.shift_s, "{shifts:?}");
         assert!(!easing_rose);
         let (steps, returns, active, weight) = end.expect("ran");
         assert_eq!((steps, returns), (1, 0), "{end:?}");
@@ -1330,13 +1352,14 @@ mod tests {
 
     #[test]
     fn a_return_step_that_lands_where_it_was_sent_ends_the_return() {
-        // The idle clip's feet skate (3 cm over its 8 s loop), so the mocap's placement moves
-        // on while a return step's weight shifts and its foot swings: with a 1 cm tolerance
-        // the feet read as off it again after a landing within it. The landing counts: one
-        // return step after 160 N from the left, and the stepper lets go (taking the mocap's
-        // drift for a new error, it stepped twice and still held the feet at 8 s).
+        // The placement a return step is sent to moves on while the weight shifts and the foot
+        // swings (the idle clip's feet skate, the planted feet's turn changes): with a 1.5 cm
+        // tolerance the feet read as off it again after a landing within it. The landing
+        // counts: one return step after 160 N from the left, and the stepper lets go (taking
+        // the drift for a new error, it stepped twice and still held the feet at 8 s; at 1 cm
+        // the drift is more than twice the tolerance, and it steps twice with the rule too).
         let params = StepParams {
-            return_tolerance_m: 0.01,
+            return_tolerance_m: 0.015,
             ..StepParams::default()
         };
         let mut end = None;
@@ -1345,5 +1368,43 @@ mod tests {
         });
         assert!(!fell);
         assert_eq!(end, Some((1, false)));
+    }
+
+    #[test]
+    fn a_new_push_after_a_return_step_gets_its_own_return_step() {
+        // 160 N from the left, a capture step and a return step, the stepper lets go; the same
+        // push again at 6 s: a capture step, and after it a return step of its own (the first
+        // recovery leaves nothing behind that would keep the second from stepping back).
+        let mut end = None;
+        let fell = pushed_from_the_left(
+            StepParams::default(),
+            &[(ACT_AT_S, 160.0), (6.0, 160.0)],
+            10.0,
+            |t, s| {
+                if t < 6.0 {
+                    assert!(s.steps() <= 1, "t {t}: {s:?}");
+                }
+                end = Some((s.steps(), s.return_steps(), s.active()));
+            },
+        );
+        assert!(!fell);
+        assert_eq!(end, Some((2, 2, false)));
+    }
+
+    #[test]
+    fn a_return_steps_shift_may_be_longer_along_the_feet_than_across() {
+        let p = StepParams::default();
+        let left = DVec2::new(0.0, 1.0);
+        // Left is +z here, so the facing direction is along x.
+        let fits = |x: f64, z: f64| shift_fits(DVec2::new(x, z), left, &p);
+        assert!(fits(0.10, 0.0) && fits(-0.10, 0.0), "10 cm along");
+        assert!(!fits(0.0, 0.10) && !fits(0.0, -0.10), "10 cm across");
+        assert!(fits(p.max_shift_along_m, p.max_shift_across_m));
+        assert!(!fits(p.max_shift_along_m + 1e-3, 0.0));
+        assert!(!fits(0.0, p.max_shift_across_m + 1e-3));
+        // Turned a quarter: left along x, the facing direction along z.
+        let turned = DVec2::new(1.0, 0.0);
+        assert!(shift_fits(DVec2::new(0.0, 0.10), turned, &p));
+        assert!(!shift_fits(DVec2::new(0.10, 0.0), turned, &p));
     }
 }

@@ -1185,8 +1185,8 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
         assert_eq!(v["fell"], false, "{v}");
         assert_eq!(v["health_resets"], 0, "{v}");
         assert!(v["steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
-        // The legs keep the new stance (too wide for a return step), the upper body comes
-        // back to the mocap.
+        // The legs are still off the mocap at 6 s (a return step puts the feet back, and the
+        // joints follow 4.3 s after the push, after the run), the upper body is back.
         assert!(v["recovery_s"].is_null(), "{v}");
         assert!(v["upper_recovery_s"].as_f64().is_some(), "{v}");
     }
@@ -1203,17 +1203,17 @@ fn return_steps_bring_the_joints_back_after_a_capture_step_and_switch_off() {
     // 160 N from the left: one capture step, then a foot steps back beside the other and the
     // joints come back to the mocap; with return steps off the feet stay apart.
     let push = ["scenario", "push", "--force", "160", "--direction", "left"];
-    let json = |extra: &[&str]| succeeds_json(&[&push[..], extra, &["--json"]].concat());
-    for on in [json(&[]), json(&["--return-steps", "on"])] {
+    let push_json = |extra: &[&str]| succeeds_json(&[&push[..], extra, &["--json"]].concat());
+    for on in [push_json(&[]), push_json(&["--return-steps", "on"])] {
         assert_eq!(on["fell"], false, "{on}");
         assert!(on["return_steps"].as_u64().is_some_and(|n| n >= 1), "{on}");
         assert!(on["recovery_s"].as_f64().is_some(), "{on}");
     }
-    let off = json(&["--return-steps", "off"]);
+    let off = push_json(&["--return-steps", "off"]);
     assert_eq!(off["fell"], false, "{off}");
     assert_eq!(off["return_steps"], 0, "{off}");
     assert!(off["recovery_s"].is_null(), "{off}");
-    assert_eq!(off["steps"], json(&[])["steps"], "{off}");
+    assert_eq!(off["steps"], push_json(&[])["steps"], "{off}");
     // The text report counts them, and the sweep's JSON has them per cell.
     let text = succeeds(&push);
     assert!(text.lines().any(|l| l == "return steps 1"), "{text}");
