@@ -69,6 +69,23 @@ fn succeeds_json(args: &[impl AsRef<std::ffi::OsStr>]) -> serde_json::Value {
     json(&succeeds(args))
 }
 
+/// [`succeeds`], its stdout one line holding one JSON value.
+fn succeeds_one_json(args: &[impl AsRef<std::ffi::OsStr>]) -> serde_json::Value {
+    let out = succeeds(args);
+    assert_eq!(out.trim().lines().count(), 1, "one line of JSON: {out}");
+    json(&out)
+}
+
+/// The keys of JSON object `v`, sorted (none when it is not an object).
+fn sorted_keys(v: &serde_json::Value) -> Vec<String> {
+    let mut keys: Vec<String> = v
+        .as_object()
+        .map(|o| o.keys().cloned().collect())
+        .unwrap_or_default();
+    keys.sort_unstable();
+    keys
+}
+
 /// `text` read as one JSON value.
 fn json(text: &str) -> serde_json::Value {
     serde_json::from_str(text).unwrap_or_else(|e| panic!("{e}: {text}"))
@@ -78,16 +95,9 @@ fn json(text: &str) -> serde_json::Value {
 fn inspect_json_prints_one_object_with_the_documented_keys() {
     let dir = temp_dir("json");
     let file = write(&dir, "small.bvh", SMALL_BVH);
-    let text = succeeds(&[os("inspect"), file.as_os_str(), os("--json")]);
-    assert_eq!(text.trim().lines().count(), 1, "{text}");
-    let v = json(&text);
-    let obj = v
-        .as_object()
-        .unwrap_or_else(|| panic!("not an object: {v}"));
-    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
-    keys.sort_unstable();
+    let v = succeeds_one_json(&[os("inspect"), file.as_os_str(), os("--json")]);
     assert_eq!(
-        keys,
+        sorted_keys(&v),
         [
             "channels",
             "duration_s",
@@ -259,7 +269,7 @@ fn track_json(clip: &Path, args: &[&str]) -> serde_json::Value {
 fn track_json_has_the_documented_keys_and_out_reads_back() {
     let dir = temp_dir("track");
     let out = dir.join("sim.bvh");
-    let stdout = succeeds(&[
+    let v = succeeds_one_json(&[
         os("track"),
         idle_clip().as_os_str(),
         os("--seconds"),
@@ -268,12 +278,6 @@ fn track_json_has_the_documented_keys_and_out_reads_back() {
         os("--out"),
         out.as_os_str(),
     ]);
-    assert_eq!(
-        stdout.lines().count(),
-        1,
-        "exactly one JSON object: {stdout}"
-    );
-    let v = json(&stdout);
     let keys = [
         "clip",
         "mode",
@@ -784,7 +788,7 @@ fn solve_markers_on_its_own_skeleton_calibrated_on_a_tpose_frame_fits_exactly() 
 
 #[test]
 fn bench_json_has_the_documented_keys_and_sane_figures() {
-    let stdout = succeeds(&[
+    let v = succeeds_one_json(&[
         "bench",
         "--seconds",
         "0.05",
@@ -794,13 +798,8 @@ fn bench_json_has_the_documented_keys_and_sane_figures() {
         "2",
         "--json",
     ]);
-    assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
-    let v = json(&stdout);
-    let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
-    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
-    keys.sort_unstable();
     assert_eq!(
-        keys,
+        sorted_keys(&v),
         [
             "bodies",
             "characters",
@@ -844,7 +843,7 @@ fn bench_json_has_the_documented_keys_and_sane_figures() {
 
 #[test]
 fn bench_lod_json_adds_the_level_of_detail_figures_to_the_documented_keys() {
-    let stdout = succeeds(&[
+    let v = succeeds_one_json(&[
         "bench",
         "--lod",
         "--touch-rate",
@@ -861,13 +860,8 @@ fn bench_lod_json_adds_the_level_of_detail_figures_to_the_documented_keys() {
         "2",
         "--json",
     ]);
-    assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
-    let v = json(&stdout);
-    let obj = v.as_object().unwrap_or_else(|| panic!("an object: {v}"));
-    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
-    keys.sort_unstable();
     assert_eq!(
-        keys,
+        sorted_keys(&v),
         [
             "baseline_seconds",
             "bodies",
@@ -1094,13 +1088,8 @@ fn scenario_push_and_impact_print_the_documented_keys() {
         ],
     ] {
         let v = succeeds_json(&args);
-        let mut keys: Vec<&str> = v
-            .as_object()
-            .map(|o| o.keys().map(String::as_str).collect())
-            .unwrap_or_default();
-        keys.sort_unstable();
         assert_eq!(
-            keys,
+            sorted_keys(&v),
             [
                 "events",
                 "fell",
@@ -1241,15 +1230,8 @@ fn return_steps_bring_the_joints_back_after_a_capture_step_and_switch_off() {
 #[test]
 fn scenario_boxing_and_dance_print_the_documented_keys() {
     let keys_of = |args: &[&str]| {
-        let text = succeeds(args);
-        assert_eq!(text.trim().lines().count(), 1, "{text}");
-        let v = json(&text);
-        let mut keys: Vec<String> = v
-            .as_object()
-            .map(|o| o.keys().cloned().collect())
-            .unwrap_or_default();
-        keys.sort_unstable();
-        (keys, v)
+        let v = succeeds_one_json(args);
+        (sorted_keys(&v), v)
     };
     let (keys, v) = keys_of(&[
         "scenario",
@@ -1391,7 +1373,7 @@ fn scenario_boxing_and_dance_bad_input_is_one_error_line_and_exit_2() {
 fn stress_json_has_the_documented_keys_and_is_the_same_on_two_threads() {
     let clip = idle_clip();
     let run = |threads: &str| {
-        let stdout = succeeds(&[
+        succeeds_one_json(&[
             os("stress"),
             clip.as_os_str(),
             os("--episodes"),
@@ -1403,9 +1385,7 @@ fn stress_json_has_the_documented_keys_and_is_the_same_on_two_threads() {
             os("--threads"),
             os(threads),
             os("--json"),
-        ]);
-        assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
-        json(&stdout)
+        ])
     };
     let one = run("1");
     let obj = one
@@ -1479,7 +1459,7 @@ fn stress_bad_input_is_one_line_and_exit_2() {
 #[test]
 fn scenario_table_tennis_prints_the_documented_keys() {
     // 5 s: two serves (from 1 s, every 2 s).
-    let text = succeeds(&[
+    let v = succeeds_one_json(&[
         "scenario",
         "table-tennis",
         "--seconds",
@@ -1488,15 +1468,8 @@ fn scenario_table_tennis_prints_the_documented_keys() {
         "right",
         "--json",
     ]);
-    assert_eq!(text.trim().lines().count(), 1, "{text}");
-    let v = json(&text);
-    let mut keys: Vec<String> = v
-        .as_object()
-        .map(|o| o.keys().cloned().collect())
-        .unwrap_or_default();
-    keys.sort_unstable();
     assert_eq!(
-        keys,
+        sorted_keys(&v),
         [
             "aim",
             "aimed_share",
