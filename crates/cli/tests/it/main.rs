@@ -76,6 +76,16 @@ fn succeeds_one_json(args: &[impl AsRef<std::ffi::OsStr>]) -> serde_json::Value 
     json(&out)
 }
 
+/// Runs `puppetry` with `args`, asserts it exited 2 with one line on stderr, and returns it.
+fn refused(args: &[impl AsRef<std::ffi::OsStr>]) -> String {
+    let args: Vec<&std::ffi::OsStr> = args.iter().map(AsRef::as_ref).collect();
+    let o = puppetry(&args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    err
+}
+
 /// The keys of JSON object `v`, sorted (none when it is not an object).
 fn sorted_keys(v: &serde_json::Value) -> Vec<String> {
     let mut keys: Vec<String> = v
@@ -1109,9 +1119,7 @@ fn scenario_push_and_impact_print_the_documented_keys() {
         assert!(v["impacts"].as_u64().unwrap_or(0) >= 1, "{v}");
         assert_eq!(v["events"][0]["event"], "impact", "{v}");
     }
-    let o = puppetry(&[os("scenario"), os("impact"), os("--mass=0")]);
-    assert_eq!(o.status.code(), Some(2));
-    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    refused(&[os("scenario"), os("impact"), os("--mass=0")]);
 }
 
 #[test]
@@ -1143,9 +1151,7 @@ fn the_stabilizer_switch_decides_a_push_from_behind_and_the_dance_phrase() {
     let dance = ["track", clip, "--mode", "full", "--balance", "virtual"];
     assert!(!fell(&dance, "on"));
     assert!(fell(&dance, "off"));
-    let o = puppetry(&[os("scenario"), os("push"), os("--stabilizer"), os("maybe")]);
-    assert_eq!(o.status.code(), Some(2));
-    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    refused(&[os("scenario"), os("push"), os("--stabilizer"), os("maybe")]);
 }
 
 /// Issue 6's 200 N × 0.2 s push from the left, as JSON.
@@ -1182,9 +1188,7 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
     let off = run(Some("off"));
     assert_eq!(off["fell"], true, "{off}");
     assert_eq!(off["steps"], 0, "{off}");
-    let o = puppetry(&[os("scenario"), os("push"), os("--stepping"), os("maybe")]);
-    assert_eq!(o.status.code(), Some(2));
-    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    refused(&[os("scenario"), os("push"), os("--stepping"), os("maybe")]);
 }
 
 #[test]
@@ -1217,14 +1221,12 @@ fn return_steps_bring_the_joints_back_after_a_capture_step_and_switch_off() {
     ]);
     assert_eq!(v["cells"][0]["return_steps"], 1, "{v}");
     assert_eq!(v["cells"][0]["mark"], "r", "{v}");
-    let o = puppetry(&[
+    refused(&[
         os("scenario"),
         os("push"),
         os("--return-steps"),
         os("maybe"),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
 }
 
 #[test]
