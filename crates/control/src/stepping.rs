@@ -1050,8 +1050,8 @@ pub fn landing_point(
 const NO_OVERSHOOT_M: f64 = 0.03;
 
 /// Whether a return step's weight `shift` (on the ground) is short enough: at most
-/// `max_shift_across_m` along the unit `left` and `max_shift_along_m` across it, along the
-/// facing direction. A longer shift (the COM half-way across a wide stance) tipped the body
+/// `max_shift_across_m` along the unit `left` (across the facing direction) and
+/// `max_shift_along_m` square to it (along the facing direction). A longer shift (the COM half-way across a wide stance) tipped the body
 /// off the stance foot more often than it brought the feet back (`BENCHMARKS.md`); along the
 /// facing direction the sole is longer, and the capture point that runs ahead of the COM stays
 /// on it.
