@@ -155,9 +155,10 @@ struct Common {
     #[arg(long, value_enum, default_value = "on")]
     stepping: crate::track::OnOff,
     /// With capture steps, return steps: once the body is quiet, a foot steps back beside the
-    /// other as the mocap has it, and the joints go back to the mocap's (only where the weight
-    /// has at most 8 cm to move over the other foot across the facing direction and 12 cm
-    /// along it; off: the feet stay where the capture steps put them).
+    /// other as the mocap has it, and the joints go back to the mocap's (feet within 8 cm of
+    /// the mocap's placement need none; only where the weight has at most 8 cm to move over
+    /// the other foot across the facing direction and 12 cm along it; off: the feet stay
+    /// where the capture steps put them, held).
     #[arg(long, value_enum, default_value = "on")]
     return_steps: crate::track::OnOff,
     /// Length of the run (of each run in a sweep), s: from 3 (the act at 2 s and the bar's

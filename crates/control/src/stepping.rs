@@ -136,8 +136,10 @@ pub struct StepParams {
     pub return_after_s: f64,
     /// ... and the COM slower than this across the ground, m/s.
     pub return_speed_m_s: f64,
-    /// Feet within this of the reference's placement from each other need no return step, and
-    /// a return step that lands within this of where it was sent has put them back, m.
+    /// Feet within this of the reference's placement from each other need no return step (the
+    /// stepper lets go, and the legs' joints come back to the mocap's with the feet where they
+    /// stand), and a return step that lands within this of where it was sent has put them
+    /// back, m.
     pub return_tolerance_m: f64,
     /// Before a return step the COM moves over the sole of the foot that stays; no return
     /// step when that is farther than this across the facing direction, m ...
@@ -182,7 +184,7 @@ impl Default for StepParams {
             return_steps: true,
             return_after_s: 0.3,
             return_speed_m_s: 0.1,
-            return_tolerance_m: 0.03,
+            return_tolerance_m: 0.08,
             max_shift_across_m: 0.08,
             max_shift_along_m: 0.12,
             return_swing_s: 0.4,
@@ -1106,12 +1108,21 @@ mod tests {
             // The trunk, head and arms come back to the mocap before the run ends (0.84 s from
             // behind to 3.95 s from the front, when measured). From the front and the left a
             // return step puts the feet back, and in a 10 s run the whole body's joints are back
-            // (4.71 s and 4.34 s after the push, when measured); from behind the feet are left
-            // 0.4 m apart front to back, from the right 0.21 m across with the COM between
-            // them, too far for the weight to move over one foot.
+            // (4.71 s and 4.34 s after the push, when measured). From the right the feet end
+            // within `return_tolerance_m` of the mocap's placement: no return step, the
+            // stepper lets go, and the joints are back 1.16 s after the push. From behind the
+            // feet are left 0.4 m apart front to back, too far for the weight to move over one
+            // foot, and the legs stay off the mocap.
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
             let returns = usize::from(matches!(dir, Direction::Front | Direction::Left));
             assert_eq!(with.return_steps, returns, "{dir:?}: {with:?}");
+            match dir {
+                Direction::Right => {
+                    assert!(with.recovery_s.is_some_and(|s| s < 2.0), "{with:?}");
+                }
+                Direction::Back => assert_eq!(with.recovery_s, None, "{with:?}"),
+                _ => {}
+            }
             if returns == 1 {
                 let longer = Setup {
                     seconds: 10.0,
