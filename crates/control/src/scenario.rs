@@ -24,7 +24,7 @@ use crate::balance::BalanceParams;
 use crate::glue::GlueParams;
 use crate::reactions::{Event, LoseBalanceParams, PropDef, Push, SchedulerParams};
 use crate::stepping::{StepParams, Stepper};
-use crate::track::{Mode, TrackError, TrackOptions, TrackRun};
+use crate::track::{Mode, ReactionError, TrackError, TrackOptions, TrackRun};
 
 /// When the push or the ball comes, s.
 pub const ACT_AT_S: f64 = 2.0;
@@ -243,29 +243,42 @@ pub fn push(
 ) -> Result<Report, ScenarioError> {
     setup.check()?;
     let mut run = idle_run(setup, Vec::new())?;
-    let chest = run.character.chest();
-    let point = run.world.model().body(run.character.body_id(chest)).com;
     let mut pushed = false;
     Ok(drive(&mut run, setup.seconds, |run| {
         if !pushed && run.time() + 1e-9 >= ACT_AT_S {
             pushed = true;
-            let (fwd, left) = facing(run);
-            let dir = match direction {
-                Direction::Front => -fwd,
-                Direction::Back => fwd,
-                Direction::Left => -left,
-                Direction::Right => left,
-            };
-            let ok = run.push(Push {
-                body: chest,
-                point,
-                force: force_n * dir,
-                start_s: run.time(),
-                duration_s,
-            });
+            let ok = push_chest(run, direction, force_n, run.time(), duration_s);
             debug_assert!(ok.is_ok());
         }
     }))
+}
+
+/// Pushes the chest of `run`'s character at its centre of mass with `force_n` for
+/// `duration_s` from `start_s`, coming from `direction` (relative to the way the character
+/// faces now).
+pub fn push_chest(
+    run: &mut TrackRun,
+    direction: Direction,
+    force_n: f64,
+    start_s: f64,
+    duration_s: f64,
+) -> Result<(), ReactionError> {
+    let chest = run.character.chest();
+    let point = run.world.model().body(run.character.body_id(chest)).com;
+    let (fwd, left) = facing(run);
+    let dir = match direction {
+        Direction::Front => -fwd,
+        Direction::Back => fwd,
+        Direction::Left => -left,
+        Direction::Right => left,
+    };
+    run.push(Push {
+        body: chest,
+        point,
+        force: force_n * dir,
+        start_s,
+        duration_s,
+    })
 }
 
 /// One push of a [`push_sweep`]: where it came from, how hard, and what the character did.

@@ -314,8 +314,7 @@ fn nearest_inside(hull: &[DVec2], p: DVec2, margin: f64, centre: DVec2) -> DVec2
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reactions::Push;
-    use crate::scenario::{ACT_AT_S, Direction, Setup, facing, idle_run, push};
+    use crate::scenario::{ACT_AT_S, Direction, Setup, facing, idle_run, push, push_chest};
 
     /// The convex hull of `points` and its centroid.
     fn hull_of(points: &[[f64; 2]]) -> (Vec<DVec2>, DVec2) {
@@ -381,22 +380,13 @@ mod tests {
         // last two seconds, count the time a foot carries no load and the lateral COM speed.
         let rocking = |stabilizer: bool| {
             let mut run = idle_run(&setup(stabilizer), Vec::new()).expect("builds");
-            let chest = run.character.chest();
-            let point = run.world.model().body(run.character.body_id(chest)).com;
             let (mut unloaded, mut speed_sq, mut n) = (0.0, 0.0, 0);
             let mut pushed = false;
             while run.time() < 6.0 {
                 if !pushed && run.time() + 1e-9 >= ACT_AT_S {
                     pushed = true;
-                    let (_, left) = facing(&run);
-                    run.push(Push {
-                        body: chest,
-                        point,
-                        force: -80.0 * left,
-                        start_s: run.time(),
-                        duration_s: 0.2,
-                    })
-                    .expect("a push");
+                    let now = run.time();
+                    push_chest(&mut run, Direction::Left, 80.0, now, 0.2).expect("a push");
                 }
                 run.step();
                 if run.time() >= 4.0 {

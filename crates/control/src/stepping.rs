@@ -59,14 +59,15 @@
 //!    runs ahead of the COM while the weight moves, stays on it further along than across.
 //!    Longer shifts (the COM half-way across a wide stance, or from one foot to the other of
 //!    a long stagger) tipped the body off its stance foot more often than they brought the
-//!    feet back, so such a stance stays where the steps put it (`BENCHMARKS.md`). A return
-//!    step that lands within `return_tolerance_m` of where it was sent has put the feet back,
-//!    though the placement it was sent to has moved on meanwhile (the mocap's feet skate, the
-//!    idle clip's 3 cm over its loop, and the planted feet's turn that the placement follows
-//!    changes once the landed foot counts in it): the stepper lets go once the body is quiet,
-//!    while the feet are within twice the tolerance of the placement, and takes no second
-//!    return step after it. A push during the shift ends it (the capture point leaves the
-//!    soles), and a capture step may follow; none starts during a return step's swing.
+//!    feet back, so such a stance stays where the steps put it (`BENCHMARKS.md`). The
+//!    tolerance is wide (8 cm) on purpose: feet the capture steps left that near the mocap's
+//!    placement are let go where they stand, and the legs' joints come back to the mocap's
+//!    with them; and the placement a return step is sent to moves on while the weight shifts
+//!    and the foot swings (the mocap's feet skate, the idle clip's 3 cm over its loop, and the
+//!    planted feet's turn that the placement follows changes once the landed foot counts in
+//!    it), by 5 cm after a 290 N push, which a tight tolerance would chase with a second
+//!    return step. A push during the shift ends it (the capture point leaves the soles), and
+//!    a capture step may follow; none starts during a return step's swing.
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -138,8 +139,7 @@ pub struct StepParams {
     pub return_speed_m_s: f64,
     /// Feet within this of the reference's placement from each other need no return step (the
     /// stepper lets go, and the legs' joints come back to the mocap's with the feet where they
-    /// stand), and a return step that lands within this of where it was sent has put them
-    /// back, m.
+    /// stand), m.
     pub return_tolerance_m: f64,
     /// Before a return step the COM moves over the sole of the foot that stays; no return
     /// step when that is farther than this across the facing direction, m ...
@@ -262,9 +262,6 @@ pub struct Stepper {
     returns: usize,
     /// Return steps and shifts tried since the last capture step.
     tries: usize,
-    /// The last swing was a return step that landed where it was sent: the feet are back
-    /// (false from any lift on).
-    put_back: bool,
     bout: usize,
     outside_s: f64,
     inside_s: f64,
@@ -306,7 +303,6 @@ impl Stepper {
             steps: 0,
             returns: 0,
             tries: 0,
-            put_back: false,
             bout: 0,
             outside_s: 0.0,
             inside_s: 0.0,
@@ -411,7 +407,6 @@ impl Stepper {
         self.weight = None;
         self.landed = None;
         self.tries = 0;
-        self.put_back = false;
         self.placed = [None; 2];
         self.bout = 0;
         self.outside_s = 0.0;
@@ -510,8 +505,6 @@ impl Stepper {
             self.placed[s.side] = Some(at);
             self.swing = None;
             self.outside_s = 0.0;
-            let miss = ground_point(at).distance(ground_point(s.target));
-            self.put_back = s.fixed && miss < now.params.return_tolerance_m;
             if s.fixed {
                 // A quiet body's step: a capture step after it starts a recovery afresh.
                 self.landed = Some((now.t, self.weight.map_or(0.0, |w| w.1)));
@@ -641,10 +634,7 @@ impl Stepper {
             at
         };
         let error = ground_point(wanted(1)) - ground_point(held[1]);
-        // A return step that landed where it was sent has put the feet back, unless the
-        // placement has moved on far (a clip whose feet walk on).
-        let put_back = self.put_back && error.length() < 2.0 * params.return_tolerance_m;
-        if error.length() < params.return_tolerance_m || put_back {
+        if error.length() < params.return_tolerance_m {
             if self.gather.is_some() {
                 cancel(self, now.t);
             } else if quiet && self.landed.is_none() {
@@ -706,7 +696,6 @@ impl Stepper {
         let centre = self
             .sole_centre(now.world, now.feet[side], side)
             .unwrap_or(start);
-        self.put_back = false;
         self.swing = Some(Swing {
             side,
             centre_off: ground_point(centre) - ground_point(start),
@@ -1072,8 +1061,7 @@ fn left_axis(world: &World, root: BodyId) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reactions::Push;
-    use crate::scenario::{ACT_AT_S, Direction, Setup, facing, idle_run, push};
+    use crate::scenario::{ACT_AT_S, Direction, Setup, idle_run, push, push_chest};
 
     fn setup(stepping: bool) -> Setup {
         Setup {
@@ -1250,19 +1238,11 @@ mod tests {
     ) -> bool {
         let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
         run.options.stepping = Some(params);
-        let chest = run.character.chest();
-        let point = run.world.model().body(run.character.body_id(chest)).com;
         while run.time() < until {
             for &(at, force) in pushes {
                 if (run.time() - at).abs() < 0.5e-3 {
-                    let (_, left) = facing(&run);
-                    let pushed = run.push(Push {
-                        body: chest,
-                        point,
-                        force: -force * left,
-                        start_s: run.time(),
-                        duration_s: 0.2,
-                    });
+                    let now = run.time();
+                    let pushed = push_chest(&mut run, Direction::Left, force, now, 0.2);
                     assert!(pushed.is_ok());
                 }
             }
@@ -1362,21 +1342,16 @@ mod tests {
     }
 
     #[test]
-    fn a_return_step_that_lands_where_it_was_sent_ends_the_return() {
-        // The placement a return step is sent to moves on while the weight shifts and the foot
-        // swings (the idle clip's feet skate, the planted feet's turn changes): with a 1.5 cm
-        // tolerance the feet read as off it again after a landing within it. The landing
-        // counts: one return step after 160 N from the left, and the stepper lets go (taking
-        // the drift for a new error, it stepped twice and still held the feet at 8 s; at 1 cm
-        // the drift is more than twice the tolerance, and it steps twice with the rule too).
-        let params = StepParams {
-            return_tolerance_m: 0.015,
-            ..StepParams::default()
-        };
+    fn one_return_step_is_enough_though_the_mocaps_placement_moves_on() {
+        // 290 N from the left: six capture steps, then one return step. The placement it was
+        // sent to moved on 5 cm while the weight shifted and the foot swung; within the
+        // tolerance the stepper lets go, and the joints come back (with a 3 cm tolerance it
+        // took a second return step after the placement, and the body fell at 11.3 s).
         let mut end = None;
-        let fell = pushed_from_the_left(params, &[(ACT_AT_S, 160.0)], 8.0, |_, s| {
-            end = Some((s.return_steps(), s.active()));
-        });
+        let fell =
+            pushed_from_the_left(StepParams::default(), &[(ACT_AT_S, 290.0)], 12.0, |_, s| {
+                end = Some((s.return_steps(), s.active()))
+            });
         assert!(!fell);
         assert_eq!(end, Some((1, false)));
     }

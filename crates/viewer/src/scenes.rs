@@ -8,7 +8,6 @@
 //! its world and each character's ghost and overlays.
 
 use control::boxing::{Bout, BoxingOptions};
-use control::reactions::Push;
 use control::scenario::{self, Direction};
 use control::table_tennis::volley::{Volley, VolleyOptions};
 use control::table_tennis::{TableTennis, TableTennisOptions};
@@ -68,22 +67,13 @@ pub fn push_scene(props: Vec<control::reactions::PropDef>) -> anyhow::Result<Tra
     let setup = scenario::Setup::default();
     let mut run = scenario::idle_run(&setup, props)?;
     scenario::give_get_up(&mut run, GET_UP_AFTER_S)?;
-    let chest = run.character.chest();
-    let point = run.world.model().body(run.character.body_id(chest)).com;
-    let (forward, left) = scenario::facing(&run);
-    let from = |d| match d {
-        Direction::Front => -forward,
-        Direction::Back => forward,
-        Direction::Left => -left,
-        Direction::Right => left,
-    };
-    run.push(Push {
-        body: chest,
-        point,
-        force: PUSH_FORCE_N * from(Direction::Front),
-        start_s: scenario::ACT_AT_S,
-        duration_s: PUSH_DURATION_S,
-    })?;
+    scenario::push_chest(
+        &mut run,
+        Direction::Front,
+        PUSH_FORCE_N,
+        scenario::ACT_AT_S,
+        PUSH_DURATION_S,
+    )?;
     Ok(run)
 }
 

@@ -796,18 +796,12 @@ fn solve_markers_on_its_own_skeleton_calibrated_on_a_tpose_frame_fits_exactly() 
     );
 }
 
+/// A small bench for the JSON tests: three characters on two threads.
+const SMALL_BENCH_JSON: [&str; 5] = ["--characters", "3", "--threads", "2", "--json"];
+
 #[test]
 fn bench_json_has_the_documented_keys_and_sane_figures() {
-    let v = succeeds_one_json(&[
-        "bench",
-        "--seconds",
-        "0.05",
-        "--characters",
-        "3",
-        "--threads",
-        "2",
-        "--json",
-    ]);
+    let v = succeeds_one_json(&[&["bench", "--seconds", "0.05"][..], &SMALL_BENCH_JSON].concat());
     assert_eq!(
         sorted_keys(&v),
         [
@@ -853,7 +847,7 @@ fn bench_json_has_the_documented_keys_and_sane_figures() {
 
 #[test]
 fn bench_lod_json_adds_the_level_of_detail_figures_to_the_documented_keys() {
-    let v = succeeds_one_json(&[
+    let lod = [
         "bench",
         "--lod",
         "--touch-rate",
@@ -864,12 +858,8 @@ fn bench_lod_json_adds_the_level_of_detail_figures_to_the_documented_keys() {
         "0.3",
         "--baseline-seconds",
         "0.05",
-        "--characters",
-        "3",
-        "--threads",
-        "2",
-        "--json",
-    ]);
+    ];
+    let v = succeeds_one_json(&[&lod[..], &SMALL_BENCH_JSON].concat());
     assert_eq!(
         sorted_keys(&v),
         [
