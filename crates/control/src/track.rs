@@ -490,9 +490,10 @@ impl TrackRun {
         // strike or a toe-off dips a corner below the sole (a real foot bends at the toes), so
         // the lowest point over the clip would leave every flat stance floating. Each foot's
         // floor is a low percentile of its lowest point over the frames where its sole is
-        // within 10° of level; the lower floor goes to y = 0. A foot never flat (acrobatics)
-        // falls back to its lowest point over the clip, and a clip without feet to the lowest
-        // point of the character (so a clip that leaves the ground keeps its flight).
+        // within 10° of level and near the ground; the lower floor goes to y = 0. A foot never
+        // flat (acrobatics) falls back to its lowest point over the clip, and a clip without
+        // feet to the lowest point of the character (so a clip that leaves the ground keeps its
+        // flight).
         let feet = crate::support::foot_bodies(&character).map(|f| f.map(|b| character.body_id(b)));
         let mut lowest = f64::INFINITY;
         let mut foot_min = [f64::INFINITY; 2];
@@ -527,7 +528,8 @@ impl TrackRun {
             }
         }
         // Flat frames count only near the ground: within `FLAT_NEAR_LOWEST_M` of the foot's
-        // lowest over the clip (a dancer's foot held flat in the air is not a stance).
+        // lowest over the clip (a dancer's foot held flat in the air is not a stance), or of its
+        // lowest flat frames when none is that near.
         let low_percentile = |h: &[f64], near: &[bool], fallback: f64| {
             let mut h: Vec<f64> = h
                 .iter()
@@ -550,11 +552,31 @@ impl TrackRun {
                 .copied()
                 .unwrap_or(foot_min[side])
         });
+        // The foot's lowest flat frames, robustly as above: where a foot none of whose flat
+        // frames is near its lowest point stands. A rigid box on pointed toes (a dancer's
+        // relevé, a toe tap) dips its tip several centimetres below where the real foot, bent
+        // at the toes, stands; measured from there, the flat stances of CMU 05_18 lay 6 cm up,
+        // out of reach, and the foot fell back to its lowest point.
+        let flat_min = [0, 1].map(|side| {
+            let mut h = flat[side].clone();
+            h.sort_by(f64::total_cmp);
+            h.get(h.len().saturating_sub(1) / 50)
+                .copied()
+                .unwrap_or(foot_min[side])
+        });
         let near = [0, 1].map(|side| {
-            flat[side]
-                .iter()
-                .map(|&h| h <= foot_min[side] + FLAT_NEAR_LOWEST_M)
-                .collect::<Vec<bool>>()
+            let near_to = |base: f64| {
+                flat[side]
+                    .iter()
+                    .map(|&h| h <= base + FLAT_NEAR_LOWEST_M)
+                    .collect::<Vec<bool>>()
+            };
+            let near = near_to(foot_min[side]);
+            if near.contains(&true) {
+                near
+            } else {
+                near_to(flat_min[side])
+            }
         });
         let raw_floor = [0, 1].map(|side| low_percentile(&flat[side], &near[side], foot_min[side]));
         let ankle_floor =
@@ -2699,6 +2721,35 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn flat_stances_stand_on_the_ground_though_pointed_toes_dip_below_it() {
+        // Both feet flat for 120 frames, then pointed 70° down for 80 (a relevé on a rigid
+        // box foot: its tip 10 cm below the flat sole, with the pelvis where it was).
+        let s = test_skeleton();
+        let mut clip = Clip::rest(&s, 200, 0.01);
+        let n = s.len();
+        let feet = [s.find("LeftFoot"), s.find("RightFoot")].map(|f| f.expect("feet"));
+        for f in 0..200 {
+            clip.translations[f * n].y = 1.0;
+            if f >= 120 {
+                for &j in &feet {
+                    clip.rotations[f * n + j] = DQuat::from_rotation_x(70f64.to_radians());
+                }
+            }
+        }
+        let mut run = TrackRun::new(&s, &clip, TrackOptions::default()).expect("builds");
+        // Frame 0 is flat: its soles on the ground, not 10 cm above it.
+        let flat = foot_lowest(&run.character, &run.world);
+        assert!(
+            flat.abs() < 1e-6,
+            "the flat soles stand on the ground: {flat}"
+        );
+        // Pointed, the rigid tips go below it.
+        run.run_for(Some(1.8), |_| {});
+        let pointed = foot_lowest(&run.character, run.ghost());
+        assert!(pointed < -0.05, "{pointed}");
     }
 
     #[test]
