@@ -1,9 +1,10 @@
 //! Full-body balance over the corpus (issue 5): every clip with `--balance virtual` alone, with
 //! both assists, and with both on the welded glue (`GlueParams::weld`), in a table (clip, fell,
-//! joint RMS, assist as a share of the weight and the hand of God's part of it, and how long
-//! the mocap's own COM is outside its own feet, `unsup`, in seconds). It never breaks a run
-//! numerically, the assists keep characters up longer in total (the welded glue longer still),
-//! and three of the issue's four in-place clips stand on balance alone.
+//! joint RMS, assist as a share of the weight and the hand of God's part of it, how long the
+//! mocap's own COM is outside its own feet, `unsup`, and how long it stands a foot on its
+//! ball, `ball`, which the rigid box feet meet only with their toe edge, in seconds). It never
+//! breaks a run numerically, the assists keep characters up longer in total (the welded glue
+//! longer still), and three of the issue's four in-place clips stand on balance alone.
 
 use control::balance::BalanceParams;
 use control::glue::GlueParams;
@@ -32,6 +33,9 @@ const IN_PLACE: [&str; 3] = [
 /// half a second, on its toes).
 const ALWAYS_SUPPORTED: [&str; 2] = [IN_PLACE[0], IN_PLACE[1]];
 
+/// A boxer on the balls of his feet (CMU 17_10): `reference_on_ball_s` counts it.
+const ON_ITS_TOES: &str = "cmu-asf-amc/17_10.amc";
+
 #[test]
 fn balance_and_assists_in_full_mode_over_the_corpus() {
     let Some(dir) = puppetry_tests::corpus_or_skip("balance_full_mode") else {
@@ -53,10 +57,11 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         run.metrics()
     };
     eprintln!(
-        "{:<58} {:>6} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6}",
+        "{:<58} {:>6} {:>6} {:>6} | {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6} | {:>7} {:>6} {:>7} {:>6}",
         "clip",
         "s",
         "unsup",
+        "ball",
         "fall",
         "RMS°",
         "fall+as",
@@ -102,9 +107,10 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
             && share <= ACCEPT_ASSIST_SHARE;
         meeting += usize::from(meets && !acrobatic);
         eprintln!(
-            "{name:<58} {:>6.2} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% {:>5.1}% | {:>7} {:>6.2} {:>6.0}% {:>5.0}% {}",
+            "{name:<58} {:>6.2} {:>6.2} {:>6.2} | {:>7} {:>6.2} | {:>7} {:>6.2} {:>6.1}% {:>5.1}% | {:>7} {:>6.2} {:>6.0}% {:>5.0}% {}",
             alone.sim_seconds,
             alone.reference_unsupported_s,
+            alone.reference_on_ball_s,
             fall(&alone),
             alone.joint_rms_deg,
             fall(&assisted),
@@ -128,6 +134,13 @@ fn balance_and_assists_in_full_mode_over_the_corpus() {
         }
         if ALWAYS_SUPPORTED.contains(&name.as_str()) {
             assert_eq!(alone.reference_unsupported_s, 0.0, "{name}: {alone:?}");
+            assert_eq!(alone.reference_on_ball_s, 0.0, "{name}: {alone:?}");
+        }
+        if name == ON_ITS_TOES {
+            assert!(
+                alone.reference_on_ball_s > 0.25 * alone.sim_seconds,
+                "{name} stands on the balls of its feet a quarter of the time or more: {alone:?}"
+            );
         }
         total += alone.sim_seconds;
         up_balance += alone.fall_time_s.unwrap_or(alone.sim_seconds);

@@ -377,6 +377,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
                 "reference_unsupported_s".into(),
                 m.reference_unsupported_s.into(),
             );
+            obj.insert("reference_on_ball_s".into(), m.reference_on_ball_s.into());
         }
     }
     if args.json {

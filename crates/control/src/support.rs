@@ -170,7 +170,9 @@ pub fn side_index(side: Side) -> usize {
 }
 
 /// The four bottom corners of the first box shape on `foot` (its sole), in the foot's frame,
-/// m; `None` for a foot without a box.
+/// m; `None` for a foot without a box. The two at the box's −z end come first: the heel of a
+/// body-plan foot, whose box has its length along z and the toes at +z
+/// ([`crate::body_plan`]).
 pub fn sole_corners(model: &Model, foot: BodyId) -> Option<[DVec3; 4]> {
     let shape = model
         .shapes()
@@ -394,6 +396,13 @@ impl CaptureGate {
 /// `corner_release_m` ([`crate::glue::GlueParams`]).
 pub const RAISED_CORNER_M: f64 = 0.015;
 
+/// A reference foot's sole whose toe end is within this of the foot's floor may stand on the
+/// ball of the foot ([`ReferenceSupport::on_ball`]), m.
+pub const BALL_TOE_M: f64 = 0.02;
+
+/// ... and does when its heel end is more than this higher than its toe end, m.
+pub const BALL_HEEL_M: f64 = 0.03;
+
 /// The mocap's own support: the convex hull of the sole corners of the reference pose's
 /// standing feet (a foot whose ankle is within `lifted_m` of its flat-stance height, less the
 /// corners it raises [`RAISED_CORNER_M`] above its lowest one), and the reference COM's signed
@@ -420,6 +429,24 @@ impl ReferenceSupport {
             points: Vec::with_capacity(8),
             hull: Vec::with_capacity(9),
         }
+    }
+
+    /// Whether a foot of `reference` (a world posed at the reference) stands on the ball of
+    /// the foot: the toe end of its sole within [`BALL_TOE_M`] of `sole_floors[side]` (the
+    /// foot's lowest point when it stands flat, m) and both heel corners more than
+    /// [`BALL_HEEL_M`] above the toe end. The one rigid box foot meets that stance only with
+    /// its toe edge, a knife edge to balance on, where the real foot bends at the toes and
+    /// stands on them; the box's tip dips below the floor instead.
+    pub fn on_ball(&self, reference: &World, sole_floors: [f64; 2]) -> bool {
+        (0..2).any(|side| {
+            let (Some(foot), Some(corners)) = (self.feet[side], self.corners[side]) else {
+                return false;
+            };
+            let x = reference.world_from_body(foot);
+            let y = corners.map(|p| x.transform_point(p).y);
+            let (heel, toe) = (y[0].min(y[1]), y[2].min(y[3]));
+            toe - sole_floors[side] <= BALL_TOE_M && heel - toe > BALL_HEEL_M
+        })
     }
 
     /// Signed distance, m, of the reference COM `com` (world frame, m) to the support of

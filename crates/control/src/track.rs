@@ -224,6 +224,11 @@ pub struct TrackMetrics {
     /// with time here steps, lunges or jumps and cannot be tracked as a statue (full mode
     /// only; 0 otherwise).
     pub reference_unsupported_s: f64,
+    /// Time the mocap stood a foot on the ball of the foot, s: the toe end of a reference sole
+    /// on the floor and its heel raised ([`crate::support::ReferenceSupport::on_ball`]), which
+    /// the simulated foot, one rigid box, meets only with its toe edge (full mode only; 0
+    /// otherwise).
+    pub reference_on_ball_s: f64,
     /// Mean over steps of the summed marker spring force magnitudes, N (also counted in
     /// `assist_mean_n`); 0 without markers.
     pub marker_mean_n: f64,
@@ -385,6 +390,7 @@ struct Accumulators {
     stance_start: [Option<DVec2>; 2],
     foot_slide: f64,
     reference_unsupported: f64,
+    reference_on_ball: f64,
     marker_sum: f64,
     health_resets: u32,
 }
@@ -1153,6 +1159,12 @@ impl TrackRun {
             );
             if m < 0.0 {
                 self.acc.reference_unsupported += dt;
+            }
+            if self
+                .reference_support
+                .on_ball(&self.ghost, self.sole_floors)
+            {
+                self.acc.reference_on_ball += dt;
             }
             m
         } else {
@@ -2045,6 +2057,7 @@ impl TrackRun {
             glue_torque_mean_nm: mean(a.glue_torque_sum),
             foot_slide_m: a.foot_slide,
             reference_unsupported_s: a.reference_unsupported,
+            reference_on_ball_s: a.reference_on_ball,
             marker_mean_n: mean(a.marker_sum),
             health_resets: a.health_resets,
         }
@@ -2964,6 +2977,57 @@ mod tests {
         limp.run_for(Some(3.0), |_| {});
         let l = limp.metrics();
         assert!(l.fell && l.marker_mean_n == 0.0, "{l:?}");
+    }
+
+    #[test]
+    fn a_heel_raised_on_the_toes_counts_as_a_stance_on_the_ball() {
+        // The idle clip, its right foot turned toes down by 25° from 4 s on: the toe end of
+        // the sole at the floor (the rigid box's tip below it), the heel up.
+        let anim = crate::crowd::default_animation();
+        let full = TrackOptions {
+            mode: Mode::Full,
+            ..TrackOptions::default()
+        };
+        let mut clip = anim.clip.clone();
+        let n = clip.num_joints;
+        let foot = anim
+            .skeleton
+            .find("RightFoot")
+            .expect("the idle skeleton has it");
+        let half = clip.num_frames() / 2;
+        for f in half..clip.num_frames() {
+            clip.rotations[f * n + foot] = DQuat::from_rotation_x(25f64.to_radians());
+        }
+        let mut run = TrackRun::new(&anim.skeleton, &clip, full).expect("builds");
+        run.run_for(Some(3.5), |_| {});
+        assert_eq!(run.metrics().reference_on_ball_s, 0.0, "flat feet");
+        let end = run.reference.duration_s();
+        run.run_for(Some(end - run.time()), |_| {});
+        // The raised half, give or take the smoothed reference's way there.
+        let m = run.metrics();
+        let raised = m.sim_seconds - half as f64 * clip.frame_time_s;
+        assert!(
+            (m.reference_on_ball_s - raised).abs() < 0.3,
+            "{} s of {raised} s: {m:?}",
+            m.reference_on_ball_s
+        );
+
+        // The unchanged clip never does; upper-body mode does not measure it.
+        let mut run = TrackRun::new(
+            &anim.skeleton,
+            &anim.clip,
+            TrackOptions {
+                mode: Mode::Full,
+                ..TrackOptions::default()
+            },
+        )
+        .expect("builds");
+        run.run_for(Some(8.0), |_| {});
+        assert_eq!(run.metrics().reference_on_ball_s, 0.0);
+        let mut run =
+            TrackRun::new(&anim.skeleton, &clip, TrackOptions::default()).expect("builds");
+        run.run_for(Some(8.0), |_| {});
+        assert_eq!(run.metrics().reference_on_ball_s, 0.0);
     }
 
     #[test]

@@ -488,6 +488,8 @@ fn track_stands_the_idle_clip_a_minute_on_balance_alone_and_traces_every_step() 
     assert!(slide < 0.02, "the feet slide less than 2 cm: {v}");
     // The idle mocap stands on both feet throughout.
     assert_eq!(v["reference_unsupported_s"].as_f64(), Some(0.0), "{v}");
+    // ... on flat feet.
+    assert_eq!(v["reference_on_ball_s"].as_f64(), Some(0.0), "{v}");
     assert!(v["balance_mean_nm"].as_f64().unwrap_or(0.0) > 0.0, "{v}");
     assert_eq!(v["assist_mean_n"].as_f64(), Some(0.0), "{v}");
 
