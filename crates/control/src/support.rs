@@ -396,11 +396,11 @@ impl CaptureGate {
 /// `corner_release_m` ([`crate::glue::GlueParams`]).
 pub const RAISED_CORNER_M: f64 = 0.015;
 
-/// A reference foot's sole whose toe end is within this of the foot's floor may stand on the
-/// ball of the foot ([`ReferenceSupport::on_ball`]), m.
+/// A reference foot on the ball of the foot has the toe end of its sole within this of the
+/// foot's floor ([`ReferenceSupport::on_ball`]), m...
 pub const BALL_TOE_M: f64 = 0.02;
 
-/// ... and does when its heel end is more than this higher than its toe end, m.
+/// ...and its heel end more than this above its toe end, m.
 pub const BALL_HEEL_M: f64 = 0.03;
 
 /// The mocap's own support: the convex hull of the sole corners of the reference pose's
