@@ -2979,26 +2979,33 @@ mod tests {
         assert!(l.fell && l.marker_mean_n == 0.0, "{l:?}");
     }
 
+    /// The idle animation, and its clip with the joints named in `joints` set to their
+    /// rotations from the middle frame on, and that frame's index.
+    fn idle_changed_from_half(joints: &[(&str, DQuat)]) -> (mocap::Animation, Clip, usize) {
+        let anim = crate::crowd::default_animation();
+        let mut clip = anim.clip.clone();
+        let n = clip.num_joints;
+        let half = clip.num_frames() / 2;
+        for &(name, rotation) in joints {
+            let j = anim.skeleton.find(name).expect("the idle skeleton has it");
+            for f in half..clip.num_frames() {
+                clip.rotations[f * n + j] = rotation;
+            }
+        }
+        (anim, clip, half)
+    }
+
     #[test]
     fn a_heel_raised_on_the_toes_counts_as_a_stance_on_the_ball() {
         // The idle clip, its right foot turned toes down by 25° from 4 s on: the toe end of
         // the sole at the floor (the rigid box's tip below it), the heel up.
-        let anim = crate::crowd::default_animation();
+        let (anim, clip, half) =
+            idle_changed_from_half(&[("RightFoot", DQuat::from_rotation_x(25f64.to_radians()))]);
         let full = TrackOptions {
             mode: Mode::Full,
             ..TrackOptions::default()
         };
-        let mut clip = anim.clip.clone();
-        let n = clip.num_joints;
-        let foot = anim
-            .skeleton
-            .find("RightFoot")
-            .expect("the idle skeleton has it");
-        let half = clip.num_frames() / 2;
-        for f in half..clip.num_frames() {
-            clip.rotations[f * n + foot] = DQuat::from_rotation_x(25f64.to_radians());
-        }
-        let mut run = TrackRun::new(&anim.skeleton, &clip, full).expect("builds");
+        let mut run = TrackRun::new(&anim.skeleton, &clip, full.clone()).expect("builds");
         run.run_for(Some(3.5), |_| {});
         assert_eq!(run.metrics().reference_on_ball_s, 0.0, "flat feet");
         let end = run.reference.duration_s();
@@ -3013,15 +3020,7 @@ mod tests {
         );
 
         // The unchanged clip never does; upper-body mode does not measure it.
-        let mut run = TrackRun::new(
-            &anim.skeleton,
-            &anim.clip,
-            TrackOptions {
-                mode: Mode::Full,
-                ..TrackOptions::default()
-            },
-        )
-        .expect("builds");
+        let mut run = TrackRun::new(&anim.skeleton, &anim.clip, full).expect("builds");
         run.run_for(Some(8.0), |_| {});
         assert_eq!(run.metrics().reference_on_ball_s, 0.0);
         let mut run =
@@ -3049,21 +3048,10 @@ mod tests {
         );
         assert_eq!(run.metrics().reference_unsupported_s, 0.0);
 
-        let mut clip = anim.clip.clone();
-        let n = clip.num_joints;
-        let hip = anim
-            .skeleton
-            .find("LeftUpLeg")
-            .expect("the idle skeleton has it");
-        let knee = anim
-            .skeleton
-            .find("LeftLeg")
-            .expect("the idle skeleton has it");
-        let half = clip.num_frames() / 2;
-        for f in half..clip.num_frames() {
-            clip.rotations[f * n + hip] = DQuat::from_rotation_x((-70.0f64).to_radians());
-            clip.rotations[f * n + knee] = DQuat::from_rotation_x(90f64.to_radians());
-        }
+        let (_, clip, half) = idle_changed_from_half(&[
+            ("LeftUpLeg", DQuat::from_rotation_x((-70.0f64).to_radians())),
+            ("LeftLeg", DQuat::from_rotation_x(90f64.to_radians())),
+        ]);
         let mut run = TrackRun::new(&anim.skeleton, &clip, full).expect("builds");
         run.run_for(Some(3.5), |_| {});
         assert!(
