@@ -549,27 +549,17 @@ impl TrackRun {
             h.sort_by(f64::total_cmp);
             h[(h.len() - 1) / 10]
         };
-        // The foot's lowest, robustly: a low percentile of its lowest point per frame, so one
-        // glitch frame under the floor does not set it.
-        let foot_min = [0, 1].map(|side| {
-            let mut h = std::mem::take(&mut all_lows[side]);
+        // A low percentile (the 2nd) of a foot's lowest points, robustly: one glitch frame
+        // under the floor does not set it; `fallback` without points.
+        let robust_low = |mut h: Vec<f64>, fallback: f64| {
             h.sort_by(f64::total_cmp);
             h.get(h.len().saturating_sub(1) / 50)
                 .copied()
-                .unwrap_or(foot_min[side])
-        });
-        // The foot's lowest flat frames, robustly as above: where a foot none of whose flat
-        // frames is near its lowest point stands. A rigid box on pointed toes (a dancer's
-        // relevé, a toe tap) dips its tip several centimetres below where the real foot, bent
-        // at the toes, stands; measured from there, the flat stances of CMU 05_18 lay 6 cm up,
-        // out of reach, and the foot fell back to its lowest point.
-        let flat_min = [0, 1].map(|side| {
-            let mut h = flat[side].clone();
-            h.sort_by(f64::total_cmp);
-            h.get(h.len().saturating_sub(1) / 50)
-                .copied()
-                .unwrap_or(foot_min[side])
-        });
+                .unwrap_or(fallback)
+        };
+        // The foot's lowest over all frames.
+        let foot_min =
+            [0, 1].map(|side| robust_low(std::mem::take(&mut all_lows[side]), foot_min[side]));
         let near = [0, 1].map(|side| {
             let near_to = |base: f64| {
                 flat[side]
@@ -579,10 +569,13 @@ impl TrackRun {
             };
             let near = near_to(foot_min[side]);
             if near.contains(&true) {
-                near
-            } else {
-                near_to(flat_min[side])
+                return near;
             }
+            // None: measure from the foot's lowest flat frames instead. A rigid box on pointed
+            // toes (a dancer's relevé, a toe tap) dips its tip several centimetres below where
+            // the real foot, bent at the toes, stands; measured from there, the flat stances of
+            // CMU 05_18 lay 6 cm up, out of reach, and the foot fell back to its lowest point.
+            near_to(robust_low(flat[side].clone(), foot_min[side]))
         });
         let raw_floor = [0, 1].map(|side| low_percentile(&flat[side], &near[side], foot_min[side]));
         let ankle_floor =
@@ -2995,6 +2988,16 @@ mod tests {
         (anim, clip, half)
     }
 
+    /// Asserts that `measured` (s, of the run with metrics `m`) is the time from frame `half`
+    /// of `clip` to the end, give or take the smoothed reference's way there (0.3 s).
+    fn assert_about_the_changed_half(measured: f64, m: &TrackMetrics, half: usize, clip: &Clip) {
+        let changed = m.sim_seconds - half as f64 * clip.frame_time_s;
+        assert!(
+            (measured - changed).abs() < 0.3,
+            "{measured} s of {changed} s: {m:?}"
+        );
+    }
+
     #[test]
     fn a_heel_raised_on_the_toes_counts_as_a_stance_on_the_ball() {
         // The idle clip, its right foot turned toes down by 25° from 4 s on: the toe end of
@@ -3010,14 +3013,8 @@ mod tests {
         assert_eq!(run.metrics().reference_on_ball_s, 0.0, "flat feet");
         let end = run.reference.duration_s();
         run.run_for(Some(end - run.time()), |_| {});
-        // The raised half, give or take the smoothed reference's way there.
         let m = run.metrics();
-        let raised = m.sim_seconds - half as f64 * clip.frame_time_s;
-        assert!(
-            (m.reference_on_ball_s - raised).abs() < 0.3,
-            "{} s of {raised} s: {m:?}",
-            m.reference_on_ball_s
-        );
+        assert_about_the_changed_half(m.reference_on_ball_s, &m, half, &clip);
 
         // The unchanged clip never does; upper-body mode does not measure it.
         let mut run = TrackRun::new(&anim.skeleton, &anim.clip, full).expect("builds");
@@ -3066,14 +3063,8 @@ mod tests {
             "{:?}",
             run.last_step()
         );
-        // The lifted half, give or take the smoothed reference's way up.
         let m = run.metrics();
-        let lifted = m.sim_seconds - half as f64 * clip.frame_time_s;
-        assert!(
-            (m.reference_unsupported_s - lifted).abs() < 0.3,
-            "{} s of {lifted} s: {m:?}",
-            m.reference_unsupported_s
-        );
+        assert_about_the_changed_half(m.reference_unsupported_s, &m, half, &clip);
 
         // Upper-body mode does not measure it.
         let mut run = crate::test_skeletons::idle_run(TrackOptions::default());
