@@ -161,6 +161,11 @@ struct Common {
     /// where the capture steps put them, held).
     #[arg(long, value_enum, default_value = "on")]
     return_steps: crate::track::OnOff,
+    /// With capture steps, closing steps: after a first capture step forward (a push from
+    /// behind), the other foot steps at once beside it as the mocap has the feet, if the body
+    /// is caught there (off: it waits for the body to be quiet and a return step).
+    #[arg(long, value_enum, default_value = "on")]
+    close_steps: crate::track::OnOff,
     /// Length of the run (of each run in a sweep), s: from 3 (the act at 2 s and the bar's
     /// second after it) to 600. A longer run shows whether a character standing at 6 s stays
     /// up.
@@ -352,6 +357,7 @@ fn print_sweep(
                     "upper_recovery_s": r.upper_recovery_s,
                     "steps": r.steps,
                     "return_steps": r.return_steps,
+                    "closing_steps": r.closing_steps,
                     "health_resets": r.health_resets,
                 })
             })
@@ -426,6 +432,7 @@ fn setup(common: &Common) -> Setup {
         stabilizer: common.stabilizer == crate::track::OnOff::On,
         stepping: common.stepping == crate::track::OnOff::On,
         return_steps: common.return_steps == crate::track::OnOff::On,
+        close_steps: common.close_steps == crate::track::OnOff::On,
         seconds: common.seconds,
     }
 }
@@ -449,13 +456,14 @@ fn print(r: &Report, json: bool) {
                 "health_resets": r.health_resets,
                 "steps": r.steps,
                 "return_steps": r.return_steps,
+                "closing_steps": r.closing_steps,
                 "sim_seconds": r.sim_seconds,
                 "events": events,
             })
         );
     } else {
         println!(
-            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nupper body back {}\nat rest {}\nhealth resets {}\ncapture steps {}\nreturn steps {}\n{} impacts; events: {}",
+            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nupper body back {}\nat rest {}\nhealth resets {}\ncapture steps {} ({} closing)\nreturn steps {}\n{} impacts; events: {}",
             r.fell,
             r.max_deflection_deg,
             r.recovery_s
@@ -466,6 +474,7 @@ fn print(r: &Report, json: bool) {
                 .map_or_else(|| "-".to_string(), |s| format!("{s:.2} s after the fall")),
             r.health_resets,
             r.steps,
+            r.closing_steps,
             r.return_steps,
             r.impacts,
             r.events

@@ -98,6 +98,9 @@ pub struct Setup {
     pub stepping: bool,
     /// With `stepping`, return steps after them ([`crate::stepping::StepParams::return_steps`]).
     pub return_steps: bool,
+    /// With `stepping`, closing steps after a first capture step forward
+    /// ([`crate::stepping::StepParams::close_steps`]).
+    pub close_steps: bool,
     /// Length of the run, s: at least [`MIN_SCENARIO_S`] (the act and the bar's second after
     /// it), at most [`MAX_SCENARIO_S`]. A longer run shows whether a character still standing
     /// at the default [`SCENARIO_S`] stays up.
@@ -112,6 +115,7 @@ impl Default for Setup {
             stabilizer: true,
             stepping: true,
             return_steps: true,
+            close_steps: true,
             seconds: SCENARIO_S,
         }
     }
@@ -175,6 +179,9 @@ pub struct Report {
     /// Return steps taken: a foot back beside the other after the capture steps
     /// ([`crate::stepping`], point 7).
     pub return_steps: usize,
+    /// Closing steps taken, of the `steps`: the other foot beside the first after a capture
+    /// step forward ([`crate::stepping`], point 8).
+    pub closing_steps: usize,
     /// Simulated time at the end of the run ([`Setup::seconds`]), s.
     pub sim_seconds: f64,
 }
@@ -193,6 +200,7 @@ pub fn idle_run(setup: &Setup, props: Vec<PropDef>) -> Result<TrackRun, TrackErr
         glue: setup.glue.then(GlueParams::default),
         stepping: setup.stepping.then(|| StepParams {
             return_steps: setup.return_steps,
+            close_steps: setup.close_steps,
             ..StepParams::default()
         }),
         props,
@@ -550,6 +558,7 @@ fn drive(run: &mut TrackRun, seconds: f64, mut act: impl FnMut(&mut TrackRun)) -
         health_resets: m.health_resets,
         steps: run.stepper().map_or(0, Stepper::steps),
         return_steps: run.stepper().map_or(0, Stepper::return_steps),
+        closing_steps: run.stepper().map_or(0, Stepper::closing_steps),
         sim_seconds: m.sim_seconds,
     }
 }
@@ -599,10 +608,10 @@ mod tests {
             assert_eq!((cell.direction, cell.force_n), (d, f));
             assert_eq!(cell.report, push(&setup, f, 0.2, d).expect("runs"));
         }
-        // 60 N is for the ankles, back within the bar; 200 N takes steps and leaves only the
-        // upper body back.
+        // 60 N is for the ankles, back within the bar; 200 N takes a step and a closing step,
+        // and the joints come back after the bar.
         assert_eq!(one[0].mark(), 'R', "{:?}", one[0]);
-        assert_eq!(one[1].mark(), 'u', "{:?}", one[1]);
+        assert_eq!(one[1].mark(), 'r', "{:?}", one[1]);
         assert!(one.iter().all(SweepCell::stood));
         assert_eq!(bar_holds_up_to(&one, Direction::Back), Some(60.0));
         for bad in [
@@ -649,6 +658,7 @@ mod tests {
                 health_resets,
                 steps: 0,
                 return_steps: 0,
+                closing_steps: 0,
                 sim_seconds: SCENARIO_S,
             },
         }

@@ -68,6 +68,21 @@
 //!    it), by 5 cm after a 290 N push, which a tight tolerance would chase with a second
 //!    return step. A push during the shift ends it (the capture point leaves the soles), and
 //!    a capture step may follow; none starts during a return step's swing.
+//! 8. **Closing steps** (`close_steps`). A push from behind steps a foot forward, and the
+//!    capture point then lies between the feet, far apart front to back: too long a weight
+//!    shift for a return step, so the feet stayed 0.4 m apart and the legs off the mocap. A
+//!    recovery whose first capture step goes forward, more than across, is closed up at once
+//!    instead, in the body's own momentum (a "step and close"): the first step lands as in
+//!    point 3 along the facing direction but, across, with the predicted capture point
+//!    `close_width_m` beyond its sole's centre toward the stance foot ([`closing_landing`];
+//!    at least `close_min_width_m` from it), so the weight goes onto the landed foot and the
+//!    other one is light. Within `close_within_s` of the landing, once the other foot carries
+//!    at most `close_share` of the load, it lifts, whether the capture point is inside the
+//!    soles or not, and lands beside the first as the reference has the feet (turned with the
+//!    planted feet) when the predicted capture point lies `close_margin_m` inside the two
+//!    soles there, or as a capture step otherwise. The feet are then within the return
+//!    tolerance, and the stepper lets go once the body is quiet. Backward steps are not
+//!    closed: closed up at once, a 200 N push from the front fell (`BENCHMARKS.md`).
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -156,6 +171,24 @@ pub struct StepParams {
     /// A shift that has not let the foot lift after this long is given up (and tried again
     /// once the body is quiet again), s.
     pub shift_s: f64,
+    /// Closing steps (see the module's point 8): after a first capture step forward, the other
+    /// foot steps at once to its place beside the landed one (off: it waits for the body to be
+    /// quiet and a return step).
+    pub close_steps: bool,
+    /// The first capture step of a closing recovery lands so the predicted capture point lies
+    /// this far from its sole's centre across the facing direction, toward the stance foot,
+    /// m ...
+    pub close_width_m: f64,
+    /// ... and at least this far across from the stance foot, m.
+    pub close_min_width_m: f64,
+    /// The closing step lifts once the closing foot carries at most this share of the load ...
+    pub close_share: f64,
+    /// ... within this of the landing, or not at all, s.
+    pub close_within_s: f64,
+    /// The closing step lands beside the other foot as the mocap has them when the predicted
+    /// capture point lies at least this far inside the two soles there, m (otherwise it lands
+    /// as a capture step).
+    pub close_margin_m: f64,
 }
 
 impl Default for StepParams {
@@ -191,6 +224,12 @@ impl Default for StepParams {
             lift_share: 0.15,
             lift_within_m: 0.02,
             shift_s: 1.2,
+            close_steps: true,
+            close_width_m: 0.05,
+            close_min_width_m: 0.10,
+            close_share: 0.5,
+            close_within_s: 0.3,
+            close_margin_m: 0.02,
         }
     }
 }
@@ -229,6 +268,8 @@ struct Swing {
     duration: f64,
     /// A return step: its landing is fixed, not planned again from the capture point.
     fixed: bool,
+    /// A closing step: it lands beside the other foot where that still catches the body.
+    closing: bool,
 }
 
 /// A return step about to start: the weight moves over the foot that stays.
@@ -245,6 +286,8 @@ struct Gather {
 pub struct Stepper {
     swing: Option<Swing>,
     gather: Option<Gather>,
+    /// Since when a closing step is due (the first capture step forward landed), s.
+    close_due: Option<f64>,
     /// The COM of this update on the ground, m.
     com: DVec2,
     /// See [`Stepper::weight_over`].
@@ -260,6 +303,7 @@ pub struct Stepper {
     /// Capture steps begun since the stepper was made, and in this recovery; return steps.
     steps: usize,
     returns: usize,
+    closings: usize,
     /// Return steps and shifts tried since the last capture step.
     tries: usize,
     bout: usize,
@@ -295,6 +339,7 @@ impl Stepper {
         Stepper {
             swing: None,
             gather: None,
+            close_due: None,
             com: DVec2::ZERO,
             weight: None,
             landed: None,
@@ -302,6 +347,7 @@ impl Stepper {
             placed: [None; 2],
             steps: 0,
             returns: 0,
+            closings: 0,
             tries: 0,
             bout: 0,
             outside_s: 0.0,
@@ -361,6 +407,12 @@ impl Stepper {
         self.steps
     }
 
+    /// Closing steps begun since the stepper was made (counted in [`Stepper::steps`] too; kept
+    /// by [`Stepper::reset`]).
+    pub fn closing_steps(&self) -> usize {
+        self.closings
+    }
+
     /// Return steps begun since the stepper was made (kept by [`Stepper::reset`] too).
     pub fn return_steps(&self) -> usize {
         self.returns
@@ -404,6 +456,7 @@ impl Stepper {
     fn let_go(&mut self) {
         self.swing = None;
         self.gather = None;
+        self.close_due = None;
         self.weight = None;
         self.landed = None;
         self.tries = 0;
@@ -510,6 +563,12 @@ impl Stepper {
                 self.landed = Some((now.t, self.weight.map_or(0.0, |w| w.1)));
             } else {
                 self.last_side = Some(s.side);
+                // The first step of a recovery, forward: the other foot closes up at once.
+                let left = left_axis(now.reference, now.root);
+                let (along, across) = along_across(ground_point(at - s.start), left);
+                if now.params.close_steps && self.bout == 1 && along > across.abs() {
+                    self.close_due = Some(now.t);
+                }
             }
         }
     }
@@ -546,13 +605,27 @@ impl Stepper {
             self.bout = 0;
             self.last_side = None;
         }
+        // A closing step is due: the foot that did not step lifts once it is light, whether
+        // the capture point is outside the soles or not.
+        let closing = match (self.close_due, self.last_side) {
+            (Some(t0), Some(last)) if self.swing.is_none() => {
+                let f = now.support.foot_force;
+                let light = f[1 - last] <= params.close_share * (f[0] + f[1]);
+                if now.t - t0 > params.close_within_s {
+                    self.close_due = None;
+                }
+                light && now.support.stance[last] && self.close_due.is_some()
+            }
+            _ => false,
+        };
         if self.swing.is_some()
             || self.bout >= params.max_steps
             || !(planted[0] && planted[1])
-            || self.outside_s < params.window_s
+            || (self.outside_s < params.window_s && !closing)
         {
             return;
         }
+        self.close_due = None;
         let side = self
             .last_side
             .map_or_else(|| less_loaded(now.support), |last| 1 - last);
@@ -571,7 +644,11 @@ impl Stepper {
         let mut target = world.world_from_body(feet[side]).translation;
         target.y = now.reference.world_from_body(feet[side]).translation.y;
         self.lift(now, side, target, params.swing_s, false);
+        if let Some(s) = self.swing.as_mut() {
+            s.closing = closing;
+        }
         self.steps += 1;
+        self.closings += usize::from(closing);
         self.bout += 1;
         // A new push, not a shift's own undoing: the return steps may try again.
         if self.weight.is_none() {
@@ -704,6 +781,7 @@ impl Stepper {
             t0: now.t,
             duration,
             fixed,
+            closing: false,
         });
         self.placed[side] = None;
     }
@@ -909,7 +987,35 @@ impl Stepper {
         let p = xi - u * (xi - p).dot(u).max(0.0);
         let remaining = (swing.duration - (now.t - swing.t0)).max(0.0);
         let xi_t = p + (xi - p) * (capture.w0 * remaining).exp();
-        landing_point(xi_t, ground_point(stance_at), swing.side, left, params)
+        let stance = ground_point(stance_at);
+        if swing.closing {
+            // Beside the other foot as the mocap has them (turned with the planted feet), if
+            // the capture point is inside the two soles there.
+            let turn = DQuat::from_rotation_y(self.heading);
+            let r = |side: usize| now.reference.world_from_body(now.feet[side]).translation;
+            let home =
+                ground_point(stance_at + turn * (r(swing.side) - r(other))) + swing.centre_off;
+            let centre = self
+                .sole_centre(now.world, now.feet[swing.side], swing.side)
+                .map_or(home, ground_point);
+            self.points.clear();
+            self.push_sole(now.world, now.feet[other], other);
+            let n = self.points.len();
+            self.push_sole(now.world, now.feet[swing.side], swing.side);
+            for q in &mut self.points[n..] {
+                *q += home - centre;
+            }
+            crate::support::convex_hull(&mut self.points, &mut self.hull);
+            if crate::support::signed_distance(&self.hull, xi_t) >= params.close_margin_m {
+                return home;
+            }
+        } else if params.close_steps
+            && self.bout == 1
+            && let Some(at) = closing_landing(xi_t, stance, swing.side, left, params)
+        {
+            return at;
+        }
+        landing_point(xi_t, stance, swing.side, left, params)
     }
 
     /// How far the pelvis must come down for every foot target to be within its leg's reach.
@@ -1036,6 +1142,51 @@ pub fn landing_point(
     stance + fwd * a + left * l
 }
 
+/// Where the first step of a closing recovery lands (see the module's point 8), or `None` when
+/// the predicted capture point `xi_t` does not lie ahead of the stance foot at `stance` more
+/// than across (the step is then planned by [`landing_point`]): along the facing direction
+/// as there, and across, so that `xi_t` lies `close_width_m` from the landing sole's centre
+/// toward the stance foot (the side the closing foot goes to), the sole at least
+/// `close_min_width_m` from the stance foot.
+pub fn closing_landing(
+    xi_t: DVec2,
+    stance: DVec2,
+    side: usize,
+    left: DVec3,
+    params: &StepParams,
+) -> Option<DVec2> {
+    let (along, across) = along_across(xi_t - stance, left);
+    if along < across.abs() {
+        return None;
+    }
+    let left = DVec2::new(left.x, left.z).normalize_or(DVec2::X);
+    let fwd = DVec2::new(-left.y, left.x);
+    let sign = if side == 0 { 1.0 } else { -1.0 };
+    let beyond = if along > NO_OVERSHOOT_M {
+        params.overshoot_m
+    } else {
+        0.0
+    };
+    let l = across + sign * params.close_width_m;
+    // Crossing over (the capture point beyond the stance foot), ahead of it as in
+    // `landing_point`; on its own side, not nearer across than `close_min_width_m`.
+    let (a, l) = if sign * across < 0.0 {
+        ((along + beyond).max(params.cross_ahead_m), l)
+    } else {
+        (
+            along + beyond,
+            sign * (sign * l).max(params.close_min_width_m),
+        )
+    };
+    Some(stance + fwd * a + left * l)
+}
+
+/// The ground vector `v` along the facing direction and across it (toward the left `left`).
+fn along_across(v: DVec2, left: DVec3) -> (f64, f64) {
+    let left = DVec2::new(left.x, left.z).normalize_or(DVec2::X);
+    (v.dot(DVec2::new(-left.y, left.x)), v.dot(left))
+}
+
 /// Capture points within this of the stance foot along the facing direction get no
 /// overshoot that way, m.
 const NO_OVERSHOOT_M: f64 = 0.03;
@@ -1093,14 +1244,14 @@ mod tests {
                 with.steps >= 1 && with.max_deflection_deg < 30.0,
                 "{dir:?}: {with:?}"
             );
-            // The trunk, head and arms come back to the mocap before the run ends (0.84 s from
-            // behind to 3.95 s from the front, when measured). From the front and the left a
+            // The trunk, head and arms come back to the mocap before the run ends (1.18 s from
+            // behind to 3.98 s from the left, when measured). From the front and the left a
             // return step puts the feet back, and in a 10 s run the whole body's joints are back
-            // (4.71 s and 4.34 s after the push, when measured). From the right the feet end
+            // (4.71 s and 5.31 s after the push, when measured). From the right the feet end
             // within `return_tolerance_m` of the mocap's placement: no return step, the
             // stepper lets go, and the joints are back 1.16 s after the push. From behind the
-            // feet are left 0.4 m apart front to back, too far for the weight to move over one
-            // foot, and the legs stay off the mocap.
+            // step forward is closed up at once (point 8), and the joints are back 1.62 s after
+            // the push (`a_closing_step_puts_the_feet_side_by_side_after_a_step_forward`).
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
             let returns = usize::from(matches!(dir, Direction::Front | Direction::Left));
             assert_eq!(with.return_steps, returns, "{dir:?}: {with:?}");
@@ -1108,7 +1259,10 @@ mod tests {
                 Direction::Right => {
                     assert!(with.recovery_s.is_some_and(|s| s < 2.0), "{with:?}");
                 }
-                Direction::Back => assert_eq!(with.recovery_s, None, "{with:?}"),
+                Direction::Back => {
+                    assert_eq!(with.closing_steps, 1, "{with:?}");
+                    assert!(with.recovery_s.is_some_and(|s| s < 2.0), "{with:?}");
+                }
                 _ => {}
             }
             if returns == 1 {
@@ -1160,6 +1314,91 @@ mod tests {
         assert!(
             returns >= 1 && !active && weight.is_none() && zero,
             "{end:?}"
+        );
+    }
+
+    #[test]
+    fn a_closing_step_puts_the_feet_side_by_side_after_a_step_forward() {
+        // 200 N from behind: a capture step forward, then the other foot closes up beside it
+        // at once, as the mocap has the feet, and the joints come back (1.62 s after the push,
+        // when measured). Without closing steps the feet stay 0.4 m apart front to back (too
+        // far for a return step's weight shift) and the legs never come back to the mocap.
+        let feet_apart = |close_steps: bool| {
+            let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
+            if let Some(p) = run.options.stepping.as_mut() {
+                p.close_steps = close_steps;
+            }
+            while run.time() < 6.0 {
+                if (run.time() - ACT_AT_S).abs() < 0.5e-3 {
+                    let now = run.time();
+                    assert!(push_chest(&mut run, Direction::Back, 200.0, now, 0.2).is_ok());
+                }
+                run.step();
+            }
+            assert!(!run.metrics().fell, "close_steps {close_steps}");
+            // How far the feet's distance on the ground is from the mocap's, m.
+            let [l, r] = run.stance.support.feet.map(|f| f.expect("feet"));
+            let apart = |w: &World| {
+                ground_point(w.world_from_body(l).translation)
+                    .distance(ground_point(w.world_from_body(r).translation))
+            };
+            let s = run.stepper().expect("on");
+            (
+                (apart(&run.world) - apart(run.ghost())).abs(),
+                s.steps(),
+                s.closing_steps(),
+            )
+        };
+        let (error, steps, closing) = feet_apart(true);
+        assert!(
+            error < 0.03 && steps == 2 && closing == 1,
+            "{error} {steps} {closing}"
+        );
+        let (error, steps, closing) = feet_apart(false);
+        assert!(
+            error > 0.2 && steps == 1 && closing == 0,
+            "{error} {steps} {closing}"
+        );
+        let with = push(&setup(true), 200.0, 0.2, Direction::Back).expect("runs");
+        assert!(with.recovery_s.is_some_and(|s| s < 2.0), "{with:?}");
+        let off = Setup {
+            close_steps: false,
+            ..setup(true)
+        };
+        let without = push(&off, 200.0, 0.2, Direction::Back).expect("runs");
+        assert_eq!(without.recovery_s, None, "{without:?}");
+        // A push from the front steps back: no closing step (closed up at once, a step back
+        // fell at 200 N, when tried).
+        let front = push(&setup(true), 200.0, 0.2, Direction::Front).expect("runs");
+        assert!(!front.fell && front.closing_steps == 0, "{front:?}");
+    }
+
+    #[test]
+    fn the_first_step_of_a_closing_recovery_leaves_the_capture_point_toward_the_stance_foot() {
+        let p = StepParams::default();
+        let left = DVec3::X;
+        // Stance: the left foot at the origin; the right foot steps. Left is +x, so the
+        // facing direction is +z.
+        let stance = DVec2::ZERO;
+        // 0.3 m ahead, on the body's midline: the sole lands `overshoot_m` beyond it, and
+        // `close_width_m` to its right, so the capture point lies toward the stance foot.
+        let at = closing_landing(DVec2::new(-0.09, 0.3), stance, 1, left, &p).expect("ahead");
+        assert!((at.y - (0.3 + p.overshoot_m)).abs() < 1e-12, "{at}");
+        assert!((at.x - (-0.09 - p.close_width_m)).abs() < 1e-12, "{at}");
+        // Nearer the stance foot's line: never closer across than `close_min_width_m`.
+        let at = closing_landing(DVec2::new(-0.02, 0.3), stance, 1, left, &p).expect("ahead");
+        assert!((at.x + p.close_min_width_m).abs() < 1e-12, "{at}");
+        // The left foot stepping mirrors it.
+        let at = closing_landing(DVec2::new(0.09, 0.3), stance, 0, left, &p).expect("ahead");
+        assert!((at.x - (0.09 + p.close_width_m)).abs() < 1e-12, "{at}");
+        // Behind, or more to the side than ahead: not a closing recovery.
+        assert_eq!(
+            closing_landing(DVec2::new(-0.09, -0.3), stance, 1, left, &p),
+            None
+        );
+        assert_eq!(
+            closing_landing(DVec2::new(-0.4, 0.1), stance, 1, left, &p),
+            None
         );
     }
 

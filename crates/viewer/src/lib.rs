@@ -1044,8 +1044,9 @@ pub fn stepping_label(s: &control::stepping::Stepper) -> String {
         _ => "standing on the mocap's feet",
     };
     format!(
-        "capture steps: {} taken, {} return steps, {now}",
+        "capture steps: {} taken ({} closing), {} return steps, {now}",
         s.steps(),
+        s.closing_steps(),
         s.return_steps()
     )
 }

@@ -1093,6 +1093,7 @@ fn scenario_push_and_impact_print_the_documented_keys() {
         assert_eq!(
             sorted_keys(&v),
             [
+                "closing_steps",
                 "events",
                 "fell",
                 "health_resets",
@@ -1181,6 +1182,50 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
     assert_eq!(off["fell"], true, "{off}");
     assert_eq!(off["steps"], 0, "{off}");
     refused(&[os("scenario"), os("push"), os("--stepping"), os("maybe")]);
+}
+
+#[test]
+fn closing_steps_close_up_a_step_forward_and_switch_off() {
+    // 200 N from behind: a capture step forward and a closing step beside it; the joints come
+    // back. With closing steps off the feet stay apart and the joints do not.
+    let push = ["scenario", "push", "--force", "200", "--direction", "back"];
+    let push_json = |extra: &[&str]| succeeds_json(&[&push[..], extra, &["--json"]].concat());
+    for on in [push_json(&[]), push_json(&["--close-steps", "on"])] {
+        assert_eq!(on["fell"], false, "{on}");
+        assert_eq!(
+            (on["steps"].as_u64(), on["closing_steps"].as_u64()),
+            (Some(2), Some(1)),
+            "{on}"
+        );
+        assert!(on["recovery_s"].as_f64().is_some(), "{on}");
+    }
+    let off = push_json(&["--close-steps", "off"]);
+    assert_eq!(off["fell"], false, "{off}");
+    assert_eq!(
+        (off["steps"].as_u64(), off["closing_steps"].as_u64()),
+        (Some(1), Some(0)),
+        "{off}"
+    );
+    assert!(off["recovery_s"].is_null(), "{off}");
+    // The text report counts them, and the sweep's JSON has them per cell.
+    let text = succeeds(&push);
+    assert!(
+        text.lines().any(|l| l == "capture steps 2 (1 closing)"),
+        "{text}"
+    );
+    let v = succeeds_json(&[
+        "scenario",
+        "sweep",
+        "--forces",
+        "200",
+        "--directions",
+        "back",
+        "--close-steps",
+        "off",
+        "--json",
+    ]);
+    assert_eq!(v["cells"][0]["closing_steps"], 0, "{v}");
+    refused(&[os("scenario"), os("push"), os("--close-steps"), os("maybe")]);
 }
 
 #[test]
@@ -1645,17 +1690,18 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
             ("left", 200.0)
         ]
     );
-    // The light pushes recover whole within issue 6's second; the 200 N ones step, and only
-    // the upper body is back.
+    // The light pushes recover whole within issue 6's second; the 200 N ones step: from
+    // behind the step is closed up and the joints come back after the second, from the left
+    // only the upper body is back.
     let marks: Vec<&str> = cells
         .iter()
         .map(|c| c["mark"].as_str().unwrap_or(""))
         .collect();
-    assert_eq!(marks, ["R", "u", "R", "u"], "{v}");
+    assert_eq!(marks, ["R", "r", "R", "u"], "{v}");
     assert_eq!(v["stood"], 4, "{v}");
-    assert_eq!(v["recovered"], 2, "{v}");
+    assert_eq!(v["recovered"], 3, "{v}");
     assert_eq!(v["within_bar"], 2, "{v}");
-    assert_eq!(v["upper_recovered"], 2, "{v}");
+    assert_eq!(v["upper_recovered"], 1, "{v}");
     assert_eq!(v["bar_holds_up_to_n"]["back"], 60.0, "{v}");
     assert_eq!(v["bar_holds_up_to_n"]["left"], 60.0, "{v}");
     // The 200 N pushes missed it: 60 N is a limit.
@@ -1670,6 +1716,7 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
         "upper_recovery_s",
         "steps",
         "return_steps",
+        "closing_steps",
     ] {
         assert_eq!(cells[3][k], single[k], "{k}");
     }

@@ -163,8 +163,9 @@ fn the_capture_steps_switch_lets_a_pushed_character_step_and_the_panel_counts_th
     let label = puppetry_viewer::stepping_label(h.state().run.stepper().expect("on"));
     assert!(
         label.starts_with(&format!(
-            "capture steps: {} taken, 0 return steps",
-            steps(&h)
+            "capture steps: {} taken ({} closing), 0 return steps",
+            steps(&h),
+            h.state().run.stepper().map_or(0, |s| s.closing_steps())
         )),
         "{label}"
     );
