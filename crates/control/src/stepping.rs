@@ -700,16 +700,9 @@ impl Stepper {
         }
         let speed = DVec2::new(capture.v.x, capture.v.z).length();
         let quiet = self.inside_s >= params.return_after_s && speed < params.return_speed_m_s;
-        let turn = DQuat::from_rotation_y(self.heading);
-        let held = [held0, held1];
-        let reference = |side: usize| now.reference.world_from_body(now.feet[side]).translation;
+        let (held, heading) = ([held0, held1], self.heading);
         // Where foot `side` should be, the other staying.
-        let wanted = |side: usize| {
-            let other = 1 - side;
-            let mut at = held[other] + turn * (reference(side) - reference(other));
-            at.y = reference(side).y;
-            at
-        };
+        let wanted = |side: usize| beside(now, heading, side, held[1 - side]);
         let error = ground_point(wanted(1)) - ground_point(held[1]);
         if error.length() < params.return_tolerance_m {
             if self.gather.is_some() {
@@ -991,10 +984,8 @@ impl Stepper {
         if swing.closing {
             // Beside the other foot as the mocap has them (turned with the planted feet), if
             // the capture point is inside the two soles there.
-            let turn = DQuat::from_rotation_y(self.heading);
-            let r = |side: usize| now.reference.world_from_body(now.feet[side]).translation;
             let home =
-                ground_point(stance_at + turn * (r(swing.side) - r(other))) + swing.centre_off;
+                ground_point(beside(now, self.heading, swing.side, stance_at)) + swing.centre_off;
             let centre = self
                 .sole_centre(now.world, now.feet[swing.side], swing.side)
                 .map_or(home, ground_point);
@@ -1117,12 +1108,9 @@ pub fn landing_point(
     left: DVec3,
     params: &StepParams,
 ) -> DVec2 {
-    let left = DVec2::new(left.x, left.z).normalize_or(DVec2::X);
-    // Left × up on the ground: the facing direction.
-    let fwd = DVec2::new(-left.y, left.x);
+    let (along, across) = along_across(xi_t - stance, left);
+    let (fwd, left) = ground_axes(left);
     let sign = if side == 0 { 1.0 } else { -1.0 };
-    let rel = xi_t - stance;
-    let (along, across) = (rel.dot(fwd), rel.dot(left));
     let (a, l) = if sign * across < 0.0 && along > -params.cross_ahead_m {
         (
             along.max(params.cross_ahead_m),
@@ -1159,8 +1147,7 @@ pub fn closing_landing(
     if along < across.abs() {
         return None;
     }
-    let left = DVec2::new(left.x, left.z).normalize_or(DVec2::X);
-    let fwd = DVec2::new(-left.y, left.x);
+    let (fwd, left) = ground_axes(left);
     let sign = if side == 0 { 1.0 } else { -1.0 };
     let beyond = if along > NO_OVERSHOOT_M {
         params.overshoot_m
@@ -1181,10 +1168,26 @@ pub fn closing_landing(
     Some(stance + fwd * a + left * l)
 }
 
+/// The facing direction and the character's left on the ground, unit, from its left `left`
+/// (the facing direction is left × up).
+fn ground_axes(left: DVec3) -> (DVec2, DVec2) {
+    let left = DVec2::new(left.x, left.z).normalize_or(DVec2::X);
+    (DVec2::new(-left.y, left.x), left)
+}
+
 /// The ground vector `v` along the facing direction and across it (toward the left `left`).
 fn along_across(v: DVec2, left: DVec3) -> (f64, f64) {
-    let left = DVec2::new(left.x, left.z).normalize_or(DVec2::X);
-    (v.dot(DVec2::new(-left.y, left.x)), v.dot(left))
+    let (fwd, left) = ground_axes(left);
+    (v.dot(fwd), v.dot(left))
+}
+
+/// Where foot `side`'s origin goes beside the other foot's at `other_at` as the reference has
+/// the feet, turned by `heading` (the planted feet's turn), on the reference foot's height.
+fn beside(now: &Moment, heading: f64, side: usize, other_at: DVec3) -> DVec3 {
+    let r = |s: usize| now.reference.world_from_body(now.feet[s]).translation;
+    let mut at = other_at + DQuat::from_rotation_y(heading) * (r(side) - r(1 - side));
+    at.y = r(side).y;
+    at
 }
 
 /// Capture points within this of the stance foot along the facing direction get no
