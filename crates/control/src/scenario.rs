@@ -251,14 +251,32 @@ pub fn push(
 ) -> Result<Report, ScenarioError> {
     setup.check()?;
     let mut run = idle_run(setup, Vec::new())?;
+    Ok(push_run(
+        &mut run,
+        setup.seconds,
+        force_n,
+        duration_s,
+        direction,
+    ))
+}
+
+/// [`push`] on a run of the caller's (an [`idle_run`] with its options changed), for
+/// `seconds`.
+pub(crate) fn push_run(
+    run: &mut TrackRun,
+    seconds: f64,
+    force_n: f64,
+    duration_s: f64,
+    direction: Direction,
+) -> Report {
     let mut pushed = false;
-    Ok(drive(&mut run, setup.seconds, |run| {
+    drive(run, seconds, |run| {
         if !pushed && run.time() + 1e-9 >= ACT_AT_S {
             pushed = true;
             let ok = push_chest(run, direction, force_n, run.time(), duration_s);
             debug_assert!(ok.is_ok());
         }
-    }))
+    })
 }
 
 /// Pushes the chest of `run`'s character at its centre of mass with `force_n` for

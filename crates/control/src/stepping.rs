@@ -82,7 +82,13 @@
 //!    planted feet) when the predicted capture point lies `close_margin_m` inside the two
 //!    soles there, or as a capture step otherwise. The feet are then within the return
 //!    tolerance, and the stepper lets go once the body is quiet. Backward steps are not
-//!    closed: closed up at once, a 200 N push from the front fell (`BENCHMARKS.md`).
+//!    closed: closed up at once, a 200 N push from the front fell (`BENCHMARKS.md`). With
+//!    closing steps, a step forward (its planned landing ahead of its start more than
+//!    across) follows its plan through a low-pass of time constant `forward_smoothing_s`
+//!    rather than at once: the capture point less the swing leg jumps when the stance foot
+//!    slips, and the target with it. 200 N from behind then has the joints back 1.03 s after
+//!    the push instead of 1.62 s. Smoothed, the steps back and to the side caught fewer pushes,
+//!    and so did steps forward without the closing step (`BENCHMARKS.md`).
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -189,6 +195,9 @@ pub struct StepParams {
     /// capture point lies at least this far inside the two soles there, m (otherwise it lands
     /// as a capture step).
     pub close_margin_m: f64,
+    /// With closing steps, the time constant of the low-pass through which a step forward's
+    /// landing follows its plan (see the module's point 8), s; 0 for none.
+    pub forward_smoothing_s: f64,
 }
 
 impl Default for StepParams {
@@ -230,6 +239,7 @@ impl Default for StepParams {
             close_share: 0.5,
             close_within_s: 0.3,
             close_margin_m: 0.02,
+            forward_smoothing_s: 0.06,
         }
     }
 }
@@ -804,6 +814,18 @@ impl Stepper {
         let stance_at = self.placed[other]
             .unwrap_or_else(|| now.world.world_from_body(now.feet[other]).translation);
         let want = self.landing(now, &swing, stance_at, capture);
+        // With closing steps, a step forward follows its plan through a low-pass (after the
+        // plan at the lift).
+        let (tau, close) = (now.params.forward_smoothing_s, now.params.close_steps);
+        let from = ground_point(swing.start) + swing.centre_off;
+        let (along, across) = along_across(want - from, left_axis(now.reference, now.root));
+        let smooth = close && tau > 0.0 && now.t - swing.t0 > 0.5 * now.dt;
+        let want = if smooth && along > across.abs() {
+            let planned = ground_point(swing.target) + swing.centre_off;
+            planned + (want - planned) * (now.dt / tau).min(1.0)
+        } else {
+            want
+        };
         swing.target = step_to(&swing, want, now.params.max_step_m);
         self.swing = Some(swing);
     }
@@ -1323,7 +1345,7 @@ mod tests {
     #[test]
     fn a_closing_step_puts_the_feet_side_by_side_after_a_step_forward() {
         // 200 N from behind: a capture step forward, then the other foot closes up beside it
-        // at once, as the mocap has the feet, and the joints come back (1.62 s after the push,
+        // at once, as the mocap has the feet, and the joints come back (1.03 s after the push,
         // when measured). Without closing steps the feet stay 0.4 m apart front to back (too
         // far for a return step's weight shift) and the legs never come back to the mocap.
         let feet_apart = |close_steps: bool| {
@@ -1374,6 +1396,26 @@ mod tests {
         // fell at 200 N, when tried).
         let front = push(&setup(true), 200.0, 0.2, Direction::Front).expect("runs");
         assert!(!front.fell && front.closing_steps == 0, "{front:?}");
+    }
+
+    #[test]
+    fn with_closing_steps_a_step_forward_follows_its_plan_through_a_low_pass() {
+        // 200 N from behind: the step forward's target followed at once, the capture point's
+        // jumps move it about, and the joints come back 1.62 s after the push (when
+        // measured); through the 60 ms low-pass, 1.03 s. The same closing step in both.
+        let report = |forward_smoothing_s: f64| {
+            let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
+            if let Some(p) = run.options.stepping.as_mut() {
+                p.forward_smoothing_s = forward_smoothing_s;
+            }
+            let r = crate::scenario::push_run(&mut run, 6.0, 200.0, 0.2, Direction::Back);
+            assert!(!r.fell && r.closing_steps == 1, "{r:?}");
+            r.recovery_s
+        };
+        let smoothed = report(StepParams::default().forward_smoothing_s);
+        let at_once = report(0.0);
+        assert!(smoothed.is_some_and(|s| s < 1.2), "{smoothed:?}");
+        assert!(at_once.is_some_and(|s| s > 1.4), "{at_once:?}");
     }
 
     #[test]
