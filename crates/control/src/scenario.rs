@@ -626,12 +626,13 @@ mod tests {
             assert_eq!((cell.direction, cell.force_n), (d, f));
             assert_eq!(cell.report, push(&setup, f, 0.2, d).expect("runs"));
         }
-        // 60 N is for the ankles, back within the bar; 200 N takes a step and a closing step,
-        // and the joints come back after the bar.
+        // 60 N is for the ankles, back within the bar; 200 N from behind takes a step and a
+        // closing step, and the joints are back within the bar too.
         assert_eq!(one[0].mark(), 'R', "{:?}", one[0]);
-        assert_eq!(one[1].mark(), 'r', "{:?}", one[1]);
+        assert_eq!(one[1].mark(), 'R', "{:?}", one[1]);
         assert!(one.iter().all(SweepCell::stood));
-        assert_eq!(bar_holds_up_to(&one, Direction::Back), Some(60.0));
+        assert_eq!(bar_holds_up_to(&one, Direction::Back), Some(200.0));
+        assert_eq!(bar_holds_up_to(&one, Direction::Left), Some(60.0));
         for bad in [
             push_sweep(&setup, &[-1.0], 0.2, &dirs, 1),
             push_sweep(&setup, &[f64::NAN], 0.2, &dirs, 1),

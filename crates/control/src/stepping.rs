@@ -81,7 +81,10 @@
 //!    soles or not, and lands beside the first as the reference has the feet (turned with the
 //!    planted feet) when the predicted capture point lies `close_margin_m` inside the two
 //!    soles there, or as a capture step otherwise. The feet are then within the return
-//!    tolerance, and the stepper lets go once the body is quiet. Backward steps are not
+//!    tolerance, and the stepper lets go once the capture point has been inside the soles
+//!    for `close_release_s`, without waiting for the body to be quiet: held, the legs stay
+//!    1–2° off the mocap's joints while the COM slows from 0.2 to 0.1 m/s (0.3 s from
+//!    behind at 200 N), and the balance holds the feet's placement. Backward steps are not
 //!    closed: closed up at once, a 200 N push from the front fell (`BENCHMARKS.md`). With
 //!    closing steps, a step forward (its planned landing ahead of its start more than
 //!    across) follows its plan through a low-pass of time constant `forward_smoothing_s`
@@ -198,6 +201,9 @@ pub struct StepParams {
     /// With closing steps, the time constant of the low-pass through which a step forward's
     /// landing follows its plan (see the module's point 8), s; 0 for none.
     pub forward_smoothing_s: f64,
+    /// After a closing step, the stepper lets go once the capture point has been inside the
+    /// soles this long, whether the body is quiet or not, s.
+    pub close_release_s: f64,
 }
 
 impl Default for StepParams {
@@ -240,6 +246,7 @@ impl Default for StepParams {
             close_within_s: 0.3,
             close_margin_m: 0.02,
             forward_smoothing_s: 0.06,
+            close_release_s: 0.1,
         }
     }
 }
@@ -298,6 +305,8 @@ pub struct Stepper {
     gather: Option<Gather>,
     /// Since when a closing step is due (the first capture step forward landed), s.
     close_due: Option<f64>,
+    /// Whether the last capture step was a closing step.
+    closed: bool,
     /// The COM of this update on the ground, m.
     com: DVec2,
     /// See [`Stepper::weight_over`].
@@ -350,6 +359,7 @@ impl Stepper {
             swing: None,
             gather: None,
             close_due: None,
+            closed: false,
             com: DVec2::ZERO,
             weight: None,
             landed: None,
@@ -467,6 +477,7 @@ impl Stepper {
         self.swing = None;
         self.gather = None;
         self.close_due = None;
+        self.closed = false;
         self.weight = None;
         self.landed = None;
         self.tries = 0;
@@ -572,6 +583,7 @@ impl Stepper {
                 // A quiet body's step: a capture step after it starts a recovery afresh.
                 self.landed = Some((now.t, self.weight.map_or(0.0, |w| w.1)));
             } else {
+                self.closed = s.closing;
                 self.last_side = Some(s.side);
                 // The first step of a recovery, forward: the other foot closes up at once.
                 let left = left_axis(now.reference, now.root);
@@ -717,7 +729,9 @@ impl Stepper {
         if error.length() < params.return_tolerance_m {
             if self.gather.is_some() {
                 cancel(self, now.t);
-            } else if quiet && self.landed.is_none() {
+            } else if (quiet || (self.closed && self.inside_s >= params.close_release_s))
+                && self.landed.is_none()
+            {
                 self.let_go();
             }
             return;
@@ -1345,9 +1359,10 @@ mod tests {
     #[test]
     fn a_closing_step_puts_the_feet_side_by_side_after_a_step_forward() {
         // 200 N from behind: a capture step forward, then the other foot closes up beside it
-        // at once, as the mocap has the feet, and the joints come back (1.03 s after the push,
-        // when measured). Without closing steps the feet stay 0.4 m apart front to back (too
-        // far for a return step's weight shift) and the legs never come back to the mocap.
+        // at once, as the mocap has the feet, and the joints come back within issue 6's second
+        // (0.97 s after the push, when measured). Without closing steps the feet stay 0.4 m
+        // apart front to back (too far for a return step's weight shift) and the legs never
+        // come back to the mocap.
         let feet_apart = |close_steps: bool| {
             let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
             if let Some(p) = run.options.stepping.as_mut() {
@@ -1385,7 +1400,7 @@ mod tests {
             "{error} {steps} {closing}"
         );
         let with = push(&setup(true), 200.0, 0.2, Direction::Back).expect("runs");
-        assert!(with.recovery_s.is_some_and(|s| s < 2.0), "{with:?}");
+        assert!(with.recovery_s.is_some_and(|s| s <= 1.0), "{with:?}");
         let off = Setup {
             close_steps: false,
             ..setup(true)
@@ -1399,23 +1414,30 @@ mod tests {
     }
 
     #[test]
-    fn with_closing_steps_a_step_forward_follows_its_plan_through_a_low_pass() {
-        // 200 N from behind: the step forward's target followed at once, the capture point's
-        // jumps move it about, and the joints come back 1.62 s after the push (when
-        // measured); through the 60 ms low-pass, 1.03 s. The same closing step in both.
-        let report = |forward_smoothing_s: f64| {
+    fn a_closing_recovery_follows_its_plan_through_a_low_pass_and_lets_go_early() {
+        // 200 N from behind, the same closing step each time. The step forward's target
+        // followed at once, the capture point's jumps move it about, and the joints come back
+        // later (1.59 s after the push, when measured) than through the 60 ms low-pass
+        // (0.97 s). Held until the body is quiet rather than let go 0.1 s after the capture
+        // point is inside the soles, the legs stay off the mocap longer (1.03 s).
+        let report = |forward_smoothing_s: f64, close_release_s: f64| {
             let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
             if let Some(p) = run.options.stepping.as_mut() {
                 p.forward_smoothing_s = forward_smoothing_s;
+                p.close_release_s = close_release_s;
             }
             let r = crate::scenario::push_run(&mut run, 6.0, 200.0, 0.2, Direction::Back);
             assert!(!r.fell && r.closing_steps == 1, "{r:?}");
-            r.recovery_s
+            r.recovery_s.unwrap_or(f64::INFINITY)
         };
-        let smoothed = report(StepParams::default().forward_smoothing_s);
-        let at_once = report(0.0);
-        assert!(smoothed.is_some_and(|s| s < 1.2), "{smoothed:?}");
-        assert!(at_once.is_some_and(|s| s > 1.4), "{at_once:?}");
+        let p = StepParams::default();
+        let kept = report(p.forward_smoothing_s, p.close_release_s);
+        let at_once = report(0.0, p.close_release_s);
+        let held = report(p.forward_smoothing_s, f64::INFINITY);
+        assert!(
+            kept <= 1.0 && at_once > 1.2 && held > kept,
+            "{kept} {at_once} {held}"
+        );
     }
 
     #[test]

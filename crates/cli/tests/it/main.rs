@@ -1691,21 +1691,22 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
         ]
     );
     // The light pushes recover whole within issue 6's second; the 200 N ones step: from
-    // behind the step is closed up and the joints come back after the second, from the left
-    // only the upper body is back.
+    // behind the step is closed up and the joints are back within the second too, from the
+    // left only the upper body is back.
     let marks: Vec<&str> = cells
         .iter()
         .map(|c| c["mark"].as_str().unwrap_or(""))
         .collect();
-    assert_eq!(marks, ["R", "r", "R", "u"], "{v}");
+    assert_eq!(marks, ["R", "R", "R", "u"], "{v}");
     assert_eq!(v["stood"], 4, "{v}");
     assert_eq!(v["recovered"], 3, "{v}");
-    assert_eq!(v["within_bar"], 2, "{v}");
+    assert_eq!(v["within_bar"], 3, "{v}");
     assert_eq!(v["upper_recovered"], 1, "{v}");
-    assert_eq!(v["bar_holds_up_to_n"]["back"], 60.0, "{v}");
+    // From behind every push met it: 200 N is only the hardest tried. From the left the
+    // 200 N push missed it: 60 N is a limit.
+    assert_eq!(v["bar_holds_up_to_n"]["back"], 200.0, "{v}");
+    assert_eq!(v["bar_all_met"]["back"], true, "{v}");
     assert_eq!(v["bar_holds_up_to_n"]["left"], 60.0, "{v}");
-    // The 200 N pushes missed it: 60 N is a limit.
-    assert_eq!(v["bar_all_met"]["back"], false, "{v}");
     assert_eq!(v["bar_all_met"]["left"], false, "{v}");
     // A cell is the single push's report.
     let single = succeeds_json(&PUSH_200_LEFT);
