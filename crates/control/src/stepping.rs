@@ -1363,49 +1363,31 @@ mod tests {
         // (0.97 s after the push, when measured). Without closing steps the feet stay 0.4 m
         // apart front to back (too far for a return step's weight shift) and the legs never
         // come back to the mocap.
-        let feet_apart = |close_steps: bool| {
+        let pushed = |close_steps: bool| {
             let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
             if let Some(p) = run.options.stepping.as_mut() {
                 p.close_steps = close_steps;
             }
-            while run.time() < 6.0 {
-                if (run.time() - ACT_AT_S).abs() < 0.5e-3 {
-                    let now = run.time();
-                    assert!(push_chest(&mut run, Direction::Back, 200.0, now, 0.2).is_ok());
-                }
-                run.step();
-            }
-            assert!(!run.metrics().fell, "close_steps {close_steps}");
+            let report = crate::scenario::push_run(&mut run, 6.0, 200.0, 0.2, Direction::Back);
+            assert!(!report.fell, "close_steps {close_steps}: {report:?}");
             // How far the feet's distance on the ground is from the mocap's, m.
             let [l, r] = run.stance.support.feet.map(|f| f.expect("feet"));
             let apart = |w: &World| {
                 ground_point(w.world_from_body(l).translation)
                     .distance(ground_point(w.world_from_body(r).translation))
             };
-            let s = run.stepper().expect("on");
-            (
-                (apart(&run.world) - apart(run.ghost())).abs(),
-                s.steps(),
-                s.closing_steps(),
-            )
+            ((apart(&run.world) - apart(run.ghost())).abs(), report)
         };
-        let (error, steps, closing) = feet_apart(true);
-        assert!(
-            error < 0.03 && steps == 2 && closing == 1,
-            "{error} {steps} {closing}"
-        );
-        let (error, steps, closing) = feet_apart(false);
-        assert!(
-            error > 0.2 && steps == 1 && closing == 0,
-            "{error} {steps} {closing}"
-        );
-        let with = push(&setup(true), 200.0, 0.2, Direction::Back).expect("runs");
+        let (error, with) = pushed(true);
+        assert!(error < 0.03, "{error}");
+        assert!(with.steps == 2 && with.closing_steps == 1, "{with:?}");
         assert!(with.recovery_s.is_some_and(|s| s <= 1.0), "{with:?}");
-        let off = Setup {
-            close_steps: false,
-            ..setup(true)
-        };
-        let without = push(&off, 200.0, 0.2, Direction::Back).expect("runs");
+        let (error, without) = pushed(false);
+        assert!(error > 0.2, "{error}");
+        assert!(
+            without.steps == 1 && without.closing_steps == 0,
+            "{without:?}"
+        );
         assert_eq!(without.recovery_s, None, "{without:?}");
         // A push from the front steps back: no closing step (closed up at once, a step back
         // fell at 200 N, when tried).
