@@ -83,15 +83,16 @@
 //!    soles there, or as a capture step otherwise. The feet are then within the return
 //!    tolerance, and the stepper lets go once the capture point has been inside the soles
 //!    for `close_release_s`, without waiting for the body to be quiet: held, the legs stay
-//!    1–2° off the mocap's joints while the COM slows from 0.2 to 0.1 m/s (0.3 s from
+//!    1–2.3° off the mocap's joints while the COM slows from 0.2 to 0.1 m/s (0.3 s from
 //!    behind at 200 N), and the balance holds the feet's placement. Backward steps are not
 //!    closed: closed up at once, a 200 N push from the front fell (`BENCHMARKS.md`). With
 //!    closing steps, a step forward (its planned landing ahead of its start more than
 //!    across) follows its plan through a low-pass of time constant `forward_smoothing_s`
 //!    rather than at once: the capture point less the swing leg jumps when the stance foot
-//!    slips, and the target with it. 200 N from behind then has the joints back 1.03 s after
-//!    the push instead of 1.62 s. Smoothed, the steps back and to the side caught fewer pushes,
-//!    and so did steps forward without the closing step (`BENCHMARKS.md`).
+//!    slips, and the target with it. 200 N from behind has the joints back 0.97 s after the
+//!    push (1.59 s with the target followed at once, 1.03 s held until the body is quiet).
+//!    Smoothed, the steps back and to the side caught fewer pushes, and so did steps forward
+//!    without the closing step (`BENCHMARKS.md`).
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -587,8 +588,10 @@ impl Stepper {
                 self.last_side = Some(s.side);
                 // The first step of a recovery, forward: the other foot closes up at once.
                 let left = left_axis(now.reference, now.root);
-                let (along, across) = along_across(ground_point(at - s.start), left);
-                if now.params.close_steps && self.bout == 1 && along > across.abs() {
+                if now.params.close_steps
+                    && self.bout == 1
+                    && forward(ground_point(at - s.start), left)
+                {
                     self.close_due = Some(now.t);
                 }
             }
@@ -832,9 +835,8 @@ impl Stepper {
         // plan at the lift).
         let (tau, close) = (now.params.forward_smoothing_s, now.params.close_steps);
         let from = ground_point(swing.start) + swing.centre_off;
-        let (along, across) = along_across(want - from, left_axis(now.reference, now.root));
         let smooth = close && tau > 0.0 && now.t - swing.t0 > 0.5 * now.dt;
-        let want = if smooth && along > across.abs() {
+        let want = if smooth && forward(want - from, left_axis(now.reference, now.root)) {
             let planned = ground_point(swing.target) + swing.centre_off;
             planned + (want - planned) * (now.dt / tau).min(1.0)
         } else {
@@ -1179,10 +1181,10 @@ pub fn closing_landing(
     left: DVec3,
     params: &StepParams,
 ) -> Option<DVec2> {
-    let (along, across) = along_across(xi_t - stance, left);
-    if along < across.abs() {
+    if !forward(xi_t - stance, left) {
         return None;
     }
+    let (along, across) = along_across(xi_t - stance, left);
     let (fwd, left) = ground_axes(left);
     let sign = if side == 0 { 1.0 } else { -1.0 };
     let beyond = if along > NO_OVERSHOOT_M {
@@ -1215,6 +1217,13 @@ fn ground_axes(left: DVec3) -> (DVec2, DVec2) {
 fn along_across(v: DVec2, left: DVec3) -> (f64, f64) {
     let (fwd, left) = ground_axes(left);
     (v.dot(fwd), v.dot(left))
+}
+
+/// Whether the ground vector `v` goes forward (toward the facing direction, from the left
+/// `left`) more than across.
+fn forward(v: DVec2, left: DVec3) -> bool {
+    let (along, across) = along_across(v, left);
+    along > across.abs()
 }
 
 /// Where foot `side`'s origin goes beside the other foot's at `other_at` as the reference has
@@ -1283,13 +1292,13 @@ mod tests {
                 with.steps >= 1 && with.max_deflection_deg < 30.0,
                 "{dir:?}: {with:?}"
             );
-            // The trunk, head and arms come back to the mocap before the run ends (1.18 s from
+            // The trunk, head and arms come back to the mocap before the run ends (0.86 s from
             // behind to 3.98 s from the left, when measured). From the front and the left a
             // return step puts the feet back, and in a 10 s run the whole body's joints are back
             // (4.71 s and 5.31 s after the push, when measured). From the right the feet end
             // within `return_tolerance_m` of the mocap's placement: no return step, the
             // stepper lets go, and the joints are back 1.16 s after the push. From behind the
-            // step forward is closed up at once (point 8), and the joints are back 1.62 s after
+            // step forward is closed up at once (point 8), and the joints are back 0.97 s after
             // the push (`a_closing_step_puts_the_feet_side_by_side_after_a_step_forward`).
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
             let returns = usize::from(matches!(dir, Direction::Front | Direction::Left));
