@@ -18,7 +18,8 @@ pub struct ScenarioArgs {
 
 #[derive(clap::Subcommand, Debug)]
 enum Kind {
-    /// Push the standing idle character on the chest at t = 2 s; run 6 s (or --seconds).
+    /// Push the standing idle character on the chest at t = 2 s (or --at); run 6 s (or
+    /// --seconds).
     Push {
         /// Force, N.
         #[arg(long, default_value_t = 200.0)]
@@ -57,7 +58,7 @@ enum Kind {
         #[command(flatten)]
         common: Common,
     },
-    /// Throw a ball at the standing idle character, arriving at t = 2 s; run 6 s (or
+    /// Throw a ball at the standing idle character, arriving at t = 2 s (or --at); run 6 s (or
     /// --seconds).
     Impact {
         /// Ball mass, kg.
@@ -167,10 +168,14 @@ struct Common {
     #[arg(long, value_enum, default_value = "on")]
     close_steps: crate::track::OnOff,
     /// Length of the run (of each run in a sweep), s: from 3 (the act at 2 s and the bar's
-    /// second after it) to 600. A longer run shows whether a character standing at 6 s stays
-    /// up.
+    /// second after it; a second after --at) to 600. A longer run shows whether a character
+    /// standing at 6 s stays up.
     #[arg(long, default_value_t = scenario::SCENARIO_S)]
     seconds: f64,
+    /// When the push comes or the ball arrives (every push of a sweep), s: 2 or later. The
+    /// idle clip sways, and the same push at another instant can end otherwise.
+    #[arg(long, default_value_t = scenario::ACT_AT_S)]
+    at: f64,
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -434,6 +439,7 @@ fn setup(common: &Common) -> Setup {
         return_steps: common.return_steps == crate::track::OnOff::On,
         close_steps: common.close_steps == crate::track::OnOff::On,
         seconds: common.seconds,
+        act_at_s: common.at,
     }
 }
 

@@ -3,7 +3,8 @@
 //!
 //! Both track the idle clip (`assets/idle.bvh`, built in) in full mode with the
 //! virtual-actuator balance, watch for lost balance ([`crate::reactions::LoseBalanceParams`]),
-//! act at [`ACT_AT_S`] and run [`Setup::seconds`] ([`SCENARIO_S`] unless set). The report:
+//! act at [`Setup::act_at_s`] ([`ACT_AT_S`] unless set) and run [`Setup::seconds`]
+//! ([`SCENARIO_S`] unless set). The report:
 //!
 //! - `max_deflection_deg`: the largest tilt of the trunk (the chest's up axis) from the
 //!   reference's, after the push or hit;
@@ -26,7 +27,9 @@ use crate::reactions::{Event, LoseBalanceParams, PropDef, Push, SchedulerParams}
 use crate::stepping::{StepParams, Stepper};
 use crate::track::{Mode, ReactionError, TrackError, TrackOptions, TrackRun};
 
-/// When the push or the ball comes, s.
+/// When the push or the ball comes unless [`Setup::act_at_s`] says otherwise, and the
+/// earliest it may come, s: the character has stood for two seconds, and the second before the
+/// act, the recovery's baseline, is past the start's settling.
 pub const ACT_AT_S: f64 = 2.0;
 /// Length of a scenario unless [`Setup::seconds`] says otherwise, s.
 pub const SCENARIO_S: f64 = 6.0;
@@ -35,8 +38,9 @@ pub const MAX_SCENARIO_S: f64 = 600.0;
 /// Issue 6's recovery bar: the joints back under 1.5× their pre-push RMS within this after
 /// the push, s (a [`SweepCell`] that meets it is marked `R`).
 pub const RECOVERY_BAR_S: f64 = 1.0;
-/// Shortest scenario [`Setup::seconds`] may ask for, s: the act and the bar's second after it
-/// (a shorter run could not tell whether the joints are back within it).
+/// Shortest scenario [`Setup::seconds`] may ask for with the act at [`ACT_AT_S`], s: the act
+/// and the bar's second after it (a shorter run could not tell whether the joints are back
+/// within it).
 pub const MIN_SCENARIO_S: f64 = ACT_AT_S + RECOVERY_BAR_S;
 /// A fallen body slower than this everywhere is at rest, m/s.
 pub const REST_SPEED_M_S: f64 = 0.05;
@@ -101,10 +105,16 @@ pub struct Setup {
     /// With `stepping`, closing steps after a first capture step forward
     /// ([`crate::stepping::StepParams::close_steps`]).
     pub close_steps: bool,
-    /// Length of the run, s: at least [`MIN_SCENARIO_S`] (the act and the bar's second after
-    /// it), at most [`MAX_SCENARIO_S`]. A longer run shows whether a character still standing
-    /// at the default [`SCENARIO_S`] stays up.
+    /// Length of the run, s: at least [`Setup::act_at_s`] and the bar's second after it
+    /// ([`MIN_SCENARIO_S`] with the default act), at most [`MAX_SCENARIO_S`]. A longer run
+    /// shows whether a character still standing at the default [`SCENARIO_S`] stays up.
     pub seconds: f64,
+    /// When the push comes (or the ball arrives), s: [`ACT_AT_S`] or later. The idle clip
+    /// sways, so the same push lands on a different stance at another instant; the
+    /// simulations are chaotic enough that a push the character survives at one instant may
+    /// throw it at the next quarter second (`BENCHMARKS.md`, "The same push at other
+    /// instants").
+    pub act_at_s: f64,
 }
 
 impl Default for Setup {
@@ -117,6 +127,7 @@ impl Default for Setup {
             return_steps: true,
             close_steps: true,
             seconds: SCENARIO_S,
+            act_at_s: ACT_AT_S,
         }
     }
 }
@@ -124,24 +135,39 @@ impl Default for Setup {
 /// Why a scenario could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// [`Setup::seconds`] is not a number from [`MIN_SCENARIO_S`] to [`MAX_SCENARIO_S`].
+    /// [`Setup::seconds`] is not a number from [`Setup::act_at_s`] and a second to
+    /// [`MAX_SCENARIO_S`].
     #[error(
-        "a scenario runs from {MIN_SCENARIO_S} s (the act at {ACT_AT_S} s and a second after it) to {MAX_SCENARIO_S} s, got {0} s"
+        "a scenario runs from {shortest} s (the act at {act_at_s} s and a second after it) to {MAX_SCENARIO_S} s, got {seconds} s",
+        shortest = .act_at_s + RECOVERY_BAR_S
     )]
-    Length(f64),
+    Length {
+        /// The run's length asked for, s.
+        seconds: f64,
+        /// When the act comes, s.
+        act_at_s: f64,
+    },
+    /// [`Setup::act_at_s`] is not a number from [`ACT_AT_S`] on.
+    #[error("the act comes at {ACT_AT_S} s or later, got {0} s")]
+    ActAt(f64),
     /// The run could not be set up.
     #[error(transparent)]
     Track(#[from] TrackError),
 }
 
 impl Setup {
-    /// `Ok` when [`Setup::seconds`] is in range.
+    /// `Ok` when [`Setup::act_at_s`] and [`Setup::seconds`] are in range.
     fn check(&self) -> Result<(), ScenarioError> {
-        let s = self.seconds;
-        if (MIN_SCENARIO_S..=MAX_SCENARIO_S).contains(&s) {
+        let (s, at) = (self.seconds, self.act_at_s);
+        if !(at.is_finite() && at >= ACT_AT_S) {
+            Err(ScenarioError::ActAt(at))
+        } else if (at + RECOVERY_BAR_S..=MAX_SCENARIO_S).contains(&s) {
             Ok(())
         } else {
-            Err(ScenarioError::Length(s))
+            Err(ScenarioError::Length {
+                seconds: s,
+                act_at_s: at,
+            })
         }
     }
 }
@@ -241,8 +267,8 @@ pub fn facing(run: &TrackRun) -> (DVec3, DVec3) {
     (left.cross(DVec3::Y).normalize_or(DVec3::Z), left)
 }
 
-/// Pushes the idle character at [`ACT_AT_S`] with `force_n` for `duration_s` on the chest,
-/// from `direction`.
+/// Pushes the idle character at [`Setup::act_at_s`] with `force_n` for `duration_s` on the
+/// chest, from `direction`.
 pub fn push(
     setup: &Setup,
     force_n: f64,
@@ -253,7 +279,7 @@ pub fn push(
     let mut run = idle_run(setup, Vec::new())?;
     Ok(push_run(
         &mut run,
-        setup.seconds,
+        (setup.seconds, setup.act_at_s),
         force_n,
         duration_s,
         direction,
@@ -261,17 +287,17 @@ pub fn push(
 }
 
 /// [`push`] on a run of the caller's (an [`idle_run`] with its options changed), for
-/// `seconds`.
+/// `seconds`, pushed at `act_at_s`.
 pub(crate) fn push_run(
     run: &mut TrackRun,
-    seconds: f64,
+    (seconds, act_at_s): (f64, f64),
     force_n: f64,
     duration_s: f64,
     direction: Direction,
 ) -> Report {
     let mut pushed = false;
-    drive(run, seconds, |run| {
-        if !pushed && run.time() + 1e-9 >= ACT_AT_S {
+    drive(run, (seconds, act_at_s), |run| {
+        if !pushed && run.time() + 1e-9 >= act_at_s {
             pushed = true;
             let ok = push_chest(run, direction, force_n, run.time(), duration_s);
             debug_assert!(ok.is_ok());
@@ -448,7 +474,7 @@ pub fn push_sweep(
 }
 
 /// Throws a ball of `mass_kg` at `speed_m_s` at `target` from 1.5 m in front of it, arriving
-/// at [`ACT_AT_S`] (aimed for gravity).
+/// at [`Setup::act_at_s`] (aimed for gravity).
 pub fn impact(
     setup: &Setup,
     mass_kg: f64,
@@ -472,8 +498,9 @@ pub fn impact(
     let distance = 1.5;
     let flight = distance / speed_m_s.max(0.1);
     let mut thrown = false;
-    Ok(drive(&mut run, setup.seconds, |run| {
-        if !thrown && run.time() + 1e-9 >= ACT_AT_S - flight {
+    let act_at_s = setup.act_at_s;
+    Ok(drive(&mut run, (setup.seconds, act_at_s), |run| {
+        if !thrown && run.time() + 1e-9 >= act_at_s - flight {
             thrown = true;
             let ok = throw_ball(run, part, distance, speed_m_s);
             debug_assert!(ok);
@@ -514,8 +541,13 @@ pub fn throw_at(
     run.launch(prop, start, v).is_ok()
 }
 
-/// Runs `run` for `seconds`, calling `act` before every step, and measures the report.
-fn drive(run: &mut TrackRun, seconds: f64, mut act: impl FnMut(&mut TrackRun)) -> Report {
+/// Runs `run` for `seconds`, calling `act` before every step, and measures the report of the
+/// act at `act_at_s`.
+fn drive(
+    run: &mut TrackRun,
+    (seconds, act_at_s): (f64, f64),
+    mut act: impl FnMut(&mut TrackRun),
+) -> Report {
     let dt = run.options.dt;
     let steps = (seconds / dt).round() as usize;
     let chest = run.character.chest();
@@ -531,7 +563,7 @@ fn drive(run: &mut TrackRun, seconds: f64, mut act: impl FnMut(&mut TrackRun)) -
         let last = run.last_step();
         let t = last.t;
         rms_at.push((t, [last.joint_rms_deg, last.upper_joint_rms_deg]));
-        if t >= ACT_AT_S {
+        if t >= act_at_s {
             let id = run.character.body_id(chest);
             let sim = run.world.world_from_body(id).rotation * DVec3::Y;
             let reference = run.ghost().world_from_body(id).rotation * DVec3::Y;
@@ -563,8 +595,8 @@ fn drive(run: &mut TrackRun, seconds: f64, mut act: impl FnMut(&mut TrackRun)) -
     Report {
         fell: m.fell,
         max_deflection_deg: max_tilt,
-        recovery_s: recovery(&rms_at, 0, lost),
-        upper_recovery_s: recovery(&rms_at, 1, lost),
+        recovery_s: recovery(&rms_at, act_at_s, 0, lost),
+        upper_recovery_s: recovery(&rms_at, act_at_s, 1, lost),
         impacts: events
             .iter()
             .filter(|e| matches!(e, Event::Impact { .. }))
@@ -581,26 +613,26 @@ fn drive(run: &mut TrackRun, seconds: f64, mut act: impl FnMut(&mut TrackRun)) -
     }
 }
 
-/// From [`ACT_AT_S`] until series `k` of the per-step joint RMS (`rms_at`: time and the
+/// From the act at `act_at_s` until series `k` of the per-step joint RMS (`rms_at`: time and the
 /// series) is back under 1.5× its mean over the second before, for good: 0 when it never rose
 /// above, `None` when it is still above at the end or the balance was `lost`, s.
-fn recovery(rms_at: &[(f64, [f64; 2])], k: usize, lost: bool) -> Option<f64> {
+fn recovery(rms_at: &[(f64, [f64; 2])], act_at_s: f64, k: usize, lost: bool) -> Option<f64> {
     let (sum, n) = rms_at
         .iter()
-        .filter(|(t, _)| (ACT_AT_S - 1.0..ACT_AT_S).contains(t))
+        .filter(|(t, _)| (act_at_s - 1.0..act_at_s).contains(t))
         .fold((0.0, 0u32), |(s, n), (_, r)| (s + r[k], n + 1));
     let baseline = if n > 0 { sum / f64::from(n) } else { 0.0 };
     let end = rms_at.last().map_or(0.0, |p| p.0);
     let last_above = rms_at
         .iter()
         .rev()
-        .find(|(t, r)| *t >= ACT_AT_S && r[k] > 1.5 * baseline)
+        .find(|(t, r)| *t >= act_at_s && r[k] > 1.5 * baseline)
         .map(|p| p.0);
     match last_above {
         _ if lost => None,
         None => Some(0.0),
         Some(t) if t >= end - 1e-9 => None,
-        Some(t) => Some(t - ACT_AT_S),
+        Some(t) => Some(t - act_at_s),
     }
 }
 
@@ -647,7 +679,7 @@ mod tests {
         };
         let bad = push_sweep(&short, &forces, 0.2, &dirs, 1);
         assert!(
-            matches!(bad, Err(SweepError::Scenario(ScenarioError::Length(_)))),
+            matches!(bad, Err(SweepError::Scenario(ScenarioError::Length { .. }))),
             "{bad:?}"
         );
         let many = push_sweep(&setup, &vec![1.0; MAX_SWEEP_CELLS], 0.2, &dirs, 1);
@@ -744,9 +776,59 @@ mod tests {
                 ..Setup::default()
             };
             let e = push(&setup, 100.0, 0.2, Direction::Front).expect_err("refused");
-            assert!(matches!(e, ScenarioError::Length(_)), "{e:?}");
+            assert!(matches!(e, ScenarioError::Length { .. }), "{e:?}");
             let e = impact(&setup, 1.0, 8.0, Target::Head).expect_err("refused");
             assert!(e.to_string().contains("from 3 s (the act at 2 s"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_later_act_comes_at_its_instant_and_the_run_must_leave_the_bar_after_it() {
+        let at = 2.5;
+        let setup = Setup {
+            act_at_s: at,
+            seconds: at + RECOVERY_BAR_S,
+            ..Setup::default()
+        };
+        let first_impact = |r: &Report| {
+            r.events
+                .iter()
+                .find(|e| matches!(e, Event::Impact { .. }))
+                .map(Event::time)
+        };
+        // The push and the ball both land at the later instant, not at ACT_AT_S: an impact is
+        // told once its impulse over a short window passes the threshold, and the ball, aimed
+        // at the chest's centre of mass, touches its front a little before.
+        let soon = |t: f64| (at - 0.05..at + 0.1).contains(&t);
+        let pushed = push(&setup, 60.0, 0.2, Direction::Back).expect("runs");
+        let t = first_impact(&pushed).expect("the push is an impact");
+        assert!(soon(t), "pushed at {t} s: {pushed:?}");
+        assert!(
+            pushed.recovery_s.is_some_and(|s| s < RECOVERY_BAR_S),
+            "{pushed:?}"
+        );
+        let hit = impact(&setup, 1.0, 8.0, Target::Chest).expect("runs");
+        let t = first_impact(&hit).expect("the ball hits");
+        assert!(soon(t), "hit at {t} s: {hit:?}");
+        // The same push at the default instant is another run.
+        assert_ne!(
+            pushed,
+            push(&Setup::default(), 60.0, 0.2, Direction::Back).expect("runs")
+        );
+        // Too short for the bar's second after a later act; an act before ACT_AT_S.
+        let short = Setup {
+            seconds: at + RECOVERY_BAR_S - 1e-3,
+            ..setup
+        };
+        let e = push(&short, 60.0, 0.2, Direction::Back).expect_err("refused");
+        assert!(
+            e.to_string().contains("from 3.5 s (the act at 2.5 s"),
+            "{e}"
+        );
+        for act_at_s in [ACT_AT_S - 0.1, f64::NAN, f64::INFINITY] {
+            let early = Setup { act_at_s, ..setup };
+            let e = push(&early, 60.0, 0.2, Direction::Back).expect_err("refused");
+            assert!(matches!(e, ScenarioError::ActAt(_)), "{e:?}");
         }
     }
 
@@ -762,13 +844,13 @@ mod tests {
                 (t, [whole, upper])
             })
             .collect();
-        assert_eq!(recovery(&rms_at, 0, false), None);
-        let upper = recovery(&rms_at, 1, false).expect("back");
+        assert_eq!(recovery(&rms_at, ACT_AT_S, 0, false), None);
+        let upper = recovery(&rms_at, ACT_AT_S, 1, false).expect("back");
         assert!((upper - 0.399).abs() < 1e-9, "{upper}");
         // A lost balance never counts as recovered; a series that never rose is back at once.
-        assert_eq!(recovery(&rms_at, 1, true), None);
+        assert_eq!(recovery(&rms_at, ACT_AT_S, 1, true), None);
         let flat: Vec<(f64, [f64; 2])> = rms_at.iter().map(|&(t, _)| (t, [1.0, 1.0])).collect();
-        assert_eq!(recovery(&flat, 0, false), Some(0.0));
+        assert_eq!(recovery(&flat, ACT_AT_S, 0, false), Some(0.0));
     }
     use crate::reactions::Curve;
 

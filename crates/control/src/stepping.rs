@@ -1377,7 +1377,8 @@ mod tests {
             if let Some(p) = run.options.stepping.as_mut() {
                 p.close_steps = close_steps;
             }
-            let report = crate::scenario::push_run(&mut run, 6.0, 200.0, 0.2, Direction::Back);
+            let report =
+                crate::scenario::push_run(&mut run, (6.0, ACT_AT_S), 200.0, 0.2, Direction::Back);
             assert!(!report.fell, "close_steps {close_steps}: {report:?}");
             // How far the feet's distance on the ground is from the mocap's, m.
             let [l, r] = run.stance.support.feet.map(|f| f.expect("feet"));
@@ -1417,7 +1418,8 @@ mod tests {
                 p.forward_smoothing_s = forward_smoothing_s;
                 p.close_release_s = close_release_s;
             }
-            let r = crate::scenario::push_run(&mut run, 6.0, 200.0, 0.2, Direction::Back);
+            let r =
+                crate::scenario::push_run(&mut run, (6.0, ACT_AT_S), 200.0, 0.2, Direction::Back);
             assert!(!r.fell && r.closing_steps == 1, "{r:?}");
             r.recovery_s.unwrap_or(f64::INFINITY)
         };

@@ -1229,6 +1229,38 @@ fn closing_steps_close_up_a_step_forward_and_switch_off() {
 }
 
 #[test]
+fn at_moves_the_push_and_the_ball_to_a_later_instant() {
+    let impact_at = |v: &serde_json::Value| {
+        v["events"]
+            .as_array()
+            .and_then(|e| e.iter().find(|e| e["event"] == "impact"))
+            .and_then(|e| e["t"].as_f64())
+    };
+    let push = ["scenario", "push", "--force", "60", "--direction", "back"];
+    for (extra, at) in [(&[][..], 2.0), (&["--at", "2.5"][..], 2.5)] {
+        let v = succeeds_json(&[&push[..], extra, &["--json"]].concat());
+        let t = impact_at(&v).expect("the push is an impact");
+        // Told once the impulse over a short window passes the threshold.
+        assert!(
+            (at..at + 0.1).contains(&t),
+            "pushed at {t} s, not {at} s: {v}"
+        );
+        assert!(v["recovery_s"].as_f64().is_some_and(|s| s < 1.0), "{v}");
+    }
+    let ball = succeeds_json(&[
+        "scenario", "impact", "--target", "chest", "--at", "3", "--json",
+    ]);
+    let t = impact_at(&ball).expect("the ball hits");
+    // Aimed at the chest's centre, it touches the front of it a little before.
+    assert!((2.95..3.1).contains(&t), "hit at {t} s: {ball}");
+    // Before 2 s, or too late for the bar's second inside the run: one clear line.
+    let early = refused(&["scenario", "push", "--at", "1.5"]);
+    assert!(early.contains("2 s or later, got 1.5 s"), "{early}");
+    let late = refused(&["scenario", "sweep", "--forces", "100", "--at", "5.5"]);
+    assert!(late.contains("from 6.5 s (the act at 5.5 s"), "{late}");
+}
+
+#[test]
 fn return_steps_bring_the_joints_back_after_a_capture_step_and_switch_off() {
     // 160 N from the left: one capture step, then a foot steps back beside the other and the
     // joints come back to the mocap; with return steps off the feet stay apart.
