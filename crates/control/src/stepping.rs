@@ -10,7 +10,16 @@
 //! 1. **Trigger.** `ξ` (whole-body COM) more than `trigger_m` outside the convex hull of the
 //!    whole soles of the feet on the ground, for `window_s`, while both reference feet stand.
 //!    The soles, not the contacts: a body rocked onto its toes has a contact hull that has
-//!    shrunk to the toe line, and it still recovers without a step.
+//!    shrunk to the toe line, and it still recovers without a step. Within a recovery, once a
+//!    capture step has landed and the foot that would step next carries at most
+//!    `follow_share` of the load, the next step starts as soon as `ξ` is within
+//!    `follow_margin_m` of the soles' edge, still inside: the body is still moving, and a
+//!    capture point at the edge runs out of the soles while the foot lifts. After a
+//!    crossing step from the right at 160 and 180 N the unloaded foot stepped out 0.16 and
+//!    0.07 s after the landing instead of 0.45 and 0.13 s. Over the same pushes at eight
+//!    instants of the idle loop (100–300 N, 288 pushes, 8 s runs) 220 stand instead of 214
+//!    and 81 have the joints back within 2 s instead of 72; without the load condition 224
+//!    and 86 did, but fewer came back at all (158 against 164; `BENCHMARKS.md`).
 //! 2. **Which foot.** The less loaded one; after a step, the other foot.
 //! 3. **Where.** `ξ` at touchdown, predicted from now with the centre of pressure on the
 //!    stance sole, moved so `ξ` runs away along the COM's velocity `u`:
@@ -115,6 +124,13 @@ pub struct StepParams {
     pub trigger_m: f64,
     /// ... for this long, s.
     pub window_s: f64,
+    /// Within a recovery, after a capture step has landed, the next starts once the capture
+    /// point is within this of the soles' edge, inside them, m (at most `-trigger_m`: the
+    /// plain trigger).
+    pub follow_margin_m: f64,
+    /// ... while the foot that would step next carries at most this share of the feet's
+    /// load (a loaded foot is not ready to step, and stepping it early left feet staggered).
+    pub follow_share: f64,
     /// Swing duration, s.
     pub swing_s: f64,
     /// The foot reaches its landing at `1/lead` of the swing (≥ 1).
@@ -212,6 +228,8 @@ impl Default for StepParams {
         StepParams {
             trigger_m: 0.0,
             window_s: 0.02,
+            follow_margin_m: 0.02,
+            follow_share: 0.1,
             swing_s: 0.25,
             lead: 1.15,
             height_m: 0.05,
@@ -613,7 +631,18 @@ impl Stepper {
         }
         crate::support::convex_hull(&mut self.points, &mut self.hull);
         let d = crate::support::signed_distance(&self.hull, capture.xi);
-        let outside = d.is_finite() && d < -params.trigger_m;
+        // After a capture step of this recovery, the next one goes before the capture point
+        // has left the soles.
+        let f = now.support.foot_force;
+        let follows = self.last_side.is_some_and(|last| {
+            self.bout >= 1 && f[1 - last] <= params.follow_share * (f[0] + f[1])
+        });
+        let edge = if follows {
+            params.follow_margin_m.max(-params.trigger_m)
+        } else {
+            -params.trigger_m
+        };
+        let outside = d.is_finite() && d < edge;
         let since = *self.since.get_or_insert(now.t);
         self.outside_s = if outside && now.t - since > SETTLE_S {
             self.outside_s + now.dt
@@ -1327,19 +1356,19 @@ mod tests {
 
     #[test]
     fn a_return_step_puts_the_feet_back_and_the_joints_come_back_to_the_mocap() {
-        // 160 N from the left: one capture step. Without return steps the feet stay apart and
+        // 150 N from the left: one capture step. Without return steps the feet stay apart and
         // the joints never come back under 1.5× their pre-push RMS; with them, once the body is
-        // quiet, a foot steps back beside the other and the joints come back (3.39 s after
+        // quiet, a foot steps back beside the other and the joints come back (2.89 s after
         // the push, when measured), the trunk no further off than without.
         let off = Setup {
             return_steps: false,
             ..setup(true)
         };
-        let without = push(&off, 160.0, 0.2, Direction::Left).expect("runs");
+        let without = push(&off, 150.0, 0.2, Direction::Left).expect("runs");
         assert!(!without.fell && without.steps >= 1, "{without:?}");
         assert_eq!(without.return_steps, 0, "{without:?}");
         assert_eq!(without.recovery_s, None, "{without:?}");
-        let with = push(&setup(true), 160.0, 0.2, Direction::Left).expect("runs");
+        let with = push(&setup(true), 150.0, 0.2, Direction::Left).expect("runs");
         assert!(!with.fell && with.health_resets == 0, "{with:?}");
         assert_eq!(with.steps, without.steps, "{with:?}");
         assert!(with.return_steps >= 1, "{with:?}");
@@ -1352,7 +1381,7 @@ mod tests {
         // step, then lets go of the feet, and its offsets are back to zero before 6 s.
         let (mut shifted, mut end) = (false, None);
         let fell =
-            pushed_from_the_left(StepParams::default(), &[(ACT_AT_S, 160.0)], 6.0, |_, s| {
+            pushed_from_the_left(StepParams::default(), &[(ACT_AT_S, 150.0)], 6.0, |_, s| {
                 shifted |= s.weight_over().is_some();
                 let zero = s.offset().iter().all(|&x| x == 0.0);
                 end = Some((s.return_steps(), s.active(), s.weight_over(), zero));
@@ -1552,8 +1581,58 @@ mod tests {
     }
 
     #[test]
+    fn after_a_capture_step_the_next_goes_before_the_capture_point_leaves_the_soles() {
+        // 160 and 180 N from the right: the right foot crosses over, and the left, unloaded,
+        // steps out once the capture point nears the edge of the landed sole (0.16 and
+        // 0.07 s after the landing, when measured). Without the follow margin it waited for
+        // the point to leave the soles (0.45 and 0.13 s).
+        let gap = |force_n: f64, follow_margin_m: f64| {
+            let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
+            if let Some(p) = run.options.stepping.as_mut() {
+                p.follow_margin_m = follow_margin_m;
+            }
+            let (mut landed, mut lifted, mut was) = (None, None, false);
+            while run.time() < ACT_AT_S + 1.5 {
+                if (run.time() - ACT_AT_S).abs() < 0.5e-3 {
+                    let now = run.time();
+                    let pushed = push_chest(&mut run, Direction::Right, force_n, now, 0.2);
+                    assert!(pushed.is_ok());
+                }
+                run.step();
+                let s = run.stepper().expect("on");
+                let swinging = s.swing.is_some();
+                if was && !swinging && s.steps == 1 {
+                    landed.get_or_insert(run.time());
+                }
+                if s.steps == 2 {
+                    lifted.get_or_insert(run.time());
+                }
+                was = swinging;
+            }
+            assert!(
+                !run.metrics().fell,
+                "{force_n} N, margin {follow_margin_m} m"
+            );
+            match (landed, lifted) {
+                (Some(a), Some(b)) => b - a,
+                _ => panic!("two steps at {force_n} N with margin {follow_margin_m} m"),
+            }
+        };
+        for force_n in [160.0, 180.0] {
+            let (kept, none) = (
+                gap(force_n, StepParams::default().follow_margin_m),
+                gap(force_n, 0.0),
+            );
+            assert!(
+                kept + 0.05 < none,
+                "{force_n} N: {kept} s, {none} s without"
+            );
+        }
+    }
+
+    #[test]
     fn a_shift_that_never_lets_the_foot_lift_is_given_up_and_tried_at_most_three_times() {
-        // 160 N from the left, one capture step; then the return step's foot may lift only
+        // 150 N from the left, one capture step; then the return step's foot may lift only
         // under less than no load: never. Each shift is given up after
         // `shift_s` (or when the capture point leaves the soles), the desired COM easing back
         // without a jump, and after `MAX_RETURN_TRIES` shifts the stepper holds the feet where
@@ -1567,7 +1646,7 @@ mod tests {
         let (mut easing_rose, mut last_share) = (false, 1.0);
         let mut end = None;
         let until = 15.0;
-        let fell = pushed_from_the_left(params, &[(ACT_AT_S, 160.0)], until, |t, s| {
+        let fell = pushed_from_the_left(params, &[(ACT_AT_S, 150.0)], until, |t, s| {
             match (s.gather.is_some(), shifts.last_mut()) {
                 (true, None | Some((_, Some(_)))) => shifts.push((t, None)),
                 (false, Some((_, open @ None))) => *open = Some(t),
@@ -1597,7 +1676,7 @@ mod tests {
 
     #[test]
     fn a_capture_step_takes_over_from_a_shift() {
-        // A second push while the weight moves for a return step (160 N from the left, then
+        // A second push while the weight moves for a return step (150 N from the left, then
         // 140 N from the left again at 3.4 s, into the shift): the capture point leaves the
         // soles, the shift ends with the desired COM easing back from where it was, and a
         // capture step starts within the trigger's window while it eases. The try is kept (a
@@ -1611,7 +1690,7 @@ mod tests {
         let (mut easing_rose, mut last) = (false, (false, 0, 1.0));
         let fell = pushed_from_the_left(
             params,
-            &[(ACT_AT_S, 160.0), (second, 140.0)],
+            &[(ACT_AT_S, 150.0), (second, 140.0)],
             6.0,
             |t, s| {
                 let share = s.weight_over().map_or(0.0, |w| w.1);
@@ -1657,13 +1736,13 @@ mod tests {
 
     #[test]
     fn a_new_push_after_a_return_step_gets_its_own_return_step() {
-        // 160 N from the left, a capture step and a return step, the stepper lets go; the same
+        // 150 N from the left, a capture step and a return step, the stepper lets go; the same
         // push again at 6 s: a capture step, and after it a return step of its own (the first
         // recovery leaves nothing behind that would keep the second from stepping back).
         let mut end = None;
         let fell = pushed_from_the_left(
             StepParams::default(),
-            &[(ACT_AT_S, 160.0), (6.0, 160.0)],
+            &[(ACT_AT_S, 150.0), (6.0, 150.0)],
             10.0,
             |t, s| {
                 if t < 6.0 {

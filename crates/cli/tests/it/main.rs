@@ -1161,7 +1161,8 @@ const PUSH_200_LEFT: [&str; 7] = [
 #[test]
 fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
     // 200 N × 0.2 s from the left on balance alone: the feet in place fall; with capture
-    // steps (the default) the character steps and stands.
+    // steps (the default) the character steps and stands, and a return step puts the feet
+    // back.
     let run = |stepping: Option<&str>| -> serde_json::Value {
         let mut all = PUSH_200_LEFT.to_vec();
         if let Some(s) = stepping {
@@ -1173,9 +1174,10 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
         assert_eq!(v["fell"], false, "{v}");
         assert_eq!(v["health_resets"], 0, "{v}");
         assert!(v["steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
-        // The legs are still off the mocap at 6 s (a return step puts the feet back, and the
-        // joints follow 4.3 s after the push, after the run), the upper body is back.
-        assert!(v["recovery_s"].is_null(), "{v}");
+        // The joints follow the feet back 4.0 s after the push (when measured), far past
+        // issue 6's second; the upper body earlier.
+        assert!(v["return_steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
+        assert!(v["recovery_s"].as_f64().is_some_and(|s| s > 1.0), "{v}");
         assert!(v["upper_recovery_s"].as_f64().is_some(), "{v}");
     }
     let off = run(Some("off"));
@@ -1262,9 +1264,9 @@ fn at_moves_the_push_and_the_ball_to_a_later_instant() {
 
 #[test]
 fn return_steps_bring_the_joints_back_after_a_capture_step_and_switch_off() {
-    // 160 N from the left: one capture step, then a foot steps back beside the other and the
+    // 150 N from the left: one capture step, then a foot steps back beside the other and the
     // joints come back to the mocap; with return steps off the feet stay apart.
-    let push = ["scenario", "push", "--force", "160", "--direction", "left"];
+    let push = ["scenario", "push", "--force", "150", "--direction", "left"];
     let push_json = |extra: &[&str]| succeeds_json(&[&push[..], extra, &["--json"]].concat());
     for on in [push_json(&[]), push_json(&["--return-steps", "on"])] {
         assert_eq!(on["fell"], false, "{on}");
@@ -1283,7 +1285,7 @@ fn return_steps_bring_the_joints_back_after_a_capture_step_and_switch_off() {
         "scenario",
         "sweep",
         "--forces",
-        "160",
+        "150",
         "--directions",
         "left",
         "--json",
@@ -1724,16 +1726,16 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
     );
     // The light pushes recover whole within issue 6's second; the 200 N ones step: from
     // behind the step is closed up and the joints are back within the second too, from the
-    // left only the upper body is back.
+    // left they are back after a return step, later.
     let marks: Vec<&str> = cells
         .iter()
         .map(|c| c["mark"].as_str().unwrap_or(""))
         .collect();
-    assert_eq!(marks, ["R", "R", "R", "u"], "{v}");
+    assert_eq!(marks, ["R", "R", "R", "r"], "{v}");
     assert_eq!(v["stood"], 4, "{v}");
-    assert_eq!(v["recovered"], 3, "{v}");
+    assert_eq!(v["recovered"], 4, "{v}");
     assert_eq!(v["within_bar"], 3, "{v}");
-    assert_eq!(v["upper_recovered"], 1, "{v}");
+    assert_eq!(v["upper_recovered"], 0, "{v}");
     // From behind every push met it: 200 N is only the hardest tried. From the left the
     // 200 N push missed it: 60 N is a limit.
     assert_eq!(v["bar_holds_up_to_n"]["back"], 200.0, "{v}");
