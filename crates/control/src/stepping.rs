@@ -17,9 +17,10 @@
 //!    capture point at the edge runs out of the soles while the foot lifts. After a
 //!    crossing step from the right at 160 and 180 N the unloaded foot stepped out 0.16 and
 //!    0.07 s after the landing instead of 0.45 and 0.13 s. Over the same pushes at eight
-//!    instants of the idle loop (100–300 N, 288 pushes, 8 s runs) 220 stand instead of 214
-//!    and 81 have the joints back within 2 s instead of 72; without the load condition 224
-//!    and 86 did, but fewer came back at all (158 against 164; `BENCHMARKS.md`).
+//!    instants of the idle loop (`scripts/push_phases.py --after 8`: 100–300 N, 288 pushes)
+//!    223 stand instead of 217 and 81 have the joints back within 2 s instead of 72, 164 at
+//!    all either way; without the load condition more stood and came back within 2 s, but
+//!    fewer at all (`BENCHMARKS.md`).
 //! 2. **Which foot.** The less loaded one; after a step, the other foot.
 //! 3. **Where.** `ξ` at touchdown, predicted from now with the centre of pressure on the
 //!    stance sole, moved so `ξ` runs away along the COM's velocity `u`:
