@@ -1161,8 +1161,8 @@ const PUSH_200_LEFT: [&str; 7] = [
 #[test]
 fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
     // 200 N × 0.2 s from the left on balance alone: the feet in place fall; with capture
-    // steps (the default) the character steps and stands, and a return step puts the feet
-    // back.
+    // steps (the default) the character steps and stands, two steps leaving the feet where
+    // the mocap has them from each other.
     let run = |stepping: Option<&str>| -> serde_json::Value {
         let mut all = PUSH_200_LEFT.to_vec();
         if let Some(s) = stepping {
@@ -1174,9 +1174,8 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
         assert_eq!(v["fell"], false, "{v}");
         assert_eq!(v["health_resets"], 0, "{v}");
         assert!(v["steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
-        // The joints follow the feet back 4.0 s after the push (when measured), far past
-        // issue 6's second; the upper body earlier.
-        assert!(v["return_steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
+        // The joints are back 2.06 s after the push (when measured), past issue 6's second;
+        // the upper body earlier.
         assert!(v["recovery_s"].as_f64().is_some_and(|s| s > 1.0), "{v}");
         assert!(v["upper_recovery_s"].as_f64().is_some(), "{v}");
     }
@@ -1189,7 +1188,8 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
 #[test]
 fn closing_steps_close_up_a_step_forward_and_switch_off() {
     // 200 N from behind: a capture step forward and a closing step beside it; the joints come
-    // back. With closing steps off the feet stay apart and the joints do not.
+    // back within issue 6's second. With closing steps off a second capture step and a return
+    // step put the feet back, and the joints come back later.
     let push = ["scenario", "push", "--force", "200", "--direction", "back"];
     let push_json = |extra: &[&str]| succeeds_json(&[&push[..], extra, &["--json"]].concat());
     for on in [push_json(&[]), push_json(&["--close-steps", "on"])] {
@@ -1199,16 +1199,16 @@ fn closing_steps_close_up_a_step_forward_and_switch_off() {
             (Some(2), Some(1)),
             "{on}"
         );
-        assert!(on["recovery_s"].as_f64().is_some(), "{on}");
+        assert!(on["recovery_s"].as_f64().is_some_and(|s| s <= 1.0), "{on}");
     }
     let off = push_json(&["--close-steps", "off"]);
     assert_eq!(off["fell"], false, "{off}");
     assert_eq!(
-        (off["steps"].as_u64(), off["closing_steps"].as_u64()),
-        (Some(1), Some(0)),
+        (off["closing_steps"].as_u64(), off["return_steps"].as_u64()),
+        (Some(0), Some(1)),
         "{off}"
     );
-    assert!(off["recovery_s"].is_null(), "{off}");
+    assert!(off["recovery_s"].as_f64().is_some_and(|s| s > 2.0), "{off}");
     // The text report counts them, and the sweep's JSON has them per cell.
     let text = succeeds(&push);
     assert!(

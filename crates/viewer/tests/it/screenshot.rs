@@ -123,8 +123,10 @@ fn the_default_scene_screenshot_shows_the_character_where_it_stands() {
 
 #[test]
 fn the_push_scene_screenshot_shows_the_pushed_character() {
-    // 2.5 s: half a second after the push.
-    check_scene_screenshot("push", 150);
+    // 3 s: a second after the push, the character on its feet after its steps back. (At
+    // 2.5 s a step lands, and the landing's contact-force arrows, drawn in an orange this
+    // check takes for skin, reach far past the character's box.)
+    check_scene_screenshot("push", 180);
 }
 
 #[test]
