@@ -125,7 +125,7 @@ pub struct StepParams {
     /// ... for this long, s.
     pub window_s: f64,
     /// Within a recovery, after a capture step has landed, the next starts once the capture
-    /// point is within this of the soles' edge, inside them, m (at most `-trigger_m`: the
+    /// point is within this of the soles' edge, inside them, m (`-trigger_m` or less: the
     /// plain trigger).
     pub follow_margin_m: f64,
     /// ... while the foot that would step next carries at most this share of the feet's
@@ -1379,12 +1379,17 @@ mod tests {
         // The same push on a run of its own: the stepper moves the desired COM for the return
         // step, then lets go of the feet, and its offsets are back to zero before 6 s.
         let (mut shifted, mut end) = (false, None);
-        let fell =
-            pushed_from_the_left(StepParams::default(), &[(ACT_AT_S, 150.0)], 6.0, |_, s| {
+        let fell = pushed_from(
+            Direction::Left,
+            StepParams::default(),
+            &[(ACT_AT_S, 150.0)],
+            6.0,
+            |_, s| {
                 shifted |= s.weight_over().is_some();
                 let zero = s.offset().iter().all(|&x| x == 0.0);
                 end = Some((s.return_steps(), s.active(), s.weight_over(), zero));
-            });
+            },
+        );
         assert!(!fell && shifted);
         let (returns, active, weight, zero) = end.expect("ran");
         assert!(
@@ -1401,10 +1406,7 @@ mod tests {
         // and, once the body is quiet, a return step put the feet back, and the joints come
         // back only 3.74 s after the push.
         let pushed = |close_steps: bool| {
-            let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
-            if let Some(p) = run.options.stepping.as_mut() {
-                p.close_steps = close_steps;
-            }
+            let mut run = tuned_run(|p| p.close_steps = close_steps);
             let report =
                 crate::scenario::push_run(&mut run, (6.0, ACT_AT_S), 200.0, 0.2, Direction::Back);
             assert!(!report.fell, "close_steps {close_steps}: {report:?}");
@@ -1440,11 +1442,10 @@ mod tests {
         // (0.93 s). Held until the body is quiet rather than let go 0.1 s after the capture
         // point is inside the soles, the legs stay off the mocap longer (1.09 s).
         let report = |forward_smoothing_s: f64, close_release_s: f64| {
-            let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
-            if let Some(p) = run.options.stepping.as_mut() {
+            let mut run = tuned_run(|p| {
                 p.forward_smoothing_s = forward_smoothing_s;
                 p.close_release_s = close_release_s;
-            }
+            });
             let r =
                 crate::scenario::push_run(&mut run, (6.0, ACT_AT_S), 200.0, 0.2, Direction::Back);
             assert!(!r.fell && r.closing_steps == 1, "{r:?}");
@@ -1553,22 +1554,31 @@ mod tests {
         assert!(at.x > 0.3 && at.y < 0.0, "{at}");
     }
 
-    /// The idle character on `params`, pushed on the chest from its left by each `(time,
+    /// The idle character with capture steps, its step parameters changed by `tune`.
+    fn tuned_run(tune: impl FnOnce(&mut StepParams)) -> crate::track::TrackRun {
+        let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
+        if let Some(p) = run.options.stepping.as_mut() {
+            tune(p);
+        }
+        run
+    }
+
+    /// The idle character on `params`, pushed on the chest from `direction` by each `(time,
     /// force)` of `pushes` for 0.2 s, run to `until` s; `each` sees the stepper after every
     /// step. Returns whether it fell.
-    fn pushed_from_the_left(
+    fn pushed_from(
+        direction: Direction,
         params: StepParams,
         pushes: &[(f64, f64)],
         until: f64,
         mut each: impl FnMut(f64, &Stepper),
     ) -> bool {
-        let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
-        run.options.stepping = Some(params);
+        let mut run = tuned_run(|p| *p = params);
         while run.time() < until {
             for &(at, force) in pushes {
                 if (run.time() - at).abs() < 0.5e-3 {
                     let now = run.time();
-                    let pushed = push_chest(&mut run, Direction::Left, force, now, 0.2);
+                    let pushed = push_chest(&mut run, direction, force, now, 0.2);
                     assert!(pushed.is_ok());
                 }
             }
@@ -1585,32 +1595,23 @@ mod tests {
         // 0.08 s after the landing, when measured). Without the follow margin it waited for
         // the point to leave the soles (0.34 and 0.16 s).
         let gap = |force_n: f64, follow_margin_m: f64| {
-            let mut run = idle_run(&setup(true), Vec::new()).expect("runs");
-            if let Some(p) = run.options.stepping.as_mut() {
-                p.follow_margin_m = follow_margin_m;
-            }
+            let params = StepParams {
+                follow_margin_m,
+                ..StepParams::default()
+            };
             let (mut landed, mut lifted, mut was) = (None, None, false);
-            while run.time() < ACT_AT_S + 1.5 {
-                if (run.time() - ACT_AT_S).abs() < 0.5e-3 {
-                    let now = run.time();
-                    let pushed = push_chest(&mut run, Direction::Right, force_n, now, 0.2);
-                    assert!(pushed.is_ok());
-                }
-                run.step();
-                let s = run.stepper().expect("on");
+            let pushes = [(ACT_AT_S, force_n)];
+            let fell = pushed_from(Direction::Right, params, &pushes, ACT_AT_S + 1.5, |t, s| {
                 let swinging = s.swing.is_some();
                 if was && !swinging && s.steps == 1 {
-                    landed.get_or_insert(run.time());
+                    landed.get_or_insert(t);
                 }
                 if s.steps == 2 {
-                    lifted.get_or_insert(run.time());
+                    lifted.get_or_insert(t);
                 }
                 was = swinging;
-            }
-            assert!(
-                !run.metrics().fell,
-                "{force_n} N, margin {follow_margin_m} m"
-            );
+            });
+            assert!(!fell, "{force_n} N, margin {follow_margin_m} m");
             match (landed, lifted) {
                 (Some(a), Some(b)) => b - a,
                 _ => panic!("two steps at {force_n} N with margin {follow_margin_m} m"),
@@ -1644,20 +1645,26 @@ mod tests {
         let (mut easing_rose, mut last_share) = (false, 1.0);
         let mut end = None;
         let until = 15.0;
-        let fell = pushed_from_the_left(params, &[(ACT_AT_S, 150.0)], until, |t, s| {
-            match (s.gather.is_some(), shifts.last_mut()) {
-                (true, None | Some((_, Some(_)))) => shifts.push((t, None)),
-                (false, Some((_, open @ None))) => *open = Some(t),
-                _ => {}
-            }
-            // Given up, the share only goes down.
-            let share = s.weight_over().map_or(0.0, |w| w.1);
-            if s.landed.is_some() {
-                easing_rose |= share > last_share;
-            }
-            last_share = share;
-            end = Some((s.steps(), s.return_steps(), s.active(), s.weight_over()));
-        });
+        let fell = pushed_from(
+            Direction::Left,
+            params,
+            &[(ACT_AT_S, 150.0)],
+            until,
+            |t, s| {
+                match (s.gather.is_some(), shifts.last_mut()) {
+                    (true, None | Some((_, Some(_)))) => shifts.push((t, None)),
+                    (false, Some((_, open @ None))) => *open = Some(t),
+                    _ => {}
+                }
+                // Given up, the share only goes down.
+                let share = s.weight_over().map_or(0.0, |w| w.1);
+                if s.landed.is_some() {
+                    easing_rose |= share > last_share;
+                }
+                last_share = share;
+                end = Some((s.steps(), s.return_steps(), s.active(), s.weight_over()));
+            },
+        );
         assert!(!fell);
         assert_eq!(shifts.len(), MAX_RETURN_TRIES, "{shifts:?}");
         let (t0, t1) = shifts[0];
@@ -1686,7 +1693,8 @@ mod tests {
         let second = 3.4;
         let (mut shift_ended, mut took_over) = (None, None);
         let (mut easing_rose, mut last) = (false, (false, 0, 1.0));
-        let fell = pushed_from_the_left(
+        let fell = pushed_from(
+            Direction::Left,
             params,
             &[(ACT_AT_S, 150.0), (second, 140.0)],
             6.0,
@@ -1724,10 +1732,13 @@ mod tests {
         // tolerance the stepper lets go, and the joints come back (with a 3 cm tolerance it
         // took a second return step after the placement, and the body fell at 11.3 s).
         let mut end = None;
-        let fell =
-            pushed_from_the_left(StepParams::default(), &[(ACT_AT_S, 290.0)], 12.0, |_, s| {
-                end = Some((s.return_steps(), s.active()))
-            });
+        let fell = pushed_from(
+            Direction::Left,
+            StepParams::default(),
+            &[(ACT_AT_S, 290.0)],
+            12.0,
+            |_, s| end = Some((s.return_steps(), s.active())),
+        );
         assert!(!fell);
         assert_eq!(end, Some((1, false)));
     }
@@ -1739,7 +1750,8 @@ mod tests {
         // recovery leaves nothing behind that would keep the second from stepping back). The
         // same push at 6 s, 6.5 s or 7 s meets another stance of the idle and takes more steps.
         let mut end = None;
-        let fell = pushed_from_the_left(
+        let fell = pushed_from(
+            Direction::Left,
             StepParams::default(),
             &[(ACT_AT_S, 150.0), (7.5, 150.0)],
             12.0,
