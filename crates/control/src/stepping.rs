@@ -26,7 +26,15 @@
 //!    push from the side unloads the foot on the push's side, the inner one), the step crosses
 //!    over, at least `cross_ahead_m` ahead of the stance foot. No step is longer than `max_step_m`. The
 //!    landing is planned again at every step of the swing, with the swinging leg's own momentum
-//!    left out of `ξ` (or the capture point runs after the foot that chases it).
+//!    left out of `ξ` (or the capture point runs after the foot that chases it). Left out, the
+//!    rest of the body's `ξ` answers the swing's own reaction: a fast swing back yaws the
+//!    pelvis at 25–35 rad/s, and `ξ` jumps 17 cm across in 10 ms, the landing with it,
+//!    which whips the swing foot to 9–10 m/s and the body further (200 N from the front left
+//!    the stance foot at 0 N and the feet 0.6 m apart). So a step back (`ξ` behind the swing
+//!    foot's start more than across) plans from `ξ` through a low-pass of time constant
+//!    `capture_smoothing_s`, started afresh at each lift; the peaks fall to 11–19 rad/s and
+//!    4.6 m/s. A step forward follows its plan through `forward_smoothing_s` instead (point 8),
+//!    and steps to the side, smoothed too, fell more often (`BENCHMARKS.md`).
 //! 4. **Swing.** A smoothstep from the start to the landing, reaching it at `1/lead` of
 //!    `swing_s`, raised by `height_m · sin(πu)`; after `swing_s` the foot reaches `reach_m`
 //!    lower over `reach_s` until it touches. The swing leg's targets are solved from the pelvis
@@ -221,6 +229,10 @@ pub struct StepParams {
     /// After a closing step, the stepper lets go once the capture point has been inside the
     /// soles this long, whether the body is quiet or not, s.
     pub close_release_s: f64,
+    /// Time constant of the low-pass through which a step back reads the capture point it
+    /// plans its landing from, restarted at each lift (see the module's point 3), s; 0 for
+    /// none.
+    pub capture_smoothing_s: f64,
 }
 
 impl Default for StepParams {
@@ -266,6 +278,7 @@ impl Default for StepParams {
             close_margin_m: 0.02,
             forward_smoothing_s: 0.06,
             close_release_s: 0.1,
+            capture_smoothing_s: 0.06,
         }
     }
 }
@@ -350,6 +363,8 @@ pub struct Stepper {
     last_side: Option<usize>,
     /// How far the pelvis is lowered, m.
     drop: f64,
+    /// The capture point through the swing's low-pass (`capture_smoothing_s`), m.
+    swing_xi: Option<DVec2>,
     /// The desired pelvis on the ground with both feet down, m.
     pelvis: Option<DVec2>,
     /// The planted feet's mean turn from the reference's, rad.
@@ -393,6 +408,7 @@ impl Stepper {
             inside_s: 0.0,
             last_side: None,
             drop: 0.0,
+            swing_xi: None,
             pelvis: None,
             heading: 0.0,
             // A run starts at 0 s; a stepper switched on later need not wait.
@@ -506,6 +522,7 @@ impl Stepper {
         self.inside_s = 0.0;
         self.last_side = None;
         self.drop = 0.0;
+        self.swing_xi = None;
         self.pelvis = None;
         self.heading = 0.0;
     }
@@ -832,6 +849,7 @@ impl Stepper {
             fixed,
             closing: false,
         });
+        self.swing_xi = None;
         self.placed[side] = None;
     }
 
@@ -1038,7 +1056,24 @@ impl Stepper {
         stance_at: DVec3,
         capture: &Capture,
     ) -> DVec2 {
-        let (params, xi) = (now.params, capture.xi);
+        let params = now.params;
+        // A step back plans from the capture point through the swing's low-pass (see the
+        // module's point 3).
+        let tau = params.capture_smoothing_s;
+        let a = if tau > 0.0 {
+            (now.dt / tau).min(1.0)
+        } else {
+            1.0
+        };
+        let smoothed = self
+            .swing_xi
+            .map_or(capture.xi, |f| f + (capture.xi - f) * a);
+        self.swing_xi = Some(smoothed);
+        let back = backward(
+            capture.xi - ground_point(swing.start),
+            left_axis(now.reference, now.root),
+        );
+        let xi = if back { smoothed } else { capture.xi };
         let left = DQuat::from_rotation_y(self.heading) * left_axis(now.reference, now.root);
         let other = 1 - swing.side;
         self.sole_hull(now.world, now.feet[other], other);
@@ -1253,6 +1288,13 @@ fn along_across(v: DVec2, left: DVec3) -> (f64, f64) {
 fn forward(v: DVec2, left: DVec3) -> bool {
     let (along, across) = along_across(v, left);
     along > across.abs()
+}
+
+/// Whether the ground vector `v` goes backward (away from the facing direction, from the left
+/// `left`) more than across.
+fn backward(v: DVec2, left: DVec3) -> bool {
+    let (along, across) = along_across(v, left);
+    -along > across.abs()
 }
 
 /// Where foot `side`'s origin goes beside the other foot's at `other_at` as the reference has
@@ -1586,6 +1628,34 @@ mod tests {
             each(run.time(), run.stepper().expect("on"));
         }
         run.metrics().fell
+    }
+
+    #[test]
+    fn a_step_back_plans_from_the_smoothed_capture_point_and_the_pushes_from_the_front_stand() {
+        // 200 N from the front at eight instants of the idle loop, 0.25 s apart. The swing
+        // back yaws the pelvis, and the capture point without the swing leg jumps across with
+        // it; planned from it raw, the landing whips the legs, and three of the eight fell when
+        // measured. Planned from its low-pass, none.
+        let falls = |capture_smoothing_s: f64| {
+            let params = StepParams {
+                capture_smoothing_s,
+                ..StepParams::default()
+            };
+            (0..8)
+                .filter(|&k| {
+                    let at = 2.0 + 0.25 * f64::from(k);
+                    pushed_from(
+                        Direction::Front,
+                        params,
+                        &[(at, 200.0)],
+                        at + 4.0,
+                        |_, _| {},
+                    )
+                })
+                .count()
+        };
+        assert_eq!(falls(StepParams::default().capture_smoothing_s), 0);
+        assert!(falls(0.0) >= 2);
     }
 
     #[test]
