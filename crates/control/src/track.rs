@@ -940,6 +940,12 @@ impl TrackRun {
         if self.acc.fall_time.is_some() && !self.reactions.fallen {
             self.reactions.fallen = true;
             self.events.push(Event::Fallen { t });
+            // A get-up waits from the event (the fall time itself can lie a window earlier).
+            if let Some(g) = self.get_up.as_deref_mut()
+                && matches!(g.phase, GetUpPhase::Waiting | GetUpPhase::Lying { .. })
+            {
+                g.phase = GetUpPhase::Lying { since: t };
+            }
         }
         for (b, e) in self.effective_scale.iter_mut().enumerate() {
             *e = self.gain_scale[b] * self.reactions.scale[b];
@@ -1386,14 +1392,15 @@ impl TrackRun {
         Ok(())
     }
 
-    /// Starts the get-up clip once the run has lain `wait_s` (see [`TrackRun::set_get_up`]).
+    /// Starts the get-up clip once the run has lain `wait_s` since [`Event::Fallen`] (see
+    /// [`TrackRun::set_get_up`]).
     fn maybe_get_up(&mut self) {
         let t = self.world.state().t;
         let Some(g) = self.get_up.as_deref() else {
             return;
         };
-        let due = matches!(g.phase, GetUpPhase::Waiting)
-            && self.acc.fall_time.is_some_and(|fell| t - fell >= g.wait_s);
+        let due = matches!(g.phase, GetUpPhase::Lying { since } if t - since >= g.wait_s)
+            && self.acc.fall_time.is_some();
         if !due || self.asleep {
             return;
         }
@@ -2115,8 +2122,10 @@ struct GetUp {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum GetUpPhase {
-    /// Not fallen yet, or not for long enough.
+    /// Not fallen yet.
     Waiting,
+    /// Fallen ([`Event::Fallen`]) at this time, s, and waiting `wait_s` from it.
+    Lying { since: f64 },
     /// Playing until this time, s.
     Playing { until: f64 },
     /// Got up (it does not get up twice).
