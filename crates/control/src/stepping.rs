@@ -102,12 +102,14 @@
 //!    closed: closed up at once, a 200 N push from the front fell (`BENCHMARKS.md`). With
 //!    closing steps, a step forward (its planned landing ahead of its start more than
 //!    across) follows its plan through a low-pass of time constant `forward_smoothing_s`
-//!    rather than at once: the capture point less the swing leg jumps when the stance foot
-//!    slips, and the target with it. 200 N from behind has the joints back 0.93 s after the
-//!    push (never within the 6 s run with the target followed at once, 1.09 s held until the
-//!    body is quiet).
-//!    Smoothed, the steps back and to the side caught fewer pushes, and so did steps forward
-//!    without the closing step (`BENCHMARKS.md`).
+//!    rather than at once, and no faster than `forward_speed_m_s`: the capture point less the
+//!    swing leg jumps when the stance foot slips, and the target with it. 200 N from behind
+//!    has the joints back 0.93 s after the push (never within the 6 s run with the target
+//!    followed at once, 1.09 s held until the body is quiet); without the bound on its speed,
+//!    275 N from behind fell at three of eight instants. With their landings smoothed this
+//!    way, the steps back and to the side caught fewer pushes (a step back plans from a
+//!    smoothed capture point instead, point 3), and so did steps forward without the closing
+//!    step (`BENCHMARKS.md`).
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -226,6 +228,8 @@ pub struct StepParams {
     /// With closing steps, the time constant of the low-pass through which a step forward's
     /// landing follows its plan (see the module's point 8), s; 0 for none.
     pub forward_smoothing_s: f64,
+    /// ... and no faster than this (with the low-pass), m/s.
+    pub forward_speed_m_s: f64,
     /// After a closing step, the stepper lets go once the capture point has been inside the
     /// soles this long, whether the body is quiet or not, s.
     pub close_release_s: f64,
@@ -277,6 +281,7 @@ impl Default for StepParams {
             close_within_s: 0.3,
             close_margin_m: 0.02,
             forward_smoothing_s: 0.06,
+            forward_speed_m_s: 1.5,
             close_release_s: 0.1,
             capture_smoothing_s: 0.06,
         }
@@ -885,7 +890,8 @@ impl Stepper {
         let smooth = close && tau > 0.0 && now.t - swing.t0 > 0.5 * now.dt;
         let want = if smooth && forward(want - from, left_axis(now.reference, now.root)) {
             let planned = ground_point(swing.target) + swing.centre_off;
-            planned + (want - planned) * (now.dt / tau).min(1.0)
+            let most = now.params.forward_speed_m_s.max(0.0) * now.dt;
+            planned + ((want - planned) * (now.dt / tau).min(1.0)).clamp_length_max(most)
         } else {
             want
         };
@@ -1628,6 +1634,28 @@ mod tests {
             each(run.time(), run.stepper().expect("on"));
         }
         run.metrics().fell
+    }
+
+    #[test]
+    fn a_step_forward_follows_its_plan_no_faster_than_its_bound_and_hard_pushes_from_behind_stand()
+    {
+        // 275 N from behind at 2.25, 2.5 and 2.75 s: the landing of the step forward, chasing
+        // a capture point that jumps as the stance foot slips, threw the body at all three
+        // when measured; moving no faster than 1.5 m/s, none falls.
+        let falls = |forward_speed_m_s: f64| {
+            let params = StepParams {
+                forward_speed_m_s,
+                ..StepParams::default()
+            };
+            [2.25, 2.5, 2.75]
+                .into_iter()
+                .filter(|&at| {
+                    pushed_from(Direction::Back, params, &[(at, 275.0)], at + 4.0, |_, _| {})
+                })
+                .count()
+        };
+        assert_eq!(falls(StepParams::default().forward_speed_m_s), 0);
+        assert!(falls(f64::INFINITY) >= 2);
     }
 
     #[test]
