@@ -1075,12 +1075,10 @@ impl Stepper {
             .swing_xi
             .map_or(capture.xi, |f| f + (capture.xi - f) * a);
         self.swing_xi = Some(smoothed);
-        let back = backward(
-            capture.xi - ground_point(swing.start),
-            left_axis(now.reference, now.root),
-        );
+        let reference_left = left_axis(now.reference, now.root);
+        let back = backward(capture.xi - ground_point(swing.start), reference_left);
         let xi = if back { smoothed } else { capture.xi };
-        let left = DQuat::from_rotation_y(self.heading) * left_axis(now.reference, now.root);
+        let left = DQuat::from_rotation_y(self.heading) * reference_left;
         let other = 1 - swing.side;
         self.sole_hull(now.world, now.feet[other], other);
         let p = crate::support::closest_point(&self.hull, xi).unwrap_or(xi);
@@ -1299,8 +1297,7 @@ fn forward(v: DVec2, left: DVec3) -> bool {
 /// Whether the ground vector `v` goes backward (away from the facing direction, from the left
 /// `left`) more than across.
 fn backward(v: DVec2, left: DVec3) -> bool {
-    let (along, across) = along_across(v, left);
-    -along > across.abs()
+    forward(-v, left)
 }
 
 /// Where foot `side`'s origin goes beside the other foot's at `other_at` as the reference has
