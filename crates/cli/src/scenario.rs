@@ -363,6 +363,7 @@ fn print_sweep(
                     "steps": r.steps,
                     "return_steps": r.return_steps,
                     "closing_steps": r.closing_steps,
+                    "turn_deg": r.turn_deg,
                     "health_resets": r.health_resets,
                 })
             })
@@ -463,13 +464,14 @@ fn print(r: &Report, json: bool) {
                 "steps": r.steps,
                 "return_steps": r.return_steps,
                 "closing_steps": r.closing_steps,
+                "turn_deg": r.turn_deg,
                 "sim_seconds": r.sim_seconds,
                 "events": events,
             })
         );
     } else {
         println!(
-            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nupper body back {}\nat rest {}\nhealth resets {}\ncapture steps {} ({} closing)\nreturn steps {}\n{} impacts; events: {}",
+            "fell: {}\nlargest trunk tilt {:.1}°\nrecovery {}\nupper body back {}\nat rest {}\nhealth resets {}\ncapture steps {} ({} closing)\nreturn steps {}\nturned {:+.1}° from the reference\n{} impacts; events: {}",
             r.fell,
             r.max_deflection_deg,
             r.recovery_s
@@ -482,6 +484,7 @@ fn print(r: &Report, json: bool) {
             r.steps,
             r.closing_steps,
             r.return_steps,
+            r.turn_deg,
             r.impacts,
             r.events
                 .iter()

@@ -16,16 +16,21 @@
 //! - `rest_s`: for a character that fell, from the fall (the `fallen` event) until every body
 //!   moves slower than [`REST_SPEED_M_S`] for good (`None` when it did not fall, or still
 //!   moves at the end);
+//! - `turn_deg`: how far the character faces away from the reference at the end, about the
+//!   vertical (positive to its left): a recovery's steps may leave it turned, with its joints
+//!   back on the mocap's or not;
 //! - `fell`, the impacts counted and the events.
 
 use glam::DVec3;
 
 use crate::anatomy::{Part, Side};
 use crate::balance::BalanceParams;
+use crate::character::Character;
 use crate::glue::GlueParams;
 use crate::reactions::{Event, LoseBalanceParams, PropDef, Push, SchedulerParams};
 use crate::stepping::{StepParams, Stepper};
 use crate::track::{Mode, ReactionError, TrackError, TrackOptions, TrackRun};
+use sim_core::World;
 
 /// When the push or the ball comes unless [`Setup::act_at_s`] says otherwise, and the
 /// earliest it may come, s: the character has stood for two seconds, and the second before the
@@ -210,6 +215,10 @@ pub struct Report {
     pub closing_steps: usize,
     /// Simulated time at the end of the run ([`Setup::seconds`]), s.
     pub sim_seconds: f64,
+    /// How far the character faces away from the reference at the end of the run, about the
+    /// vertical, positive to its left (counter-clockwise seen from above), degrees: the
+    /// [`turn`] between the reference's and the sim's [`facing_in`].
+    pub turn_deg: f64,
 }
 
 /// The idle character with balance and the reactions on, ready for a scenario.
@@ -255,10 +264,16 @@ pub fn give_get_up(run: &mut TrackRun, wait_s: f64) -> Result<(), TrackError> {
 
 /// The character's forward and left directions on the ground (unit), from its hips.
 pub fn facing(run: &TrackRun) -> (DVec3, DVec3) {
-    let c = &run.character;
+    facing_in(&run.world, &run.character)
+}
+
+/// The facing direction and the left of `character` in `world` (the sim's or the
+/// reference's), as [`facing`].
+pub fn facing_in(world: &World, character: &Character) -> (DVec3, DVec3) {
     let at = |side| {
-        c.body_with_part(Part::Thigh(side))
-            .map(|b| run.world.world_from_body(c.body_id(b)).translation)
+        character
+            .body_with_part(Part::Thigh(side))
+            .map(|b| world.world_from_body(character.body_id(b)).translation)
     };
     let left = match (at(Side::Left), at(Side::Right)) {
         (Some(l), Some(r)) => ((l - r) * DVec3::new(1.0, 0.0, 1.0)).normalize_or(DVec3::X),
@@ -592,6 +607,8 @@ fn drive(
     });
     let lost = run.reactions.lost;
     let m = run.metrics();
+    let (sim, _) = facing(run);
+    let (reference, _) = facing_in(run.ghost(), &run.character);
     Report {
         fell: m.fell,
         max_deflection_deg: max_tilt,
@@ -610,7 +627,16 @@ fn drive(
         return_steps: run.stepper().map_or(0, Stepper::return_steps),
         closing_steps: run.stepper().map_or(0, Stepper::closing_steps),
         sim_seconds: m.sim_seconds,
+        turn_deg: turn(reference, sim).to_degrees(),
     }
+}
+
+/// The turn about the vertical from the direction `from` to `to` (their `y` ignored),
+/// positive counter-clockwise seen from above (from +z toward +x), rad in (−π, π]; 0 when
+/// either is vertical.
+pub fn turn(from: DVec3, to: DVec3) -> f64 {
+    let (a, b) = (DVec3::new(from.x, 0.0, from.z), DVec3::new(to.x, 0.0, to.z));
+    a.cross(b).y.atan2(a.dot(b))
 }
 
 /// From the act at `act_at_s` until series `k` of the per-step joint RMS (`rms_at`: time and the
@@ -711,6 +737,7 @@ mod tests {
                 return_steps: 0,
                 closing_steps: 0,
                 sim_seconds: SCENARIO_S,
+                turn_deg: 0.0,
             },
         }
     }
@@ -780,6 +807,49 @@ mod tests {
             let e = impact(&setup, 1.0, 8.0, Target::Head).expect_err("refused");
             assert!(e.to_string().contains("from 3 s (the act at 2 s"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_turn_is_measured_about_the_vertical_toward_the_left() {
+        let deg = |a: DVec3, b: DVec3| turn(a, b).to_degrees();
+        // Facing +z, the left is +x ([`facing_in`]): a turn to the left is positive.
+        assert!((deg(DVec3::Z, DVec3::X) - 90.0).abs() < 1e-9);
+        assert!((deg(DVec3::Z, -DVec3::X) + 90.0).abs() < 1e-9);
+        assert!((deg(DVec3::X, DVec3::Z) + 90.0).abs() < 1e-9);
+        assert!((deg(DVec3::Z, -DVec3::Z).abs() - 180.0).abs() < 1e-9);
+        // Heights do not count, and nothing is measured from a vertical.
+        assert!((deg(DVec3::new(0.0, 5.0, 1.0), DVec3::new(1.0, -3.0, 1.0)) - 45.0).abs() < 1e-9);
+        assert_eq!(deg(DVec3::Y, DVec3::X), 0.0);
+    }
+
+    #[test]
+    fn the_report_tells_how_far_a_recovery_left_the_character_turned() {
+        let setup = Setup::default();
+        // A light push: no step, and the character faces as the mocap does, but for the
+        // idle's own sway (its hips turn by about 2° over the loop, the sim's feet stay put).
+        let light = push(&setup, 60.0, 0.2, Direction::Back).expect("runs");
+        assert!(light.steps == 0 && light.turn_deg.abs() < 3.0, "{light:?}");
+        // 200 N from the front: the steps back turn the body, and the report's turn is the
+        // pelvis's own about the vertical, from the reference's.
+        let mut run = idle_run(&setup, Vec::new()).expect("builds");
+        let r = push_run(
+            &mut run,
+            (setup.seconds, setup.act_at_s),
+            200.0,
+            0.2,
+            Direction::Front,
+        );
+        let pelvis = |w: &World| w.world_from_body(run.character.body_id(0)).rotation;
+        let (sim, reference) = (pelvis(&run.world), pelvis(run.ghost()));
+        let (ahead, _) = facing_in(run.ghost(), &run.character);
+        let pelvis_turn = turn(ahead, sim * reference.inverse() * ahead).to_degrees();
+        assert!(!r.fell && r.steps >= 1, "{r:?}");
+        assert!(pelvis_turn.abs() > 5.0, "{pelvis_turn}° {r:?}");
+        assert!(
+            (r.turn_deg - pelvis_turn).abs() < 3.0,
+            "{} against the pelvis's {pelvis_turn}°",
+            r.turn_deg
+        );
     }
 
     #[test]

@@ -1104,6 +1104,7 @@ fn scenario_push_and_impact_print_the_documented_keys() {
                 "return_steps",
                 "sim_seconds",
                 "steps",
+                "turn_deg",
                 "upper_recovery_s"
             ],
             "{v}"
@@ -1752,6 +1753,7 @@ fn scenario_sweep_prints_a_grid_of_pushes_and_refuses_bad_forces() {
         "steps",
         "return_steps",
         "closing_steps",
+        "turn_deg",
     ] {
         assert_eq!(cells[3][k], single[k], "{k}");
     }
