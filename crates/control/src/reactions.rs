@@ -184,13 +184,15 @@ pub struct LoseBalanceParams {
 
 impl Default for LoseBalanceParams {
     /// 25 cm outside the support for 0.2 s (or falling at 0.8 m/s with no support); limp to
-    /// 10 % of the stiffness over 0.3 s.
+    /// 5 % of the stiffness over 0.3 s. At 10 % a 1500 N push from the right, which throws
+    /// the body over, could land it on its feet, and it stood there for a second before it
+    /// fell again (`BENCHMARKS.md`).
     fn default() -> LoseBalanceParams {
         LoseBalanceParams {
             margin_m: 0.25,
             fall_speed_m_s: 0.8,
             window_s: 0.2,
-            limp_gain: 0.1,
+            limp_gain: 0.05,
             limp_s: 0.3,
         }
     }
