@@ -110,12 +110,12 @@
 //!    across) follows its plan through a low-pass of time constant `forward_smoothing_s`
 //!    rather than at once, and no faster than `forward_speed_m_s`: the capture point less the
 //!    swing leg jumps when the stance foot slips, and the target with it. 200 N from behind
-//!    has the joints back 0.93 s after the push (never within the 6 s run with the target
-//!    followed at once, 1.09 s held until the body is quiet); without the bound on its speed,
-//!    275 N from behind fell at three of eight instants. With their landings smoothed this
-//!    way, the steps back and to the side caught fewer pushes (a step back plans from a
-//!    smoothed capture point instead, point 3), and so did steps forward without the closing
-//!    step (`BENCHMARKS.md`).
+//!    has the joints back 0.92 s after the push (never within the 6 s run with the target
+//!    followed at once; 1.09 s held until the body is quiet, with the swing 5 cm high);
+//!    without the bound on its speed, 275 N from behind fell at three of eight instants.
+//!    With their landings smoothed this way, the steps back and to the side caught fewer
+//!    pushes (a step back plans from a smoothed capture point instead, point 3), and so did
+//!    steps forward without the closing step (`BENCHMARKS.md`).
 //!
 //! Per leg, the offsets are a few iterations of a damped least-squares solve of the foot's
 //! position (its orientation kept as the reference pose's relative to the pelvis) on a scratch
@@ -1378,25 +1378,25 @@ mod tests {
                 with.steps >= 1 && with.max_deflection_deg < 30.0,
                 "{dir:?}: {with:?}"
             );
-            // The trunk, head and arms come back to the mocap before the run ends (0.83 s from
-            // behind to 1.52 s from the left, when measured). From the sides the two steps
-            // leave the feet within `return_tolerance_m` of the mocap's placement: no return
-            // step, the stepper lets go, and the joints are back 2.06 s (left) and 1.42 s
-            // (right) after the push. From the front the feet stay where the two steps put
-            // them, too far apart for a return step's shift, and the legs off the mocap. From
-            // behind the step forward is closed up at once (point 8), and the joints are back
-            // 0.93 s after the push (`a_closing_step_puts_the_feet_side_by_side_after_a_step_forward`).
+            // The trunk, head and arms come back to the mocap before the run ends (0.79 s from
+            // behind to 1.33 s from the left, when measured). From the front and the sides the
+            // two steps leave the feet within `return_tolerance_m` of the mocap's placement: no
+            // return step, the stepper lets go, and the joints are back 1.50 s (front), 1.79 s
+            // (left) and 1.21 s (right) after the push (from the front never, before a step
+            // back landed in the mocap's frame: the feet stayed too far apart for a return
+            // step's shift). From behind the step forward is closed up at once (point 8), and
+            // the joints are back 0.92 s after the push
+            // (`a_closing_step_puts_the_feet_side_by_side_after_a_step_forward`).
             assert!(with.upper_recovery_s.is_some(), "{dir:?}: {with:?}");
             assert_eq!(with.return_steps, 0, "{dir:?}: {with:?}");
             match dir {
-                Direction::Left | Direction::Right => {
+                Direction::Front | Direction::Left | Direction::Right => {
                     assert!(with.recovery_s.is_some_and(|s| s < 3.0), "{with:?}");
                 }
                 Direction::Back => {
                     assert_eq!(with.closing_steps, 1, "{with:?}");
                     assert!(with.recovery_s.is_some_and(|s| s <= 1.0), "{with:?}");
                 }
-                _ => {}
             }
             if dir == Direction::Front {
                 // Still standing at 10 s.
@@ -1459,9 +1459,9 @@ mod tests {
     fn a_closing_step_puts_the_feet_side_by_side_after_a_step_forward() {
         // 200 N from behind: a capture step forward, then the other foot closes up beside it
         // at once, as the mocap has the feet, and the joints come back within issue 6's second
-        // (0.93 s after the push, when measured). Without closing steps a second capture step
+        // (0.92 s after the push, when measured). Without closing steps a second capture step
         // and, once the body is quiet, a return step put the feet back, and the joints come
-        // back only 3.74 s after the push.
+        // back only 3.15 s after the push.
         let pushed = |close_steps: bool| {
             let mut run = tuned_run(|p| p.close_steps = close_steps);
             let report =
@@ -1496,8 +1496,9 @@ mod tests {
         // 200 N from behind, the same closing step each time. The step forward's target
         // followed at once, the capture point's jumps move it about, and the joints come back
         // later (not within the 6 s run, when measured) than through the 60 ms low-pass
-        // (0.93 s). Held until the body is quiet rather than let go 0.1 s after the capture
-        // point is inside the soles, the legs stay off the mocap longer (1.09 s).
+        // (0.92 s). Held until the body is quiet rather than let go 0.1 s after the capture
+        // point is inside the soles, the legs stay off the mocap longer (1.09 s with the swing
+        // 5 cm high).
         let report = |forward_smoothing_s: f64, close_release_s: f64| {
             let mut run = tuned_run(|p| {
                 p.forward_smoothing_s = forward_smoothing_s;
@@ -1738,8 +1739,9 @@ mod tests {
 
     #[test]
     fn a_shift_that_never_lets_the_foot_lift_is_given_up_and_tried_at_most_three_times() {
-        // 155 N from the left, one capture step (150 N now takes two); then the return step's
-        // foot may lift only under less than no load: never. Each shift is given up after
+        // 155 N from the left, one capture step (at 150 N a second one now comes during the
+        // second shift); then the return step's foot may lift only under less than no load:
+        // never. Each shift is given up after
         // `shift_s` (or when the capture point leaves the soles), the desired COM easing back
         // without a jump, and after `MAX_RETURN_TRIES` shifts the stepper holds the feet where
         // they are and tries no more until the next capture step.
