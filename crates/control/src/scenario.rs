@@ -633,7 +633,8 @@ fn drive(
 
 /// The turn about the vertical from the direction `from` to `to` (their `y` ignored),
 /// positive counter-clockwise seen from above (from +z toward +x), rad in (−π, π]; 0 when
-/// either is vertical.
+/// either is vertical. Up to rounding, [`crate::support::wrap_angle`] of the difference of
+/// their [`crate::support::heading`]s, here from the cross and dot products.
 pub fn turn(from: DVec3, to: DVec3) -> f64 {
     let (a, b) = (DVec3::new(from.x, 0.0, from.z), DVec3::new(to.x, 0.0, to.z));
     a.cross(b).y.atan2(a.dot(b))

@@ -166,7 +166,7 @@ impl Anchor {
             let x = rotation * DVec3::X;
             forward = DVec3::new(-x.z, 0.0, x.x);
         }
-        let yaw = DQuat::from_rotation_y(forward.x.atan2(forward.z));
+        let yaw = DQuat::from_rotation_y(crate::support::heading(forward));
         Anchor {
             yaw,
             shift: DVec3::new(position.x, 0.0, position.z),

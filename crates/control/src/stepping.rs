@@ -127,7 +127,7 @@ use sim_core::{BodyId, Transform, World};
 use crate::Character;
 use crate::com_shift::LegOffsets;
 use crate::reactions::Curve;
-use crate::support::{Support, ground_point};
+use crate::support::{Support, ground_point, heading, wrap_angle};
 
 /// Parameters of the stepping. The defaults are tuned on the idle character's push sweep
 /// (`puppetry scenario sweep`; `BENCHMARKS.md`, "Capture steps" and the fifteenth session's
@@ -1029,16 +1029,11 @@ impl Stepper {
     /// The mean turn (about the vertical) of the held feet from the reference's, rad.
     fn planted_turn(&self, now: &Moment) -> f64 {
         let (world, reference, feet) = (now.world, now.reference, now.feet);
-        let yaw = |w: &World, id: BodyId| {
-            let f = w.world_from_body(id).rotation * DVec3::Z;
-            f.x.atan2(f.z)
-        };
+        let yaw = |w: &World, id: BodyId| heading(w.world_from_body(id).rotation * DVec3::Z);
         let (mut sum, mut n) = (0.0, 0.0);
         for (side, &f) in feet.iter().enumerate() {
             if !self.swinging(side) && self.placed[side].is_some() {
-                let d = yaw(world, f) - yaw(reference, f);
-                sum += (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                    - std::f64::consts::PI;
+                sum += wrap_angle(yaw(world, f) - yaw(reference, f));
                 n += 1.0;
             }
         }

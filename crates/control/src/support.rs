@@ -23,6 +23,19 @@ pub fn ground_point(p: DVec3) -> DVec2 {
     DVec2::new(p.x, p.z)
 }
 
+/// The heading of the direction `v` about the vertical, rad: 0 along +z, positive toward +x
+/// (counter-clockwise seen from above, a character's left when it faces +z); 0 for a vertical
+/// `v`.
+pub fn heading(v: DVec3) -> f64 {
+    v.x.atan2(v.z)
+}
+
+/// The angle `a` wrapped into [−π, π), rad: the shorter way round for a difference of
+/// [`heading`]s.
+pub fn wrap_angle(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
 /// `(a − o) × (b − o)`: positive when `o → a → b` turns counter-clockwise, m².
 fn cross(o: DVec2, a: DVec2, b: DVec2) -> f64 {
     (a - o).perp_dot(b - o)
@@ -487,6 +500,21 @@ mod tests {
     use super::*;
 
     const EPS: f64 = 1e-12;
+
+    #[test]
+    fn a_heading_is_counted_from_z_toward_x_and_a_difference_wraps_the_short_way() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        assert!(heading(DVec3::Z).abs() < EPS);
+        assert!((heading(DVec3::X) - FRAC_PI_2).abs() < EPS);
+        assert!((heading(DVec3::new(-1.0, 5.0, 0.0)) + FRAC_PI_2).abs() < EPS);
+        assert_eq!(heading(DVec3::Y), 0.0);
+        // From 170° to −170° is 20° to the left, not 340° to the right.
+        let (a, b) = (170f64.to_radians(), (-170f64).to_radians());
+        assert!((wrap_angle(b - a) - 20f64.to_radians()).abs() < EPS);
+        assert!((wrap_angle(a - b) + 20f64.to_radians()).abs() < EPS);
+        assert!((wrap_angle(PI) + PI).abs() < EPS);
+        assert!((wrap_angle(0.3) - 0.3).abs() < EPS);
+    }
 
     #[test]
     fn the_capture_gate_opens_as_the_capture_point_nears_the_edge() {

@@ -26,10 +26,9 @@ pub struct Rebound {
     pub grip: f64,
 }
 
-/// The horizontal heading of `v`, rad: 0 along +Z, positive toward +X (the player's left).
-pub fn heading(v: DVec3) -> f64 {
-    v.x.atan2(v.z)
-}
+/// The horizontal heading of a direction (0 along +Z, positive toward +X, the player's left),
+/// rad: [`crate::support::heading`], re-exported where the rebound's model uses it.
+pub use crate::support::heading;
 
 impl Rebound {
     /// The ball's velocity after it meets, arriving at `v_in`, a paddle moving at `v_p` with

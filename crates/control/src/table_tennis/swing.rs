@@ -20,6 +20,7 @@ use mocap::{BvhOptions, Clip, CurveOptions, Pose, Skeleton};
 use crate::action::{Action, ActionError, ActionParams, Example};
 use crate::clip_keys::ClipKeys;
 use crate::ik::world_pose;
+use crate::support::wrap_angle;
 use crate::table_tennis::paddle;
 use crate::table_tennis::rebound::{self, Rebound, heading};
 
@@ -120,9 +121,7 @@ impl Calibration {
         let (pn, pv) = planned;
         let (n, v) = simulated;
         let speed = v.length() / pv.length().max(1e-6);
-        let mut turn = heading(n) - heading(pn);
-        turn =
-            (turn + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        let turn = wrap_angle(heading(n) - heading(pn));
         if speed.is_finite() && turn.is_finite() {
             self.speed += weight * (speed - self.speed);
             self.heading_rad += weight * (turn - self.heading_rad);
