@@ -40,7 +40,13 @@
 //!    the pelvis and the stance foot with it, 30° within 0.15 s after 200 N from the front,
 //!    and in the turned frame the landing's `min_width_m` to the side lies partly ahead, so
 //!    the foot landed 10 cm short of `ξ`, the next step went 0.6 m back, and the feet ended
-//!    0.42 m apart across the turned body, too far for a return step.
+//!    0.42 m apart across the turned body, too far for a return step. A later step of a
+//!    recovery (the second and after) lands beside the other foot as the mocap has the feet
+//!    (turned with the planted feet), as a closing step does (point 8), when `ξ_T` lies
+//!    `close_margin_m` inside the two soles there, and as above otherwise: landed as a
+//!    capture step, the second step after 200 N from the side left the feet 5–7 cm off the
+//!    mocap's placement, within the return tolerance (point 7), and after the let-go the
+//!    feet slid and the body rocked into it, 0.3–0.4 s more before the joints were back.
 //! 4. **Swing.** A smoothstep from the start to the landing, reaching it at `1/lead` of
 //!    `swing_s`, raised by `height_m · sin(πu)`; after `swing_s` the foot reaches `reach_m`
 //!    lower over `reach_s` until it touches. The swing leg's targets are solved from the pelvis
@@ -1094,9 +1100,10 @@ impl Stepper {
         let remaining = (swing.duration - (now.t - swing.t0)).max(0.0);
         let xi_t = p + (xi - p) * (capture.w0 * remaining).exp();
         let stance = ground_point(stance_at);
-        if swing.closing {
-            // Beside the other foot as the mocap has them (turned with the planted feet), if
-            // the capture point is inside the two soles there.
+        if swing.closing || self.bout >= 2 {
+            // A closing step, or any later step of a recovery: beside the other foot as the
+            // mocap has them (turned with the planted feet), if the capture point is inside
+            // the two soles there (see the module's point 3).
             let home =
                 ground_point(beside(now, self.heading, swing.side, stance_at)) + swing.centre_off;
             let centre = self
@@ -1374,10 +1381,10 @@ mod tests {
                 "{dir:?}: {with:?}"
             );
             // The trunk, head and arms come back to the mocap before the run ends (0.79 s from
-            // behind to 1.33 s from the left, when measured). From the front and the sides the
-            // two steps leave the feet within `return_tolerance_m` of the mocap's placement: no
-            // return step, the stepper lets go, and the joints are back 1.50 s (front), 1.79 s
-            // (left) and 1.21 s (right) after the push (from the front never, before a step
+            // behind to 1.32 s from the left, when measured). From the front and the sides the
+            // second step lands beside the first as the mocap has the feet (point 3): no
+            // return step, the stepper lets go, and the joints are back 1.41 s (front), 2.00 s
+            // (left) and 1.16 s (right) after the push (from the front never, before a step
             // back landed in the mocap's frame: the feet stayed too far apart for a return
             // step's shift). From behind the step forward is closed up at once (point 8), and
             // the joints are back 0.92 s after the push
@@ -1646,7 +1653,9 @@ mod tests {
     {
         // 275 N from behind at 2.25, 2.5 and 2.75 s: the landing of the step forward, chasing
         // a capture point that jumps as the stance foot slips, threw the body at all three
-        // when measured; moving no faster than 1.5 m/s, none falls.
+        // when measured, and at 2.75 s still does since a later step of a recovery lands at
+        // the mocap's placement (of 24 pushes of 250–300 N at eight instants, the only one
+        // to fall); moving no faster than 1.5 m/s, none falls.
         let falls = |forward_speed_m_s: f64| {
             let params = StepParams {
                 forward_speed_m_s,
@@ -1660,7 +1669,7 @@ mod tests {
                 .count()
         };
         assert_eq!(falls(StepParams::default().forward_speed_m_s), 0);
-        assert!(falls(f64::INFINITY) >= 2);
+        assert!(falls(f64::INFINITY) >= 1);
     }
 
     #[test]
@@ -1689,6 +1698,34 @@ mod tests {
         };
         assert_eq!(falls(StepParams::default().capture_smoothing_s), 0);
         assert!(falls(0.0) >= 2);
+    }
+
+    #[test]
+    fn a_later_step_lands_where_the_mocap_has_the_feet_and_two_step_recoveries_come_back() {
+        // 200 N from the front, the left and the right at eight instants of the idle loop,
+        // 0.25 s apart: two capture steps, and the second lands beside the first as the mocap
+        // has the feet where the capture point is caught there (point 3). Every one of the 24
+        // stands and has the joints back within 3 s (1.16–2.86 s when measured). Landed as a
+        // capture step, the second left the feet 5–7 cm off the mocap's placement from the
+        // sides, which the feet then slid and rocked into after the let-go: 16 of the 24 were
+        // back within 3 s, one fell from the left and four never came back.
+        for dir in [Direction::Front, Direction::Left, Direction::Right] {
+            for k in 0..8 {
+                let at = ACT_AT_S + 0.25 * f64::from(k);
+                let setup = Setup {
+                    act_at_s: at,
+                    seconds: at + 4.0,
+                    ..setup(true)
+                };
+                let r = push(&setup, 200.0, 0.2, dir).expect("runs");
+                assert!(!r.fell && r.health_resets == 0, "{dir:?} at {at}: {r:?}");
+                assert!(r.steps >= 2, "{dir:?} at {at}: {r:?}");
+                assert!(
+                    r.recovery_s.is_some_and(|s| s < 3.0),
+                    "{dir:?} at {at}: {r:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -1175,7 +1175,7 @@ fn the_stepping_switch_decides_issue_6s_push_from_the_side() {
         assert_eq!(v["fell"], false, "{v}");
         assert_eq!(v["health_resets"], 0, "{v}");
         assert!(v["steps"].as_u64().is_some_and(|n| n >= 1), "{v}");
-        // The joints are back 1.79 s after the push (when measured), past issue 6's second;
+        // The joints are back 2.00 s after the push (when measured), past issue 6's second;
         // the upper body earlier.
         assert!(v["recovery_s"].as_f64().is_some_and(|s| s > 1.0), "{v}");
         assert!(v["upper_recovery_s"].as_f64().is_some(), "{v}");
