@@ -41,12 +41,13 @@
 //!    and in the turned frame the landing's `min_width_m` to the side lies partly ahead, so
 //!    the foot landed 10 cm short of `ξ`, the next step went 0.6 m back, and the feet ended
 //!    0.42 m apart across the turned body, too far for a return step. A later step of a
-//!    recovery (the second and after) lands beside the other foot as the mocap has the feet
-//!    (turned with the planted feet), as a closing step does (point 8), when `ξ_T` lies
-//!    `close_margin_m` inside the two soles there, and as above otherwise: landed as a
-//!    capture step, the second step after 200 N from the side left the feet 5–7 cm off the
-//!    mocap's placement, within the return tolerance (point 7), and after the let-go the
-//!    feet slid and the body rocked into it, 0.3–0.4 s more before the joints were back.
+//!    recovery (the second and after) is planned beside the other foot as the mocap has the
+//!    feet (turned with the planted feet), as a closing step is (point 8), when `ξ_T` lies
+//!    `close_margin_m` inside the two soles there, and as above otherwise. Planned as a
+//!    capture step, the second step after 200 N from the side left the feet 6–7 cm off the
+//!    mocap's placement (5 cm now; it touches down before it reaches its plan), within the
+//!    return tolerance (point 7), and after the let-go the feet slid and the body rocked
+//!    into it, 0.3–0.4 s more before the joints were back.
 //! 4. **Swing.** A smoothstep from the start to the landing, reaching it at `1/lead` of
 //!    `swing_s`, raised by `height_m · sin(πu)`; after `swing_s` the foot reaches `reach_m`
 //!    lower over `reach_s` until it touches. The swing leg's targets are solved from the pelvis
