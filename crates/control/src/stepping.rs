@@ -386,7 +386,7 @@ pub struct Stepper {
     /// The desired pelvis on the ground with both feet down, m.
     pelvis: Option<DVec2>,
     /// The planted feet's mean turn from the reference's, rad.
-    heading: f64,
+    turn: f64,
     /// From when the settling time counts: a run's start, or the first update after a
     /// reset, s.
     since: Option<f64>,
@@ -428,7 +428,7 @@ impl Stepper {
             drop: 0.0,
             swing_xi: None,
             pelvis: None,
-            heading: 0.0,
+            turn: 0.0,
             // A run starts at 0 s; a stepper switched on later need not wait.
             since: Some(0.0),
             legs: LegOffsets::new(world, character),
@@ -542,7 +542,7 @@ impl Stepper {
         self.drop = 0.0;
         self.swing_xi = None;
         self.pelvis = None;
-        self.heading = 0.0;
+        self.turn = 0.0;
     }
 
     /// This step's offsets, from the sim `world`, the `reference` pose of the same instant,
@@ -589,7 +589,7 @@ impl Stepper {
                 v,
                 w0,
             };
-            self.heading = self.planted_turn(&now);
+            self.turn = self.planted_turn(&now);
             self.finish_swing(&now);
             self.maybe_step(&now, &capture, planted);
             self.maybe_return(&now, &capture, planted);
@@ -789,9 +789,9 @@ impl Stepper {
         }
         let speed = DVec2::new(capture.v.x, capture.v.z).length();
         let quiet = self.inside_s >= params.return_after_s && speed < params.return_speed_m_s;
-        let (held, heading) = ([held0, held1], self.heading);
+        let (held, turn) = ([held0, held1], self.turn);
         // Where foot `side` should be, the other staying.
-        let wanted = |side: usize| beside(now, heading, side, held[1 - side]);
+        let wanted = |side: usize| beside(now, turn, side, held[1 - side]);
         let error = ground_point(wanted(1)) - ground_point(held[1]);
         if error.length() < params.return_tolerance_m {
             if self.gather.is_some() {
@@ -1006,7 +1006,7 @@ impl Stepper {
         let h = self.pelvis.unwrap_or(here);
         x_des.translation.x = h.x;
         x_des.translation.z = h.y;
-        x_des.rotation = DQuat::from_rotation_y(self.heading) * x_ref.rotation;
+        x_des.rotation = DQuat::from_rotation_y(self.turn) * x_ref.rotation;
         x_des
     }
 
@@ -1091,7 +1091,7 @@ impl Stepper {
         let left = if back {
             reference_left
         } else {
-            DQuat::from_rotation_y(self.heading) * reference_left
+            DQuat::from_rotation_y(self.turn) * reference_left
         };
         let other = 1 - swing.side;
         self.sole_hull(now.world, now.feet[other], other);
@@ -1106,7 +1106,7 @@ impl Stepper {
             // mocap has them (turned with the planted feet), if the capture point is inside
             // the two soles there (see the module's point 3).
             let home =
-                ground_point(beside(now, self.heading, swing.side, stance_at)) + swing.centre_off;
+                ground_point(beside(now, self.turn, swing.side, stance_at)) + swing.centre_off;
             let centre = self
                 .sole_centre(now.world, now.feet[swing.side], swing.side)
                 .map_or(home, ground_point);
@@ -1316,10 +1316,10 @@ fn backward(v: DVec2, left: DVec3) -> bool {
 }
 
 /// Where foot `side`'s origin goes beside the other foot's at `other_at` as the reference has
-/// the feet, turned by `heading` (the planted feet's turn), on the reference foot's height.
-fn beside(now: &Moment, heading: f64, side: usize, other_at: DVec3) -> DVec3 {
+/// the feet, turned by `turn` (the planted feet's turn, rad), on the reference foot's height.
+fn beside(now: &Moment, turn: f64, side: usize, other_at: DVec3) -> DVec3 {
     let r = |s: usize| now.reference.world_from_body(now.feet[s]).translation;
-    let mut at = other_at + DQuat::from_rotation_y(heading) * (r(side) - r(1 - side));
+    let mut at = other_at + DQuat::from_rotation_y(turn) * (r(side) - r(1 - side));
     at.y = r(side).y;
     at
 }
